@@ -1,0 +1,3 @@
+"""Transfer RL across observation spaces via model-based regularization, for ML-Agents."""
+
+__version__ = "0.1.0"
