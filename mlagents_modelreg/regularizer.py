@@ -1,0 +1,259 @@
+"""Latent dynamics regulariser of "Transfer RL across Observation Feature Spaces via
+Model-Based Regularization" (Sun et al., ICLR 2022), in pure torch.
+
+The encoder phi maps an observation to an L2-normalised latent z. Two deliberately simple
+models act on that latent:
+
+- transition P: predicts the next latent, trained with
+  L_P = mean_i ||P(z_i, a_i) - stopgrad(z'_i)||^2;
+- reward R: predicts the reward, trained with L_R = mean_i (R(z_i, a_i) - r_i)^2.
+
+For continuous actions an action encoder psi maps a to R^d and both models are linear maps of
+z * psi(a) (element-wise product). For discrete actions there is one linear P_a and one linear
+R_a per action. In the source task P and R are fitted on a stable copy of the encoder and then
+regularise the encoder; in the target task they are loaded, frozen, and regularise a fresh
+encoder.
+
+This module has no ML-Agents import: both trainers and the tests use it as is.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import torch
+from torch import nn
+from torch.nn import functional
+
+#: Names of the parts of a LatentDynamicsModel, as used in its state_dict keys.
+COMPONENTS = ("action_encoder", "transition", "reward")
+
+
+def normalize_latent(features: torch.Tensor) -> torch.Tensor:
+    """Projects features onto the unit sphere (L2 norm 1 along the last axis).
+
+    Args:
+        features: Tensor of shape (batch, latent_size).
+
+    Returns:
+        The features divided by their L2 norm.
+    """
+    return functional.normalize(features, p=2.0, dim=-1, eps=1e-8)
+
+
+class PerActionLinear(nn.Module):
+    """One affine map per discrete action: y = W[a] x + b[a].
+
+    Args:
+        num_actions: Number of discrete actions.
+        in_features: Size of each input.
+        out_features: Size of each output.
+    """
+
+    def __init__(self, num_actions: int, in_features: int, out_features: int) -> None:
+        super().__init__()
+        bound = 1.0 / in_features**0.5
+        self.weight = nn.Parameter(
+            torch.empty(num_actions, out_features, in_features).uniform_(-bound, bound)
+        )
+        self.bias = nn.Parameter(torch.empty(num_actions, out_features).uniform_(-bound, bound))
+
+    def forward(
+        self, inputs: torch.Tensor, actions: torch.Tensor, *, detach_parameters: bool = False
+    ) -> torch.Tensor:
+        """Applies the map of each sample's action.
+
+        Args:
+            inputs: Tensor of shape (batch, in_features).
+            actions: Integer tensor of shape (batch,).
+            detach_parameters: Use the weights without recording gradients for them.
+
+        Returns:
+            Tensor of shape (batch, out_features).
+        """
+        weight, bias = self.weight, self.bias
+        if detach_parameters:
+            weight, bias = weight.detach(), bias.detach()
+        actions = actions.long()
+        return torch.einsum("boi,bi->bo", weight[actions], inputs) + bias[actions]
+
+
+def _linear(
+    layer: nn.Linear, inputs: torch.Tensor, *, detach_parameters: bool
+) -> torch.Tensor:
+    if not detach_parameters:
+        return layer(inputs)
+    return functional.linear(inputs, layer.weight.detach(), layer.bias.detach())
+
+
+class LatentDynamicsModel(nn.Module):
+    """Linear transition and reward models on the latent space.
+
+    Exactly one of `continuous_action_size` and `num_discrete_actions` must be positive.
+
+    Args:
+        latent_size: Size d of the latent z.
+        continuous_action_size: Size of a continuous action; enables the action encoder.
+        num_discrete_actions: Number of discrete actions; one linear model per action.
+    """
+
+    def __init__(
+        self, latent_size: int, *, continuous_action_size: int = 0, num_discrete_actions: int = 0
+    ) -> None:
+        super().__init__()
+        if latent_size < 1:
+            raise ValueError(f"latent_size: expected an integer >= 1, got {latent_size}")
+        if (continuous_action_size > 0) == (num_discrete_actions > 0):
+            raise ValueError(
+                "expected exactly one of continuous_action_size and num_discrete_actions to be "
+                f"positive, got {continuous_action_size} and {num_discrete_actions}"
+            )
+        self.latent_size = latent_size
+        self.continuous_action_size = continuous_action_size
+        self.num_discrete_actions = num_discrete_actions
+        self.action_encoder: nn.Linear | None
+        self.transition: nn.Module
+        self.reward: nn.Module
+        if continuous_action_size > 0:
+            self.action_encoder = nn.Linear(continuous_action_size, latent_size)
+            self.transition = nn.Linear(latent_size, latent_size)
+            self.reward = nn.Linear(latent_size, 1)
+        else:
+            self.action_encoder = None
+            self.transition = PerActionLinear(num_discrete_actions, latent_size, latent_size)
+            self.reward = PerActionLinear(num_discrete_actions, latent_size, 1)
+
+    @property
+    def is_continuous(self) -> bool:
+        """Whether the model takes continuous actions (through the action encoder)."""
+        return self.action_encoder is not None
+
+    def forward(
+        self, latent: torch.Tensor, action: torch.Tensor, *, detach_parameters: bool = False
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Predicts the next latent and the reward.
+
+        Args:
+            latent: Latents z of shape (batch, latent_size).
+            action: Continuous actions (batch, action_size) or discrete actions (batch,).
+            detach_parameters: Compute without recording gradients for the model's own
+                parameters, so that only the latent receives gradients.
+
+        Returns:
+            Predicted next latents (batch, latent_size) and rewards (batch,).
+        """
+        if self.action_encoder is not None:
+            features = latent * _linear(
+                self.action_encoder, action, detach_parameters=detach_parameters
+            )
+            next_latent = _linear(self.transition, features, detach_parameters=detach_parameters)
+            reward = _linear(self.reward, features, detach_parameters=detach_parameters)
+        else:
+            action = action.reshape(-1)
+            next_latent = self.transition(latent, action, detach_parameters=detach_parameters)
+            reward = self.reward(latent, action, detach_parameters=detach_parameters)
+        return next_latent, reward.squeeze(-1)
+
+    def component_parameters(self, components: Iterable[str]) -> list[nn.Parameter]:
+        """Returns the parameters of the named components.
+
+        Args:
+            components: Names from COMPONENTS; "action_encoder" is skipped for discrete models.
+
+        Returns:
+            The parameters, in a stable order.
+        """
+        parameters: list[nn.Parameter] = []
+        for name in components:
+            if name not in COMPONENTS:
+                raise ValueError(f"component: expected one of {COMPONENTS}, got {name!r}")
+            module = getattr(self, name)
+            if module is not None:
+                parameters.extend(module.parameters())
+        return parameters
+
+    def freeze(self, components: Iterable[str]) -> None:
+        """Stops gradients for the named components (for a transferred, fixed model).
+
+        Args:
+            components: Names from COMPONENTS.
+        """
+        for parameter in self.component_parameters(components):
+            parameter.requires_grad_(False)
+
+    def trainable_parameters(self) -> list[nn.Parameter]:
+        """Returns the parameters that are not frozen."""
+        return [parameter for parameter in self.parameters() if parameter.requires_grad]
+
+
+@dataclass(frozen=True)
+class DynamicsLosses:
+    """The two model losses of one batch.
+
+    Attributes:
+        transition: L_P, mean squared distance between predicted and next latent.
+        reward: L_R, mean squared error of the predicted reward.
+    """
+
+    transition: torch.Tensor
+    reward: torch.Tensor
+
+    @property
+    def total(self) -> torch.Tensor:
+        """L_P + L_R."""
+        return self.transition + self.reward
+
+
+def latent_dynamics_losses(
+    model: LatentDynamicsModel,
+    latent: torch.Tensor,
+    action: torch.Tensor,
+    next_latent: torch.Tensor,
+    reward: torch.Tensor,
+    *,
+    detach_model: bool = False,
+) -> DynamicsLosses:
+    """Computes L_P and L_R (Equation 1 of the paper).
+
+    The next latent is always a target: no gradient flows into it. Gradients reach `latent`
+    (hence the encoder that produced it) and, unless `detach_model` is set or the model is
+    frozen, the model's parameters.
+
+    Args:
+        model: The latent dynamics model.
+        latent: Encoded observations z = phi(o), shape (batch, latent_size).
+        action: Actions taken, (batch, action_size) continuous or (batch,) discrete.
+        next_latent: Encoded next observations, shape (batch, latent_size).
+        reward: Rewards received, shape (batch,).
+        detach_model: Give the model's parameters no gradient (the encoder-regularisation
+            step of the source task, where the model has its own update).
+
+    Returns:
+        The transition and reward losses.
+    """
+    target_next_latent = next_latent.detach()
+    predicted_next_latent, predicted_reward = model(
+        latent, action, detach_parameters=detach_model
+    )
+    transition_loss = (predicted_next_latent - target_next_latent).pow(2).sum(dim=-1).mean()
+    reward_loss = (predicted_reward - reward.reshape(-1)).pow(2).mean()
+    return DynamicsLosses(transition=transition_loss, reward=reward_loss)
+
+
+def regularized_loss(
+    base_loss: torch.Tensor, dynamics_losses: DynamicsLosses | None, weight: float
+) -> torch.Tensor:
+    """L_base + lambda * (L_P + L_R); the base loss alone when there is no regulariser.
+
+    Args:
+        base_loss: The base learner's loss (SAC policy loss, DQN TD loss).
+        dynamics_losses: The model losses on the same batch, or None.
+        weight: lambda, the regularisation weight.
+
+    Returns:
+        The loss to minimise.
+    """
+    if dynamics_losses is None or weight == 0.0:
+        return base_loss
+    return base_loss + weight * dynamics_losses.total

@@ -1,0 +1,180 @@
+"""The regulariser math alone: no ML-Agents involved."""
+
+import pytest
+import torch
+
+from mlagents_modelreg.regularizer import (
+    LatentDynamicsModel,
+    latent_dynamics_losses,
+    normalize_latent,
+    regularized_loss,
+)
+
+LATENT = 8
+
+
+@pytest.fixture(autouse=True)
+def _seed() -> None:
+    torch.manual_seed(0)
+
+
+def _batch(batch_size: int = 32, action_size: int = 2) -> dict[str, torch.Tensor]:
+    return {
+        "latent": normalize_latent(torch.randn(batch_size, LATENT)),
+        "action": torch.rand(batch_size, action_size) * 2 - 1,
+        "reward": torch.randn(batch_size),
+    }
+
+
+def test_normalized_latent_has_unit_norm() -> None:
+    latent = normalize_latent(torch.randn(16, LATENT) * 100)
+    assert torch.allclose(latent.norm(dim=-1), torch.ones(16), atol=1e-6)
+
+
+def test_perfect_model_gives_zero_loss_continuous() -> None:
+    model = LatentDynamicsModel(LATENT, continuous_action_size=2)
+    batch = _batch()
+    with torch.no_grad():
+        next_latent, reward = model(batch["latent"], batch["action"])
+    losses = latent_dynamics_losses(model, batch["latent"], batch["action"], next_latent, reward)
+    assert losses.transition.item() == pytest.approx(0.0, abs=1e-10)
+    assert losses.reward.item() == pytest.approx(0.0, abs=1e-10)
+
+
+def test_perfect_model_gives_zero_loss_discrete() -> None:
+    model = LatentDynamicsModel(LATENT, num_discrete_actions=3)
+    latent = normalize_latent(torch.randn(20, LATENT))
+    action = torch.randint(0, 3, (20,))
+    with torch.no_grad():
+        next_latent, reward = model(latent, action)
+    losses = latent_dynamics_losses(model, latent, action, next_latent, reward)
+    assert losses.total.item() == pytest.approx(0.0, abs=1e-10)
+
+
+def test_losses_match_the_paper_definition() -> None:
+    model = LatentDynamicsModel(LATENT, continuous_action_size=2)
+    batch = _batch()
+    next_latent = normalize_latent(torch.randn(32, LATENT))
+    losses = latent_dynamics_losses(
+        model, batch["latent"], batch["action"], next_latent, batch["reward"]
+    )
+    features = batch["latent"] * model.action_encoder(batch["action"])
+    expected_p = ((model.transition(features) - next_latent) ** 2).sum(dim=1).mean()
+    expected_r = ((model.reward(features).squeeze(1) - batch["reward"]) ** 2).mean()
+    assert losses.transition.item() == pytest.approx(expected_p.item(), rel=1e-6)
+    assert losses.reward.item() == pytest.approx(expected_r.item(), rel=1e-6)
+
+
+def test_discrete_model_uses_the_taken_action() -> None:
+    model = LatentDynamicsModel(LATENT, num_discrete_actions=2)
+    latent = normalize_latent(torch.randn(4, LATENT))
+    action = torch.tensor([0, 1, 1, 0])
+    predicted, _ = model(latent, action)
+    for i, a in enumerate(action.tolist()):
+        expected = model.transition.weight[a] @ latent[i] + model.transition.bias[a]
+        assert torch.allclose(predicted[i], expected, atol=1e-6)
+
+
+def test_no_gradient_into_next_latent_target() -> None:
+    model = LatentDynamicsModel(LATENT, continuous_action_size=2)
+    batch = _batch()
+    next_features = torch.randn(32, LATENT, requires_grad=True)
+    losses = latent_dynamics_losses(
+        model, batch["latent"], batch["action"], normalize_latent(next_features), batch["reward"]
+    )
+    losses.total.backward()
+    assert next_features.grad is None
+
+
+def test_frozen_model_gets_no_gradient_but_encoder_does() -> None:
+    model = LatentDynamicsModel(LATENT, continuous_action_size=2)
+    model.freeze(["action_encoder", "transition", "reward"])
+    features = torch.randn(32, LATENT, requires_grad=True)
+    batch = _batch()
+    losses = latent_dynamics_losses(
+        model, normalize_latent(features), batch["action"], batch["latent"], batch["reward"]
+    )
+    losses.total.backward()
+    assert all(p.grad is None for p in model.parameters())
+    assert model.trainable_parameters() == []
+    assert features.grad is not None and features.grad.abs().sum() > 0
+
+
+def test_partial_freeze_keeps_other_component_trainable() -> None:
+    model = LatentDynamicsModel(LATENT, continuous_action_size=2)
+    model.freeze(["action_encoder", "transition"])
+    batch = _batch()
+    losses = latent_dynamics_losses(
+        model, batch["latent"], batch["action"], batch["latent"], batch["reward"]
+    )
+    losses.total.backward()
+    assert model.transition.weight.grad is None
+    assert model.action_encoder.weight.grad is None
+    assert model.reward.weight.grad is not None
+    assert set(map(id, model.trainable_parameters())) == set(map(id, model.reward.parameters()))
+
+
+def test_detach_model_gives_gradient_only_to_latent() -> None:
+    model = LatentDynamicsModel(LATENT, num_discrete_actions=3)
+    features = torch.randn(10, LATENT, requires_grad=True)
+    action = torch.randint(0, 3, (10,))
+    losses = latent_dynamics_losses(
+        model,
+        normalize_latent(features),
+        action,
+        normalize_latent(torch.randn(10, LATENT)),
+        torch.randn(10),
+        detach_model=True,
+    )
+    losses.total.backward()
+    assert all(p.grad is None for p in model.parameters())
+    assert features.grad is not None
+
+
+def test_zero_weight_gives_the_base_loss_unchanged() -> None:
+    base = torch.tensor(1.5, requires_grad=True)
+    model = LatentDynamicsModel(LATENT, continuous_action_size=2)
+    batch = _batch()
+    losses = latent_dynamics_losses(
+        model, batch["latent"], batch["action"], batch["latent"], batch["reward"]
+    )
+    assert regularized_loss(base, losses, 0.0) is base
+    assert regularized_loss(base, None, 10.0) is base
+    combined = regularized_loss(base, losses, 10.0)
+    assert combined.item() == pytest.approx(1.5 + 10.0 * losses.total.item(), rel=1e-6)
+
+
+def test_fitting_recovers_linear_dynamics() -> None:
+    true_model = LatentDynamicsModel(LATENT, continuous_action_size=2)
+    model = LatentDynamicsModel(LATENT, continuous_action_size=2)
+    optimizer = torch.optim.Adam(model.parameters(), lr=1e-2)
+    for _ in range(600):
+        batch = _batch(128)
+        with torch.no_grad():
+            next_latent, reward = true_model(batch["latent"], batch["action"])
+        losses = latent_dynamics_losses(
+            model, batch["latent"], batch["action"], next_latent, reward
+        )
+        optimizer.zero_grad()
+        losses.total.backward()
+        optimizer.step()
+    assert losses.total.item() < 1e-3
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"latent_size": 0, "continuous_action_size": 2}, "latent_size: expected"),
+        ({"latent_size": 4}, "expected exactly one"),
+        ({"latent_size": 4, "continuous_action_size": 2, "num_discrete_actions": 2}, "exactly"),
+    ],
+)
+def test_bad_arguments_are_refused(kwargs: dict, message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        LatentDynamicsModel(**kwargs)
+
+
+def test_unknown_component_is_refused() -> None:
+    model = LatentDynamicsModel(LATENT, continuous_action_size=2)
+    with pytest.raises(ValueError, match="expected one of"):
+        model.freeze(["policy"])
