@@ -79,9 +79,7 @@ class PerActionLinear(nn.Module):
         return torch.einsum("boi,bi->bo", weight[actions], inputs) + bias[actions]
 
 
-def _linear(
-    layer: nn.Linear, inputs: torch.Tensor, *, detach_parameters: bool
-) -> torch.Tensor:
+def _linear(layer: nn.Linear, inputs: torch.Tensor, *, detach_parameters: bool) -> torch.Tensor:
     if not detach_parameters:
         return layer(inputs)
     return functional.linear(inputs, layer.weight.detach(), layer.bias.detach())
@@ -233,9 +231,7 @@ def latent_dynamics_losses(
         The transition and reward losses.
     """
     target_next_latent = next_latent.detach()
-    predicted_next_latent, predicted_reward = model(
-        latent, action, detach_parameters=detach_model
-    )
+    predicted_next_latent, predicted_reward = model(latent, action, detach_parameters=detach_model)
     transition_loss = (predicted_next_latent - target_next_latent).pow(2).sum(dim=-1).mean()
     reward_loss = (predicted_reward - reward.reshape(-1)).pow(2).mean()
     return DynamicsLosses(transition=transition_loss, reward=reward_loss)

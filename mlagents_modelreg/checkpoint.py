@@ -1,0 +1,209 @@
+"""Finding and reading the source run's checkpoint for transfer.
+
+A source checkpoint is ML-Agents' own `checkpoint.pt` of a model-regularised run: a dict of
+state dicts keyed by module name. It is read with `torch.load(weights_only=True)`, so a
+stranger's file is treated as data and never runs code.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import torch
+from mlagents.trainers.exception import TrainerConfigError
+
+CHECKPOINT_NAME = "checkpoint.pt"
+#: Module names under which the trainers store their parts in ML-Agents' checkpoint.
+DYNAMICS_MODULE = "Optimizer:latent_dynamics"
+POLICY_MODULE = "Policy"
+#: Keys of the policy's state dict that make up the policy head (kept by fine-tuning).
+POLICY_HEAD_PREFIXES = ("network_body.policy_head.", "action_model.")
+
+
+class SourceCheckpointError(TrainerConfigError):
+    """The transfer source is missing, unreadable or does not fit this run."""
+
+
+@dataclass(frozen=True)
+class SourceCheckpoint:
+    """What a target run takes from a source run.
+
+    Attributes:
+        path: The checkpoint file that was read.
+        dynamics_state: State dict of the LatentDynamicsModel.
+        policy_state: State dict of the source actor.
+        latent_size: Size of the source latent.
+        continuous_action_size: Continuous action size of the source (0 if discrete).
+        num_discrete_actions: Number of discrete actions of the source (0 if continuous).
+    """
+
+    path: str
+    dynamics_state: dict[str, torch.Tensor]
+    policy_state: dict[str, torch.Tensor]
+    latent_size: int
+    continuous_action_size: int
+    num_discrete_actions: int
+
+    def describe_actions(self) -> str:
+        """A human-readable action space, e.g. '2 continuous actions'."""
+        return describe_actions(self.continuous_action_size, self.num_discrete_actions)
+
+    def policy_head_state(self) -> dict[str, torch.Tensor]:
+        """The policy-head entries of the source actor's state dict."""
+        return {
+            key: value
+            for key, value in self.policy_state.items()
+            if key.startswith(POLICY_HEAD_PREFIXES)
+        }
+
+
+def describe_actions(continuous_action_size: int, num_discrete_actions: int) -> str:
+    """Formats an action space for error messages."""
+    if continuous_action_size > 0:
+        return f"{continuous_action_size} continuous actions"
+    return f"{num_discrete_actions} discrete actions"
+
+
+def _checkpoint_in_folder(folder: str) -> str | None:
+    direct = os.path.join(folder, CHECKPOINT_NAME)
+    if os.path.isfile(direct):
+        return direct
+    candidates = sorted(
+        os.path.join(folder, entry, CHECKPOINT_NAME)
+        for entry in os.listdir(folder)
+        if os.path.isfile(os.path.join(folder, entry, CHECKPOINT_NAME))
+    )
+    if len(candidates) > 1:
+        behaviors = ", ".join(os.path.basename(os.path.dirname(c)) for c in candidates)
+        raise SourceCheckpointError(
+            f"hyperparameters.transfer_from: expected one behaviour in {folder!r}, got "
+            f"{len(candidates)} ({behaviors}); name one as <run-id>/<behaviour>"
+        )
+    return candidates[0] if candidates else None
+
+
+def resolve_source(transfer_from: str, results_dir: str = "results") -> str | None:
+    """Finds the checkpoint file that `transfer_from` names.
+
+    Accepted forms, tried in order: a checkpoint file; a run or behaviour folder holding
+    `checkpoint.pt`; a run id (or `<run-id>/<behaviour>`) inside `results_dir`.
+
+    Args:
+        transfer_from: The value of the `transfer_from` hyperparameter.
+        results_dir: ML-Agents' results folder (`--results-dir`, default "results").
+
+    Returns:
+        The checkpoint path, or None when nothing matches.
+    """
+    if os.path.isfile(transfer_from):
+        return transfer_from
+    for folder in (transfer_from, os.path.join(results_dir, transfer_from)):
+        if os.path.isdir(folder):
+            found = _checkpoint_in_folder(folder)
+            if found is not None:
+                return found
+    return None
+
+
+def _shape(state: dict[str, torch.Tensor], key: str, path: str) -> tuple[int, ...]:
+    if key not in state or not isinstance(state[key], torch.Tensor):
+        raise SourceCheckpointError(
+            f"transfer source {path!r}: expected a latent dynamics model with {key!r}, "
+            f"got keys {sorted(state)}"
+        )
+    return tuple(state[key].shape)
+
+
+def load_source(path: str) -> SourceCheckpoint:
+    """Reads a model-regularised checkpoint without running code from it.
+
+    Args:
+        path: A `checkpoint.pt` written by sac_modelreg or dqn_modelreg.
+
+    Returns:
+        The parts a target run needs.
+
+    Raises:
+        SourceCheckpointError: If the file cannot be read safely or holds no dynamics model.
+    """
+    try:
+        saved = torch.load(path, map_location="cpu", weights_only=True)
+    except FileNotFoundError as error:
+        raise SourceCheckpointError(f"transfer source {path!r}: file not found") from error
+    except Exception as error:  # torch raises several types for foreign or unsafe files
+        raise SourceCheckpointError(
+            f"transfer source {path!r}: expected a torch checkpoint of tensors, got a file "
+            f"that cannot be read safely ({type(error).__name__}: {str(error)[:200]})"
+        ) from error
+    if not isinstance(saved, dict) or DYNAMICS_MODULE not in saved:
+        found = sorted(saved) if isinstance(saved, dict) else type(saved).__name__
+        raise SourceCheckpointError(
+            f"transfer source {path!r}: expected a sac_modelreg or dqn_modelreg checkpoint "
+            f"with module {DYNAMICS_MODULE!r}, got {found}"
+        )
+    dynamics_state = saved[DYNAMICS_MODULE]
+    policy_state = saved.get(POLICY_MODULE, {})
+    transition_shape = _shape(dynamics_state, "transition.weight", path)
+    if "action_encoder.weight" in dynamics_state:
+        latent_size = transition_shape[0]
+        continuous_action_size = _shape(dynamics_state, "action_encoder.weight", path)[1]
+        num_discrete_actions = 0
+    else:
+        num_discrete_actions, latent_size = transition_shape[0], transition_shape[1]
+        continuous_action_size = 0
+    return SourceCheckpoint(
+        path=path,
+        dynamics_state=dynamics_state,
+        policy_state=policy_state,
+        latent_size=latent_size,
+        continuous_action_size=continuous_action_size,
+        num_discrete_actions=num_discrete_actions,
+    )
+
+
+def find_and_load_source(transfer_from: str, results_dir: str = "results") -> SourceCheckpoint:
+    """Resolves `transfer_from` and reads the checkpoint.
+
+    Raises:
+        SourceCheckpointError: If nothing matches or the file is not a valid source.
+    """
+    path = resolve_source(transfer_from, results_dir)
+    if path is None:
+        raise SourceCheckpointError(
+            f"hyperparameters.transfer_from: expected a checkpoint file, a run folder or a run "
+            f"id under {results_dir!r} holding {CHECKPOINT_NAME}, got {transfer_from!r} "
+            "(not found; train the source first)"
+        )
+    return load_source(path)
+
+
+def check_compatible(
+    source: SourceCheckpoint,
+    *,
+    behavior_name: str,
+    latent_size: int,
+    continuous_action_size: int,
+    num_discrete_actions: int,
+) -> None:
+    """Checks that the source model fits this run.
+
+    Raises:
+        SourceCheckpointError: Naming both sides when latent size or action space differ.
+    """
+    if source.latent_size != latent_size:
+        raise SourceCheckpointError(
+            f"transfer source {source.path!r} has latent_size {source.latent_size}, but "
+            f"behaviour {behavior_name!r} is configured with latent_size {latent_size}: "
+            "expected them to match"
+        )
+    if (source.continuous_action_size, source.num_discrete_actions) != (
+        continuous_action_size,
+        num_discrete_actions,
+    ):
+        raise SourceCheckpointError(
+            f"transfer source {source.path!r} has {source.describe_actions()}, but behaviour "
+            f"{behavior_name!r} has "
+            f"{describe_actions(continuous_action_size, num_discrete_actions)}: "
+            "expected the same action space"
+        )

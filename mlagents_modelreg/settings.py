@@ -1,0 +1,171 @@
+"""YAML hyperparameters that the model-regularised trainers add to ML-Agents' own.
+
+Every key lives under `hyperparameters:` in a behaviour's trainer config. ML-Agents already
+rejects unknown keys; the validators here reject bad values with
+"hyperparameters.<key>: expected ..., got ..." before any environment starts.
+"""
+
+# No `from __future__ import annotations`: cattrs 1.5 needs real types on attrs fields.
+
+import enum
+import math
+from collections.abc import Callable
+from typing import Any, Optional
+
+import attr
+from mlagents.trainers.exception import TrainerConfigError
+from mlagents.trainers.sac.optimizer_torch import SACSettings
+
+
+class Mode(str, enum.Enum):
+    """What the trainer does with the latent dynamics model.
+
+    Attributes:
+        LEARN: Learn P and R while training and regularise the encoder with them (the source
+            task; in a target task this is the paper's "Auxiliary" baseline).
+        TRANSFER: Load P, R and the action encoder from `transfer_from`, freeze them, and
+            regularise a fresh encoder with them (the paper's method, Algorithm 2).
+        TRANSFER_TRANSITION: Ablation: load and freeze P (and the action encoder); learn R.
+        TRANSFER_REWARD: Ablation: load and freeze R (and the action encoder); learn P.
+        SINGLE: No regulariser: the base learner on the same network ("Single" baseline).
+        FINETUNE: Load the source policy head, freeze it, train a new encoder without a
+            regulariser ("Fine-tune" baseline).
+        RANDOM: Ablation: a randomly initialised, frozen model regularises the encoder.
+    """
+
+    LEARN = "learn"
+    TRANSFER = "transfer"
+    TRANSFER_TRANSITION = "transfer_transition"
+    TRANSFER_REWARD = "transfer_reward"
+    SINGLE = "single"
+    FINETUNE = "finetune"
+    RANDOM = "random"
+
+    @property
+    def needs_source(self) -> bool:
+        """Whether this mode loads weights from `transfer_from`."""
+        return self in _MODES_WITH_SOURCE
+
+    @property
+    def uses_regularizer(self) -> bool:
+        """Whether the encoder is trained with lambda * (L_P + L_R)."""
+        return self not in (Mode.SINGLE, Mode.FINETUNE)
+
+    @property
+    def frozen_components(self) -> tuple[str, ...]:
+        """The parts of the dynamics model that stay fixed during training."""
+        return _FROZEN_COMPONENTS[self]
+
+
+_MODES_WITH_SOURCE = (
+    Mode.TRANSFER,
+    Mode.TRANSFER_TRANSITION,
+    Mode.TRANSFER_REWARD,
+    Mode.FINETUNE,
+)
+_FROZEN_COMPONENTS: dict[Mode, tuple[str, ...]] = {
+    Mode.LEARN: (),
+    Mode.TRANSFER: ("action_encoder", "transition", "reward"),
+    Mode.TRANSFER_TRANSITION: ("action_encoder", "transition"),
+    Mode.TRANSFER_REWARD: ("action_encoder", "reward"),
+    Mode.SINGLE: (),
+    Mode.FINETUNE: (),
+    Mode.RANDOM: ("action_encoder", "transition", "reward"),
+}
+MODE_NAMES = tuple(mode.value for mode in Mode)
+
+
+def _expect(predicate: Callable[[Any], bool], expectation: str) -> Callable[..., None]:
+    def validate(_instance: Any, attribute: attr.Attribute, value: Any) -> None:
+        if not predicate(value):
+            raise TrainerConfigError(
+                f"hyperparameters.{attribute.name}: expected {expectation}, got {value!r}"
+            )
+
+    return validate
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _is_finite_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+@attr.s(auto_attribs=True)
+class SACModelRegSettings(SACSettings):
+    """Hyperparameters of `sac_modelreg`: ML-Agents' SAC keys plus the ones below.
+
+    Attributes:
+        mode: One of MODE_NAMES; see Mode.
+        transfer_from: Source of the transferred weights: the path of a source run's
+            `checkpoint.pt` (or of its behaviour folder), or a source run id looked up in the
+            results folder. Required by the transfer and finetune modes, refused otherwise.
+        regularizer_weight: lambda in L_base + lambda * (L_P + L_R). The paper uses 10 for
+            3DBall, 1 for MuJoCo.
+        latent_size: Size d of the L2-normalised encoder output.
+        policy_head_layers: Hidden layers (of `network_settings.hidden_units`) between the
+            latent and the action distribution; 0 gives the paper's failing linear head.
+        stable_encoder_interval: In learn mode, P and R are fitted on a stable copy of the
+            encoder refreshed every this many updates (m in Algorithm 1).
+        model_learning_rate: Adam learning rate of P, R and the action encoder; defaults to
+            `learning_rate`.
+    """
+
+    mode: str = attr.ib(
+        default=Mode.LEARN.value,
+        validator=_expect(lambda v: v in MODE_NAMES, f"one of {MODE_NAMES}"),
+    )
+    transfer_from: Optional[str] = attr.ib(
+        default=None,
+        validator=_expect(
+            lambda v: v is None or (isinstance(v, str) and v.strip() != ""),
+            "a checkpoint path or run id (a non-empty string)",
+        ),
+    )
+    regularizer_weight: float = attr.ib(
+        default=1.0,
+        validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a finite number >= 0"),
+    )
+    latent_size: int = attr.ib(
+        default=32, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
+    )
+    policy_head_layers: int = attr.ib(
+        default=2, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
+    )
+    stable_encoder_interval: int = attr.ib(
+        default=100, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
+    )
+    model_learning_rate: Optional[float] = attr.ib(
+        default=None,
+        validator=_expect(
+            lambda v: v is None or (_is_finite_number(v) and v > 0), "a number > 0 or null"
+        ),
+    )
+
+    def __attrs_post_init__(self) -> None:
+        mode = Mode(self.mode)
+        if mode.needs_source and self.transfer_from is None:
+            raise TrainerConfigError(
+                f"hyperparameters.transfer_from: expected a source checkpoint or run id for "
+                f"mode '{mode.value}', got none"
+            )
+        if not mode.needs_source and self.transfer_from is not None:
+            raise TrainerConfigError(
+                f"hyperparameters.transfer_from: expected no source for mode '{mode.value}' "
+                f"(only {[m.value for m in _MODES_WITH_SOURCE]} load one), "
+                f"got {self.transfer_from!r}"
+            )
+
+    @property
+    def parsed_mode(self) -> Mode:
+        """The mode as a Mode member."""
+        return Mode(self.mode)
+
+    @property
+    def effective_model_learning_rate(self) -> float:
+        """The learning rate of the dynamics model."""
+        if self.model_learning_rate is None:
+            return self.learning_rate
+        return self.model_learning_rate

@@ -1,0 +1,282 @@
+"""sac_modelreg's optimizer: the regulariser inside SAC, transfer, freezing and checkpoints."""
+
+from __future__ import annotations
+
+import copy
+import os
+import pickle
+from pathlib import Path
+
+import pytest
+import torch
+from mlagents.trainers.exception import UnityTrainerException
+from mlagents.trainers.sac.optimizer_torch import TorchSACOptimizer
+from mlagents.trainers.torch_entities.networks import SimpleActor
+from sac_helpers import behavior_spec, make_batch, make_optimizer, make_policy, trainer_settings
+
+from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, SourceCheckpointError
+from mlagents_modelreg.export import ModelRegModelSaver
+from mlagents_modelreg.regularizer import COMPONENTS
+
+
+def _save_checkpoint(optimizer, folder: Path) -> Path:
+    saver = ModelRegModelSaver(optimizer.trainer_settings, str(folder))
+    saver.register(optimizer.policy)
+    saver.register(optimizer)
+    saver.save_checkpoint("Source", 100)
+    return folder / "checkpoint.pt"
+
+
+def _trained_source(tmp_path: Path, updates: int = 3, **hyperparameters) -> tuple:
+    spec = behavior_spec((8,))
+    source = make_optimizer(spec, trainer_settings(regularizer_weight=10.0, **hyperparameters))
+    for i in range(updates):
+        source.update(make_batch(spec, seed=i), 16)
+    path = _save_checkpoint(source, tmp_path / "src" / "Source")
+    return source, path
+
+
+def test_actor_latent_is_unit_norm() -> None:
+    spec = behavior_spec((8,))
+    policy = make_policy(spec, trainer_settings())
+    latent = policy.actor.encode([torch.randn(5, 8)])
+    assert latent.shape == (5, 8)
+    assert torch.allclose(latent.norm(dim=1), torch.ones(5), atol=1e-5)
+
+
+def test_zero_weight_gives_the_stock_sac_update() -> None:
+    spec = behavior_spec((8,))
+    settings = trainer_settings(regularizer_weight=0.0)
+    ours = make_optimizer(spec, settings, seed=3)
+    stock_policy = copy.deepcopy(ours.policy)
+    torch.manual_seed(3)
+    stock = TorchSACOptimizer(stock_policy, settings)
+    stock.q_network.load_state_dict(ours.q_network.state_dict())
+    stock._critic.load_state_dict(ours._critic.state_dict())
+    stock.target_network.load_state_dict(ours.target_network.state_dict())
+    batch = make_batch(spec)
+    torch.manual_seed(7)
+    ours_stats = ours.update(batch, 16)
+    torch.manual_seed(7)
+    stock_stats = stock.update(batch, 16)
+    assert ours_stats["Losses/Policy Loss"] == pytest.approx(stock_stats["Losses/Policy Loss"])
+    for mine, theirs in zip(
+        ours.policy.actor.parameters(), stock_policy.actor.parameters(), strict=True
+    ):
+        assert torch.equal(mine, theirs)
+
+
+def test_regularizer_changes_the_encoder_update() -> None:
+    spec = behavior_spec((8,))
+    plain = make_optimizer(spec, trainer_settings(regularizer_weight=0.0), seed=1)
+    regularized = make_optimizer(spec, trainer_settings(regularizer_weight=10.0), seed=1)
+    batch = make_batch(spec)
+    for optimizer in (plain, regularized):
+        torch.manual_seed(0)
+        stats = optimizer.update(batch, 16)
+    assert stats["Policy/Regularizer Weight"] == 10.0
+    assert stats["Losses/Transition Loss"] > 0
+    encoder_plain = plain.actor.network_body.latent_layer.weight
+    encoder_reg = regularized.actor.network_body.latent_layer.weight
+    assert not torch.allclose(encoder_plain, encoder_reg)
+
+
+def test_learn_mode_fits_model_on_stable_encoder() -> None:
+    spec = behavior_spec((8,))
+    optimizer = make_optimizer(spec, trainer_settings(stable_encoder_interval=2))
+    before = copy.deepcopy(optimizer.latent_dynamics.state_dict())
+    stable_before = copy.deepcopy(optimizer.stable_encoder.state_dict())
+    optimizer.update(make_batch(spec), 16)
+    after = optimizer.latent_dynamics.state_dict()
+    assert all(not torch.equal(before[k], after[k]) for k in before if k.endswith("weight"))
+    assert all(
+        torch.equal(stable_before[k], v) for k, v in optimizer.stable_encoder.state_dict().items()
+    )
+    optimizer.update(make_batch(spec, seed=1), 16)
+    actor_state = optimizer.actor.network_body.state_dict()
+    assert all(
+        torch.equal(actor_state[k], v) for k, v in optimizer.stable_encoder.state_dict().items()
+    )
+
+
+def test_transfer_loads_and_freezes_the_source_model(tmp_path: Path) -> None:
+    source, path = _trained_source(tmp_path)
+    spec = behavior_spec((27, 18))
+    target = make_optimizer(spec, trainer_settings(mode="transfer", transfer_from=str(path)))
+    source_state = source.latent_dynamics.state_dict()
+    for key, value in target.latent_dynamics.state_dict().items():
+        assert torch.equal(value, source_state[key])
+    assert target.model_optimizer is None and target.stable_encoder is None
+    encoder_before = target.actor.network_body.latent_layer.weight.clone()
+    for i in range(3):
+        stats = target.update(make_batch(spec, seed=10 + i), 16)
+    for key, value in target.latent_dynamics.state_dict().items():
+        assert torch.equal(value, source_state[key])
+    assert not torch.equal(encoder_before, target.actor.network_body.latent_layer.weight)
+    assert "Losses/Transition Loss" in stats and "Losses/Model Fit Transition Loss" not in stats
+
+
+@pytest.mark.parametrize(
+    ("mode", "frozen", "learned"),
+    [
+        ("transfer_transition", ("action_encoder", "transition"), ("reward",)),
+        ("transfer_reward", ("action_encoder", "reward"), ("transition",)),
+    ],
+)
+def test_partial_transfer_freezes_only_its_component(
+    tmp_path: Path, mode: str, frozen: tuple, learned: tuple
+) -> None:
+    source, path = _trained_source(tmp_path)
+    spec = behavior_spec((45,))
+    target = make_optimizer(spec, trainer_settings(mode=mode, transfer_from=str(path)))
+    model = target.latent_dynamics
+    for name in frozen:
+        source_part = getattr(source.latent_dynamics, name)
+        for mine, theirs in zip(
+            getattr(model, name).parameters(), source_part.parameters(), strict=True
+        ):
+            assert torch.equal(mine, theirs) and not mine.requires_grad
+    for name in learned:
+        assert all(p.requires_grad for p in getattr(model, name).parameters())
+    target.update(make_batch(spec), 16)
+    for name in learned:
+        assert not torch.equal(
+            getattr(model, name).weight, getattr(source.latent_dynamics, name).weight
+        )
+
+
+def test_finetune_loads_and_freezes_the_policy_head(tmp_path: Path) -> None:
+    source, path = _trained_source(tmp_path)
+    spec = behavior_spec((45,))
+    target = make_optimizer(spec, trainer_settings(mode="finetune", transfer_from=str(path)))
+    head = target.actor.network_body.policy_head
+    source_head = source.actor.network_body.policy_head
+    for mine, theirs in zip(head.parameters(), source_head.parameters(), strict=True):
+        assert torch.equal(mine, theirs) and not mine.requires_grad
+    frozen_copy = copy.deepcopy(target.actor.head_parameters())
+    target.update(make_batch(spec), 16)
+    for mine, before in zip(target.actor.head_parameters(), frozen_copy, strict=True):
+        assert torch.equal(mine, before)
+
+
+def test_single_mode_has_no_regularizer() -> None:
+    spec = behavior_spec((8,))
+    optimizer = make_optimizer(spec, trainer_settings(mode="single", regularizer_weight=10.0))
+    stats = optimizer.update(make_batch(spec), 16)
+    assert "Losses/Transition Loss" not in stats
+    assert optimizer.model_optimizer is None
+
+
+def test_random_mode_freezes_an_untrained_model() -> None:
+    spec = behavior_spec((8,))
+    optimizer = make_optimizer(spec, trainer_settings(mode="random"))
+    assert optimizer.latent_dynamics.trainable_parameters() == []
+    assert "Losses/Transition Loss" in optimizer.update(make_batch(spec), 16)
+
+
+def test_dynamics_model_is_checkpointed_and_stays_frozen_on_resume(tmp_path: Path) -> None:
+    _, path = _trained_source(tmp_path)
+    spec = behavior_spec((45,))
+    settings = trainer_settings(mode="transfer", transfer_from=str(path))
+    target = make_optimizer(spec, settings)
+    target.update(make_batch(spec), 16)
+    run_folder = tmp_path / "target" / "Target"
+    saved = torch.load(_save_checkpoint(target, run_folder), weights_only=True)
+    assert DYNAMICS_MODULE in saved
+    resumed = make_optimizer(spec, settings, seed=5)
+    saver = ModelRegModelSaver(settings, str(run_folder), load=True)
+    saver.register(resumed.policy)
+    saver.register(resumed)
+    saver.initialize_or_load()
+    for key, value in resumed.latent_dynamics.state_dict().items():
+        assert torch.equal(value, saved[DYNAMICS_MODULE][key])
+    assert all(not p.requires_grad for p in resumed.latent_dynamics.parameters())
+    assert torch.equal(
+        resumed.actor.network_body.latent_layer.weight,
+        saved["Policy"]["network_body.latent_layer.weight"],
+    )
+
+
+def test_transfer_from_run_id_is_found_in_results_dir(tmp_path: Path) -> None:
+    _trained_source(tmp_path)
+    spec = behavior_spec((45,))
+    target = make_optimizer(
+        spec, trainer_settings(mode="transfer", transfer_from="src"), results_dir=str(tmp_path)
+    )
+    assert target.latent_dynamics.trainable_parameters() == []
+
+
+def test_missing_source_is_refused(tmp_path: Path) -> None:
+    spec = behavior_spec((45,))
+    settings = trainer_settings(mode="transfer", transfer_from="no-such-run")
+    with pytest.raises(SourceCheckpointError, match="no-such-run.*not found"):
+        make_optimizer(spec, settings, results_dir=str(tmp_path))
+
+
+def test_file_that_is_not_a_checkpoint_is_refused(tmp_path: Path) -> None:
+    bogus = tmp_path / "bogus.pt"
+    torch.save({"Policy": {"w": torch.zeros(1)}}, bogus)
+    settings = trainer_settings(mode="transfer", transfer_from=str(bogus))
+    with pytest.raises(SourceCheckpointError, match=f"{DYNAMICS_MODULE}"):
+        make_optimizer(behavior_spec((45,)), settings)
+    text = tmp_path / "notes.txt"
+    text.write_text("not a checkpoint")
+    settings = trainer_settings(mode="transfer", transfer_from=str(text))
+    with pytest.raises(SourceCheckpointError, match="cannot be read safely"):
+        make_optimizer(behavior_spec((45,)), settings)
+
+
+class _Exploit:
+    def __init__(self, marker: str) -> None:
+        self.marker = marker
+
+    def __reduce__(self):
+        return (os.makedirs, (self.marker,))
+
+
+def test_loading_a_source_never_runs_code_from_it(tmp_path: Path) -> None:
+    marker = tmp_path / "code-ran"
+    evil = tmp_path / "evil.pt"
+    with open(evil, "wb") as file:
+        pickle.dump({DYNAMICS_MODULE: _Exploit(str(marker))}, file)
+    settings = trainer_settings(mode="transfer", transfer_from=str(evil))
+    with pytest.raises(SourceCheckpointError, match="cannot be read safely"):
+        make_optimizer(behavior_spec((45,)), settings)
+    assert not marker.exists()
+
+
+def test_latent_size_mismatch_names_both_sides(tmp_path: Path) -> None:
+    _, path = _trained_source(tmp_path)
+    settings = trainer_settings(mode="transfer", transfer_from=str(path), latent_size=16)
+    with pytest.raises(SourceCheckpointError, match="latent_size 8.*latent_size 16"):
+        make_optimizer(behavior_spec((45,)), settings)
+
+
+def test_action_space_mismatch_names_both_sides(tmp_path: Path) -> None:
+    _, path = _trained_source(tmp_path)
+    settings = trainer_settings(mode="transfer", transfer_from=str(path))
+    with pytest.raises(SourceCheckpointError, match="2 continuous actions.*3 continuous actions"):
+        make_optimizer(behavior_spec((45,), action_size=3), settings)
+
+
+def test_finetune_with_other_head_shape_is_refused(tmp_path: Path) -> None:
+    _, path = _trained_source(tmp_path)
+    settings = trainer_settings(mode="finetune", transfer_from=str(path), policy_head_layers=1)
+    with pytest.raises(UnityTrainerException, match="policy head"):
+        make_optimizer(behavior_spec((45,)), settings)
+
+
+def test_linear_head_ablation_builds_and_updates() -> None:
+    spec = behavior_spec((8,))
+    optimizer = make_optimizer(spec, trainer_settings(policy_head_layers=0))
+    assert optimizer.actor.encoding_size == 8
+    optimizer.update(make_batch(spec), 16)
+
+
+def test_all_components_are_named() -> None:
+    assert set(COMPONENTS) == {"action_encoder", "transition", "reward"}
+
+
+def test_stock_actor_is_not_used() -> None:
+    policy = make_policy(behavior_spec(), trainer_settings())
+    assert type(policy.actor).__mro__[1] is SimpleActor

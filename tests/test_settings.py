@@ -1,0 +1,77 @@
+"""YAML hyperparameters of sac_modelreg, parsed the way mlagents-learn parses them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+from mlagents.plugins.trainer_type import register_trainer_plugins
+from mlagents.trainers.exception import TrainerConfigError
+from mlagents.trainers.settings import RunOptions
+
+from mlagents_modelreg.settings import MODE_NAMES, Mode, SACModelRegSettings
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _plugins() -> None:
+    register_trainer_plugins()
+
+
+def _run_options(**hyperparameters: Any) -> RunOptions:
+    config = {
+        "behaviors": {
+            "3DBall": {"trainer_type": "sac_modelreg", "hyperparameters": hyperparameters}
+        }
+    }
+    return RunOptions.from_dict(config)
+
+
+def test_defaults_parse() -> None:
+    settings = _run_options().behaviors["3DBall"].hyperparameters
+    assert isinstance(settings, SACModelRegSettings)
+    assert settings.parsed_mode is Mode.LEARN
+    assert settings.effective_model_learning_rate == settings.learning_rate
+
+
+@pytest.mark.parametrize(
+    ("hyperparameters", "message"),
+    [
+        (
+            {"regularizer_weight": -1.0},
+            r"regularizer_weight: expected a finite number >= 0, got -1.0",
+        ),
+        ({"latent_size": 0}, r"latent_size: expected an integer >= 1, got 0"),
+        ({"mode": "transfr"}, r"mode: expected one of .*'transfer'.*, got 'transfr'"),
+        ({"policy_head_layers": -1}, r"policy_head_layers: expected an integer >= 0, got -1"),
+        ({"stable_encoder_interval": 0}, r"stable_encoder_interval: expected an integer >= 1"),
+        ({"model_learning_rate": 0.0}, r"model_learning_rate: expected a number > 0"),
+        (
+            {"mode": "transfer"},
+            r"transfer_from: expected a source .* for mode 'transfer', got none",
+        ),
+        ({"mode": "learn", "transfer_from": "src"}, r"transfer_from: expected no source"),
+        ({"latent_sise": 8}, r"latent_sise .* is invalid"),
+    ],
+)
+def test_bad_hyperparameters_are_refused(hyperparameters: dict, message: str) -> None:
+    with pytest.raises(TrainerConfigError, match=message):
+        _run_options(**hyperparameters)
+
+
+def test_every_mode_is_accepted() -> None:
+    for mode in MODE_NAMES:
+        source = {"transfer_from": "src"} if Mode(mode).needs_source else {}
+        assert _run_options(mode=mode, **source).behaviors["3DBall"].hyperparameters.mode == mode
+
+
+@pytest.mark.parametrize(
+    "path", sorted((REPO / "trainer_configs").glob("*.yaml")), ids=lambda p: p.name
+)
+def test_shipped_configs_parse(path: Path) -> None:
+    options = RunOptions.from_dict(yaml.safe_load(path.read_text()))
+    for behavior in options.behaviors.values():
+        assert behavior.trainer_type in ("sac_modelreg", "sac")
