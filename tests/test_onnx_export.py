@@ -1,0 +1,55 @@
+"""The exported .onnx is the policy alone, in ML-Agents' format, and acts like the torch actor."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import onnx
+import onnxruntime
+import torch
+from sac_helpers import behavior_spec, make_policy, trainer_settings
+
+from mlagents_modelreg.export import LegacyOnnxSerializer
+
+EXPECTED_OUTPUTS = [
+    "version_number",
+    "memory_size",
+    "continuous_actions",
+    "continuous_action_output_shape",
+    "deterministic_continuous_actions",
+]
+
+
+def _export(tmp_path: Path, obs_sizes: tuple[int, ...]) -> tuple:
+    policy = make_policy(behavior_spec(obs_sizes), trainer_settings())
+    LegacyOnnxSerializer(policy).export_policy_model(str(tmp_path / "policy"))
+    return policy, tmp_path / "policy.onnx"
+
+
+def test_export_is_one_opset9_file_with_mlagents_names(tmp_path: Path) -> None:
+    _, path = _export(tmp_path, (27, 18))
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["policy.onnx"]
+    model = onnx.load(str(path))
+    assert model.opset_import[0].version == 9
+    # Unused inputs (action_masks for continuous actions) are pruned, as in ML-Agents' export.
+    assert [i.name for i in model.graph.input] == ["obs_0", "obs_1"]
+    assert [o.name for o in model.graph.output] == EXPECTED_OUTPUTS
+    initializer_names = {i.name for i in model.graph.initializer}
+    assert not any("latent_dynamics" in name or "q_network" in name for name in initializer_names)
+
+
+def test_onnx_actions_match_the_torch_actor(tmp_path: Path) -> None:
+    policy, path = _export(tmp_path, (8,))
+    session = onnxruntime.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+    obs = np.random.default_rng(0).normal(size=(32, 8)).astype(np.float32)
+    outputs = session.run(
+        ["deterministic_continuous_actions", "version_number"],
+        {"obs_0": obs},
+    )
+    with torch.no_grad():
+        torch_outputs = policy.actor([torch.as_tensor(obs)], None, None)
+    expected = torch_outputs[EXPECTED_OUTPUTS.index("deterministic_continuous_actions")]
+    np.testing.assert_allclose(outputs[0], expected.numpy(), atol=1e-5)
+    assert np.abs(expected.numpy()).max() > 0
+    assert outputs[1][0] == 3
