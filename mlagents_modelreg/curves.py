@@ -1,0 +1,57 @@
+"""Learning curves from the TensorBoard event files that mlagents-learn writes."""
+
+from __future__ import annotations
+
+import glob
+import os
+from dataclasses import dataclass
+
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+RETURN_TAG = "Environment/Cumulative Reward"
+
+
+@dataclass(frozen=True)
+class Curve:
+    """One scalar over training steps.
+
+    Attributes:
+        steps: Training steps at which the scalar was written.
+        values: The scalar's values.
+    """
+
+    steps: tuple[int, ...]
+    values: tuple[float, ...]
+
+    def mean(self) -> float:
+        """Mean over all summaries (the 'mean return over training')."""
+        return sum(self.values) / len(self.values) if self.values else float("nan")
+
+    def last(self) -> float:
+        """The last summary's value."""
+        return self.values[-1] if self.values else float("nan")
+
+    def value_at(self, step: int) -> float:
+        """The value of the last summary written at or before `step`."""
+        earlier = [v for s, v in zip(self.steps, self.values, strict=True) if s <= step]
+        return earlier[-1] if earlier else float("nan")
+
+
+def read_curve(behavior_dir: str, tag: str = RETURN_TAG) -> Curve:
+    """Reads one scalar from `results/<run-id>/<behaviour>/events.out.tfevents.*`.
+
+    Args:
+        behavior_dir: The behaviour's results folder.
+        tag: The scalar's TensorBoard tag.
+
+    Returns:
+        The curve; empty if the run wrote no such scalar yet.
+    """
+    if not glob.glob(os.path.join(behavior_dir, "events.out.tfevents.*")):
+        return Curve((), ())
+    accumulator = EventAccumulator(behavior_dir, size_guidance={"scalars": 0})
+    accumulator.Reload()
+    if tag not in accumulator.Tags().get("scalars", []):
+        return Curve((), ())
+    events = sorted(accumulator.Scalars(tag), key=lambda event: event.step)
+    return Curve(tuple(e.step for e in events), tuple(float(e.value) for e in events))

@@ -1,0 +1,126 @@
+"""Launching mlagents-learn runs from the shipped configs (for the demo and experiments)."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Optional
+
+import yaml
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+CONFIG_DIR = REPO_ROOT / "trainer_configs"
+ENV_DIR = REPO_ROOT / "envs"
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One mlagents-learn run.
+
+    Attributes:
+        config: The trainer config to start from (a file in trainer_configs/).
+        env: Launcher name in envs/ (e.g. "3DBall").
+        run_id: The run id (results/<run_id>/).
+        max_steps: Overrides the config's max_steps of every behaviour.
+        seed: `--seed`.
+        transfer_from: Overrides `hyperparameters.transfer_from` where the config has one.
+        summary_freq: Overrides `summary_freq` (steps between curve points).
+        overrides: Further hyperparameter overrides, e.g. {"regularizer_weight": 5.0}.
+    """
+
+    config: str
+    env: str
+    run_id: str
+    max_steps: int
+    seed: int = 0
+    transfer_from: Optional[str] = None
+    summary_freq: Optional[int] = None
+    overrides: Optional[dict[str, Any]] = None
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What a finished run left.
+
+    Attributes:
+        spec: The run.
+        returncode: mlagents-learn's exit status.
+        wall_seconds: Wall time of the run.
+        run_dir: results/<run_id>.
+        log_path: mlagents-learn's console output.
+    """
+
+    spec: RunSpec
+    returncode: int
+    wall_seconds: float
+    run_dir: Path
+    log_path: Path
+
+
+def write_config(spec: RunSpec, destination: Path) -> Path:
+    """Writes the config of `spec`: the shipped file with the run's overrides applied."""
+    config = yaml.safe_load((CONFIG_DIR / spec.config).read_text())
+    for behavior in config["behaviors"].values():
+        behavior["max_steps"] = spec.max_steps
+        if spec.summary_freq is not None:
+            behavior["summary_freq"] = spec.summary_freq
+        hyperparameters = behavior.setdefault("hyperparameters", {})
+        if spec.transfer_from is not None and "transfer_from" in hyperparameters:
+            hyperparameters["transfer_from"] = spec.transfer_from
+        hyperparameters.update(spec.overrides or {})
+    destination.parent.mkdir(parents=True, exist_ok=True)
+    destination.write_text(yaml.safe_dump(config, sort_keys=False))
+    return destination
+
+
+def mlagents_learn_command() -> list[str]:
+    """mlagents-learn of the running interpreter's environment."""
+    return [sys.executable, "-m", "mlagents.trainers.learn"]
+
+
+def run(spec: RunSpec, *, results_dir: Path, base_port: int, quiet: bool = True) -> RunResult:
+    """Runs mlagents-learn for `spec` and waits for it.
+
+    Args:
+        spec: The run.
+        results_dir: `--results-dir`.
+        base_port: `--base-port`; give parallel runs ports at least num_envs apart.
+        quiet: Send the console output to a log file only.
+
+    Returns:
+        The run's result; a failed run is reported, not raised.
+    """
+    config_path = write_config(spec, results_dir / "configs" / f"{spec.run_id}.yaml")
+    log_path = results_dir / "logs" / f"{spec.run_id}.log"
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    command = mlagents_learn_command() + [
+        str(config_path),
+        f"--env={ENV_DIR / spec.env}",
+        f"--run-id={spec.run_id}",
+        f"--results-dir={results_dir}",
+        f"--seed={spec.seed}",
+        f"--base-port={base_port}",
+        "--no-graphics",
+        "--force",
+    ]
+    environment = dict(os.environ, MLAGENTS_MODELREG_PYTHON=sys.executable)
+    start = time.monotonic()
+    with open(log_path, "w") as log:
+        completed = subprocess.run(
+            command,
+            stdout=log if quiet else None,
+            stderr=subprocess.STDOUT if quiet else None,
+            env=environment,
+            check=False,
+        )
+    return RunResult(
+        spec=spec,
+        returncode=completed.returncode,
+        wall_seconds=time.monotonic() - start,
+        run_dir=results_dir / spec.run_id,
+        log_path=log_path,
+    )
