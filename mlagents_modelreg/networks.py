@@ -61,6 +61,21 @@ class LatentNetworkBody(NetworkBody):
         encoding, _ = super().forward(inputs)
         return normalize_latent(self.latent_layer(encoding))
 
+    def encode_pair(
+        self, inputs: list[torch.Tensor], next_inputs: list[torch.Tensor]
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """Encodes observations and next observations in one batched pass.
+
+        Returns:
+            phi(o) and phi(o'); the caller decides which of the two carries gradients.
+        """
+        batch_size = inputs[0].shape[0]
+        both = [
+            torch.cat([obs, next_obs]) for obs, next_obs in zip(inputs, next_inputs, strict=True)
+        ]
+        latent = self.encode(both)
+        return latent[:batch_size], latent[batch_size:]
+
     def forward(
         self,
         inputs: list[torch.Tensor],

@@ -159,8 +159,9 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         if self.model_optimizer is None or self.stable_encoder is None:
             return None
         with torch.no_grad():
-            latent = self.stable_encoder.encode(transitions.observations)
-            next_latent = self.stable_encoder.encode(transitions.next_observations)
+            latent, next_latent = self.stable_encoder.encode_pair(
+                transitions.observations, transitions.next_observations
+            )
         losses = latent_dynamics_losses(
             self.latent_dynamics, latent, transitions.actions, next_latent, transitions.rewards
         )
@@ -171,9 +172,9 @@ class SACModelRegOptimizer(TorchSACOptimizer):
 
     def _encoder_regularizer_losses(self, transitions: TransitionBatch) -> DynamicsLosses:
         """L_P and L_R of the actor's encoder against the (fixed in this step) model."""
-        latent = self.actor.encode(transitions.observations)
-        with torch.no_grad():
-            next_latent = self.actor.encode(transitions.next_observations)
+        latent, next_latent = self.actor.network_body.encode_pair(
+            transitions.observations, transitions.next_observations
+        )
         return latent_dynamics_losses(
             self.latent_dynamics,
             latent,
