@@ -1,0 +1,83 @@
+"""Running mlagents-learn in tests: configs, free ports, launchers."""
+
+from __future__ import annotations
+
+import os
+import socket
+import stat
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def free_port() -> int:
+    """A free TCP port on localhost."""
+    with socket.socket() as sock:
+        sock.bind(("localhost", 0))
+        return sock.getsockname()[1]
+
+
+def tiny_config(
+    base: str, path: Path, *, max_steps: int = 1500, **hyperparameters: Any
+) -> Path:
+    """A shipped config with a tiny budget and small networks, written to `path`."""
+    config = yaml.safe_load((REPO / "trainer_configs" / base).read_text())
+    for behavior in config["behaviors"].values():
+        behavior["max_steps"] = max_steps
+        behavior["summary_freq"] = 500
+        behavior["checkpoint_interval"] = 1000
+        behavior["network_settings"]["hidden_units"] = 16
+        behavior["hyperparameters"].update({"batch_size": 32, "buffer_size": 5000})
+        behavior["hyperparameters"].update(hyperparameters)
+    path.write_text(yaml.safe_dump(config))
+    return path
+
+
+def launcher(path: Path, env_name: str, factory: str) -> Path:
+    """An envs/-style launcher serving `factory` under `env_name`."""
+    tests_dir = Path(__file__).resolve().parent
+    path.write_text(
+        "#!/bin/sh\n"
+        f'PYTHONPATH="{REPO}:{tests_dir}${{PYTHONPATH:+:$PYTHONPATH}}" exec "{sys.executable}" '
+        f'-m mlagents_modelreg.host {env_name} --factory {factory} --areas-per-build 12 "$@"\n'
+    )
+    path.chmod(path.stat().st_mode | stat.S_IXUSR)
+    return path
+
+
+def mlagents_learn_args(
+    config: Path, env: Path, run_id: str, results: Path, *extra: str
+) -> list[str]:
+    """The mlagents-learn command line of a test run."""
+    return [
+        sys.executable,
+        "-m",
+        "mlagents.trainers.learn",
+        str(config),
+        f"--env={env}",
+        f"--run-id={run_id}",
+        f"--results-dir={results}",
+        f"--base-port={free_port()}",
+        "--no-graphics",
+        "--timeout-wait=30",
+        *extra,
+    ]
+
+
+def mlagents_learn(
+    config: Path, env: Path, run_id: str, results: Path, *extra: str, timeout: float = 300
+) -> subprocess.CompletedProcess:
+    """Runs mlagents-learn to the end and returns its output."""
+    return subprocess.run(
+        mlagents_learn_args(config, env, run_id, results, *extra),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=dict(os.environ, MLAGENTS_MODELREG_PYTHON=sys.executable),
+        check=False,
+    )
