@@ -1,0 +1,309 @@
+"""How a gymnasium vector environment's spaces look to ML-Agents, and the conversions per step.
+
+Observations: a rank-1 Box is a vector observation; a rank-3 Box is an (H, W, C) image, sent
+channels-first as ML-Agents' visual encoders expect, and scaled to [0, 1] when its dtype is
+uint8 (Unity sends camera pixels that way). A Tuple of such Boxes gives several observations in
+order. Actions: Box (rank 1) is continuous, Discrete is one branch, MultiDiscrete (rank 1) one
+branch per entry. Continuous actions reach the env unscaled, as ML-Agents produces them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from mlagents_envs.base_env import DimensionProperty
+
+from mlagents_modelreg.host.errors import HostError
+from mlagents_modelreg.host.protocol import AgentActions, ObservationHeader
+
+_NUMERIC_KINDS = "biuf"
+
+
+def _describe(space: object) -> str:
+    return f"{type(space).__name__} {space}"
+
+
+@dataclass(frozen=True)
+class ObservationAdapter:
+    """Turns one batched observation into the float32 rows the trainer reads.
+
+    Attributes:
+        index: Position among the behaviour's observations.
+        shape: Per-agent shape as the env returns it.
+        header: What the trainer is told about it.
+        visual: Whether it is an (H, W, C) image.
+        scale: Factor applied to the values (1/255 for uint8 images).
+    """
+
+    index: int
+    shape: tuple[int, ...]
+    header: ObservationHeader
+    visual: bool
+    scale: float
+
+    def rows(self, behavior: str, batch: object, num_envs: int) -> bytes:
+        """Validates a batch and returns its float32 bytes, agent after agent.
+
+        Args:
+            behavior: Behaviour name, for error messages.
+            batch: What the env returned for this observation.
+            num_envs: Number of vector slots.
+
+        Returns:
+            num_envs * header.size little-endian float32 values.
+
+        Raises:
+            HostError: The batch is not a numeric array of shape (num_envs, *shape).
+        """
+        if not isinstance(batch, np.ndarray):
+            raise HostError(
+                f"behaviour {behavior!r}: observation {self.index} is a "
+                f"{type(batch).__name__}, expected a numpy array"
+            )
+        expected = (num_envs, *self.shape)
+        if batch.shape != expected:
+            raise HostError(
+                f"behaviour {behavior!r}: observation {self.index} has the wrong shape. "
+                f"Expected: {expected}, actual: {batch.shape}"
+            )
+        if batch.dtype.kind not in _NUMERIC_KINDS:
+            raise HostError(
+                f"behaviour {behavior!r}: observation {self.index} has the wrong dtype. "
+                f"Expected: a numeric dtype, actual: {batch.dtype}"
+            )
+        if self.visual:
+            batch = batch.transpose(0, 3, 1, 2)
+        values = batch.astype("<f4", copy=False)
+        if self.scale != 1.0:
+            values = values * np.float32(self.scale)
+        return np.ascontiguousarray(values).tobytes()
+
+
+def _observation_adapter(behavior: str, index: int, space: object, name: str) -> ObservationAdapter:
+    if not isinstance(space, spaces.Box):
+        raise HostError(
+            f"behaviour {behavior!r}: unsupported observation space {_describe(space)}; "
+            "expected a Box or a Tuple of Boxes"
+        )
+    shape = tuple(int(d) for d in space.shape)
+    if len(shape) == 1 and shape[0] > 0:
+        default_name = f"VectorSensor_size{shape[0]}"  # Unity's name for a vector sensor
+        header = ObservationHeader(shape, (int(DimensionProperty.NONE),), name or default_name)
+        return ObservationAdapter(index, shape, header, visual=False, scale=1.0)
+    if len(shape) == 3 and min(shape) > 0:
+        height, width, channels = shape
+        translational = int(DimensionProperty.TRANSLATIONAL_EQUIVARIANCE)
+        header = ObservationHeader(
+            (channels, height, width),
+            (int(DimensionProperty.NONE), translational, translational),
+            name or "CameraSensor",
+        )
+        scale = 1.0 / 255.0 if space.dtype == np.uint8 else 1.0
+        return ObservationAdapter(index, shape, header, visual=True, scale=scale)
+    raise HostError(
+        f"behaviour {behavior!r}: unsupported observation space {_describe(space)}; a Box must "
+        "have rank 1 (vector) or rank 3 (H, W, C image) and no empty dimension"
+    )
+
+
+@dataclass(frozen=True)
+class ActionAdapter:
+    """Turns the trainer's actions for the deciding agents into one batched env action.
+
+    Attributes:
+        continuous_size: Number of continuous actions (Box).
+        discrete_branches: Branch sizes (Discrete, MultiDiscrete).
+        dtype: Dtype of the env's action array.
+        start: Offsets added to discrete actions (gymnasium's ``start``).
+        squeeze: Discrete (one branch): the env takes shape (num_envs,).
+    """
+
+    continuous_size: int
+    discrete_branches: tuple[int, ...]
+    dtype: np.dtype
+    start: np.ndarray
+    squeeze: bool
+
+    def batch(
+        self, behavior: str, actions: AgentActions | None, slots: np.ndarray, num_envs: int
+    ) -> np.ndarray:
+        """Builds the env action; slots that got no action get a placeholder.
+
+        Args:
+            behavior: Behaviour name, for error messages.
+            actions: The trainer's actions, one per deciding agent; None if it sent none.
+            slots: Vector slot of each deciding agent, in the trainer's order.
+            num_envs: Number of vector slots.
+
+        Returns:
+            The batched action.
+
+        Raises:
+            HostError: The trainer sent the wrong number or size of actions.
+        """
+        if self.continuous_size:
+            out = np.zeros((num_envs, self.continuous_size), dtype=self.dtype)
+        else:
+            out = np.tile(self.start, (num_envs, 1))
+        if actions is not None and len(actions):
+            if len(actions) != len(slots):
+                raise HostError(
+                    f"behaviour {behavior!r}: the trainer sent {len(actions)} actions for "
+                    f"{len(slots)} agents that requested a decision"
+                )
+            if self.continuous_size:
+                out[slots] = self._continuous(behavior, actions)
+            else:
+                out[slots] = self._discrete(behavior, actions) + self.start
+        if self.squeeze:
+            return out[:, 0]
+        return out
+
+    def _continuous(self, behavior: str, actions: AgentActions) -> np.ndarray:
+        n_bytes = 4 * self.continuous_size
+        if any(len(a) != n_bytes for a in actions.continuous):
+            sizes = sorted({len(a) // 4 for a in actions.continuous})
+            raise HostError(
+                f"behaviour {behavior!r}: expected {self.continuous_size} continuous actions "
+                f"per agent, got {sizes}"
+            )
+        values = np.frombuffer(b"".join(actions.continuous), dtype="<f4")
+        return values.reshape(len(actions), self.continuous_size)
+
+    def _discrete(self, behavior: str, actions: AgentActions) -> np.ndarray:
+        branches = len(self.discrete_branches)
+        if any(len(a) != branches for a in actions.discrete):
+            raise HostError(
+                f"behaviour {behavior!r}: expected {branches} discrete actions per agent"
+            )
+        values = np.array(actions.discrete, dtype=np.int64).reshape(len(actions), branches)
+        if (values < 0).any() or (values >= np.array(self.discrete_branches)).any():
+            raise HostError(
+                f"behaviour {behavior!r}: discrete action out of range for branches "
+                f"{self.discrete_branches}"
+            )
+        return values
+
+
+def _action_adapter(behavior: str, space: object) -> ActionAdapter:
+    if isinstance(space, spaces.Box) and len(space.shape) == 1 and space.shape[0] > 0:
+        return ActionAdapter(int(space.shape[0]), (), space.dtype, np.zeros(0, np.int64), False)
+    if isinstance(space, spaces.Discrete):
+        start = np.array([int(space.start)], dtype=np.int64)
+        return ActionAdapter(0, (int(space.n),), np.dtype(np.int64), start, True)
+    if isinstance(space, spaces.MultiDiscrete) and len(space.nvec.shape) == 1:
+        branches = tuple(int(n) for n in space.nvec)
+        start = np.asarray(space.start, dtype=np.int64)
+        return ActionAdapter(0, branches, np.dtype(np.int64), start, False)
+    raise HostError(
+        f"behaviour {behavior!r}: unsupported action space {_describe(space)}; expected a rank-1 "
+        "Box, a Discrete or a rank-1 MultiDiscrete"
+    )
+
+
+@dataclass(frozen=True)
+class BehaviorAdapter:
+    """Everything the host needs to present one vector env as one ML-Agents behaviour."""
+
+    behavior: str
+    num_envs: int
+    observations: tuple[ObservationAdapter, ...]
+    actions: ActionAdapter
+    tuple_observation: bool
+
+    @classmethod
+    def from_env(cls, behavior: str, env: object) -> BehaviorAdapter:
+        """Checks an env and derives its adapter.
+
+        Args:
+            behavior: Behaviour name, for error messages.
+            env: The env the factory returned.
+
+        Returns:
+            The adapter.
+
+        Raises:
+            HostError: The env is not a NEXT_STEP VectorEnv or a space is unsupported.
+        """
+        if not isinstance(env, VectorEnv):
+            raise HostError(
+                f"behaviour {behavior!r}: the factory returned a {type(env).__name__}, expected "
+                "a gymnasium.vector.VectorEnv"
+            )
+        mode = (env.metadata or {}).get("autoreset_mode", AutoresetMode.NEXT_STEP)
+        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.NEXT_STEP.value):
+            raise HostError(
+                f"behaviour {behavior!r}: the env's autoreset_mode is {mode}, only "
+                "AutoresetMode.NEXT_STEP is supported"
+            )
+        space = env.single_observation_space
+        names = _observation_names(env)
+        if isinstance(space, spaces.Tuple):
+            members: Sequence[object] = space.spaces
+            is_tuple = True
+        else:
+            members = (space,)
+            is_tuple = False
+        if not members:
+            raise HostError(f"behaviour {behavior!r}: the observation space is an empty Tuple")
+        observations = tuple(
+            _observation_adapter(behavior, i, member, names[i] if i < len(names) else "")
+            for i, member in enumerate(members)
+        )
+        observations = _unique_names(observations)
+        adapter = _action_adapter(behavior, env.single_action_space)
+        return cls(behavior, int(env.num_envs), observations, adapter, is_tuple)
+
+    def observation_rows(self, obs: object) -> list[bytes]:
+        """Validates a batched observation and returns each observation's float32 bytes.
+
+        Args:
+            obs: What env.reset or env.step returned as observation.
+
+        Returns:
+            One bytes object per observation.
+
+        Raises:
+            HostError: The observation does not match the observation space.
+        """
+        if self.tuple_observation:
+            if not isinstance(obs, tuple | list) or len(obs) != len(self.observations):
+                raise HostError(
+                    f"behaviour {self.behavior!r}: expected a tuple of {len(self.observations)} "
+                    f"observation arrays, got {type(obs).__name__}"
+                )
+            batches: Sequence[object] = obs
+        else:
+            batches = (obs,)
+        return [
+            adapter.rows(self.behavior, batch, self.num_envs)
+            for adapter, batch in zip(self.observations, batches, strict=True)
+        ]
+
+
+def _observation_names(env: VectorEnv) -> tuple[str, ...]:
+    """Optional sensor names an env may declare as ``observation_names``."""
+    names = getattr(env, "observation_names", None)
+    if names is None:
+        return ()
+    return tuple(str(n) for n in names)
+
+
+def _unique_names(observations: tuple[ObservationAdapter, ...]) -> tuple[ObservationAdapter, ...]:
+    """Suffixes repeated sensor names with the observation index, so each name is unique."""
+    seen = [o.header.name for o in observations]
+    if len(set(seen)) == len(seen):
+        return observations
+    renamed = []
+    for obs in observations:
+        header = obs.header
+        if seen.count(header.name) > 1:
+            header = ObservationHeader(
+                header.shape, header.dimension_properties, f"{header.name}_{obs.index}"
+            )
+        renamed.append(ObservationAdapter(obs.index, obs.shape, header, obs.visual, obs.scale))
+    return tuple(renamed)

@@ -1,0 +1,509 @@
+"""The environment host against ML-Agents' own Python side (UnityEnvironment).
+
+Each test launches the host as mlagents-learn would launch a Unity build, through a small
+launcher script that serves one of the fake vector envs below (the host imports them from this
+file with ``--factory test_host_protocol:<factory>``).
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import stat
+import subprocess
+import sys
+import time
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+REPO = Path(__file__).resolve().parents[1]
+TESTS = Path(__file__).resolve().parent
+ACTION_SIZE = 2
+OBS_SIZE = 5 + ACTION_SIZE
+
+
+class EchoVectorEnv(VectorEnv):
+    """A NEXT_STEP vector env whose observations show what the host did to it.
+
+    Observation of slot i: [i, decisions in the episode, a draw of the reset generator, the
+    "mass" parameter at the episode's start, last reward, last action...]. Slot i's episodes
+    last i + 2 decisions; they terminate for even slots and are truncated for odd ones. The
+    reward is 1 + 0.01 * i per decision.
+    """
+
+    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(
+        self,
+        num_envs: int,
+        *,
+        action_space: spaces.Space | None = None,
+        fail_at: int | None = None,
+        bad_obs_at: int | None = None,
+    ) -> None:
+        self.num_envs = num_envs
+        self.single_action_space = action_space or spaces.Box(-1, 1, (ACTION_SIZE,), np.float32)
+        self.single_observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float32)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self._fail_at = fail_at
+        self._bad_obs_at = bad_obs_at
+        self._steps = 0
+        self._rng = np.random.default_rng()
+        self._parameters: dict[str, float] = {"mass": 1.0}
+        self._obs = np.zeros((num_envs, OBS_SIZE), dtype=np.float32)
+        self._obs[:, 0] = np.arange(num_envs)
+        self._t = np.zeros(num_envs, dtype=np.int64)
+        self._autoreset = np.zeros(num_envs, dtype=bool)
+
+    def set_environment_parameters(self, parameters: Mapping[str, float]) -> None:
+        self._parameters.update(parameters)
+
+    def _reset_slot(self, i: int) -> None:
+        self._t[i] = 0
+        self._obs[i, 1:] = 0.0
+        self._obs[i, 2] = self._rng.random()
+        self._obs[i, 3] = self._parameters["mass"]
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple:
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        for i in range(self.num_envs):
+            self._reset_slot(i)
+        self._autoreset[:] = False
+        return self._obs.copy(), {}
+
+    def step(self, actions: np.ndarray) -> tuple:
+        self._steps += 1
+        if self._steps == self._fail_at:
+            raise RuntimeError("boom")
+        reward = np.zeros(self.num_envs)
+        terminated = np.zeros(self.num_envs, dtype=bool)
+        truncated = np.zeros(self.num_envs, dtype=bool)
+        echo = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
+        for i in range(self.num_envs):
+            if self._autoreset[i]:
+                self._reset_slot(i)
+                continue
+            self._t[i] += 1
+            reward[i] = 1.0 + 0.01 * i
+            self._obs[i, 1] = self._t[i]
+            self._obs[i, 4] = reward[i]
+            self._obs[i, 5 : 5 + echo.shape[1]] = echo[i]
+            if self._t[i] >= i + 2:
+                terminated[i] = i % 2 == 0
+                truncated[i] = i % 2 == 1
+        self._autoreset = terminated | truncated
+        obs = self._obs.copy()
+        if self._steps == self._bad_obs_at:
+            obs = obs[:, :-1]
+        return obs, reward, terminated, truncated, {}
+
+
+class ImageTupleEnv(VectorEnv):
+    """Observations Tuple(Box(3,), uint8 image (4, 5, 3)); the image is filled with 255."""
+
+    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int) -> None:
+        self.num_envs = num_envs
+        self.single_action_space = spaces.Discrete(3, start=1)
+        self.single_observation_space = spaces.Tuple(
+            (spaces.Box(-1, 1, (3,), np.float32), spaces.Box(0, 255, (4, 5, 3), np.uint8))
+        )
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.last_actions = np.zeros(num_envs, dtype=np.int64)
+
+    def _obs(self) -> tuple[np.ndarray, np.ndarray]:
+        vector = np.zeros((self.num_envs, 3), dtype=np.float32)
+        vector[:, 0] = self.last_actions
+        image = np.full((self.num_envs, 4, 5, 3), 255, dtype=np.uint8)
+        image[:, :, :, 1] = 0
+        return vector, image
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple:
+        return self._obs(), {}
+
+    def step(self, actions: np.ndarray) -> tuple:
+        self.last_actions = np.asarray(actions)
+        zeros = np.zeros(self.num_envs, dtype=bool)
+        return self._obs(), np.zeros(self.num_envs), zeros, zeros, {}
+
+
+def make_echo_env(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
+    return EchoVectorEnv(num_areas)
+
+
+def make_multidiscrete_env(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
+    return EchoVectorEnv(num_areas, action_space=spaces.MultiDiscrete([3, 4]))
+
+
+def make_image_env(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
+    return ImageTupleEnv(num_areas)
+
+
+def make_failing_env(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
+    return EchoVectorEnv(num_areas, fail_at=3)
+
+
+def make_bad_obs_env(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
+    return EchoVectorEnv(num_areas, bad_obs_at=2)
+
+
+def make_unsupported_env(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
+    return EchoVectorEnv(num_areas, action_space=spaces.Dict({"a": spaces.Discrete(2)}))
+
+
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("localhost", 0))
+        return s.getsockname()[1]
+
+
+def _launcher(directory: Path, name: str, factory: str, areas_per_build: int = 4) -> Path:
+    """Writes an executable launcher serving one of this file's factories as `name`."""
+    script = directory / name
+    script.write_text(
+        "#!/bin/sh\n"
+        f'PYTHONPATH="{REPO}:{TESTS}" exec "{sys.executable}" -m mlagents_modelreg.host {name} '
+        f'--factory test_host_protocol:{factory} --areas-per-build {areas_per_build} "$@"\n'
+    )
+    script.chmod(script.stat().st_mode | stat.S_IXUSR)
+    return script
+
+
+@contextmanager
+def _unity_env(launcher: Path, tmp_path: Path, **kwargs: Any) -> Iterator[Any]:
+    from mlagents_envs.environment import UnityEnvironment
+
+    kwargs.setdefault("timeout_wait", 10)
+    env = UnityEnvironment(
+        file_name=str(launcher), base_port=_free_port(), log_folder=str(tmp_path), **kwargs
+    )
+    try:
+        yield env
+    finally:
+        env.close()
+
+
+def _step(env: Any, name: str, continuous: np.ndarray | None = None) -> None:
+    from mlagents_envs.base_env import ActionTuple
+
+    if continuous is not None:
+        env.set_actions(name, ActionTuple(continuous=continuous.astype(np.float32)))
+    env.step()
+
+
+def _log(tmp_path: Path) -> str:
+    return (tmp_path / "Player-0.log").read_text()
+
+
+@pytest.fixture
+def echo(tmp_path: Path) -> Path:
+    return _launcher(tmp_path, "Echo", "make_echo_env")
+
+
+def test_echo_env_has_vector_spec_and_one_agent_per_slot(echo: Path, tmp_path: Path) -> None:
+    from mlagents_envs.base_env import DimensionProperty
+
+    with _unity_env(echo, tmp_path, num_areas=2) as env:
+        env.reset()
+        spec = env.behavior_specs["Echo?team=0"]
+        decisions, terminals = env.get_steps("Echo?team=0")
+    (obs_spec,) = spec.observation_specs
+    assert obs_spec.shape == (OBS_SIZE,)
+    assert obs_spec.dimension_property == (DimensionProperty.NONE,)
+    assert spec.action_spec.continuous_size == ACTION_SIZE
+    assert spec.action_spec.discrete_branches == ()
+    assert len(decisions) == 8 and len(terminals) == 0  # 4 areas per build x num_areas 2
+    np.testing.assert_array_equal(decisions.obs[0][:, 0], np.arange(8))
+    assert len(set(decisions.agent_id)) == 8
+
+
+def test_rewards_dones_and_new_ids_follow_the_episodes(echo: Path, tmp_path: Path) -> None:
+    name = "Echo?team=0"
+    with _unity_env(echo, tmp_path) as env:
+        env.reset()
+        decisions, _ = env.get_steps(name)
+        first_ids = dict(zip(decisions.obs[0][:, 0].astype(int), decisions.agent_id, strict=True))
+        _step(env, name)
+        _step(env, name)  # slot 0 ends after 2 decisions (terminated), slot 1 after 3
+        decisions, terminals = env.get_steps(name)
+        np.testing.assert_allclose(decisions.reward, 1.0 + 0.01 * decisions.obs[0][:, 0])
+        assert list(terminals.obs[0][:, 0]) == [0.0]
+        assert terminals.agent_id[0] == first_ids[0]
+        assert not terminals.interrupted[0]
+        assert terminals.reward[0] == pytest.approx(1.0)
+        assert first_ids[0] not in decisions.agent_id
+
+        _step(env, name)  # slot 0 restarts under a new id; slot 1 is truncated
+        decisions, terminals = env.get_steps(name)
+        slot0 = decisions.obs[0][:, 0] == 0
+        assert decisions.agent_id[slot0][0] not in first_ids.values()
+        assert decisions.obs[0][slot0, 1][0] == 0.0  # reset observation...
+        assert decisions.reward[slot0][0] == 0.0  # ...with reward 0
+        assert list(terminals.obs[0][:, 0]) == [1.0]
+        assert terminals.interrupted[0]
+        assert terminals.agent_id[0] == first_ids[1]
+
+
+def test_reset_starts_new_episodes_under_new_ids(echo: Path, tmp_path: Path) -> None:
+    name = "Echo?team=0"
+    with _unity_env(echo, tmp_path) as env:
+        env.reset()
+        _step(env, name)
+        before = set(env.get_steps(name)[0].agent_id)
+        env.reset()
+        decisions, terminals = env.get_steps(name)
+    assert len(decisions) == 4 and len(terminals) == 0
+    assert not before & set(decisions.agent_id)
+    np.testing.assert_array_equal(decisions.obs[0][:, 1], 0.0)
+
+
+def test_each_action_reaches_the_slot_of_its_agent(echo: Path, tmp_path: Path) -> None:
+    name = "Echo?team=0"
+    with _unity_env(echo, tmp_path) as env:
+        env.reset()
+        for _ in range(6):
+            decisions, _ = env.get_steps(name)
+            ids = decisions.agent_id
+            sent = {int(i): np.array([i * 0.001, -(i % 7) * 0.1], np.float32) for i in ids}
+            _step(env, name, np.stack([sent[int(i)] for i in ids]))
+            after, terminals = env.get_steps(name)
+            for steps in (after, terminals):
+                for k, agent_id in enumerate(steps.agent_id):
+                    if int(agent_id) in sent:
+                        np.testing.assert_allclose(steps.obs[0][k, 5:], sent[int(agent_id)])
+
+
+def test_same_seed_same_stream_other_seed_other_stream(echo: Path, tmp_path: Path) -> None:
+    def rollout(seed: int) -> np.ndarray:
+        with _unity_env(echo, tmp_path, seed=seed) as env:
+            env.reset()
+            draws = [env.get_steps("Echo?team=0")[0].obs[0][:, 2]]
+            for _ in range(4):
+                _step(env, "Echo?team=0")
+                draws.append(env.get_steps("Echo?team=0")[0].obs[0][:, 2])
+        return np.concatenate(draws)
+
+    first = rollout(7)
+    np.testing.assert_array_equal(first, rollout(7))
+    assert not np.array_equal(first, rollout(8))
+
+
+def test_environment_parameters_reach_the_env_at_the_next_reset(echo: Path, tmp_path: Path) -> None:
+    from mlagents_envs.side_channel.environment_parameters_channel import (
+        EnvironmentParametersChannel,
+    )
+
+    name = "Echo?team=0"
+    channel = EnvironmentParametersChannel()
+    channel.set_float_parameter("mass", 2.5)
+    with _unity_env(echo, tmp_path, side_channels=[channel]) as env:
+        env.reset()
+        np.testing.assert_allclose(env.get_steps(name)[0].obs[0][:, 3], 2.5)
+        channel.set_uniform_sampler_parameters("mass", 10.0, 20.0, seed=3)
+        masses = []
+        for _ in range(12):
+            _step(env, name)
+            decisions, _ = env.get_steps(name)
+            restarted = decisions.obs[0][:, 1] == 0
+            masses.extend(decisions.obs[0][restarted, 3])
+    assert masses and all(10.0 <= m <= 20.0 for m in masses)
+    assert len(set(masses)) > 1
+
+
+def test_discrete_actions_reach_the_env_with_their_branches(tmp_path: Path) -> None:
+    from mlagents_envs.base_env import ActionTuple
+
+    name = "Discrete?team=0"
+    launcher = _launcher(tmp_path, "Discrete", "make_multidiscrete_env", areas_per_build=3)
+    with _unity_env(launcher, tmp_path) as env:
+        env.reset()
+        assert env.behavior_specs[name].action_spec.discrete_branches == (3, 4)
+        decisions, _ = env.get_steps(name)
+        chosen = np.array([[2, 3], [1, 0], [0, 2]], dtype=np.int32)
+        env.set_actions(name, ActionTuple(discrete=chosen))
+        env.step()
+        decisions, _ = env.get_steps(name)
+    np.testing.assert_array_equal(decisions.obs[0][:, 5:7], chosen)
+
+
+def test_tuple_observations_and_channel_first_images(tmp_path: Path) -> None:
+    from mlagents_envs.base_env import ActionTuple
+
+    name = "Image?team=0"
+    launcher = _launcher(tmp_path, "Image", "make_image_env", areas_per_build=2)
+    with _unity_env(launcher, tmp_path) as env:
+        env.reset()
+        spec = env.behavior_specs[name]
+        env.set_actions(name, ActionTuple(discrete=np.array([[0], [2]], dtype=np.int32)))
+        env.step()
+        decisions, _ = env.get_steps(name)
+    assert [o.shape for o in spec.observation_specs] == [(3,), (3, 4, 5)]
+    assert spec.action_spec.discrete_branches == (3,)
+    np.testing.assert_array_equal(decisions.obs[0][:, 0], [1, 3])  # Discrete(3, start=1)
+    np.testing.assert_array_equal(decisions.obs[1][:, 0], 1.0)  # uint8 255 -> 1.0
+    np.testing.assert_array_equal(decisions.obs[1][:, 1], 0.0)
+
+
+def test_close_ends_the_host_with_exit_code_zero(echo: Path, tmp_path: Path) -> None:
+    with _unity_env(echo, tmp_path, additional_args=["-screen-width", "84", "--odd"]) as env:
+        env.reset()
+        _step(env, "Echo?team=0")
+        process = env._process  # the only handle UnityEnvironment keeps
+    assert process.returncode == 0
+    log = _log(tmp_path)
+    assert "the trainer closed the environment" in log
+    assert "ignoring arguments ['-screen-width', '84', '--odd']" in log
+
+
+@pytest.mark.parametrize(
+    ("factory", "message"),
+    [
+        ("make_failing_env", "behaviour 'Broken': env.step raised RuntimeError: boom"),
+        ("make_bad_obs_env", "wrong shape. Expected: (4, 7), actual: (4, 6)"),
+    ],
+)
+def test_env_failure_stops_unity_environment_and_is_logged(
+    tmp_path: Path, factory: str, message: str
+) -> None:
+    from mlagents_envs.exception import UnityEnvironmentException
+
+    launcher = _launcher(tmp_path, "Broken", factory)
+    with _unity_env(launcher, tmp_path) as env:
+        env.reset()
+        start = time.monotonic()
+        with pytest.raises(UnityEnvironmentException, match="return code 1"):
+            for _ in range(5):
+                _step(env, "Broken?team=0")
+        assert time.monotonic() - start < 5.0
+    assert message in _log(tmp_path)
+
+
+def test_unsupported_space_is_reported_at_launch(tmp_path: Path) -> None:
+    from mlagents_envs.exception import UnityEnvironmentException
+
+    launcher = _launcher(tmp_path, "Odd", "make_unsupported_env")
+    with _unity_env(launcher, tmp_path) as env:
+        with pytest.raises(UnityEnvironmentException, match="return code 1"):
+            env.reset()
+    assert "behaviour 'Odd': unsupported action space Dict" in _log(tmp_path)
+
+
+def test_host_gives_up_when_no_trainer_answers(tmp_path: Path) -> None:
+    log_file = tmp_path / "nested" / "host.log"
+    env = dict(os.environ, PYTHONPATH=f"{REPO}:{TESTS}")
+    args = [sys.executable, "-m", "mlagents_modelreg.host", "Echo", "--factory"]
+    args += ["test_host_protocol:make_echo_env", "--mlagents-port", str(_free_port())]
+    args += ["--timeout", "1", "-logFile", str(log_file)]
+    result = subprocess.run(args, env=env, capture_output=True, text=True, timeout=30)
+    assert result.returncode == 3
+    assert "the trainer stopped answering" in result.stderr
+    assert "the trainer stopped answering" in log_file.read_text()
+
+
+def test_host_exits_when_its_parent_dies(tmp_path: Path) -> None:
+    log_file = tmp_path / "host.log"
+    env = dict(os.environ, PYTHONPATH=f"{REPO}:{TESTS}")
+    host = [sys.executable, "-m", "mlagents_modelreg.host", "Echo", "--factory"]
+    host += ["test_host_protocol:make_echo_env", "--mlagents-port", str(_free_port())]
+    host += ["--timeout", "60", "-logFile", str(log_file)]
+    # The parent starts the host and exits soon after, orphaning it.
+    parent = f"import subprocess, time; subprocess.Popen({host!r}); time.sleep(0.5)"
+    subprocess.run([sys.executable, "-c", parent], env=env, check=True, timeout=30)
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline:
+        if log_file.exists() and "is gone; exiting" in log_file.read_text():
+            break
+        time.sleep(0.1)
+    assert "is gone; exiting" in log_file.read_text()
+
+
+@pytest.mark.parametrize(
+    ("launcher", "shapes"), [("3DBall", [(8,)]), ("3DBallHard", [(27,), (18,)])]
+)
+def test_ball3d_launchers_serve_twelve_areas(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, launcher: str, shapes: list
+) -> None:
+    pytest.importorskip("mlagents_modelreg.envs.ball3d")
+    monkeypatch.setenv("MLAGENTS_MODELREG_PYTHON", sys.executable)
+    path = REPO / "envs" / launcher
+    assert path.stat().st_mode & stat.S_IXUSR
+    with _unity_env(path, tmp_path, seed=1) as env:
+        env.reset()
+        spec = env.behavior_specs[f"{launcher}?team=0"]
+        _step(env, f"{launcher}?team=0", np.zeros((12, 2)))
+        decisions, terminals = env.get_steps(f"{launcher}?team=0")
+    assert [o.shape for o in spec.observation_specs] == shapes
+    assert spec.action_spec.continuous_size == 2
+    assert len(decisions) + len(terminals) == 12
+
+
+def test_step_encoder_matches_the_protobuf_classes() -> None:
+    from mlagents_envs.communicator_objects.agent_info_pb2 import AgentInfoProto
+    from mlagents_envs.communicator_objects.observation_pb2 import ObservationProto
+    from mlagents_envs.communicator_objects.unity_message_pb2 import UnityMessageProto
+
+    from mlagents_modelreg.host.protocol import ObservationHeader, StepEncoder
+
+    headers = [ObservationHeader((3,), (1,), "V"), ObservationHeader((2, 1, 2), (1, 2, 2), "C")]
+    encoder = StepEncoder("B?team=0", headers, b"")
+    rows = [np.arange(6, dtype=np.float32).reshape(2, 3), np.ones((2, 4), np.float32)]
+    rewards = np.array([0.5, -1.0], np.float32)
+    done, max_step = np.array([False, True]), np.array([False, True])
+    encoded = encoder.encode(rewards, done, max_step, [0, 300], [r.tobytes() for r in rows], b"sc")
+
+    expected = UnityMessageProto()
+    expected.header.status = 200
+    expected.unity_output.rl_initialization_output.SetInParent()
+    output = expected.unity_output.rl_output
+    output.side_channel = b"sc"
+    for i in range(2):
+        info = AgentInfoProto(
+            reward=rewards[i], done=done[i], max_step_reached=max_step[i], id=[0, 300][i]
+        )
+        for header, row in zip(headers, rows, strict=True):
+            info.observations.append(
+                ObservationProto(
+                    shape=header.shape,
+                    dimension_properties=header.dimension_properties,
+                    name=header.name,
+                    float_data=ObservationProto.FloatData(data=row[i].tolist()),
+                )
+            )
+        output.agentInfos["B?team=0"].value.append(info)
+    assert UnityMessageProto.FromString(encoded) == expected
+
+
+def test_trainer_input_decoder_reads_what_unity_environment_writes() -> None:
+    from mlagents_envs.communicator_objects.agent_action_pb2 import AgentActionProto
+    from mlagents_envs.communicator_objects.command_pb2 import RESET
+    from mlagents_envs.communicator_objects.unity_message_pb2 import UnityMessageProto
+
+    from mlagents_modelreg.host.protocol import decode_trainer_input
+
+    message = UnityMessageProto()
+    message.header.status = 200
+    rl_input = message.unity_input.rl_input
+    rl_input.command = RESET
+    rl_input.side_channel = b"abc"
+    for key in ("Other?team=0", "B?team=0"):
+        for k in range(3):
+            action = AgentActionProto(continuous_actions=[k, -k], discrete_actions=[k, -1])
+            rl_input.agent_actions[key].value.append(action)
+    decoded = decode_trainer_input(message.SerializeToString(), "B?team=0")
+    assert (decoded.status, decoded.command, decoded.side_channel) == (200, RESET, b"abc")
+    assert decoded.actions is not None and len(decoded.actions) == 3
+    values = np.frombuffer(b"".join(decoded.actions.continuous), "<f4")
+    np.testing.assert_array_equal(values, [0, 0, 1, -1, 2, -2])
+    assert decoded.actions.discrete == [[0, -1], [1, -1], [2, -1]]
