@@ -22,9 +22,7 @@ def free_port() -> int:
         return sock.getsockname()[1]
 
 
-def tiny_config(
-    base: str, path: Path, *, max_steps: int = 1500, **hyperparameters: Any
-) -> Path:
+def tiny_config(base: str, path: Path, *, max_steps: int = 1500, **hyperparameters: Any) -> Path:
     """A shipped config with a tiny budget and small networks, written to `path`."""
     config = yaml.safe_load((REPO / "trainer_configs" / base).read_text())
     for behavior in config["behaviors"].values():

@@ -76,8 +76,50 @@ def configure_logging(log_file: str | None, level: str) -> None:
     for handler in handlers:
         handler.setFormatter(formatter)
         logger.addHandler(handler)
+    console = _trainer_console_handler(log_file)
+    if console is not None:
+        logger.addHandler(console)
     logger.setLevel(level)
     logger.propagate = False
+
+
+class _OneLineFormatter(logging.Formatter):
+    def __init__(self, log_file: str | None) -> None:
+        super().__init__()
+        self.details = f" (details: {log_file})" if log_file and log_file != "-" else ""
+
+    def format(self, record: logging.LogRecord) -> str:
+        return f"[mlagents_modelreg.host] ERROR: {record.getMessage()}{self.details}"
+
+
+def _is_devnull(path: str) -> bool:
+    try:
+        return os.path.samefile(path, os.devnull)
+    except OSError:
+        return False
+
+
+def _trainer_console_handler(log_file: str | None) -> logging.Handler | None:
+    """A handler that shows the host's errors on the console of mlagents-learn.
+
+    mlagents-learn starts a build with stdout and stderr sent to /dev/null (unless --debug), so
+    a message the host writes to its own stderr never reaches the user, who would only see
+    "Environment shut down with return code 1". The trainer worker that started the host still
+    has the user's console as its stderr; errors (one line each) are written there too.
+    """
+    if not _is_devnull("/proc/self/fd/2"):
+        return None
+    trainer_stderr = f"/proc/{os.getppid()}/fd/2"
+    if not os.path.exists(trainer_stderr) or _is_devnull(trainer_stderr):
+        return None
+    try:
+        stream = open(trainer_stderr, "a", encoding="utf-8")  # noqa: SIM115 - lives with the process
+    except OSError:
+        return None
+    handler = logging.StreamHandler(stream)
+    handler.setLevel(logging.ERROR)
+    handler.setFormatter(_OneLineFormatter(log_file))
+    return handler
 
 
 def watch_parent(parent: int, poll_s: float = 1.0) -> None:

@@ -263,6 +263,12 @@ class Host:
         obs, reward, terminated, truncated, _info = result
         rows = adapter.observation_rows(obs)
         reward = self._per_slot("reward", reward, np.float32, n)
+        if not np.isfinite(reward).all():
+            raise HostError(
+                f"behaviour {self._behavior!r}: expected finite rewards, got "
+                f"{reward[~np.isfinite(reward)][:5].tolist()} for agent slot(s) "
+                f"{np.flatnonzero(~np.isfinite(reward))[:10].tolist()}"
+            )
         terminated = self._per_slot("terminated", terminated, bool, n)
         truncated = self._per_slot("truncated", truncated, bool, n)
 

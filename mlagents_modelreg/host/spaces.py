@@ -75,6 +75,12 @@ class ObservationAdapter:
                 f"behaviour {behavior!r}: observation {self.index} has the wrong dtype. "
                 f"Expected: a numeric dtype, actual: {batch.dtype}"
             )
+        if batch.dtype.kind == "f" and not np.isfinite(batch).all():
+            slots = np.flatnonzero(~np.isfinite(batch.reshape(num_envs, -1)).all(axis=1))
+            raise HostError(
+                f"behaviour {behavior!r}: expected finite observations, got NaN or infinite "
+                f"values in observation {self.index} of agent slot(s) {slots[:10].tolist()}"
+            )
         if self.visual:
             batch = batch.transpose(0, 3, 1, 2)
         values = batch.astype("<f4", copy=False)
