@@ -12,14 +12,12 @@ from mlagents.trainers.optimizer.torch_optimizer import TorchOptimizer
 from mlagents.trainers.policy.torch_policy import TorchPolicy
 from mlagents.trainers.sac.trainer import SACTrainer
 from mlagents.trainers.settings import TrainerSettings
-from mlagents.trainers.trajectory import Trajectory
 from mlagents_envs.base_env import BehaviorSpec
 
 from mlagents_modelreg.export import ModelRegModelSaver
 from mlagents_modelreg.networks import ModelRegActor
 from mlagents_modelreg.sac.optimizer import SACModelRegOptimizer
 from mlagents_modelreg.settings import SACModelRegSettings
-from mlagents_modelreg.validation import check_trajectory_is_finite
 
 TRAINER_NAME = "sac_modelreg"
 
@@ -57,10 +55,6 @@ class SACModelRegTrainer(SACTrainer):
         self.hyperparameters: SACModelRegSettings = cast(
             SACModelRegSettings, trainer_settings.hyperparameters
         )
-
-    def _process_trajectory(self, trajectory: Trajectory) -> None:
-        check_trajectory_is_finite(trajectory, self.brain_name)
-        super()._process_trajectory(trajectory)
 
     def create_policy(
         self, parsed_behavior_id: BehaviorIdentifiers, behavior_spec: BehaviorSpec
