@@ -4,6 +4,11 @@ Message shapes follow ``mlagents_envs.communicator_objects`` (communication vers
 what ``mlagents_envs.environment`` / ``rpc_utils`` read. The per-step output and input are
 encoded and decoded by hand (see :mod:`mlagents_modelreg.host.wire`); the handshake uses the
 generated protobuf classes.
+
+Why by hand: the protobuf that ML-Agents 1.1.0 needs (3.20.x) has no compiled backend for
+Python 3.11, and building a 12-agent step message with the generated classes costs about
+1.2 ms against 14 us here, on every decision. tests/test_host_protocol.py checks that the
+bytes parse back with the generated classes to the same message.
 """
 
 from __future__ import annotations
