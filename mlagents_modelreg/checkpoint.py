@@ -18,7 +18,7 @@ CHECKPOINT_NAME = "checkpoint.pt"
 DYNAMICS_MODULE = "Optimizer:latent_dynamics"
 POLICY_MODULE = "Policy"
 #: Keys of the policy's state dict that make up the policy head (kept by fine-tuning).
-POLICY_HEAD_PREFIXES = ("network_body.policy_head.", "action_model.")
+POLICY_HEAD_PREFIXES = ("network_body.policy_head.", "action_model.", "q_head.")
 
 
 class SourceCheckpointError(TrainerConfigError):

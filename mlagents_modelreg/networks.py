@@ -1,4 +1,4 @@
-"""The actor of the model-regularised trainers: encoder -> L2-normalised latent -> head.
+"""The networks of the model-regularised trainers: encoder -> L2-normalised latent -> head.
 
 `LatentNetworkBody` replaces ML-Agents' NetworkBody inside SimpleActor, so SimpleActor's own
 action sampling, log-probabilities and ONNX forward stay untouched: they see the policy head's
@@ -7,11 +7,12 @@ output where they used to see the encoder's.
 
 from __future__ import annotations
 
-from typing import Optional
+from typing import Any, Optional, Union
 
 import torch
 from mlagents.trainers.settings import NetworkSettings
 from mlagents.trainers.torch_entities.action_model import ActionModel
+from mlagents.trainers.torch_entities.agent_action import AgentAction
 from mlagents.trainers.torch_entities.layers import LinearEncoder, linear_layer
 from mlagents.trainers.torch_entities.networks import NetworkBody, SimpleActor
 from mlagents_envs.base_env import ActionSpec, ObservationSpec
@@ -144,4 +145,96 @@ class ModelRegActor(SimpleActor):
         """Parameters of the policy head and the action distribution (pi in the paper)."""
         return list(self.network_body.policy_head.parameters()) + list(
             self.action_model.parameters()
+        )
+
+
+class ModelRegQNetwork(SimpleActor):
+    """Q-network of dqn_modelreg: encoder -> unit-norm latent -> head -> one Q per action.
+
+    It plays the actor's part in ML-Agents (TorchPolicy samples actions from it, the ONNX
+    exporter traces its forward): actions are epsilon-greedy during training and greedy in
+    the exported model. One discrete branch only.
+
+    Args:
+        observation_specs: The behaviour's observations.
+        network_settings: ML-Agents' network settings; memory is not supported.
+        action_spec: One discrete branch.
+        latent_size: Size d of the latent.
+        policy_head_layers: Hidden layers between latent and Q-values.
+    """
+
+    def __init__(
+        self,
+        observation_specs: list[ObservationSpec],
+        network_settings: NetworkSettings,
+        action_spec: ActionSpec,
+        *,
+        latent_size: int,
+        policy_head_layers: int,
+    ) -> None:
+        super().__init__(observation_specs, network_settings, action_spec)
+        self.network_body = LatentNetworkBody(
+            observation_specs, network_settings, latent_size, policy_head_layers
+        )
+        self.encoding_size = self.network_body.output_size
+        del self.action_model
+        self.num_actions = action_spec.discrete_branches[0]
+        self.q_head = linear_layer(self.encoding_size, self.num_actions)
+        self.exploration_epsilon = 0.0
+
+    def latent_and_q(self, inputs: list[torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor]:
+        """The latents phi(o) and the Q-values of a batch.
+
+        Returns:
+            Latents (batch, latent_size) and Q-values (batch, num_actions).
+        """
+        latent = self.network_body.encode(inputs)
+        return latent, self.q_head(self.network_body.policy_head(latent))
+
+    def q_values(self, inputs: list[torch.Tensor]) -> torch.Tensor:
+        """Q-values (batch, num_actions)."""
+        return self.latent_and_q(inputs)[1]
+
+    @staticmethod
+    def greedy(q_values: torch.Tensor, masks: Optional[torch.Tensor]) -> torch.Tensor:
+        """argmax over the allowed actions (masks: 1 allowed, 0 masked)."""
+        if masks is not None:
+            q_values = q_values - (1.0 - masks) * 1e9
+        return torch.argmax(q_values, dim=1, keepdim=True)
+
+    def get_action_and_stats(
+        self,
+        inputs: list[torch.Tensor],
+        masks: Optional[torch.Tensor] = None,
+        memories: Optional[torch.Tensor] = None,
+        sequence_length: int = 1,
+    ) -> tuple[AgentAction, dict[str, Any], Optional[torch.Tensor]]:
+        """Epsilon-greedy actions, as TorchPolicy expects them from an actor."""
+        chosen = self.greedy(self.q_values(inputs), masks)
+        if self.exploration_epsilon > 0.0:
+            allowed = masks if masks is not None else torch.ones(len(chosen), self.num_actions)
+            random = torch.multinomial(allowed.float(), 1)
+            explore = torch.rand(len(chosen), 1) < self.exploration_epsilon
+            chosen = torch.where(explore, random, chosen)
+        action = AgentAction(None, [chosen])
+        return action, {"env_action": action.to_action_tuple()}, memories
+
+    def head_parameters(self) -> list[nn.Parameter]:
+        """Parameters of the Q head (pi in the paper): head layers and the Q layer."""
+        return list(self.network_body.policy_head.parameters()) + list(self.q_head.parameters())
+
+    def forward(
+        self,
+        inputs: list[torch.Tensor],
+        masks: Optional[torch.Tensor] = None,
+        memories: Optional[torch.Tensor] = None,
+    ) -> tuple[Union[int, torch.Tensor], ...]:
+        """ONNX forward in ML-Agents' discrete format; both action outputs are greedy."""
+        greedy = self.greedy(self.q_values(inputs), masks)
+        return (
+            self.version_number,
+            self.memory_size_vector,
+            greedy,
+            self.discrete_act_size_vector,
+            greedy,
         )

@@ -17,9 +17,13 @@ def get_trainer_types() -> tuple[dict[str, Any], dict[str, Any]]:
     Returns:
         ({trainer name: trainer class}, {trainer name: settings class}).
     """
+    from mlagents_modelreg.dqn.trainer import TRAINER_NAME as DQN_NAME
+    from mlagents_modelreg.dqn.trainer import DQNModelRegTrainer
     from mlagents_modelreg.sac.trainer import TRAINER_NAME as SAC_NAME
     from mlagents_modelreg.sac.trainer import SACModelRegTrainer
-    from mlagents_modelreg.settings import SACModelRegSettings
+    from mlagents_modelreg.settings import DQNModelRegSettings, SACModelRegSettings
 
     os.environ.setdefault("MLAGENTS_MODELREG_PYTHON", sys.executable)
-    return {SAC_NAME: SACModelRegTrainer}, {SAC_NAME: SACModelRegSettings}
+    trainers = {SAC_NAME: SACModelRegTrainer, DQN_NAME: DQNModelRegTrainer}
+    settings = {SAC_NAME: SACModelRegSettings, DQN_NAME: DQNModelRegSettings}
+    return trainers, settings

@@ -15,6 +15,7 @@ from typing import Any, Optional
 import attr
 from mlagents.trainers.exception import TrainerConfigError
 from mlagents.trainers.sac.optimizer_torch import SACSettings
+from mlagents.trainers.settings import OffPolicyHyperparamSettings
 
 
 class Mode(str, enum.Enum):
@@ -94,8 +95,8 @@ def _is_finite_number(value: Any) -> bool:
 
 
 @attr.s(auto_attribs=True)
-class SACModelRegSettings(SACSettings):
-    """Hyperparameters of `sac_modelreg`: ML-Agents' SAC keys plus the ones below.
+class ModelRegFields:
+    """The hyperparameters that both model-regularised trainers add.
 
     Attributes:
         mode: One of MODE_NAMES; see Mode.
@@ -107,8 +108,6 @@ class SACModelRegSettings(SACSettings):
         latent_size: Size d of the L2-normalised encoder output.
         policy_head_layers: Hidden layers (of `network_settings.hidden_units`) between the
             latent and the action distribution; 0 gives the paper's failing linear head.
-        stable_encoder_interval: In learn mode, P and R are fitted on a stable copy of the
-            encoder refreshed every this many updates (m in Algorithm 1).
         model_learning_rate: Adam learning rate of P, R and the action encoder; defaults to
             `learning_rate`.
     """
@@ -133,9 +132,6 @@ class SACModelRegSettings(SACSettings):
     )
     policy_head_layers: int = attr.ib(
         default=2, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
-    )
-    stable_encoder_interval: int = attr.ib(
-        default=100, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
     )
     model_learning_rate: Optional[float] = attr.ib(
         default=None,
@@ -165,7 +161,78 @@ class SACModelRegSettings(SACSettings):
 
     @property
     def effective_model_learning_rate(self) -> float:
-        """The learning rate of the dynamics model."""
+        """The learning rate of the dynamics model (`learning_rate` unless set)."""
         if self.model_learning_rate is None:
-            return self.learning_rate
+            return getattr(self, "learning_rate")  # noqa: B009 - defined by the trainer's base
         return self.model_learning_rate
+
+
+@attr.s(auto_attribs=True)
+class SACModelRegSettings(SACSettings, ModelRegFields):
+    """Hyperparameters of `sac_modelreg`: ML-Agents' SAC keys, ModelRegFields and the below.
+
+    Attributes:
+        stable_encoder_interval: P and R are fitted on a stable copy of the actor's encoder,
+            refreshed every this many updates (m in Algorithm 1).
+    """
+
+    stable_encoder_interval: int = attr.ib(
+        default=100, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
+    )
+
+
+@attr.s(auto_attribs=True)
+class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
+    """Hyperparameters of `dqn_modelreg`: ML-Agents' off-policy keys, ModelRegFields and below.
+
+    The target network is the stable encoder of Algorithm 1 (the paper's choice for DQN), so
+    P and R are fitted on its latents.
+
+    Attributes:
+        learning_rate: Adam learning rate of the Q-network (paper: 1e-3).
+        buffer_size: Replay buffer size (paper: 10000 for CartPole).
+        target_update_interval: Updates between copies of the Q-network into the target
+            network (paper: 10).
+        double_dqn: Choose the next action with the online network and evaluate it with the
+            target network.
+        exploration_initial_eps: Epsilon of epsilon-greedy at step 0.
+        exploration_final_eps: Epsilon after `exploration_steps` (and in inference).
+        exploration_steps: Steps over which epsilon decays linearly.
+        gradient_clip_norm: Maximum global norm of the Q-network's gradient; 0 disables.
+    """
+
+    learning_rate: float = attr.ib(
+        default=1e-3, validator=_expect(lambda v: _is_finite_number(v) and v > 0, "a number > 0")
+    )
+    buffer_size: int = attr.ib(
+        default=10000, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
+    )
+    target_update_interval: int = attr.ib(
+        default=10, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
+    )
+    double_dqn: bool = attr.ib(
+        default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+    exploration_initial_eps: float = attr.ib(
+        default=1.0,
+        validator=_expect(lambda v: _is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
+    )
+    exploration_final_eps: float = attr.ib(
+        default=0.05,
+        validator=_expect(lambda v: _is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
+    )
+    exploration_steps: int = attr.ib(
+        default=10000, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
+    )
+    gradient_clip_norm: float = attr.ib(
+        default=10.0, validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a number >= 0")
+    )
+
+    def epsilon_at(self, step: int) -> float:
+        """Epsilon of the linear exploration schedule at a training step."""
+        if self.exploration_steps == 0 or step >= self.exploration_steps:
+            return self.exploration_final_eps
+        fraction = step / self.exploration_steps
+        return self.exploration_initial_eps + fraction * (
+            self.exploration_final_eps - self.exploration_initial_eps
+        )

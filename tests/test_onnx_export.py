@@ -8,7 +8,7 @@ import numpy as np
 import onnx
 import onnxruntime
 import torch
-from sac_helpers import behavior_spec, make_policy, trainer_settings
+from trainer_helpers import behavior_spec, make_policy, trainer_settings
 
 from mlagents_modelreg.export import LegacyOnnxSerializer
 

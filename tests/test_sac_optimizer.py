@@ -12,7 +12,7 @@ import torch
 from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.sac.optimizer_torch import TorchSACOptimizer
 from mlagents.trainers.torch_entities.networks import SimpleActor
-from sac_helpers import behavior_spec, make_batch, make_optimizer, make_policy, trainer_settings
+from trainer_helpers import behavior_spec, make_batch, make_optimizer, make_policy, trainer_settings
 
 from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, SourceCheckpointError
 from mlagents_modelreg.export import ModelRegModelSaver

@@ -74,4 +74,4 @@ def test_every_mode_is_accepted() -> None:
 def test_shipped_configs_parse(path: Path) -> None:
     options = RunOptions.from_dict(yaml.safe_load(path.read_text()))
     for behavior in options.behaviors.values():
-        assert behavior.trainer_type in ("sac_modelreg", "sac")
+        assert behavior.trainer_type in ("sac_modelreg", "dqn_modelreg")

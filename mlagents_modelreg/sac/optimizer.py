@@ -3,62 +3,21 @@
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass
 from typing import Optional, cast
 
 import torch
-from mlagents.trainers.buffer import AgentBuffer, BufferKey
+from mlagents.trainers.buffer import AgentBuffer
 from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.policy.torch_policy import TorchPolicy
 from mlagents.trainers.sac.optimizer_torch import TorchSACOptimizer
 from mlagents.trainers.settings import TrainerSettings
 from mlagents.trainers.torch_entities.action_log_probs import ActionLogProbs
-from mlagents.trainers.torch_entities.agent_action import AgentAction
-from mlagents.trainers.torch_entities.utils import ModelUtils
-from mlagents.trainers.trajectory import ObsUtil
 from mlagents_envs.timers import timed
 
-from mlagents_modelreg.checkpoint import (
-    DYNAMICS_MODULE,
-    POLICY_HEAD_PREFIXES,
-    SourceCheckpoint,
-    check_compatible,
-    find_and_load_source,
-)
-from mlagents_modelreg.networks import ModelRegActor
-from mlagents_modelreg.regularizer import (
-    DynamicsLosses,
-    LatentDynamicsModel,
-    latent_dynamics_losses,
-    regularized_loss,
-)
-from mlagents_modelreg.settings import Mode, SACModelRegSettings
-
-
-@dataclass(frozen=True)
-class TransitionBatch:
-    """The (o, a, r, o') tensors of a mini-batch that the regulariser reads."""
-
-    observations: list[torch.Tensor]
-    next_observations: list[torch.Tensor]
-    actions: torch.Tensor
-    rewards: torch.Tensor
-
-    @staticmethod
-    def from_buffer(batch: AgentBuffer, num_observations: int) -> TransitionBatch:
-        """Reads the tensors from an ML-Agents mini-batch."""
-        return TransitionBatch(
-            observations=[
-                ModelUtils.list_to_tensor(obs)
-                for obs in ObsUtil.from_buffer(batch, num_observations)
-            ],
-            next_observations=[
-                ModelUtils.list_to_tensor(obs)
-                for obs in ObsUtil.from_buffer_next(batch, num_observations)
-            ],
-            actions=AgentAction.from_buffer(batch).continuous_tensor,
-            rewards=ModelUtils.list_to_tensor(batch[BufferKey.ENVIRONMENT_REWARDS]),
-        )
+from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
+from mlagents_modelreg.networks import LatentNetworkBody, ModelRegActor
+from mlagents_modelreg.regularizer import DynamicsLosses, regularized_loss
+from mlagents_modelreg.settings import SACModelRegSettings
 
 
 class SACModelRegOptimizer(TorchSACOptimizer):
@@ -93,96 +52,40 @@ class SACModelRegOptimizer(TorchSACOptimizer):
                 "(use dqn_modelreg for discrete actions)"
             )
         self.actor = cast(ModelRegActor, policy.actor)
-        self.mode = hyperparameters.parsed_mode
-        self.regularizer_weight = hyperparameters.regularizer_weight
-        self.stable_encoder_interval = hyperparameters.stable_encoder_interval
-        self.latent_dynamics = LatentDynamicsModel(
-            hyperparameters.latent_size, continuous_action_size=action_spec.continuous_size
+        self.dynamics = DynamicsRegularizer(
+            hyperparameters,
+            self.actor,
+            behavior_name=behavior_name,
+            results_dir=results_dir,
+            continuous_action_size=action_spec.continuous_size,
         )
-        if self.mode.needs_source:
-            source = find_and_load_source(hyperparameters.transfer_from or "", results_dir)
-            check_compatible(
-                source,
-                behavior_name=behavior_name,
-                latent_size=hyperparameters.latent_size,
-                continuous_action_size=action_spec.continuous_size,
-                num_discrete_actions=0,
-            )
-            self._load_from_source(source)
-        self.latent_dynamics.freeze(self.mode.frozen_components)
-        trainable = self.latent_dynamics.trainable_parameters()
-        self.model_optimizer: Optional[torch.optim.Optimizer] = None
-        self.stable_encoder: Optional[torch.nn.Module] = None
-        if self.mode.uses_regularizer and trainable:
-            self.model_optimizer = torch.optim.Adam(
-                trainable, lr=hyperparameters.effective_model_learning_rate
-            )
+        self.stable_encoder_interval = hyperparameters.stable_encoder_interval
+        self.stable_encoder: Optional[LatentNetworkBody] = None
+        if self.dynamics.learns_model:
             self.stable_encoder = copy.deepcopy(self.actor.network_body).requires_grad_(False)
         self._transitions: Optional[TransitionBatch] = None
-        self._regularizer_losses: Optional[DynamicsLosses] = None
+        self._encoder_losses: Optional[DynamicsLosses] = None
         self._base_policy_loss = 0.0
         self._num_updates = 0
 
-    def _load_from_source(self, source: SourceCheckpoint) -> None:
-        if self.mode is Mode.FINETUNE:
-            head_state = source.policy_head_state()
-            own_head = {
-                key: value
-                for key, value in self.actor.state_dict().items()
-                if key.startswith(POLICY_HEAD_PREFIXES)
-            }
-            mismatched = sorted(
-                key
-                for key in own_head.keys() | head_state.keys()
-                if key not in own_head
-                or key not in head_state
-                or own_head[key].shape != head_state[key].shape
-            )
-            if mismatched:
-                raise UnityTrainerException(
-                    f"transfer source {source.path!r}: expected a policy head with the same "
-                    "policy_head_layers, hidden_units and action space as this run, but these "
-                    f"entries differ: {mismatched[:6]}"
-                )
-            self.actor.load_state_dict(head_state, strict=False)
-            for parameter in self.actor.head_parameters():
-                parameter.requires_grad_(False)
-            return
-        wanted = ("action_encoder.",) + tuple(
-            f"{name}." for name in self.mode.frozen_components if name != "action_encoder"
-        )
-        state = {k: v for k, v in source.dynamics_state.items() if k.startswith(wanted)}
-        self.latent_dynamics.load_state_dict(state, strict=False)
+    @property
+    def latent_dynamics(self) -> torch.nn.Module:
+        """The LatentDynamicsModel (P, R and the action encoder)."""
+        return self.dynamics.model
+
+    @property
+    def model_optimizer(self) -> Optional[torch.optim.Optimizer]:
+        """Adam of the model parts that are learned; None when all are frozen."""
+        return self.dynamics.optimizer
 
     def _fit_dynamics_model(self, transitions: TransitionBatch) -> Optional[DynamicsLosses]:
-        """One Adam step of the unfrozen model parts on the stable encoder (Alg. 1, line 5)."""
-        if self.model_optimizer is None or self.stable_encoder is None:
+        if self.stable_encoder is None:
             return None
         with torch.no_grad():
             latent, next_latent = self.stable_encoder.encode_pair(
                 transitions.observations, transitions.next_observations
             )
-        losses = latent_dynamics_losses(
-            self.latent_dynamics, latent, transitions.actions, next_latent, transitions.rewards
-        )
-        self.model_optimizer.zero_grad()
-        losses.total.backward()
-        self.model_optimizer.step()
-        return losses
-
-    def _encoder_regularizer_losses(self, transitions: TransitionBatch) -> DynamicsLosses:
-        """L_P and L_R of the actor's encoder against the (fixed in this step) model."""
-        latent, next_latent = self.actor.network_body.encode_pair(
-            transitions.observations, transitions.next_observations
-        )
-        return latent_dynamics_losses(
-            self.latent_dynamics,
-            latent,
-            transitions.actions,
-            next_latent,
-            transitions.rewards,
-            detach_model=True,
-        )
+        return self.dynamics.fit(latent, transitions.actions, next_latent, transitions.rewards)
 
     def sac_policy_loss(
         self,
@@ -193,19 +96,25 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         """SAC's policy loss plus lambda * (L_P + L_R) on the actor's encoder."""
         policy_loss = super().sac_policy_loss(log_probs, q1p_outs, loss_masks)
         self._base_policy_loss = policy_loss.item()
-        if self._transitions is None or not self.mode.uses_regularizer:
+        if self._transitions is None:
             return policy_loss
-        self._regularizer_losses = self._encoder_regularizer_losses(self._transitions)
-        return regularized_loss(policy_loss, self._regularizer_losses, self.regularizer_weight)
+        latent, next_latent = self.actor.network_body.encode_pair(
+            self._transitions.observations, self._transitions.next_observations
+        )
+        self._encoder_losses = self.dynamics.encoder_losses(
+            latent, self._transitions.actions, next_latent, self._transitions.rewards
+        )
+        return regularized_loss(policy_loss, self._encoder_losses, self.dynamics.weight)
 
     @timed
     def update(self, batch: AgentBuffer, num_sequences: int) -> dict[str, float]:
         """One SAC update with the regulariser; returns SAC's stats and the model's."""
-        if self.mode.uses_regularizer:
+        fit_losses = None
+        if self.dynamics.mode.uses_regularizer:
             self._transitions = TransitionBatch.from_buffer(
-                batch, len(self.policy.behavior_spec.observation_specs)
+                batch, len(self.policy.behavior_spec.observation_specs), discrete=False
             )
-        fit_losses = self._fit_dynamics_model(self._transitions) if self._transitions else None
+            fit_losses = self._fit_dynamics_model(self._transitions)
         try:
             stats = super().update(batch, num_sequences)
         finally:
@@ -217,20 +126,13 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         ):
             self.stable_encoder.load_state_dict(self.actor.network_body.state_dict())
         stats["Losses/Policy Loss"] = self._base_policy_loss
-        if self._regularizer_losses is not None:
-            stats["Losses/Transition Loss"] = self._regularizer_losses.transition.item()
-            stats["Losses/Reward Model Loss"] = self._regularizer_losses.reward.item()
-            stats["Policy/Regularizer Weight"] = self.regularizer_weight
-        if fit_losses is not None:
-            stats["Losses/Model Fit Transition Loss"] = fit_losses.transition.item()
-            stats["Losses/Model Fit Reward Loss"] = fit_losses.reward.item()
+        stats.update(self.dynamics.stats(self._encoder_losses, fit_losses))
         return stats
 
     def get_modules(self) -> dict[str, object]:
-        """SAC's checkpointed modules plus the dynamics model (and its optimizer)."""
+        """SAC's checkpointed modules plus the dynamics model (and what fits it)."""
         modules = super().get_modules()
-        modules[DYNAMICS_MODULE] = self.latent_dynamics
-        if self.model_optimizer is not None and self.stable_encoder is not None:
-            modules["Optimizer:model_optimizer"] = self.model_optimizer
+        modules.update(self.dynamics.modules())
+        if self.stable_encoder is not None:
             modules["Optimizer:stable_encoder"] = self.stable_encoder
         return modules

@@ -18,13 +18,19 @@ from mlagents_envs.base_env import (
     ObservationType,
 )
 
-from mlagents_modelreg.networks import ModelRegActor
+from mlagents_modelreg.dqn.optimizer import DQNModelRegOptimizer
+from mlagents_modelreg.networks import ModelRegActor, ModelRegQNetwork
 from mlagents_modelreg.sac.optimizer import SACModelRegOptimizer
-from mlagents_modelreg.settings import SACModelRegSettings
+from mlagents_modelreg.settings import DQNModelRegSettings, SACModelRegSettings
 
 
-def behavior_spec(obs_sizes: tuple[int, ...] = (8,), action_size: int = 2) -> BehaviorSpec:
-    """A spec with vector observations of the given sizes and continuous actions."""
+def behavior_spec(
+    obs_sizes: tuple[int, ...] = (8,),
+    action_size: int = 2,
+    *,
+    discrete_branches: tuple[int, ...] = (),
+) -> BehaviorSpec:
+    """A spec with vector observations of the given sizes and continuous (or discrete) actions."""
     observation_specs = [
         ObservationSpec(
             shape=(size,),
@@ -34,6 +40,8 @@ def behavior_spec(obs_sizes: tuple[int, ...] = (8,), action_size: int = 2) -> Be
         )
         for i, size in enumerate(obs_sizes)
     ]
+    if discrete_branches:
+        return BehaviorSpec(observation_specs, ActionSpec.create_discrete(discrete_branches))
     return BehaviorSpec(observation_specs, ActionSpec.create_continuous(action_size))
 
 
@@ -87,13 +95,50 @@ def make_batch(spec: BehaviorSpec, size: int = 16, seed: int = 0) -> AgentBuffer
         batch[ObsUtil.get_name_at_next(i)].set(
             list(rng.normal(size=(size, *obs_spec.shape)).astype(np.float32))
         )
-    action_size = spec.action_spec.continuous_size
-    batch[BufferKey.CONTINUOUS_ACTION].set(
-        list(rng.uniform(-1, 1, size=(size, action_size)).astype(np.float32))
-    )
+    action_spec = spec.action_spec
+    if action_spec.discrete_branches:
+        batch[BufferKey.DISCRETE_ACTION].set(
+            list(np.stack([rng.integers(0, n, size) for n in action_spec.discrete_branches], 1))
+        )
+    else:
+        batch[BufferKey.CONTINUOUS_ACTION].set(
+            list(rng.uniform(-1, 1, size=(size, action_spec.continuous_size)).astype(np.float32))
+        )
     rewards = list(rng.normal(size=size).astype(np.float32))
     batch[BufferKey.ENVIRONMENT_REWARDS].set(rewards)
     batch[RewardSignalUtil.rewards_key("extrinsic")].set(rewards)
-    batch[BufferKey.DONE].set([0.0] * size)
+    batch[BufferKey.DONE].set(list((rng.random(size) < 0.1).astype(np.float32)))
     batch[BufferKey.MASKS].set([1.0] * size)
     return batch
+
+
+def dqn_settings(**hyperparameters: Any) -> TrainerSettings:
+    """TrainerSettings of dqn_modelreg with small networks."""
+    defaults: dict[str, Any] = {"batch_size": 16, "buffer_size": 1000, "latent_size": 8}
+    defaults.update(hyperparameters)
+    return TrainerSettings(
+        trainer_type="dqn_modelreg",
+        hyperparameters=DQNModelRegSettings(**defaults),
+        network_settings=NetworkSettings(hidden_units=16, num_layers=2, normalize=False),
+    )
+
+
+def make_dqn_optimizer(
+    spec: BehaviorSpec, settings: TrainerSettings, results_dir: str = "results", seed: int = 0
+) -> DQNModelRegOptimizer:
+    """A Q-network policy and its DQNModelRegOptimizer."""
+    torch.manual_seed(seed)
+    hyperparameters = settings.hyperparameters
+    policy = TorchPolicy(
+        seed,
+        spec,
+        settings.network_settings,
+        ModelRegQNetwork,
+        {
+            "latent_size": hyperparameters.latent_size,
+            "policy_head_layers": hyperparameters.policy_head_layers,
+        },
+    )
+    return DQNModelRegOptimizer(
+        policy, settings, behavior_name="TestBehavior", results_dir=results_dir
+    )

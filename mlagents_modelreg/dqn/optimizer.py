@@ -1,0 +1,165 @@
+"""DQN on ML-Agents' optimizer interface, with the latent dynamics regulariser."""
+
+from __future__ import annotations
+
+import copy
+from typing import cast
+
+import torch
+from mlagents.trainers.buffer import AgentBuffer, RewardSignalUtil
+from mlagents.trainers.exception import UnityTrainerException
+from mlagents.trainers.optimizer.torch_optimizer import TorchOptimizer
+from mlagents.trainers.policy.torch_policy import TorchPolicy
+from mlagents.trainers.settings import TrainerSettings
+from mlagents.trainers.torch_entities.utils import ModelUtils
+from mlagents_envs.timers import timed
+from torch.nn import functional
+
+from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
+from mlagents_modelreg.networks import ModelRegQNetwork
+from mlagents_modelreg.regularizer import regularized_loss
+from mlagents_modelreg.settings import DQNModelRegSettings
+
+
+def _halves(tensor: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    half = tensor.shape[0] // 2
+    return tensor[:half], tensor[half:]
+
+
+class DQNModelRegOptimizer(TorchOptimizer):
+    """Double DQN with a target network; TD loss + lambda * (L_P + L_R) on the encoder.
+
+    Each update, in the paper's order: fit the unfrozen parts of P and R on the target
+    network's latents (the stable encoder), then one Adam step of the Q-network on
+    Huber(Q(o, a), r + gamma * (1 - done) * Q_target(o', argmax_a' Q(o', a'))) plus the
+    regulariser, then, every `target_update_interval` updates, copy the Q-network into the
+    target network.
+
+    Args:
+        policy: The TorchPolicy, whose actor is a ModelRegQNetwork.
+        trainer_settings: Trainer settings with DQNModelRegSettings hyperparameters.
+        behavior_name: The behaviour, for error messages.
+        results_dir: Where run ids in `transfer_from` are looked up.
+    """
+
+    def __init__(
+        self,
+        policy: TorchPolicy,
+        trainer_settings: TrainerSettings,
+        *,
+        behavior_name: str,
+        results_dir: str,
+    ) -> None:
+        super().__init__(policy, trainer_settings)
+        self.hyperparameters = cast(DQNModelRegSettings, trainer_settings.hyperparameters)
+        gammas = {settings.gamma for settings in trainer_settings.reward_signals.values()}
+        if len(gammas) != 1:
+            raise UnityTrainerException(
+                f"dqn_modelreg: behaviour {behavior_name!r} has reward signals with gammas "
+                f"{sorted(gammas)}; expected one gamma shared by all reward signals"
+            )
+        self.gamma = gammas.pop()
+        self.q_network = cast(ModelRegQNetwork, policy.actor)
+        self.target_network = copy.deepcopy(self.q_network).requires_grad_(False)
+        self.dynamics = DynamicsRegularizer(
+            self.hyperparameters,
+            self.q_network,
+            behavior_name=behavior_name,
+            results_dir=results_dir,
+            num_discrete_actions=self.q_network.num_actions,
+        )
+        self.q_optimizer = torch.optim.Adam(
+            [p for p in self.q_network.parameters() if p.requires_grad],
+            lr=self.hyperparameters.learning_rate,
+        )
+        self.decay_learning_rate = ModelUtils.DecayedValue(
+            self.hyperparameters.learning_rate_schedule,
+            self.hyperparameters.learning_rate,
+            1e-10,
+            trainer_settings.max_steps,
+        )
+        self.num_updates = 0
+
+    @property
+    def critic(self) -> ModelRegQNetwork:
+        """The Q-network (DQN has no separate critic)."""
+        return self.q_network
+
+    def _rewards(self, batch: AgentBuffer) -> torch.Tensor:
+        return sum(
+            ModelUtils.list_to_tensor(batch[RewardSignalUtil.rewards_key(name)])
+            for name in self.reward_signals
+        )
+
+    @timed
+    def update(self, batch: AgentBuffer, num_sequences: int) -> dict[str, float]:
+        """One DQN update on a mini-batch; returns the stats to report."""
+        transitions = TransitionBatch.from_buffer(
+            batch, len(self.policy.behavior_spec.observation_specs), discrete=True
+        )
+        actions = transitions.actions.long()
+        both = [
+            torch.cat([obs, next_obs])
+            for obs, next_obs in zip(
+                transitions.observations, transitions.next_observations, strict=True
+            )
+        ]
+        self.target_network.network_body.copy_normalization(self.q_network.network_body)
+        with torch.no_grad():
+            stable_latents, target_q = self.target_network.latent_and_q(both)
+        fit_losses = None
+        if self.dynamics.learns_model:
+            stable_latent, stable_next_latent = _halves(stable_latents)
+            fit_losses = self.dynamics.fit(
+                stable_latent, actions, stable_next_latent, transitions.rewards
+            )
+
+        latents, q_values = self.q_network.latent_and_q(both)
+        latent, next_latent = _halves(latents)
+        q_current, q_next_online = _halves(q_values)
+        q_taken = q_current.gather(1, actions.unsqueeze(1)).squeeze(1)
+        with torch.no_grad():
+            next_target_q = _halves(target_q)[1]
+            chooser = q_next_online if self.hyperparameters.double_dqn else next_target_q
+            next_actions = chooser.argmax(dim=1, keepdim=True)
+            next_q = next_target_q.gather(1, next_actions).squeeze(1)
+            td_target = self._rewards(batch) + self.gamma * (1.0 - transitions.dones) * next_q
+        td_loss = functional.smooth_l1_loss(q_taken, td_target)
+        encoder_losses = None
+        if self.dynamics.mode.uses_regularizer:
+            encoder_losses = self.dynamics.encoder_losses(
+                latent, actions, next_latent, transitions.rewards
+            )
+        loss = regularized_loss(td_loss, encoder_losses, self.dynamics.weight)
+
+        learning_rate = self.decay_learning_rate.get_value(self.policy.get_current_step())
+        ModelUtils.update_learning_rate(self.q_optimizer, learning_rate)
+        self.q_optimizer.zero_grad()
+        loss.backward()
+        if self.hyperparameters.gradient_clip_norm > 0:
+            torch.nn.utils.clip_grad_norm_(
+                self.q_network.parameters(), self.hyperparameters.gradient_clip_norm
+            )
+        self.q_optimizer.step()
+        self.num_updates += 1
+        if self.num_updates % self.hyperparameters.target_update_interval == 0:
+            self.target_network.load_state_dict(self.q_network.state_dict())
+
+        stats = {
+            "Losses/Q Loss": td_loss.item(),
+            "Policy/Q Value": q_taken.mean().item(),
+            "Policy/Learning Rate": learning_rate,
+        }
+        stats.update(self.dynamics.stats(encoder_losses, fit_losses))
+        return stats
+
+    def get_modules(self) -> dict[str, object]:
+        """Checkpointed modules: target network, optimizers, dynamics model, reward signals."""
+        modules: dict[str, object] = {
+            "Optimizer:target_network": self.target_network,
+            "Optimizer:q_optimizer": self.q_optimizer,
+        }
+        modules.update(self.dynamics.modules())
+        for reward_provider in self.reward_signals.values():
+            modules.update(reward_provider.get_modules())
+        return modules

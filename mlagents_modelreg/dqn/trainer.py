@@ -1,0 +1,153 @@
+"""The `dqn_modelreg` trainer: DQN on ML-Agents' off-policy trainer, model-regularised."""
+
+from __future__ import annotations
+
+import os
+from typing import cast
+
+import numpy as np
+from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
+from mlagents.trainers.buffer import BufferKey
+from mlagents.trainers.exception import UnityTrainerException
+from mlagents.trainers.model_saver.model_saver import BaseModelSaver
+from mlagents.trainers.optimizer.torch_optimizer import TorchOptimizer
+from mlagents.trainers.policy.policy import Policy
+from mlagents.trainers.policy.torch_policy import TorchPolicy
+from mlagents.trainers.settings import TrainerSettings
+from mlagents.trainers.trainer.off_policy_trainer import OffPolicyTrainer
+from mlagents.trainers.trajectory import Trajectory
+from mlagents_envs.base_env import BehaviorSpec
+
+from mlagents_modelreg.dqn.optimizer import DQNModelRegOptimizer
+from mlagents_modelreg.export import ModelRegModelSaver
+from mlagents_modelreg.networks import ModelRegQNetwork
+from mlagents_modelreg.settings import DQNModelRegSettings
+
+TRAINER_NAME = "dqn_modelreg"
+
+
+def check_action_spec(behavior_name: str, behavior_spec: BehaviorSpec) -> None:
+    """Refuses what a single-branch DQN cannot learn, naming the behaviour.
+
+    Raises:
+        UnityTrainerException: For continuous actions or several discrete branches.
+    """
+    action_spec = behavior_spec.action_spec
+    if action_spec.continuous_size > 0:
+        raise UnityTrainerException(
+            f"{TRAINER_NAME}: behaviour {behavior_name!r} has {action_spec.continuous_size} "
+            "continuous actions; expected discrete actions only (use sac_modelreg for "
+            "continuous actions)"
+        )
+    if len(action_spec.discrete_branches) != 1:
+        raise UnityTrainerException(
+            f"{TRAINER_NAME}: behaviour {behavior_name!r} has discrete branches "
+            f"{action_spec.discrete_branches}; expected exactly one branch"
+        )
+
+
+class DQNModelRegTrainer(OffPolicyTrainer):
+    """DQN with an encoder -> unit-norm latent -> Q head network and the latent model.
+
+    Args are those of ML-Agents' OffPolicyTrainer; the hyperparameters are
+    DQNModelRegSettings.
+    """
+
+    def __init__(
+        self,
+        behavior_name: str,
+        reward_buff_cap: int,
+        trainer_settings: TrainerSettings,
+        training: bool,
+        load: bool,
+        seed: int,
+        artifact_path: str,
+    ) -> None:
+        if trainer_settings.network_settings.memory is not None:
+            raise UnityTrainerException(
+                f"{TRAINER_NAME}: behaviour {behavior_name!r} sets network_settings.memory; "
+                "expected no memory (recurrent encoders are not supported)"
+            )
+        super().__init__(
+            behavior_name,
+            reward_buff_cap,
+            trainer_settings,
+            training,
+            load,
+            seed,
+            artifact_path,
+        )
+        self.policy: TorchPolicy = None  # type: ignore[assignment]
+        self.optimizer: DQNModelRegOptimizer = None  # type: ignore[assignment]
+        self.hyperparameters: DQNModelRegSettings = cast(
+            DQNModelRegSettings, trainer_settings.hyperparameters
+        )
+
+    def _process_trajectory(self, trajectory: Trajectory) -> None:
+        """Adds a trajectory to the replay buffer and advances the exploration schedule."""
+        super()._process_trajectory(trajectory)
+        agent_id = trajectory.agent_id
+        agent_buffer = trajectory.to_agentbuffer()
+        self._warn_if_group_reward(agent_buffer)
+        if self.is_training:
+            self.policy.actor.update_normalization(agent_buffer)
+        self.collected_rewards["environment"][agent_id] += np.sum(
+            agent_buffer[BufferKey.ENVIRONMENT_REWARDS]
+        )
+        for name, reward_signal in self.optimizer.reward_signals.items():
+            evaluated = reward_signal.evaluate(agent_buffer) * reward_signal.strength
+            self.collected_rewards[name][agent_id] += np.sum(evaluated)
+        if trajectory.steps[-1].interrupted:
+            # A time limit is no terminal state: bootstrap from the real next observation.
+            agent_buffer[BufferKey.DONE][-1] = False
+        self._append_to_update_buffer(agent_buffer)
+        epsilon = self.hyperparameters.epsilon_at(self._step) if self.is_training else 0.0
+        self.policy.actor.exploration_epsilon = epsilon
+        self._stats_reporter.add_stat("Policy/Epsilon", epsilon)
+        if trajectory.done_reached:
+            self._update_end_episode_stats(agent_id, self.optimizer)
+
+    def create_policy(
+        self, parsed_behavior_id: BehaviorIdentifiers, behavior_spec: BehaviorSpec
+    ) -> TorchPolicy:
+        """A TorchPolicy whose actor is the epsilon-greedy ModelRegQNetwork."""
+        check_action_spec(parsed_behavior_id.brain_name, behavior_spec)
+        policy = TorchPolicy(
+            self.seed,
+            behavior_spec,
+            self.trainer_settings.network_settings,
+            ModelRegQNetwork,
+            {
+                "latent_size": self.hyperparameters.latent_size,
+                "policy_head_layers": self.hyperparameters.policy_head_layers,
+            },
+        )
+        policy.actor.exploration_epsilon = (
+            self.hyperparameters.exploration_initial_eps if self.is_training else 0.0
+        )
+        self.maybe_load_replay_buffer()
+        return policy
+
+    def create_optimizer(self) -> TorchOptimizer:
+        """The DQN optimizer with the latent dynamics regulariser."""
+        return DQNModelRegOptimizer(
+            self.policy,
+            self.trainer_settings,
+            behavior_name=self.brain_name,
+            results_dir=os.path.dirname(os.path.dirname(os.path.abspath(self.artifact_path))),
+        )
+
+    def get_policy(self, name_behavior_id: str) -> Policy:
+        """The trainer's only policy."""
+        return self.policy
+
+    @staticmethod
+    def create_model_saver(
+        trainer_settings: TrainerSettings, model_path: str, load: bool
+    ) -> BaseModelSaver:
+        """ML-Agents' saver with an ONNX exporter that works on current torch."""
+        return ModelRegModelSaver(trainer_settings, model_path, load)
+
+    @staticmethod
+    def get_trainer_name() -> str:
+        return TRAINER_NAME

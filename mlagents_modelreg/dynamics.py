@@ -1,0 +1,210 @@
+"""The latent dynamics model of one trainer: built, loaded from a source, frozen and fitted.
+
+Shared by sac_modelreg and dqn_modelreg. The math is in :mod:`mlagents_modelreg.regularizer`;
+this module wires it to ML-Agents' buffers, checkpoints and the mode chosen in YAML.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Optional
+
+import torch
+from mlagents.trainers.buffer import AgentBuffer, BufferKey
+from mlagents.trainers.exception import UnityTrainerException
+from mlagents.trainers.torch_entities.agent_action import AgentAction
+from mlagents.trainers.torch_entities.utils import ModelUtils
+from mlagents.trainers.trajectory import ObsUtil
+from torch import nn
+
+from mlagents_modelreg.checkpoint import (
+    DYNAMICS_MODULE,
+    POLICY_HEAD_PREFIXES,
+    SourceCheckpoint,
+    check_compatible,
+    find_and_load_source,
+)
+from mlagents_modelreg.regularizer import (
+    DynamicsLosses,
+    LatentDynamicsModel,
+    latent_dynamics_losses,
+)
+from mlagents_modelreg.settings import Mode, ModelRegFields
+
+
+@dataclass(frozen=True)
+class TransitionBatch:
+    """The (o, a, r, o', done) tensors of a mini-batch.
+
+    Attributes:
+        observations: One tensor per observation.
+        next_observations: One tensor per observation, one step later.
+        actions: Continuous actions (batch, size) or discrete actions of branch 0 (batch,).
+        rewards: Environment rewards (batch,).
+        dones: 1.0 where the episode terminated at this step (batch,).
+    """
+
+    observations: list[torch.Tensor]
+    next_observations: list[torch.Tensor]
+    actions: torch.Tensor
+    rewards: torch.Tensor
+    dones: torch.Tensor
+
+    @staticmethod
+    def from_buffer(
+        batch: AgentBuffer, num_observations: int, *, discrete: bool
+    ) -> TransitionBatch:
+        """Reads the tensors from an ML-Agents mini-batch."""
+        action = AgentAction.from_buffer(batch)
+        return TransitionBatch(
+            observations=[
+                ModelUtils.list_to_tensor(obs)
+                for obs in ObsUtil.from_buffer(batch, num_observations)
+            ],
+            next_observations=[
+                ModelUtils.list_to_tensor(obs)
+                for obs in ObsUtil.from_buffer_next(batch, num_observations)
+            ],
+            actions=action.discrete_list[0] if discrete else action.continuous_tensor,
+            rewards=ModelUtils.list_to_tensor(batch[BufferKey.ENVIRONMENT_REWARDS]),
+            dones=ModelUtils.list_to_tensor(batch[BufferKey.DONE]),
+        )
+
+
+def _check_same_head(source: SourceCheckpoint, actor: nn.Module) -> dict[str, torch.Tensor]:
+    head_state = source.policy_head_state()
+    own_head = {
+        key: value
+        for key, value in actor.state_dict().items()
+        if key.startswith(POLICY_HEAD_PREFIXES)
+    }
+    mismatched = sorted(
+        key
+        for key in own_head.keys() | head_state.keys()
+        if key not in own_head
+        or key not in head_state
+        or own_head[key].shape != head_state[key].shape
+    )
+    if mismatched:
+        raise UnityTrainerException(
+            f"transfer source {source.path!r}: expected a policy head with the same "
+            "policy_head_layers, hidden_units and action space as this run, but these "
+            f"entries differ: {mismatched[:6]}"
+        )
+    return head_state
+
+
+class DynamicsRegularizer:
+    """P, R (and psi) of one trainer, set up for its mode.
+
+    Args:
+        hyperparameters: The trainer's hyperparameters (mode, latent_size, ...).
+        actor: The trainer's actor or Q-network; it must offer `head_parameters()`.
+        behavior_name: The behaviour, for error messages.
+        results_dir: Where run ids in `transfer_from` are looked up.
+        continuous_action_size: Continuous action size (SAC).
+        num_discrete_actions: Number of discrete actions of the single branch (DQN).
+    """
+
+    def __init__(
+        self,
+        hyperparameters: ModelRegFields,
+        actor: nn.Module,
+        *,
+        behavior_name: str,
+        results_dir: str,
+        continuous_action_size: int = 0,
+        num_discrete_actions: int = 0,
+    ) -> None:
+        self.mode: Mode = hyperparameters.parsed_mode
+        self.weight = hyperparameters.regularizer_weight
+        self.model = LatentDynamicsModel(
+            hyperparameters.latent_size,
+            continuous_action_size=continuous_action_size,
+            num_discrete_actions=num_discrete_actions,
+        )
+        if self.mode.needs_source:
+            source = find_and_load_source(hyperparameters.transfer_from or "", results_dir)
+            check_compatible(
+                source,
+                behavior_name=behavior_name,
+                latent_size=hyperparameters.latent_size,
+                continuous_action_size=continuous_action_size,
+                num_discrete_actions=num_discrete_actions,
+            )
+            self._load(source, actor)
+        self.model.freeze(self.mode.frozen_components)
+        trainable = self.model.trainable_parameters()
+        self.optimizer: Optional[torch.optim.Optimizer] = None
+        if self.mode.uses_regularizer and trainable:
+            self.optimizer = torch.optim.Adam(
+                trainable, lr=hyperparameters.effective_model_learning_rate
+            )
+
+    def _load(self, source: SourceCheckpoint, actor: nn.Module) -> None:
+        if self.mode is Mode.FINETUNE:
+            actor.load_state_dict(_check_same_head(source, actor), strict=False)
+            for parameter in actor.head_parameters():
+                parameter.requires_grad_(False)
+            return
+        wanted = ("action_encoder.",) + tuple(
+            f"{name}." for name in self.mode.frozen_components if name != "action_encoder"
+        )
+        state = {k: v for k, v in source.dynamics_state.items() if k.startswith(wanted)}
+        self.model.load_state_dict(state, strict=False)
+
+    @property
+    def learns_model(self) -> bool:
+        """Whether some part of the model is fitted during training (needs a stable encoder)."""
+        return self.optimizer is not None
+
+    def fit(
+        self,
+        latent: torch.Tensor,
+        action: torch.Tensor,
+        next_latent: torch.Tensor,
+        reward: torch.Tensor,
+    ) -> Optional[DynamicsLosses]:
+        """One Adam step of the unfrozen parts on stable-encoder latents (Alg. 1, line 5)."""
+        if self.optimizer is None:
+            return None
+        losses = latent_dynamics_losses(
+            self.model, latent.detach(), action, next_latent.detach(), reward
+        )
+        self.optimizer.zero_grad()
+        losses.total.backward()
+        self.optimizer.step()
+        return losses
+
+    def encoder_losses(
+        self,
+        latent: torch.Tensor,
+        action: torch.Tensor,
+        next_latent: torch.Tensor,
+        reward: torch.Tensor,
+    ) -> DynamicsLosses:
+        """L_P and L_R for the encoder that produced `latent`; the model gets no gradient."""
+        return latent_dynamics_losses(
+            self.model, latent, action, next_latent, reward, detach_model=True
+        )
+
+    def modules(self) -> dict[str, object]:
+        """What goes into ML-Agents' checkpoint."""
+        modules: dict[str, object] = {DYNAMICS_MODULE: self.model}
+        if self.optimizer is not None:
+            modules["Optimizer:model_optimizer"] = self.optimizer
+        return modules
+
+    def stats(
+        self, encoder: Optional[DynamicsLosses], fit: Optional[DynamicsLosses]
+    ) -> dict[str, float]:
+        """TensorBoard scalars of one update."""
+        stats: dict[str, float] = {}
+        if encoder is not None:
+            stats["Losses/Transition Loss"] = encoder.transition.item()
+            stats["Losses/Reward Model Loss"] = encoder.reward.item()
+            stats["Policy/Regularizer Weight"] = self.weight
+        if fit is not None:
+            stats["Losses/Model Fit Transition Loss"] = fit.transition.item()
+            stats["Losses/Model Fit Reward Loss"] = fit.reward.item()
+        return stats
