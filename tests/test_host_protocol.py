@@ -418,10 +418,17 @@ def test_host_exits_when_its_parent_dies(tmp_path: Path) -> None:
     host = [sys.executable, "-m", "mlagents_modelreg.host", "Echo", "--factory"]
     host += ["test_host_protocol:make_echo_env", "--mlagents-port", str(_free_port())]
     host += ["--timeout", "60", "-logFile", str(log_file)]
-    # The parent starts the host and exits soon after, orphaning it.
-    parent = f"import subprocess, time; subprocess.Popen({host!r}); time.sleep(0.5)"
-    subprocess.run([sys.executable, "-c", parent], env=env, check=True, timeout=30)
-    deadline = time.monotonic() + 10
+    # The parent starts the host and exits once the host runs (it has opened its log),
+    # orphaning it. Waiting for the log keeps this right on a loaded machine.
+    parent = (
+        "import os, subprocess, time; subprocess.Popen(" + repr(host) + ")\n"
+        "deadline = time.monotonic() + 60\n"
+        "while time.monotonic() < deadline and not os.path.exists(" + repr(str(log_file)) + "):\n"
+        "    time.sleep(0.05)\n"
+        "time.sleep(0.5)\n"
+    )
+    subprocess.run([sys.executable, "-c", parent], env=env, check=True, timeout=90)
+    deadline = time.monotonic() + 20
     while time.monotonic() < deadline:
         if log_file.exists() and "is gone; exiting" in log_file.read_text():
             break
