@@ -9,8 +9,10 @@ from __future__ import annotations
 
 from typing import Any, Optional, Union
 
+import attr
 import torch
-from mlagents.trainers.settings import NetworkSettings
+from mlagents.trainers.exception import UnityTrainerException
+from mlagents.trainers.settings import EncoderType, NetworkSettings
 from mlagents.trainers.torch_entities.action_model import ActionModel
 from mlagents.trainers.torch_entities.agent_action import AgentAction
 from mlagents.trainers.torch_entities.layers import LinearEncoder, linear_layer
@@ -19,6 +21,58 @@ from mlagents_envs.base_env import ActionSpec, ObservationSpec
 from torch import nn
 
 from mlagents_modelreg.regularizer import normalize_latent
+
+#: The paper's encoder needs this many pixels per side (three 5x5 convolutions of stride 2).
+PAPER_ENCODER_MIN_SIZE = 29
+PIXEL_ENCODERS = ("mlagents", "paper")
+
+
+class PaperPixelEncoder(nn.Module):
+    """The paper's pixel encoder: three 5x5 convolutions (16, 32, 32 channels), then linear.
+
+    As in the PyTorch DQN tutorial that the paper follows for pixel CartPole, the
+    convolutions have stride 2 and ReLU activations.
+
+    Args:
+        height: Image height.
+        width: Image width.
+        channels: Image channels (ML-Agents passes images channels-first).
+        output_size: Size of the output features.
+    """
+
+    def __init__(self, height: int, width: int, channels: int, output_size: int) -> None:
+        super().__init__()
+        if min(height, width) < PAPER_ENCODER_MIN_SIZE:
+            raise UnityTrainerException(
+                f"pixel_encoder 'paper': visual observation of {height}x{width} is too small; "
+                f"expected at least {PAPER_ENCODER_MIN_SIZE}x{PAPER_ENCODER_MIN_SIZE}"
+            )
+        self.convolutions = nn.Sequential(
+            nn.Conv2d(channels, 16, kernel_size=5, stride=2),
+            nn.ReLU(),
+            nn.Conv2d(16, 32, kernel_size=5, stride=2),
+            nn.ReLU(),
+            nn.Conv2d(32, 32, kernel_size=5, stride=2),
+            nn.ReLU(),
+            nn.Flatten(),
+        )
+        with torch.no_grad():
+            flat_size = self.convolutions(torch.zeros(1, channels, height, width)).shape[1]
+        self.dense = nn.Sequential(nn.Linear(flat_size, output_size), nn.ReLU())
+
+    def forward(self, images: torch.Tensor) -> torch.Tensor:
+        """Features (batch, output_size) of images (batch, channels, height, width)."""
+        return self.dense(self.convolutions(images))
+
+
+def _use_paper_pixel_encoder(
+    body: NetworkBody, observation_specs: list[ObservationSpec], hidden_units: int
+) -> None:
+    processors = body.observation_encoder.processors
+    for index, spec in enumerate(observation_specs):
+        if len(spec.shape) == 3:
+            channels, height, width = spec.shape
+            processors[index] = PaperPixelEncoder(height, width, channels, hidden_units)
 
 
 class LatentNetworkBody(NetworkBody):
@@ -30,6 +84,8 @@ class LatentNetworkBody(NetworkBody):
             vis_encode_type) for the encoder and the head.
         latent_size: Size d of the L2-normalised latent.
         policy_head_layers: Hidden layers of the head; 0 makes the head the identity.
+        pixel_encoder: "mlagents" (network_settings.vis_encode_type) or "paper"
+            (PaperPixelEncoder) for visual observations.
     """
 
     def __init__(
@@ -38,8 +94,16 @@ class LatentNetworkBody(NetworkBody):
         network_settings: NetworkSettings,
         latent_size: int,
         policy_head_layers: int,
+        pixel_encoder: str = "mlagents",
     ) -> None:
+        if pixel_encoder == "paper":
+            # Build ML-Agents' cheapest visual encoder (any resolution), replaced below.
+            network_settings = attr.evolve(
+                network_settings, vis_encode_type=EncoderType.FULLY_CONNECTED
+            )
         super().__init__(observation_specs, network_settings)
+        if pixel_encoder == "paper":
+            _use_paper_pixel_encoder(self, observation_specs, network_settings.hidden_units)
         self.latent_size = latent_size
         self.latent_layer = linear_layer(self.h_size, latent_size)
         self.policy_head: nn.Module
@@ -93,6 +157,11 @@ class LatentNetworkBody(NetworkBody):
         return [p for p in self.parameters() if id(p) not in head]
 
 
+def _throwaway_body_settings(network_settings: NetworkSettings) -> NetworkSettings:
+    """Settings for the NetworkBody that SimpleActor builds and the subclasses replace."""
+    return attr.evolve(network_settings, vis_encode_type=EncoderType.FULLY_CONNECTED)
+
+
 class ModelRegActor(SimpleActor):
     """SimpleActor whose body is a LatentNetworkBody.
 
@@ -104,6 +173,7 @@ class ModelRegActor(SimpleActor):
         tanh_squash: As SimpleActor (SAC uses True).
         latent_size: Size d of the latent.
         policy_head_layers: Hidden layers between latent and action distribution.
+        pixel_encoder: "mlagents" or "paper", see LatentNetworkBody.
     """
 
     def __init__(
@@ -116,16 +186,17 @@ class ModelRegActor(SimpleActor):
         *,
         latent_size: int,
         policy_head_layers: int,
+        pixel_encoder: str = "mlagents",
     ) -> None:
         super().__init__(
             observation_specs,
-            network_settings,
+            _throwaway_body_settings(network_settings),
             action_spec,
             conditional_sigma=conditional_sigma,
             tanh_squash=tanh_squash,
         )
         self.network_body = LatentNetworkBody(
-            observation_specs, network_settings, latent_size, policy_head_layers
+            observation_specs, network_settings, latent_size, policy_head_layers, pixel_encoder
         )
         self.encoding_size = self.network_body.output_size
         if self.encoding_size != network_settings.hidden_units:
@@ -161,6 +232,7 @@ class ModelRegQNetwork(SimpleActor):
         action_spec: One discrete branch.
         latent_size: Size d of the latent.
         policy_head_layers: Hidden layers between latent and Q-values.
+        pixel_encoder: "mlagents" or "paper", see LatentNetworkBody.
     """
 
     def __init__(
@@ -171,10 +243,11 @@ class ModelRegQNetwork(SimpleActor):
         *,
         latent_size: int,
         policy_head_layers: int,
+        pixel_encoder: str = "mlagents",
     ) -> None:
-        super().__init__(observation_specs, network_settings, action_spec)
+        super().__init__(observation_specs, _throwaway_body_settings(network_settings), action_spec)
         self.network_body = LatentNetworkBody(
-            observation_specs, network_settings, latent_size, policy_head_layers
+            observation_specs, network_settings, latent_size, policy_head_layers, pixel_encoder
         )
         self.encoding_size = self.network_body.output_size
         del self.action_model

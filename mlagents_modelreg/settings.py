@@ -108,6 +108,9 @@ class ModelRegFields:
         latent_size: Size d of the L2-normalised encoder output.
         policy_head_layers: Hidden layers (of `network_settings.hidden_units`) between the
             latent and the action distribution; 0 gives the paper's failing linear head.
+        pixel_encoder: Encoder of visual observations: "mlagents" uses
+            `network_settings.vis_encode_type`; "paper" the paper's three 5x5 convolutions
+            (16, 32, 32 channels, stride 2) and a linear layer (images of 29x29 or more).
         model_learning_rate: Adam learning rate of P, R and the action encoder; defaults to
             `learning_rate`.
     """
@@ -133,6 +136,10 @@ class ModelRegFields:
     policy_head_layers: int = attr.ib(
         default=2, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
     )
+    pixel_encoder: str = attr.ib(
+        default="mlagents",
+        validator=_expect(lambda v: v in ("mlagents", "paper"), "one of ('mlagents', 'paper')"),
+    )
     model_learning_rate: Optional[float] = attr.ib(
         default=None,
         validator=_expect(
@@ -153,6 +160,14 @@ class ModelRegFields:
                 f"(only {[m.value for m in _MODES_WITH_SOURCE]} load one), "
                 f"got {self.transfer_from!r}"
             )
+
+    def network_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of ModelRegActor and ModelRegQNetwork."""
+        return {
+            "latent_size": self.latent_size,
+            "policy_head_layers": self.policy_head_layers,
+            "pixel_encoder": self.pixel_encoder,
+        }
 
     @property
     def parsed_mode(self) -> Mode:

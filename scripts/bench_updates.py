@@ -87,12 +87,7 @@ def main() -> None:
             spec,
             settings.network_settings,
             ModelRegActor,
-            {
-                "conditional_sigma": True,
-                "tanh_squash": True,
-                "latent_size": hyperparameters.latent_size,
-                "policy_head_layers": hyperparameters.policy_head_layers,
-            },
+            {"conditional_sigma": True, "tanh_squash": True, **hyperparameters.network_kwargs()},
         ),
         settings,
         behavior_name=behavior,

@@ -13,12 +13,19 @@ import torch
 from mlagents.trainers.buffer import BufferKey, RewardSignalUtil
 from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.trajectory import ObsUtil
+from mlagents_envs.base_env import (
+    ActionSpec,
+    BehaviorSpec,
+    DimensionProperty,
+    ObservationSpec,
+    ObservationType,
+)
 from trainer_helpers import behavior_spec, dqn_settings, make_batch, make_dqn_optimizer
 
 from mlagents_modelreg.checkpoint import SourceCheckpointError
 from mlagents_modelreg.dqn.trainer import check_action_spec
 from mlagents_modelreg.export import LegacyOnnxSerializer, ModelRegModelSaver
-from mlagents_modelreg.networks import ModelRegQNetwork
+from mlagents_modelreg.networks import ModelRegQNetwork, PaperPixelEncoder
 from mlagents_modelreg.settings import DQNModelRegSettings
 
 CARTPOLE = behavior_spec((4,), discrete_branches=(2,))
@@ -166,3 +173,33 @@ def test_onnx_export_outputs_the_greedy_action(tmp_path: Path) -> None:
     expected = optimizer.q_network.q_values([torch.as_tensor(obs)]).argmax(dim=1).numpy()
     np.testing.assert_array_equal(greedy[:, 0], expected)
     np.testing.assert_array_equal(deterministic[:, 0], expected)
+
+
+def _pixel_spec(height: int, width: int) -> BehaviorSpec:
+    image = ObservationSpec(
+        shape=(1, height, width),
+        dimension_property=(
+            DimensionProperty.NONE,
+            DimensionProperty.TRANSLATIONAL_EQUIVARIANCE,
+            DimensionProperty.TRANSLATIONAL_EQUIVARIANCE,
+        ),
+        observation_type=ObservationType.DEFAULT,
+        name="CameraSensor",
+    )
+    return BehaviorSpec([image], ActionSpec.create_discrete((2,)))
+
+
+def test_paper_pixel_encoder_is_used_for_images() -> None:
+    spec = _pixel_spec(40, 90)
+    optimizer = make_dqn_optimizer(spec, dqn_settings(pixel_encoder="paper"))
+    processor = optimizer.q_network.network_body.observation_encoder.processors[0]
+    assert isinstance(processor, PaperPixelEncoder)
+    channels = [m.out_channels for m in processor.modules() if isinstance(m, torch.nn.Conv2d)]
+    assert channels == [16, 32, 32]
+    stats = optimizer.update(make_batch(spec), 16)
+    assert stats["Losses/Transition Loss"] > 0
+
+
+def test_image_too_small_for_the_paper_encoder_is_refused() -> None:
+    with pytest.raises(UnityTrainerException, match="20x20 is too small; expected at least 29x29"):
+        make_dqn_optimizer(_pixel_spec(20, 20), dqn_settings(pixel_encoder="paper"))

@@ -65,12 +65,7 @@ def make_policy(spec: BehaviorSpec, settings: TrainerSettings, seed: int = 0) ->
         spec,
         settings.network_settings,
         ModelRegActor,
-        {
-            "conditional_sigma": True,
-            "tanh_squash": True,
-            "latent_size": hyperparameters.latent_size,
-            "policy_head_layers": hyperparameters.policy_head_layers,
-        },
+        {"conditional_sigma": True, "tanh_squash": True, **hyperparameters.network_kwargs()},
     )
 
 
@@ -134,10 +129,7 @@ def make_dqn_optimizer(
         spec,
         settings.network_settings,
         ModelRegQNetwork,
-        {
-            "latent_size": hyperparameters.latent_size,
-            "policy_head_layers": hyperparameters.policy_head_layers,
-        },
+        hyperparameters.network_kwargs(),
     )
     return DQNModelRegOptimizer(
         policy, settings, behavior_name="TestBehavior", results_dir=results_dir

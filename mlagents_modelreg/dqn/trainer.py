@@ -117,10 +117,7 @@ class DQNModelRegTrainer(OffPolicyTrainer):
             behavior_spec,
             self.trainer_settings.network_settings,
             ModelRegQNetwork,
-            {
-                "latent_size": self.hyperparameters.latent_size,
-                "policy_head_layers": self.hyperparameters.policy_head_layers,
-            },
+            self.hyperparameters.network_kwargs(),
         )
         policy.actor.exploration_epsilon = (
             self.hyperparameters.exploration_initial_eps if self.is_training else 0.0

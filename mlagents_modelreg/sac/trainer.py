@@ -68,8 +68,7 @@ class SACModelRegTrainer(SACTrainer):
             {
                 "conditional_sigma": True,
                 "tanh_squash": True,
-                "latent_size": self.hyperparameters.latent_size,
-                "policy_head_layers": self.hyperparameters.policy_head_layers,
+                **self.hyperparameters.network_kwargs(),
             },
         )
         self.maybe_load_replay_buffer()
