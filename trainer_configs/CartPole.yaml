@@ -1,0 +1,36 @@
+# Source task: CartPole from its 4 state variables, dqn_modelreg + learned latent model.
+# Train it first; the CartPolePixels target configs transfer from run id "CartPole-source":
+#   mlagents-learn trainer_configs/CartPole.yaml --env=envs/CartPole --run-id=CartPole-source --no-graphics
+# DQN settings follow the paper's appendix (PyTorch DQN tutorial): Adam 1e-3, replay 10000,
+# target network copied every 10 updates; lambda 18 and latent size 16 are the paper's.
+behaviors:
+  CartPole:
+    trainer_type: dqn_modelreg
+    hyperparameters:
+      learning_rate: 0.001
+      batch_size: 128
+      buffer_size: 10000
+      buffer_init_steps: 500
+      steps_per_update: 1.0
+      target_update_interval: 10
+      double_dqn: true
+      exploration_initial_eps: 1.0
+      exploration_final_eps: 0.05
+      exploration_steps: 10000
+      mode: learn
+      regularizer_weight: 18.0
+      latent_size: 16
+      policy_head_layers: 2
+    network_settings:
+      normalize: false
+      hidden_units: 64
+      num_layers: 2
+    reward_signals:
+      extrinsic:
+        gamma: 0.99
+        strength: 1.0
+    keep_checkpoints: 5
+    checkpoint_interval: 20000
+    time_horizon: 64
+    summary_freq: 2000
+    max_steps: 100000
