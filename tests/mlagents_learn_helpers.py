@@ -36,13 +36,13 @@ def tiny_config(base: str, path: Path, *, max_steps: int = 1500, **hyperparamete
     return path
 
 
-def launcher(path: Path, env_name: str, factory: str) -> Path:
+def launcher(path: Path, env_name: str, factory: str, *, areas: int = 12) -> Path:
     """An envs/-style launcher serving `factory` under `env_name`."""
     tests_dir = Path(__file__).resolve().parent
     path.write_text(
         "#!/bin/sh\n"
         f'PYTHONPATH="{REPO}:{tests_dir}${{PYTHONPATH:+:$PYTHONPATH}}" exec "{sys.executable}" '
-        f'-m mlagents_modelreg.host {env_name} --factory {factory} --areas-per-build 12 "$@"\n'
+        f'-m mlagents_modelreg.host {env_name} --factory {factory} --areas-per-build {areas} "$@"\n'
     )
     path.chmod(path.stat().st_mode | stat.S_IXUSR)
     return path
