@@ -1,0 +1,37 @@
+# Source task: Acrobot from its 6 state variables, dqn_modelreg + learned latent model.
+# Train it first; the AcrobotPixels target configs transfer from run id "Acrobot-source":
+#   mlagents-learn trainer_configs/Acrobot.yaml --env=envs/Acrobot --run-id=Acrobot-source --no-graphics
+# DQN settings follow the paper's appendix: Adam 1e-3, replay 100000, target network copied
+# every 10 updates; lambda 5 and latent size 32 are the paper's. The paper used prioritized
+# replay for Acrobot; dqn_modelreg samples uniformly (prioritized replay is not implemented).
+behaviors:
+  Acrobot:
+    trainer_type: dqn_modelreg
+    hyperparameters:
+      learning_rate: 0.001
+      batch_size: 128
+      buffer_size: 100000
+      buffer_init_steps: 500
+      steps_per_update: 1.0
+      target_update_interval: 10
+      double_dqn: true
+      exploration_initial_eps: 1.0
+      exploration_final_eps: 0.05
+      exploration_steps: 10000
+      mode: learn
+      regularizer_weight: 5.0
+      latent_size: 32
+      policy_head_layers: 2
+    network_settings:
+      normalize: false
+      hidden_units: 64
+      num_layers: 2
+    reward_signals:
+      extrinsic:
+        gamma: 0.99
+        strength: 1.0
+    keep_checkpoints: 5
+    checkpoint_interval: 100000
+    time_horizon: 64
+    summary_freq: 10000
+    max_steps: 1250000

@@ -1,0 +1,35 @@
+# Target task: Acrobot from pixels (150x150 frame down-sampled to 40x40, difference of two frames).
+# Baseline "Auxiliary": the latent model learned from scratch on pixels.
+#   mlagents-learn trainer_configs/AcrobotPixels_auxiliary.yaml --env=envs/AcrobotPixels --run-id=AcrobotPixels-auxiliary --no-graphics
+behaviors:
+  AcrobotPixels:
+    trainer_type: dqn_modelreg
+    hyperparameters:
+      learning_rate: 0.001
+      batch_size: 128
+      buffer_size: 100000
+      buffer_init_steps: 500
+      steps_per_update: 1.0
+      target_update_interval: 10
+      double_dqn: true
+      exploration_initial_eps: 1.0
+      exploration_final_eps: 0.05
+      exploration_steps: 10000
+      mode: learn
+      regularizer_weight: 5.0
+      latent_size: 32
+      policy_head_layers: 2
+      pixel_encoder: paper
+    network_settings:
+      normalize: false
+      hidden_units: 64
+      num_layers: 1
+    reward_signals:
+      extrinsic:
+        gamma: 0.99
+        strength: 1.0
+    keep_checkpoints: 5
+    checkpoint_interval: 100000
+    time_horizon: 64
+    summary_freq: 10000
+    max_steps: 1250000
