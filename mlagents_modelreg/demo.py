@@ -65,8 +65,8 @@ def _table(results: list[RunResult]) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Runs the demo; returns the process exit status."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--source-steps", type=int, default=60000)
-    parser.add_argument("--target-steps", type=int, default=60000)
+    parser.add_argument("--source-steps", type=int, default=80000)
+    parser.add_argument("--target-steps", type=int, default=70000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--results-dir", type=Path, default=REPO_ROOT / "results")
     parser.add_argument("--base-port", type=int, default=5105)
