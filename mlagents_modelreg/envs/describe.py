@@ -1,0 +1,167 @@
+"""Prints what the trainer sees of every launcher in envs/: observation and action shapes.
+
+``python -m mlagents_modelreg.envs.describe [NAME ...] [--dir envs] [--via-host]``
+
+Shapes are the trainer's: a visual observation is channels first, (C, H, W). By default each
+environment is built in this process and mapped as the environment host maps it (spec
+launchers from their ``NAME.env.yaml``, the built-in ones from the host's registry); a
+launcher that is neither, or every launcher with ``--via-host``, is started as mlagents-learn
+would start it and asked through ML-Agents' UnityEnvironment.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import socket
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+from gymnasium.vector import VectorEnv
+
+from mlagents_modelreg.envs.gym_factory import SPEC_SUFFIX, load_spec, make_vector_env
+from mlagents_modelreg.host import registry
+from mlagents_modelreg.host.errors import HostError
+from mlagents_modelreg.host.spaces import BehaviorAdapter
+
+
+def _format(
+    observations: Sequence[tuple[tuple[int, ...], bool]],
+    continuous: int,
+    branches: Sequence[int],
+    agents: int,
+) -> str:
+    shown = ", ".join(f"{shape}{' visual' if visual else ''}" for shape, visual in observations)
+    actions = f"{continuous} continuous" if continuous else f"discrete branches {tuple(branches)}"
+    return f"observations [{shown}]; actions {actions}; {agents} agent(s) per build"
+
+
+def describe_env(name: str, env: VectorEnv) -> str:
+    """One line: the observation and action shapes of an env as the host serves it.
+
+    Args:
+        name: Behaviour name.
+        env: The vector env.
+
+    Returns:
+        The description.
+
+    Raises:
+        HostError: The host cannot serve the env.
+    """
+    adapter = BehaviorAdapter.from_env(name, env)
+    observations = [(o.header.shape, o.visual) for o in adapter.observations]
+    actions = adapter.actions
+    return _format(observations, actions.continuous_size, actions.discrete_branches, env.num_envs)
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("localhost", 0))
+        return sock.getsockname()[1]
+
+
+def _describe_via_host(launcher: Path) -> str:
+    from mlagents_envs.base_env import DimensionProperty
+    from mlagents_envs.environment import UnityEnvironment
+
+    translational = DimensionProperty.TRANSLATIONAL_EQUIVARIANCE
+    with tempfile.TemporaryDirectory() as logs:
+        env = UnityEnvironment(
+            file_name=str(launcher),
+            base_port=_free_port(),
+            no_graphics=True,
+            timeout_wait=60,
+            log_folder=logs,
+        )
+        try:
+            env.reset()
+            (behavior,) = env.behavior_specs
+            spec = env.behavior_specs[behavior]
+            decisions, terminals = env.get_steps(behavior)
+        finally:
+            env.close()
+    observations = [
+        (tuple(o.shape), translational in o.dimension_property) for o in spec.observation_specs
+    ]
+    action = spec.action_spec
+    agents = len(decisions) + len(terminals)
+    return _format(observations, action.continuous_size, action.discrete_branches, agents)
+
+
+def describe_launcher(launcher: Path, *, via_host: bool = False) -> str:
+    """One line about a launcher: what it serves and the shapes the trainer sees.
+
+    Args:
+        launcher: An executable in envs/.
+        via_host: Start it through UnityEnvironment even when it can be built in-process.
+
+    Returns:
+        The description.
+
+    Raises:
+        HostError: The environment cannot be built or served.
+        mlagents_envs.exception.UnityException: Starting it through UnityEnvironment failed.
+    """
+    name = launcher.name
+    spec_file = launcher.with_name(name + SPEC_SUFFIX)
+    if via_host:
+        return _describe_via_host(launcher)
+    if spec_file.exists():
+        spec = load_spec(spec_file)
+        env = make_vector_env(spec, copies=spec.copies, behavior=name)
+        source = spec.summary()
+    elif name in registry.registered_names():
+        env = registry.make_env(name, num_areas=1, seed=0)
+        source = "built-in"
+    else:
+        return _describe_via_host(launcher)
+    try:
+        return f"{describe_env(name, env)} ({source})"
+    finally:
+        env.close()
+
+
+def launchers(directory: Path) -> list[Path]:
+    """The executable launchers of a folder, by name."""
+    return sorted(
+        p
+        for p in directory.iterdir()
+        if p.is_file() and os.access(p, os.X_OK) and "." not in p.name
+    )
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Prints one line per launcher.
+
+    Args:
+        argv: Arguments without the program name (default: sys.argv[1:]).
+
+    Returns:
+        0 when every launcher could be described, 1 otherwise.
+    """
+    parser = argparse.ArgumentParser(
+        prog="python -m mlagents_modelreg.envs.describe", description=__doc__.splitlines()[0]
+    )
+    parser.add_argument("names", nargs="*", help="launchers to describe (default: all)")
+    parser.add_argument("--dir", type=Path, default=Path("envs"), help="launcher folder")
+    parser.add_argument("--via-host", action="store_true", help="ask each through the host")
+    options = parser.parse_args(argv)
+    paths = [options.dir / n for n in options.names] if options.names else launchers(options.dir)
+    failed = False
+    width = max((len(p.name) for p in paths), default=0)
+    for path in paths:
+        try:
+            line = describe_launcher(path, via_host=options.via_host)
+        except Exception as error:  # one broken launcher must not hide the others
+            failed = True
+            message = str(error) if isinstance(error, HostError) else repr(error)
+            line = f"ERROR {message}"
+        print(f"{path.name:<{width}}  {line}", flush=True)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

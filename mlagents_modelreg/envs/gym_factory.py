@@ -1,0 +1,410 @@
+"""Any gymnasium (or PettingZoo parallel) environment, served to mlagents-learn from a spec file.
+
+An env spec says which environment a launcher serves, in YAML (or JSON) that needs no Python:
+
+.. code-block:: yaml
+
+    kind: gymnasium            # or pettingzoo
+    id: HalfCheetah-v5         # gymnasium id ("module:Id" imports module first); for
+                               # pettingzoo a module with parallel_env(), or "module:function"
+    kwargs: {}                 # passed to gymnasium.make (or the pettingzoo function)
+    wrappers:                  # applied in order; a name, or {name: ..., kwargs: {...}}
+      - more_sensor
+    copies: 1                  # copies per build, multiplied by mlagents-learn's --num-areas
+
+The launcher ``envs/NAME`` (written by :mod:`mlagents_modelreg.envs.make_launcher`) runs the
+environment host with :func:`make_from_spec` as factory and ``MLAGENTS_MODELREG_ENV_SPEC``
+pointing at ``envs/NAME.env.yaml``. The host gets a ``SyncVectorEnv`` (autoreset NEXT_STEP)
+of ``copies * num_areas`` copies, one agent each (PettingZoo: one agent per agent of each
+copy). Its first reset passes the trainer's seed, which seeds copy i with ``seed + i``.
+gymnasium's truncation (e.g. the TimeLimit that gymnasium.make adds) reaches the trainer as a
+max-step interruption, termination as the end of the episode.
+
+Problems the host would only meet later are raised at launch, as HostError naming the
+behaviour: an unknown id (with close matches), a missing optional package (dm_control,
+pygame, a headless OpenGL library for MuJoCo), a wrapper that does not apply, a space the host
+cannot map (Dict, Discrete observations, ...).
+"""
+
+from __future__ import annotations
+
+import difflib
+import importlib
+import importlib.machinery
+import importlib.util
+import os
+import pkgutil
+import sys
+import types
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import yaml
+from gymnasium.vector import AutoresetMode, SyncVectorEnv, VectorEnv
+
+from mlagents_modelreg.envs.rendering import (
+    RenderingUnavailableError,
+    choose_mujoco_gl,
+    require_mujoco_gl,
+    use_headless_pygame,
+)
+from mlagents_modelreg.envs.wrappers import RENDERING_WRAPPERS, WRAPPERS
+from mlagents_modelreg.host.errors import HostError
+from mlagents_modelreg.host.spaces import BehaviorAdapter
+
+SPEC_ENV_VAR = "MLAGENTS_MODELREG_ENV_SPEC"
+"""Environment variable with the spec file's path, set by the launchers."""
+SPEC_SUFFIX = ".env.yaml"
+"""A launcher ``envs/NAME`` reads its spec from ``envs/NAME.env.yaml``."""
+KINDS = ("gymnasium", "pettingzoo")
+DM_CONTROL_PREFIX = "dm_control/"
+
+_SPEC_KEYS = ("kind", "id", "kwargs", "wrappers", "copies")
+_INSTALL_HINTS = {
+    "pygame": "pip install pygame",
+    "dm_control": "pip install dm_control",
+    "mujoco": "pip install mujoco",
+    "imageio": "pip install imageio",
+    "pymunk": "pip install pymunk",
+    "Box2D": "pip install box2d",
+}
+
+
+class EnvSpecError(ValueError):
+    """A malformed env spec; the message names the file and quotes the bad value."""
+
+
+@dataclass(frozen=True)
+class WrapperSpec:
+    """One wrapper of an env spec.
+
+    Attributes:
+        name: A name in :data:`mlagents_modelreg.envs.wrappers.WRAPPERS` or an import path
+            ``"package.module:Class"``.
+        kwargs: Keyword arguments of the wrapper.
+    """
+
+    name: str
+    kwargs: Mapping[str, Any] = field(default_factory=dict)
+
+    @classmethod
+    def from_value(cls, value: object, *, where: str) -> WrapperSpec:
+        """Reads a ``wrappers`` entry: a name, or a mapping with ``name`` and ``kwargs``.
+
+        Args:
+            value: The entry.
+            where: The spec's source and entry, for error messages.
+
+        Returns:
+            The wrapper spec.
+
+        Raises:
+            EnvSpecError: The entry is malformed.
+        """
+        if isinstance(value, str) and value:
+            return cls(value)
+        if isinstance(value, Mapping) and set(value) <= {"name", "kwargs"}:
+            name, kwargs = value.get("name"), value.get("kwargs", {})
+            if isinstance(name, str) and name and isinstance(kwargs, Mapping):
+                return cls(name, dict(kwargs))
+        raise EnvSpecError(
+            f"{where}: expected a wrapper name or {{name: ..., kwargs: {{...}}}}, "
+            f"actual value: {value!r}"
+        )
+
+    def to_value(self) -> str | dict[str, Any]:
+        """The entry as a spec file writes it."""
+        if not self.kwargs:
+            return self.name
+        return {"name": self.name, "kwargs": dict(self.kwargs)}
+
+
+@dataclass(frozen=True)
+class EnvSpec:
+    """What a launcher serves. See the module docstring for the file format.
+
+    Attributes:
+        id: gymnasium id, or (pettingzoo) a module with ``parallel_env`` or "module:function".
+        kind: "gymnasium" or "pettingzoo".
+        kwargs: Arguments of ``gymnasium.make`` (or of the pettingzoo function).
+        wrappers: Wrappers applied in order (gymnasium only).
+        copies: Environment copies per build; mlagents-learn's num_areas multiplies them.
+    """
+
+    id: str
+    kind: str = "gymnasium"
+    kwargs: Mapping[str, Any] = field(default_factory=dict)
+    wrappers: tuple[WrapperSpec, ...] = ()
+    copies: int = 1
+
+    @classmethod
+    def from_dict(cls, data: object, *, source: str = "env spec") -> EnvSpec:
+        """Validates a parsed spec.
+
+        Args:
+            data: The parsed YAML/JSON.
+            source: Where it came from, for error messages.
+
+        Returns:
+            The spec.
+
+        Raises:
+            EnvSpecError: A key is unknown or missing, or a value is malformed.
+        """
+        if not isinstance(data, Mapping):
+            raise EnvSpecError(
+                f"{source}: expected a mapping of {_SPEC_KEYS}, actual value: {data!r}"
+            )
+        unknown = sorted(set(data) - set(_SPEC_KEYS))
+        if unknown:
+            raise EnvSpecError(f"{source}: unknown keys {unknown}; the keys are {list(_SPEC_KEYS)}")
+        kind = data.get("kind", "gymnasium")
+        if kind not in KINDS:
+            raise EnvSpecError(
+                f"{source}: kind must be one of {list(KINDS)}, actual value: {kind!r}"
+            )
+        env_id = data.get("id")
+        if not isinstance(env_id, str) or not env_id.strip():
+            raise EnvSpecError(f"{source}: id must be a non-empty string, actual value: {env_id!r}")
+        kwargs = data.get("kwargs") or {}
+        if not isinstance(kwargs, Mapping) or not all(isinstance(k, str) for k in kwargs):
+            raise EnvSpecError(f"{source}: kwargs must be a mapping, actual value: {kwargs!r}")
+        entries = data.get("wrappers") or []
+        if not isinstance(entries, Sequence) or isinstance(entries, str):
+            raise EnvSpecError(f"{source}: wrappers must be a list, actual value: {entries!r}")
+        wrappers = tuple(
+            WrapperSpec.from_value(entry, where=f"{source}: wrappers[{i}]")
+            for i, entry in enumerate(entries)
+        )
+        if wrappers and kind != "gymnasium":
+            raise EnvSpecError(
+                f"{source}: wrappers apply to kind gymnasium only, actual kind: {kind!r}"
+            )
+        copies = data.get("copies", 1)
+        if not isinstance(copies, int) or isinstance(copies, bool) or copies < 1:
+            raise EnvSpecError(
+                f"{source}: copies must be an integer >= 1, actual value: {copies!r}"
+            )
+        return cls(env_id, kind, dict(kwargs), wrappers, copies)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The spec as a spec file writes it."""
+        return {
+            "kind": self.kind,
+            "id": self.id,
+            "kwargs": dict(self.kwargs),
+            "wrappers": [w.to_value() for w in self.wrappers],
+            "copies": self.copies,
+        }
+
+    def summary(self) -> str:
+        """One line: kind, id and wrappers."""
+        wrappers = "".join(f" + {w.name}" for w in self.wrappers)
+        return f"{self.kind} {self.id}{wrappers}"
+
+    @property
+    def renders(self) -> bool:
+        """Whether a wrapper observes rendered frames."""
+        return any(w.name in RENDERING_WRAPPERS for w in self.wrappers)
+
+
+def load_spec(path: str | os.PathLike[str]) -> EnvSpec:
+    """Reads and validates a spec file.
+
+    Args:
+        path: A YAML or JSON file.
+
+    Returns:
+        The spec.
+
+    Raises:
+        EnvSpecError: The file is missing, not YAML, or not a valid spec.
+    """
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except OSError as error:
+        raise EnvSpecError(f"env spec {str(path)!r} cannot be read: {error.strerror}") from error
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as error:
+        raise EnvSpecError(f"{path}: not valid YAML: {error}") from error
+    return EnvSpec.from_dict(data, source=str(path))
+
+
+def spec_path_for(launcher: str | os.PathLike[str]) -> Path:
+    """The spec file beside a launcher: ``envs/NAME`` -> ``envs/NAME.env.yaml``."""
+    launcher = Path(launcher)
+    return launcher.with_name(launcher.name + SPEC_SUFFIX)
+
+
+def _stub_missing_imageio() -> None:
+    """Lets gymnasium's MuJoCo envs import when imageio is not installed.
+
+    gymnasium 1.x imports imageio at the top of its MuJoCo renderer but uses it only to save
+    screenshots of the interactive viewer. Without imageio, no MuJoCo env can even be made;
+    the stub below makes any real use of imageio fail with an ImportError that says so.
+    """
+    if "imageio" in sys.modules or importlib.util.find_spec("imageio") is not None:
+        return
+    stub = types.ModuleType("imageio")
+    stub.__spec__ = importlib.machinery.ModuleSpec("imageio", None)
+
+    def missing(attribute: str) -> Any:
+        if attribute.startswith("__"):
+            raise AttributeError(attribute)
+        raise ImportError(f"imageio is not installed ({_INSTALL_HINTS['imageio']})")
+
+    stub.__getattr__ = missing  # PEP 562: called for any attribute the module lacks
+    sys.modules["imageio"] = stub
+
+
+def _import_target(path: str, what: str) -> Any:
+    try:
+        return pkgutil.resolve_name(path)
+    except ModuleNotFoundError:
+        raise
+    except (ImportError, AttributeError, ValueError) as error:
+        raise EnvSpecError(f"{what} {path!r} cannot be imported: {error}") from error
+
+
+def _resolve_wrapper(name: str) -> Callable[..., gym.Env]:
+    if name in WRAPPERS:
+        return WRAPPERS[name]
+    if ":" not in name:
+        raise EnvSpecError(
+            f"unknown wrapper {name!r}; known wrappers: {sorted(WRAPPERS)}, or give an import "
+            "path 'package.module:Class'"
+        )
+    return _import_target(name, "wrapper")
+
+
+def _unknown_id_message(env_id: str, error: Exception) -> str:
+    matches = difflib.get_close_matches(env_id, list(gym.registry), n=5, cutoff=0.6)
+    close = f"; close matches: {', '.join(matches)}" if matches else ""
+    return f"unknown gymnasium id {env_id!r}{close} ({error})"
+
+
+def make_env(spec: EnvSpec) -> gym.Env:
+    """Makes one copy of a gymnasium spec's environment, wrappers applied.
+
+    Args:
+        spec: A spec of kind "gymnasium".
+
+    Returns:
+        The wrapped env.
+
+    Raises:
+        EnvSpecError: The spec is not of kind gymnasium, or a wrapper cannot be found.
+        gymnasium.error.Error, ModuleNotFoundError, ...: As gymnasium.make or a wrapper raise
+            them (:func:`make_vector_env` words them for the user).
+    """
+    if spec.kind != "gymnasium":
+        raise EnvSpecError(f"make_env needs a spec of kind gymnasium, actual kind: {spec.kind!r}")
+    wrappers = [(w, _resolve_wrapper(w.name)) for w in spec.wrappers]
+    kwargs = dict(spec.kwargs)
+    if spec.renders:
+        kwargs.setdefault("render_mode", "rgb_array")
+    if kwargs.get("render_mode") is not None:
+        use_headless_pygame()
+        choose_mujoco_gl()
+    if spec.id.startswith(DM_CONTROL_PREFIX):
+        importlib.import_module("mlagents_modelreg.envs.dm_control_env")
+    _stub_missing_imageio()
+    env = gym.make(spec.id, **kwargs)
+    if kwargs.get("render_mode") is not None and hasattr(env.unwrapped, "model"):
+        require_mujoco_gl(f"gymnasium id {spec.id!r}")
+    for wrapper, make_wrapper in wrappers:
+        try:
+            env = make_wrapper(env, **wrapper.kwargs)
+        except (TypeError, ValueError) as error:
+            env.close()
+            raise EnvSpecError(f"wrapper {wrapper.name!r}: {error}") from error
+    return env
+
+
+def _make_pettingzoo(spec: EnvSpec, copies: int) -> VectorEnv:
+    from mlagents_modelreg.envs.pettingzoo_env import ParallelVectorEnv
+
+    path = spec.id if ":" in spec.id else f"{spec.id}:parallel_env"
+    make_parallel = _import_target(path, "pettingzoo env")
+    if not callable(make_parallel):
+        raise EnvSpecError(f"pettingzoo env {path!r} is not callable")
+    use_headless_pygame()
+    kwargs = dict(spec.kwargs)
+    return ParallelVectorEnv([lambda: make_parallel(**kwargs) for _ in range(copies)])
+
+
+def make_vector_env(spec: EnvSpec, *, copies: int, behavior: str) -> VectorEnv:
+    """Makes the vector env that the host serves, and checks that the host can map it.
+
+    Args:
+        spec: The env spec.
+        copies: Number of environment copies.
+        behavior: Behaviour name, for error messages.
+
+    Returns:
+        A NEXT_STEP vector env: ``copies`` slots (PettingZoo: ``copies * agents``).
+
+    Raises:
+        HostError: The env cannot be made or served; the message says why and how to fix it.
+    """
+    where = f"behaviour {behavior!r} ({spec.summary()})"
+    try:
+        if spec.kind == "pettingzoo":
+            env = _make_pettingzoo(spec, copies)
+        else:
+            env = SyncVectorEnv(
+                [lambda: make_env(spec) for _ in range(copies)],
+                autoreset_mode=AutoresetMode.NEXT_STEP,
+            )
+    except (gym.error.NameNotFound, gym.error.VersionNotFound, gym.error.NamespaceNotFound) as e:
+        raise HostError(f"{where}: {_unknown_id_message(spec.id, e)}") from e
+    except gym.error.DependencyNotInstalled as error:
+        raise HostError(f"{where}: a dependency is not installed: {error}") from error
+    except ModuleNotFoundError as error:
+        hint = _INSTALL_HINTS.get((error.name or "").split(".")[0], f"pip install {error.name}")
+        raise HostError(
+            f"{where}: needs the Python package {error.name!r}, which is not installed ({hint})"
+        ) from error
+    except (EnvSpecError, RenderingUnavailableError) as error:
+        raise HostError(f"{where}: {error}") from error
+    try:
+        BehaviorAdapter.from_env(behavior, env)
+    except HostError as error:
+        env.close()
+        raise HostError(
+            f"{error} ({spec.summary()}); the host serves rank-1 Box (vector) and rank-3 Box "
+            "(H, W, C image) observations and Tuples of them: add a wrapper that maps the "
+            "observation, e.g. 'gymnasium.wrappers:FlattenObservation'"
+        ) from None
+    return env
+
+
+def make_from_spec(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
+    """The host's factory for spec launchers: reads the spec named by MLAGENTS_MODELREG_ENV_SPEC.
+
+    Args:
+        name: Launcher (behaviour) name.
+        num_areas: The trainer's num_areas; the env gets ``num_areas * spec.copies`` copies.
+        seed: Unused here: the host seeds the env at its first reset.
+
+    Returns:
+        The vector env.
+
+    Raises:
+        HostError: The variable is unset, the spec is invalid, or the env cannot be made.
+    """
+    path = os.environ.get(SPEC_ENV_VAR)
+    if not path:
+        raise HostError(
+            f"behaviour {name!r}: {SPEC_ENV_VAR} is not set; start the env through its launcher "
+            f"envs/{name}, which points it at envs/{name}{SPEC_SUFFIX}"
+        )
+    try:
+        spec = load_spec(path)
+    except EnvSpecError as error:
+        raise HostError(f"behaviour {name!r}: {error}") from None
+    return make_vector_env(spec, copies=spec.copies * max(1, num_areas), behavior=name)
