@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import os
-from typing import cast
-
 import numpy as np
 from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
 from mlagents.trainers.buffer import BufferKey
@@ -22,6 +19,7 @@ from mlagents_modelreg.dqn.optimizer import DQNModelRegOptimizer
 from mlagents_modelreg.export import ModelRegModelSaver
 from mlagents_modelreg.networks import ModelRegQNetwork
 from mlagents_modelreg.settings import DQNModelRegSettings
+from mlagents_modelreg.trainer_support import refuse_memory, results_dir_of
 
 TRAINER_NAME = "dqn_modelreg"
 
@@ -53,35 +51,9 @@ class DQNModelRegTrainer(OffPolicyTrainer):
     DQNModelRegSettings.
     """
 
-    def __init__(
-        self,
-        behavior_name: str,
-        reward_buff_cap: int,
-        trainer_settings: TrainerSettings,
-        training: bool,
-        load: bool,
-        seed: int,
-        artifact_path: str,
-    ) -> None:
-        if trainer_settings.network_settings.memory is not None:
-            raise UnityTrainerException(
-                f"{TRAINER_NAME}: behaviour {behavior_name!r} sets network_settings.memory; "
-                "expected no memory (recurrent encoders are not supported)"
-            )
-        super().__init__(
-            behavior_name,
-            reward_buff_cap,
-            trainer_settings,
-            training,
-            load,
-            seed,
-            artifact_path,
-        )
-        self.policy: TorchPolicy = None  # type: ignore[assignment]
-        self.optimizer: DQNModelRegOptimizer = None  # type: ignore[assignment]
-        self.hyperparameters: DQNModelRegSettings = cast(
-            DQNModelRegSettings, trainer_settings.hyperparameters
-        )
+    policy: TorchPolicy
+    optimizer: DQNModelRegOptimizer
+    hyperparameters: DQNModelRegSettings
 
     def _process_trajectory(self, trajectory: Trajectory) -> None:
         """Adds a trajectory to the replay buffer and advances the exploration schedule."""
@@ -111,6 +83,9 @@ class DQNModelRegTrainer(OffPolicyTrainer):
         self, parsed_behavior_id: BehaviorIdentifiers, behavior_spec: BehaviorSpec
     ) -> TorchPolicy:
         """A TorchPolicy whose actor is the epsilon-greedy ModelRegQNetwork."""
+        refuse_memory(
+            TRAINER_NAME, parsed_behavior_id.brain_name, self.trainer_settings.network_settings
+        )
         check_action_spec(parsed_behavior_id.brain_name, behavior_spec)
         policy = TorchPolicy(
             self.seed,
@@ -131,7 +106,7 @@ class DQNModelRegTrainer(OffPolicyTrainer):
             self.policy,
             self.trainer_settings,
             behavior_name=self.brain_name,
-            results_dir=os.path.dirname(os.path.dirname(os.path.abspath(self.artifact_path))),
+            results_dir=results_dir_of(self.artifact_path),
         )
 
     def get_policy(self, name_behavior_id: str) -> Policy:

@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import os
 from typing import cast
 
 from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
-from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.model_saver.model_saver import BaseModelSaver
 from mlagents.trainers.optimizer.torch_optimizer import TorchOptimizer
 from mlagents.trainers.policy.torch_policy import TorchPolicy
@@ -18,6 +16,7 @@ from mlagents_modelreg.export import ModelRegModelSaver
 from mlagents_modelreg.networks import ModelRegActor
 from mlagents_modelreg.sac.optimizer import SACModelRegOptimizer
 from mlagents_modelreg.settings import SACModelRegSettings
+from mlagents_modelreg.trainer_support import refuse_memory, results_dir_of
 
 TRAINER_NAME = "sac_modelreg"
 
@@ -28,38 +27,15 @@ class SACModelRegTrainer(SACTrainer):
     Args are those of SACTrainer; the hyperparameters are SACModelRegSettings.
     """
 
-    def __init__(
-        self,
-        behavior_name: str,
-        reward_buff_cap: int,
-        trainer_settings: TrainerSettings,
-        training: bool,
-        load: bool,
-        seed: int,
-        artifact_path: str,
-    ) -> None:
-        if trainer_settings.network_settings.memory is not None:
-            raise UnityTrainerException(
-                f"{TRAINER_NAME}: behaviour {behavior_name!r} sets network_settings.memory; "
-                "expected no memory (recurrent encoders are not supported)"
-            )
-        super().__init__(
-            behavior_name,
-            reward_buff_cap,
-            trainer_settings,
-            training,
-            load,
-            seed,
-            artifact_path,
-        )
-        self.hyperparameters: SACModelRegSettings = cast(
-            SACModelRegSettings, trainer_settings.hyperparameters
-        )
+    hyperparameters: SACModelRegSettings
 
     def create_policy(
         self, parsed_behavior_id: BehaviorIdentifiers, behavior_spec: BehaviorSpec
     ) -> TorchPolicy:
         """A TorchPolicy with a ModelRegActor (what the ONNX exporter traces)."""
+        refuse_memory(
+            TRAINER_NAME, parsed_behavior_id.brain_name, self.trainer_settings.network_settings
+        )
         policy = TorchPolicy(
             self.seed,
             behavior_spec,
@@ -80,7 +56,7 @@ class SACModelRegTrainer(SACTrainer):
             cast(TorchPolicy, self.policy),
             self.trainer_settings,
             behavior_name=self.brain_name,
-            results_dir=os.path.dirname(os.path.dirname(os.path.abspath(self.artifact_path))),
+            results_dir=results_dir_of(self.artifact_path),
         )
 
     @staticmethod
