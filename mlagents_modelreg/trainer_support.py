@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from typing import TextIO
 
 from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.settings import NetworkSettings
@@ -24,3 +25,42 @@ def refuse_memory(trainer_name: str, behavior_name: str, network_settings: Netwo
 def results_dir_of(artifact_path: str) -> str:
     """The results folder (`--results-dir`) of a trainer's `results/<run-id>/<behaviour>`."""
     return os.path.dirname(os.path.dirname(os.path.abspath(artifact_path)))
+
+
+class EpisodeLog:
+    """Appends one row per finished episode to `<behaviour folder>/episodes.csv`.
+
+    TensorBoard's 'Environment/Cumulative Reward' averages the episodes of each summary
+    period; comparing methods "after N episodes", as the paper does for CartPole, needs the
+    episodes themselves. Rows are `step,return`; a resumed run appends.
+
+    Args:
+        artifact_path: The trainer's `results/<run-id>/<behaviour>` folder.
+    """
+
+    FILE_NAME = "episodes.csv"
+
+    def __init__(self, artifact_path: str) -> None:
+        self.path = os.path.join(artifact_path, self.FILE_NAME)
+        self._file: TextIO | None = None
+
+    def record(self, step: int, episode_return: float) -> None:
+        """Writes one episode."""
+        if self._file is None:
+            os.makedirs(os.path.dirname(self.path), exist_ok=True)
+            is_new = not os.path.exists(self.path)
+            self._file = open(self.path, "a", encoding="utf-8")  # noqa: SIM115 - kept open
+            if is_new:
+                self._file.write("step,return\n")
+        self._file.write(f"{step},{episode_return:.6g}\n")
+        self._file.flush()
+
+
+def read_episode_returns(behavior_dir: str) -> list[float]:
+    """The returns of a run's episodes in the order they ended (empty if none logged)."""
+    path = os.path.join(behavior_dir, EpisodeLog.FILE_NAME)
+    if not os.path.exists(path):
+        return []
+    with open(path, encoding="utf-8") as file:
+        next(file, None)
+        return [float(line.split(",")[1]) for line in file if line.strip()]

@@ -11,6 +11,7 @@ import yaml
 from mlagents_learn_helpers import REPO, launcher, mlagents_learn
 
 from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
+from mlagents_modelreg.trainer_support import read_episode_returns
 
 
 def _config(path: Path, behavior: str, **hyperparameters) -> Path:
@@ -44,6 +45,8 @@ def test_cartpole_source_then_transfer_to_other_observations(tmp_path: Path) -> 
         _config(tmp_path / "s.yaml", "CartPole"), source_env, "src", tmp_path
     )
     assert completed.returncode == 0, _output(completed)[-3000:]
+    returns = read_episode_returns(str(tmp_path / "src" / "CartPole"))
+    assert len(returns) > 10 and all(r >= 1 for r in returns)
     source = torch.load(tmp_path / "src" / "CartPole" / "checkpoint.pt", weights_only=True)
     assert source[DYNAMICS_MODULE]["transition.weight"].shape == (2, 16, 16)
     session = onnxruntime.InferenceSession(str(tmp_path / "src" / "CartPole.onnx"))

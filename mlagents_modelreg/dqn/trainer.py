@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
 from mlagents.trainers.buffer import BufferKey
@@ -19,7 +21,7 @@ from mlagents_modelreg.dqn.optimizer import DQNModelRegOptimizer
 from mlagents_modelreg.export import ModelRegModelSaver
 from mlagents_modelreg.networks import ModelRegQNetwork
 from mlagents_modelreg.settings import DQNModelRegSettings
-from mlagents_modelreg.trainer_support import refuse_memory, results_dir_of
+from mlagents_modelreg.trainer_support import EpisodeLog, refuse_memory, results_dir_of
 
 TRAINER_NAME = "dqn_modelreg"
 
@@ -112,6 +114,15 @@ class DQNModelRegTrainer(OffPolicyTrainer):
     def get_policy(self, name_behavior_id: str) -> Policy:
         """The trainer's only policy."""
         return self.policy
+
+    @functools.cached_property
+    def episode_log(self) -> EpisodeLog:
+        """The per-episode returns of this run (episodes.csv)."""
+        return EpisodeLog(self.artifact_path)
+
+    def _update_end_episode_stats(self, agent_id: str, optimizer: TorchOptimizer) -> None:
+        self.episode_log.record(self._step, self.collected_rewards["environment"].get(agent_id, 0))
+        super()._update_end_episode_stats(agent_id, optimizer)
 
     @staticmethod
     def create_model_saver(

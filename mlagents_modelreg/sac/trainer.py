@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from typing import cast
 
 from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
@@ -16,7 +17,7 @@ from mlagents_modelreg.export import ModelRegModelSaver
 from mlagents_modelreg.networks import ModelRegActor
 from mlagents_modelreg.sac.optimizer import SACModelRegOptimizer
 from mlagents_modelreg.settings import SACModelRegSettings
-from mlagents_modelreg.trainer_support import refuse_memory, results_dir_of
+from mlagents_modelreg.trainer_support import EpisodeLog, refuse_memory, results_dir_of
 
 TRAINER_NAME = "sac_modelreg"
 
@@ -58,6 +59,15 @@ class SACModelRegTrainer(SACTrainer):
             behavior_name=self.brain_name,
             results_dir=results_dir_of(self.artifact_path),
         )
+
+    @functools.cached_property
+    def episode_log(self) -> EpisodeLog:
+        """The per-episode returns of this run (episodes.csv)."""
+        return EpisodeLog(self.artifact_path)
+
+    def _update_end_episode_stats(self, agent_id: str, optimizer: TorchOptimizer) -> None:
+        self.episode_log.record(self._step, self.collected_rewards["environment"].get(agent_id, 0))
+        super()._update_end_episode_stats(agent_id, optimizer)
 
     @staticmethod
     def create_model_saver(
