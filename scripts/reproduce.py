@@ -1,0 +1,211 @@
+"""Reproduces one of the paper's transfer experiments through mlagents-learn, several seeds.
+
+For each seed: a source run (mode learn), then one target run per method, each transferring
+from that seed's source where the method needs one. Runs go `--workers` at a time. At the end
+it writes, under the results folder:
+
+- summary.md: mean +- std over seeds of the target return at chosen points (steps, or
+  episodes for the DQN scenarios, as in the paper), and of the mean return over training;
+- curves.png: mean return per method with a band of one standard deviation.
+
+    .venv/bin/python scripts/reproduce.py 3dball --seeds 0 1 2 --methods transfer single
+    .venv/bin/python scripts/reproduce.py cartpole --seeds 0 1 2 3 4 --methods transfer single
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from mlagents_modelreg.curves import read_curve  # noqa: E402
+from mlagents_modelreg.runs import RunResult, RunSpec, run  # noqa: E402
+from mlagents_modelreg.trainer_support import read_episode_returns  # noqa: E402
+
+METHOD_MODES = ("transfer", "single", "auxiliary", "finetune", "transfer_p", "transfer_r")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A source and a target environment with their configs.
+
+    Attributes:
+        source: Source launcher (and behaviour) name.
+        target: Target launcher (and behaviour) name.
+        source_steps: Default source budget.
+        target_steps: Default target budget.
+        report_at: Default report points (steps, or episodes if by_episode).
+        by_episode: Compare after N episodes instead of N steps.
+    """
+
+    source: str
+    target: str
+    source_steps: int
+    target_steps: int
+    report_at: tuple[int, ...]
+    by_episode: bool = False
+
+
+SCENARIOS = {
+    "3dball": Scenario("3DBall", "3DBallHard", 100000, 150000, (60000, 120000, 150000)),
+    "cartpole": Scenario("CartPole", "CartPolePixels", 60000, 60000, (100, 200), True),
+    "acrobot": Scenario("Acrobot", "AcrobotPixels", 250000, 500000, (250000, 500000)),
+}
+
+
+def _run_all(specs: list[RunSpec], results_dir: Path, workers: int, port: int) -> list[RunResult]:
+    def one(indexed: tuple[int, RunSpec]) -> RunResult:
+        index, spec = indexed
+        result = run(spec, results_dir=results_dir, base_port=port + 10 * index)
+        status = "ok" if result.returncode == 0 else f"FAILED ({result.log_path})"
+        print(f"  {spec.run_id}: {status}, {result.wall_seconds:.0f} s", flush=True)
+        return result
+
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(one, enumerate(specs)))
+
+
+def _stats(values: list[float]) -> str:
+    values = [v for v in values if v == v]
+    if not values:
+        return "n/a"
+    spread = statistics.stdev(values) if len(values) > 1 else 0.0
+    return f"{statistics.mean(values):.1f} +- {spread:.1f} (n={len(values)})"
+
+
+def _series(result: RunResult, behavior: str, by_episode: bool) -> tuple[list[int], list[float]]:
+    folder = str(result.run_dir / behavior)
+    if by_episode:
+        returns = read_episode_returns(folder)
+        return list(range(1, len(returns) + 1)), returns
+    curve = read_curve(folder)
+    return list(curve.steps), list(curve.values)
+
+
+def _value_at(xs: list[int], ys: list[float], x: int, by_episode: bool) -> float:
+    if by_episode:
+        # Mean of the 10 episodes up to episode x (single episodes are very noisy).
+        window = [y for xi, y in zip(xs, ys, strict=True) if x - 10 < xi <= x]
+        return statistics.mean(window) if len(window) == 10 else float("nan")
+    earlier = [y for xi, y in zip(xs, ys, strict=True) if xi <= x]
+    return earlier[-1] if earlier else float("nan")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("scenario", choices=sorted(SCENARIOS))
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument(
+        "--methods", nargs="+", default=["transfer", "single"], choices=METHOD_MODES
+    )
+    parser.add_argument("--source-steps", type=int)
+    parser.add_argument("--target-steps", type=int)
+    parser.add_argument("--report-at", type=int, nargs="+")
+    parser.add_argument("--summary-freq", type=int, default=6000)
+    parser.add_argument("--results-dir", type=Path)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--base-port", type=int, default=5600)
+    args = parser.parse_args()
+    scenario = SCENARIOS[args.scenario]
+    source_steps = args.source_steps or scenario.source_steps
+    target_steps = args.target_steps or scenario.target_steps
+    report_at = tuple(args.report_at or scenario.report_at)
+    results_dir = (args.results_dir or Path("results") / f"reproduce-{args.scenario}").resolve()
+
+    sources = [
+        RunSpec(
+            f"{scenario.source}.yaml",
+            scenario.source,
+            f"{scenario.source}-source-s{seed}",
+            source_steps,
+            seed,
+            summary_freq=args.summary_freq,
+        )
+        for seed in args.seeds
+    ]
+    print(f"sources: {len(sources)} runs of {source_steps} steps", flush=True)
+    source_results = _run_all(sources, results_dir, args.workers, args.base_port)
+    targets = [
+        RunSpec(
+            f"{scenario.target}_{method}.yaml",
+            scenario.target,
+            f"{scenario.target}-{method}-s{seed}",
+            target_steps,
+            seed,
+            transfer_from=f"{scenario.source}-source-s{seed}",
+            summary_freq=args.summary_freq,
+        )
+        for seed in args.seeds
+        for method in args.methods
+    ]
+    print(f"targets: {len(targets)} runs of {target_steps} steps", flush=True)
+    target_results = _run_all(targets, results_dir, args.workers, args.base_port)
+
+    unit = "episodes" if scenario.by_episode else "steps"
+    lines = [f"# {scenario.source} -> {scenario.target}", ""]
+    lines.append(
+        f"seeds {args.seeds}; source {source_steps} steps, target {target_steps} steps. "
+        + (
+            "Return = mean of the 10 episodes up to the given episode (episodes.csv)."
+            if scenario.by_episode
+            else "Return = TensorBoard 'Environment/Cumulative Reward' at the given step."
+        )
+    )
+    lines += ["", f"## Source ({scenario.source})", "", "| seed | last return | mean return |"]
+    lines.append("|---|---|---|")
+    for result in source_results:
+        xs, ys = _series(result, scenario.source, scenario.by_episode)
+        last = statistics.mean(ys[-10:]) if ys else float("nan")
+        mean = statistics.mean(ys) if ys else float("nan")
+        lines.append(f"| {result.spec.seed} | {last:.1f} | {mean:.1f} |")
+    header = " | ".join(f"@{x} {unit}" for x in report_at)
+    lines += ["", f"## Target ({scenario.target})", "", f"| method | {header} | mean return |"]
+    lines.append("|---|" + "---|" * (len(report_at) + 1))
+    series: dict[str, list[tuple[list[int], list[float]]]] = {}
+    for result in target_results:
+        method = result.spec.run_id.split("-")[1]
+        series.setdefault(method, []).append(_series(result, scenario.target, scenario.by_episode))
+    for method, runs in series.items():
+        cells = [
+            _stats([_value_at(xs, ys, x, scenario.by_episode) for xs, ys in runs])
+            for x in report_at
+        ]
+        cells.append(_stats([statistics.mean(ys) for _, ys in runs if ys]))
+        lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    (results_dir / "summary.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+
+    figure, axes = plt.subplots(figsize=(7, 4.5))
+    for method, runs in series.items():
+        grid = sorted({x for xs, _ in runs for x in xs})
+        values = [[_value_at(xs, ys, x, scenario.by_episode) for xs, ys in runs] for x in grid]
+        kept = [(x, [v for v in vs if v == v]) for x, vs in zip(grid, values, strict=True)]
+        kept = [(x, vs) for x, vs in kept if vs]
+        means = [statistics.mean(vs) for _, vs in kept]
+        spreads = [statistics.stdev(vs) if len(vs) > 1 else 0.0 for _, vs in kept]
+        xs = [x for x, _ in kept]
+        axes.plot(xs, means, label=f"{method} ({len(runs)} seeds)")
+        axes.fill_between(
+            xs,
+            [m - s for m, s in zip(means, spreads, strict=True)],
+            [m + s for m, s in zip(means, spreads, strict=True)],
+            alpha=0.2,
+        )
+    axes.set_xlabel(unit)
+    axes.set_ylabel("return")
+    axes.set_title(f"{scenario.target} (target)")
+    axes.legend()
+    figure.tight_layout()
+    figure.savefig(results_dir / "curves.png", dpi=120)
+    print(f"\nwrote {results_dir / 'summary.md'} and {results_dir / 'curves.png'}")
+
+
+if __name__ == "__main__":
+    main()
