@@ -60,7 +60,15 @@ SCENARIOS = {
 }
 
 
-def _run_all(specs: list[RunSpec], results_dir: Path, workers: int, port: int) -> list[RunResult]:
+def _run_all(
+    specs: list[RunSpec], results_dir: Path, workers: int, port: int, *, reuse: bool
+) -> list[RunResult]:
+    if reuse:
+        return [
+            RunResult(spec, 0, 0.0, results_dir / spec.run_id, results_dir / "logs")
+            for spec in specs
+        ]
+
     def one(indexed: tuple[int, RunSpec]) -> RunResult:
         index, spec = indexed
         result = run(spec, results_dir=results_dir, base_port=port + 10 * index)
@@ -112,6 +120,9 @@ def main() -> None:
     parser.add_argument("--results-dir", type=Path)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--base-port", type=int, default=5600)
+    parser.add_argument(
+        "--summarize-only", action="store_true", help="only summarise runs already in the folder"
+    )
     args = parser.parse_args()
     scenario = SCENARIOS[args.scenario]
     source_steps = args.source_steps or scenario.source_steps
@@ -131,7 +142,9 @@ def main() -> None:
         for seed in args.seeds
     ]
     print(f"sources: {len(sources)} runs of {source_steps} steps", flush=True)
-    source_results = _run_all(sources, results_dir, args.workers, args.base_port)
+    source_results = _run_all(
+        sources, results_dir, args.workers, args.base_port, reuse=args.summarize_only
+    )
     targets = [
         RunSpec(
             f"{scenario.target}_{method}.yaml",
@@ -146,7 +159,9 @@ def main() -> None:
         for method in args.methods
     ]
     print(f"targets: {len(targets)} runs of {target_steps} steps", flush=True)
-    target_results = _run_all(targets, results_dir, args.workers, args.base_port)
+    target_results = _run_all(
+        targets, results_dir, args.workers, args.base_port, reuse=args.summarize_only
+    )
 
     unit = "episodes" if scenario.by_episode else "steps"
     lines = [f"# {scenario.source} -> {scenario.target}", ""]
@@ -158,11 +173,15 @@ def main() -> None:
             else "Return = TensorBoard 'Environment/Cumulative Reward' at the given step."
         )
     )
-    lines += ["", f"## Source ({scenario.source})", "", "| seed | last return | mean return |"]
+    last_label = "mean of last 10 episodes" if scenario.by_episode else "last return"
+    lines += ["", f"## Source ({scenario.source})", "", f"| seed | {last_label} | mean return |"]
     lines.append("|---|---|---|")
     for result in source_results:
         xs, ys = _series(result, scenario.source, scenario.by_episode)
-        last = statistics.mean(ys[-10:]) if ys else float("nan")
+        if not ys:
+            last = float("nan")
+        else:
+            last = statistics.mean(ys[-10:]) if scenario.by_episode else ys[-1]
         mean = statistics.mean(ys) if ys else float("nan")
         lines.append(f"| {result.spec.seed} | {last:.1f} | {mean:.1f} |")
     header = " | ".join(f"@{x} {unit}" for x in report_at)
