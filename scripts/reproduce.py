@@ -106,6 +106,26 @@ def _value_at(xs: list[int], ys: list[float], x: int, by_episode: bool) -> float
     return earlier[-1] if earlier else float("nan")
 
 
+def _plot(
+    axes: plt.Axes, series: dict[str, list[tuple[list[int], list[float]]]], by_episode: bool
+) -> None:
+    for method, runs in series.items():
+        grid = sorted({x for xs, _ in runs for x in xs})
+        values = [[_value_at(xs, ys, x, by_episode) for xs, ys in runs] for x in grid]
+        kept = [(x, [v for v in vs if v == v]) for x, vs in zip(grid, values, strict=True)]
+        kept = [(x, vs) for x, vs in kept if vs]
+        means = [statistics.mean(vs) for _, vs in kept]
+        spreads = [statistics.stdev(vs) if len(vs) > 1 else 0.0 for _, vs in kept]
+        xs = [x for x, _ in kept]
+        axes.plot(xs, means, label=f"{method} ({len(runs)} seeds)")
+        axes.fill_between(
+            xs,
+            [m - s for m, s in zip(means, spreads, strict=True)],
+            [m + s for m, s in zip(means, spreads, strict=True)],
+            alpha=0.2,
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("scenario", choices=sorted(SCENARIOS))
@@ -198,29 +218,20 @@ def main() -> None:
         ]
         cells.append(_stats([statistics.mean(ys) for _, ys in runs if ys]))
         lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    results_dir.mkdir(parents=True, exist_ok=True)
     (results_dir / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
-    figure, axes = plt.subplots(figsize=(7, 4.5))
-    for method, runs in series.items():
-        grid = sorted({x for xs, _ in runs for x in xs})
-        values = [[_value_at(xs, ys, x, scenario.by_episode) for xs, ys in runs] for x in grid]
-        kept = [(x, [v for v in vs if v == v]) for x, vs in zip(grid, values, strict=True)]
-        kept = [(x, vs) for x, vs in kept if vs]
-        means = [statistics.mean(vs) for _, vs in kept]
-        spreads = [statistics.stdev(vs) if len(vs) > 1 else 0.0 for _, vs in kept]
-        xs = [x for x, _ in kept]
-        axes.plot(xs, means, label=f"{method} ({len(runs)} seeds)")
-        axes.fill_between(
-            xs,
-            [m - s for m, s in zip(means, spreads, strict=True)],
-            [m + s for m, s in zip(means, spreads, strict=True)],
-            alpha=0.2,
-        )
-    axes.set_xlabel(unit)
-    axes.set_ylabel("return")
-    axes.set_title(f"{scenario.target} (target)")
-    axes.legend()
+    source_series = [_series(r, scenario.source, scenario.by_episode) for r in source_results]
+    figure, (source_axes, target_axes) = plt.subplots(1, 2, figsize=(12, 4.5))
+    _plot(source_axes, {"source (learn)": source_series}, scenario.by_episode)
+    source_axes.set_title(f"{scenario.source} (source)")
+    _plot(target_axes, series, scenario.by_episode)
+    target_axes.set_title(f"{scenario.target} (target)")
+    for axes in (source_axes, target_axes):
+        axes.set_xlabel(unit)
+        axes.set_ylabel("return")
+        axes.legend()
     figure.tight_layout()
     figure.savefig(results_dir / "curves.png", dpi=120)
     print(f"\nwrote {results_dir / 'summary.md'} and {results_dir / 'curves.png'}")

@@ -69,8 +69,9 @@ class DMControlEnv(gym.Env[np.ndarray, np.ndarray]):
             camera_id: Camera of rendered frames (0: the task's tracking camera).
             action_repeat: Physics control steps per action; rewards are summed over them
                 (pytorch_sac_ae, which the paper follows for cheetah-run, repeats 4 times).
-            task_kwargs: Passed to the suite's task (``random`` is set by ``reset(seed=)``).
-            environment_kwargs: Passed to ``control.Environment`` (e.g. ``time_limit``).
+            task_kwargs: Passed to the suite task, e.g. ``time_limit`` in seconds (``random``
+                is better set through ``reset(seed=...)``).
+            environment_kwargs: Passed to ``control.Environment`` (e.g. ``n_sub_steps``).
 
         Raises:
             ValueError: The task is unknown or an argument is out of range.
