@@ -98,6 +98,17 @@ def test_transfer_with_other_latent_size_stops_before_training(source_run: Path)
     assert "Step:" not in _output(completed)
 
 
+def test_two_environments_and_environment_parameters(tmp_path: Path) -> None:
+    config = tiny_config("3DBall.yaml", tmp_path / "params.yaml", max_steps=1000)
+    with open(config, "a") as file:
+        file.write("environment_parameters:\n  mass: 2.0\n  scale: 1.5\n")
+    completed = mlagents_learn(config, BALL, "two", tmp_path, "--num-envs=2", "--seed=7")
+    assert completed.returncode == 0, _output(completed)[-3000:]
+    for worker in (0, 1):
+        log = (tmp_path / "two" / "run_logs" / f"Player-{worker}.log").read_text()
+        assert "'mass': 2.0" in log and "'scale': 1.5" in log
+
+
 def test_bad_hyperparameter_stops_before_the_environment_starts(tmp_path: Path) -> None:
     config = tiny_config("3DBall.yaml", tmp_path / "bad.yaml", regularizer_weight=-1.0)
     completed = mlagents_learn(config, BALL, "bad", tmp_path)

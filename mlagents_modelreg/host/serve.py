@@ -222,7 +222,7 @@ class Host:
     def _reset(self) -> _Output:
         env, adapter = self._env, self._adapter
         assert env is not None and adapter is not None
-        parameters = self._params.take_updates()
+        parameters = self._take_parameter_updates()
         parameters.update(self._params.draw())
         self._set_parameters(parameters)
         seed = None if self._started else self._seed
@@ -247,7 +247,7 @@ class Host:
         n = adapter.num_envs
         action = adapter.actions.batch(self._behavior, actions, self._deciding, n)
         restarting = self._done
-        parameters = self._params.take_updates()
+        parameters = self._take_parameter_updates()
         if self._params.has_samplers and restarting.any():
             parameters.update(self._params.draw())
         self._set_parameters(parameters)
@@ -294,6 +294,12 @@ class Host:
                 f"Expected: ({n},), actual: {array.shape}"
             )
         return array
+
+    def _take_parameter_updates(self) -> dict[str, float]:
+        updates = self._params.take_updates()
+        if updates:
+            logger.info("behaviour %r: environment parameters %s", self._behavior, updates)
+        return updates
 
     def _set_parameters(self, parameters: dict[str, float]) -> None:
         if not parameters:
