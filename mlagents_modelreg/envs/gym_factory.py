@@ -282,7 +282,8 @@ def _resolve_wrapper(name: str) -> Callable[..., gym.Env]:
 
 
 def _unknown_id_message(env_id: str, error: Exception) -> str:
-    matches = difflib.get_close_matches(env_id, list(gym.registry), n=5, cutoff=0.6)
+    registered_id = env_id.rpartition(":")[2]  # "module:Id" imports module, then makes Id
+    matches = difflib.get_close_matches(registered_id, list(gym.registry), n=5, cutoff=0.6)
     close = f"; close matches: {', '.join(matches)}" if matches else ""
     return f"unknown gymnasium id {env_id!r}{close} ({error})"
 

@@ -1,0 +1,213 @@
+"""The gym factory: env specs, copies, seeds, flags, space mapping and launch errors.
+
+This module also registers the tiny gymnasium envs that the launcher tests serve through the
+host (``id: "test_gym_factory:Tiny-v0"`` imports it, which registers them).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium import spaces
+
+from mlagents_modelreg.envs.gym_factory import (
+    SPEC_ENV_VAR,
+    EnvSpec,
+    EnvSpecError,
+    WrapperSpec,
+    load_spec,
+    make_from_spec,
+    make_vector_env,
+)
+from mlagents_modelreg.host.errors import HostError
+from mlagents_modelreg.host.spaces import BehaviorAdapter
+
+SEED = 13
+
+
+class TinyEnv(gym.Env[np.ndarray, Any]):
+    """Observes [seeded draw, steps, sum of the last action]; any action space."""
+
+    def __init__(self, action_space: spaces.Space | None = None, dict_obs: bool = False) -> None:
+        self.action_space = action_space or spaces.Box(-1.0, 1.0, (2,), np.float32)
+        box = spaces.Box(-np.inf, np.inf, (3,), np.float32)
+        self.observation_space = spaces.Dict({"v": box}) if dict_obs else box
+        self._dict = dict_obs
+
+    def _obs(self) -> Any:
+        obs = np.array([self._draw, self._t, self._last], np.float32)
+        return {"v": obs} if self._dict else obs
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        super().reset(seed=seed)
+        self._draw, self._t, self._last = float(self.np_random.uniform()), 0, 0.0
+        return self._obs(), {}
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        self._t += 1
+        self._last = float(np.sum(action))
+        return self._obs(), 1.0, self._last > 100, False, {}
+
+
+def _register() -> None:
+    entry = f"{__name__}:TinyEnv"
+    gym.register("Tiny-v0", entry_point=entry)
+    gym.register("TinyDiscrete-v0", entry_point=entry, kwargs={"action_space": spaces.Discrete(3)})
+    multi = spaces.MultiDiscrete([2, 4])
+    gym.register("TinyMultiDiscrete-v0", entry_point=entry, kwargs={"action_space": multi})
+    gym.register("TinyDict-v0", entry_point=entry, kwargs={"dict_obs": True})
+    gym.register("TinyMissingDependency-v0", entry_point="not_installed_physics_xyz:Env")
+
+
+_register()
+
+
+def _spec(env_id: str, **fields: Any) -> EnvSpec:
+    return EnvSpec.from_dict({"id": env_id, **fields})
+
+
+@pytest.mark.parametrize(
+    ("env_id", "continuous", "branches"),
+    [("Tiny-v0", 2, ()), ("TinyDiscrete-v0", 0, (3,)), ("TinyMultiDiscrete-v0", 0, (2, 4))],
+)
+def test_action_spaces_map_to_the_trainer_s_actions(
+    env_id: str, continuous: int, branches: tuple[int, ...]
+) -> None:
+    env = make_vector_env(_spec(env_id), copies=2, behavior="Tiny")
+    adapter = BehaviorAdapter.from_env("Tiny", env)
+    assert (adapter.actions.continuous_size, adapter.actions.discrete_branches) == (
+        continuous,
+        branches,
+    )
+    assert [o.header.shape for o in adapter.observations] == [(3,)]
+    assert (
+        env.num_envs == 2 and env.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
+    )
+
+
+def test_same_seed_same_rollout_and_copy_i_is_seeded_with_seed_plus_i() -> None:
+    def first_obs(copies: int, seed: int) -> np.ndarray:
+        env = make_vector_env(_spec("Tiny-v0"), copies=copies, behavior="Tiny")
+        obs, _ = env.reset(seed=seed)
+        env.close()
+        return obs
+
+    three = first_obs(3, SEED)
+    np.testing.assert_array_equal(three, first_obs(3, SEED))
+    for i in range(3):
+        np.testing.assert_array_equal(three[i], first_obs(1, SEED + i)[0])
+    assert len(set(three[:, 0])) == 3
+
+
+def test_time_limit_is_truncation_and_the_copy_resets_next_step() -> None:
+    env = make_vector_env(_spec("Tiny-v0", kwargs={"max_episode_steps": 2}), copies=1, behavior="T")
+    env.reset(seed=SEED)
+    action = np.zeros((1, 2), np.float32)
+    assert not env.step(action)[3][0]
+    _, _, terminated, truncated, _ = env.step(action)
+    assert truncated[0] and not terminated[0]
+    obs, reward, *_ = env.step(action)
+    assert obs[0, 1] == 0 and reward[0] == 0  # NEXT_STEP: the reset observation
+
+
+def test_termination_stays_termination() -> None:
+    env = make_vector_env(_spec("Tiny-v0"), copies=1, behavior="T")
+    env.reset(seed=SEED)
+    _, _, terminated, truncated, _ = env.step(np.full((1, 2), 60.0, np.float32))
+    assert terminated[0] and not truncated[0]
+
+
+def test_wrappers_apply_in_order_by_name_or_import_path() -> None:
+    spec = _spec(
+        "TinyDict-v0",
+        wrappers=[
+            "gymnasium.wrappers:FlattenObservation",
+            {"name": "broken_sensor", "kwargs": {"drop": [0], "num_stack": 2}},
+        ],
+    )
+    env = make_vector_env(spec, copies=1, behavior="T")
+    assert env.single_observation_space.shape == (4,)
+
+
+def test_spec_file_round_trip_and_make_from_spec_multiplies_copies(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    path = tmp_path / "Tiny.env.yaml"
+    path.write_text(
+        "id: TinyDiscrete-v0\nwrappers: [{name: stack_frames, kwargs: {num_stack: 2}}]\ncopies: 3\n"
+    )
+    spec = load_spec(path)
+    assert spec == EnvSpec(
+        "TinyDiscrete-v0", wrappers=(WrapperSpec("stack_frames", {"num_stack": 2}),), copies=3
+    )
+    assert EnvSpec.from_dict(spec.to_dict()) == spec
+    monkeypatch.setenv(SPEC_ENV_VAR, str(path))
+    env = make_from_spec("Tiny", num_areas=2, seed=SEED)
+    assert env.num_envs == 6 and env.single_observation_space.shape == (6,)
+
+
+def test_make_from_spec_needs_its_variable(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv(SPEC_ENV_VAR, raising=False)
+    with pytest.raises(HostError, match=f"behaviour 'Tiny': {SPEC_ENV_VAR} is not set"):
+        make_from_spec("Tiny", num_areas=1, seed=0)
+
+
+@pytest.mark.parametrize(
+    ("data", "message"),
+    [
+        ({"id": "Tiny-v0", "copies": 0}, "copies must be an integer >= 1, actual value: 0"),
+        ({"id": ""}, "id must be a non-empty string, actual value: ''"),
+        ({"id": "Tiny-v0", "kind": "unity"}, "kind must be one of .*actual value: 'unity'"),
+        ({"id": "Tiny-v0", "seed": 1}, r"unknown keys \['seed'\]"),
+        ({"id": "Tiny-v0", "kwargs": [1]}, r"kwargs must be a mapping, actual value: \[1\]"),
+        ({"id": "Tiny-v0", "wrappers": "more_sensor"}, "wrappers must be a list"),
+        ({"id": "Tiny-v0", "wrappers": [{"kwargs": {}}]}, r"wrappers\[0\]: expected a wrapper"),
+        ({"id": "m", "kind": "pettingzoo", "wrappers": ["x"]}, "wrappers apply to kind gymnasium"),
+    ],
+)
+def test_malformed_specs_are_refused_quoting_the_value(data: dict, message: str) -> None:
+    with pytest.raises(EnvSpecError, match=message):
+        EnvSpec.from_dict(data, source="my.env.yaml")
+
+
+def test_unreadable_or_invalid_spec_files_are_refused(tmp_path: Path) -> None:
+    with pytest.raises(EnvSpecError, match="cannot be read"):
+        load_spec(tmp_path / "missing.env.yaml")
+    bad = tmp_path / "bad.env.yaml"
+    bad.write_text("id: [unclosed\n")
+    with pytest.raises(EnvSpecError, match="bad.env.yaml: not valid YAML"):
+        load_spec(bad)
+
+
+@pytest.mark.parametrize(
+    ("spec", "message"),
+    [
+        (
+            _spec("HalfCheeta-v5"),
+            "behaviour 'B' .*unknown gymnasium id 'HalfCheeta-v5'; close matches: HalfCheetah-v5",
+        ),
+        (
+            _spec("TinyMissingDependency-v0"),
+            "needs the Python package 'not_installed_physics_xyz', which is not installed",
+        ),
+        (
+            _spec("TinyDict-v0"),
+            "behaviour 'B': unsupported observation space Dict.*FlattenObservation",
+        ),
+        (_spec("Tiny-v0", wrappers=["more_sensr"]), "unknown wrapper 'more_sensr'; known"),
+        (
+            _spec("Tiny-v0", wrappers=["more_sensor"]),
+            "wrapper 'more_sensor': MoreSensor needs a MuJoCo env",
+        ),
+        (_spec("Tiny-v0", wrappers=["pkg_xyz.mod:Wrap"]), "needs the Python package 'pkg_xyz'"),
+    ],
+)
+def test_launch_errors_name_the_behaviour_and_the_problem(spec: EnvSpec, message: str) -> None:
+    with pytest.raises(HostError, match=message):
+        make_vector_env(spec, copies=1, behavior="B")

@@ -1,0 +1,214 @@
+"""Launchers in envs/, the launcher writer and the describe command, through the host.
+
+The host is driven by ML-Agents' UnityEnvironment, as mlagents-learn drives it. Tiny
+environments come from test_gym_factory (``id: "test_gym_factory:Tiny-v0"`` imports it).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import socket
+import stat
+import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from mlagents_modelreg.envs import describe, make_launcher
+from mlagents_modelreg.envs.gym_factory import SPEC_SUFFIX, EnvSpec, WrapperSpec, load_spec
+
+REPO = Path(__file__).resolve().parents[1]
+TESTS = Path(__file__).resolve().parent
+ENVS = REPO / "envs"
+SPEC_LAUNCHERS = sorted(p.name for p in ENVS.glob(f"*{SPEC_SUFFIX}"))
+EXPECTED = {
+    "HalfCheetah": "[(17,)]; actions 6 continuous",
+    "Hopper": "[(11,)]; actions 3 continuous",
+    "Walker2d": "[(17,)]; actions 6 continuous",
+    "HalfCheetahMoreSensor": "[(145,)]; actions 6 continuous",
+    "HopperMoreSensor": "[(91,)]; actions 3 continuous",
+    "Walker2dMoreSensor": "[(145,)]; actions 6 continuous",
+    "CheetahRun": "[(17,)]; actions 6 continuous",
+    "CartPole": "[(4,)]; actions discrete branches (2,)",
+    "Acrobot": "[(6,)]; actions discrete branches (3,)",
+    "3DBall": "[(8,)]; actions 2 continuous; 12 agent(s)",
+}
+
+
+@pytest.fixture(autouse=True)
+def _run_in_tmp(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # HalfCheetah-v5's model makes MuJoCo append a deprecation warning to ./MUJOCO_LOG.TXT.
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setenv("MLAGENTS_MODELREG_PYTHON", sys.executable)
+    monkeypatch.setenv("PYTHONPATH", str(TESTS))
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("localhost", 0))
+        return sock.getsockname()[1]
+
+
+@contextmanager
+def _unity_env(launcher: Path, logs: Path, **kwargs: Any) -> Iterator[Any]:
+    from mlagents_envs.environment import UnityEnvironment
+
+    env = UnityEnvironment(
+        file_name=str(launcher),
+        base_port=_free_port(),
+        log_folder=str(logs),
+        timeout_wait=30,
+        **kwargs,
+    )
+    try:
+        yield env
+    finally:
+        env.close()
+
+
+def _write(directory: Path, name: str, spec: EnvSpec) -> Path:
+    launcher, _ = make_launcher.write_launcher(name, spec, directory)
+    return launcher
+
+
+@pytest.mark.parametrize("spec_file", SPEC_LAUNCHERS)
+def test_shipped_launchers_are_written_from_their_spec(spec_file: str) -> None:
+    name = spec_file.removesuffix(SPEC_SUFFIX)
+    launcher = ENVS / name
+    spec = load_spec(ENVS / spec_file)
+    assert launcher.stat().st_mode & stat.S_IXUSR
+    assert launcher.read_text() == make_launcher.launcher_text(name, spec, ENVS)
+    for text in (launcher.read_text(), (ENVS / spec_file).read_text()):
+        assert not re.search(r"(?<![\w$.])/(work|home|root|tmp|opt|usr)/", text)
+
+
+def test_every_config_behaviour_has_a_launcher() -> None:
+    for config in (REPO / "trainer_configs").glob("*.yaml"):
+        for behavior in yaml.safe_load(config.read_text())["behaviors"]:
+            assert (ENVS / behavior).exists(), f"{config.name}: no launcher envs/{behavior}"
+
+
+def test_describe_prints_the_shapes_the_trainer_sees(capsys: pytest.CaptureFixture[str]) -> None:
+    assert describe.main(["--dir", str(ENVS), *EXPECTED]) == 0
+    lines = dict(line.split(None, 1) for line in capsys.readouterr().out.splitlines())
+    for name, shapes in EXPECTED.items():
+        assert f"observations {shapes}" in lines[name]
+
+
+def test_half_cheetah_launcher_serves_copies_per_num_areas(tmp_path: Path) -> None:
+    from mlagents_envs.base_env import ActionTuple
+
+    with _unity_env(ENVS / "HalfCheetah", tmp_path, num_areas=2, seed=1) as env:
+        env.reset()
+        spec = env.behavior_specs["HalfCheetah?team=0"]
+        env.set_actions("HalfCheetah?team=0", ActionTuple(continuous=np.zeros((2, 6), np.float32)))
+        env.step()
+        decisions, _ = env.get_steps("HalfCheetah?team=0")
+    assert [o.shape for o in spec.observation_specs] == [(17,)]
+    assert spec.action_spec.continuous_size == 6 and len(decisions) == 2
+    assert not np.array_equal(decisions.obs[0][0], decisions.obs[0][1])  # seeds 1 and 2
+
+
+def test_truncation_reaches_the_trainer_as_an_interruption(tmp_path: Path) -> None:
+    spec = EnvSpec("test_gym_factory:TinyDiscrete-v0", kwargs={"max_episode_steps": 2}, copies=2)
+    launcher = _write(tmp_path, "Tiny", spec)
+    with _unity_env(launcher, tmp_path) as env:
+        env.reset()
+        assert env.behavior_specs["Tiny?team=0"].action_spec.discrete_branches == (3,)
+        env.step()
+        env.step()
+        decisions, terminals = env.get_steps("Tiny?team=0")
+    assert len(decisions) == 0 and len(terminals) == 2 and terminals.interrupted.all()
+
+
+@pytest.mark.parametrize(
+    ("env_id", "message"),
+    [
+        (
+            "test_gym_factory:HalfCheeta-v5",
+            "behaviour 'Broken' (gymnasium test_gym_factory:HalfCheeta-v5): unknown gymnasium "
+            "id 'test_gym_factory:HalfCheeta-v5'; close matches: HalfCheetah-v5",
+        ),
+        (
+            "test_gym_factory:TinyMissingDependency-v0",
+            "needs the Python package 'not_installed_physics_xyz', which is not installed",
+        ),
+        (
+            "test_gym_factory:TinyDict-v0",
+            "behaviour 'Broken': unsupported observation space Dict",
+        ),
+    ],
+)
+def test_launch_errors_are_reported_by_the_host(tmp_path: Path, env_id: str, message: str) -> None:
+    from mlagents_envs.exception import UnityEnvironmentException
+
+    launcher = _write(tmp_path, "Broken", EnvSpec(env_id))
+    with _unity_env(launcher, tmp_path) as env:
+        with pytest.raises(UnityEnvironmentException, match="return code 1"):
+            env.reset()
+    assert message in (tmp_path / "Player-0.log").read_text()
+
+
+def test_make_launcher_checks_then_writes(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = ["Stack", "--gym-id", "test_gym_factory:Tiny-v0", "--dir", str(tmp_path)]
+    args += ["--wrapper", 'broken_sensor:{"drop": [0], "num_stack": 3}', "--copies", "2"]
+    assert make_launcher.main(args) == 0
+    assert "Stack: observations [(6,)]; actions 2 continuous" in capsys.readouterr().out
+    spec = load_spec(tmp_path / f"Stack{SPEC_SUFFIX}")
+    assert spec == EnvSpec(
+        "test_gym_factory:Tiny-v0",
+        wrappers=(WrapperSpec("broken_sensor", {"drop": [0], "num_stack": 3}),),
+        copies=2,
+    )
+    assert os.access(tmp_path / "Stack", os.X_OK)
+    assert make_launcher.main(args) == 2  # exists: needs --force
+    assert "exists; pass --force" in capsys.readouterr().err
+    assert make_launcher.main([*args, "--force"]) == 0
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["Bad", "--gym-id", "NoSuchEnv-v0"], "unknown gymnasium id 'NoSuchEnv-v0'"),
+        (["Bad", "--gym-id", "CartPole-v1", "--kwargs", "[1]"], "expected a JSON object"),
+        (["Bad", "--gym-id", "CartPole-v1", "--wrapper", "x:{oops"], "not valid JSON"),
+        (["Bad", "--gym-id", "CartPole-v1", "--copies", "0"], "copies must be an integer >= 1"),
+        (["Bad?x", "--gym-id", "CartPole-v1"], "letters, digits, '_' and '-', actual value"),
+    ],
+)
+def test_make_launcher_refuses_before_writing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], message: str
+) -> None:
+    assert make_launcher.main([*args, "--dir", str(tmp_path)]) == 2
+    assert message in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())
+
+
+def test_wrapper_option_takes_an_import_path_and_json() -> None:
+    parsed = make_launcher.parse_wrapper('gymnasium.wrappers:TimeLimit:{"max_episode_steps": 5}')
+    assert parsed == WrapperSpec("gymnasium.wrappers:TimeLimit", {"max_episode_steps": 5})
+    assert make_launcher.parse_wrapper("more_sensor") == WrapperSpec("more_sensor")
+
+
+def test_sac_modelreg_trains_on_half_cheetah_through_mlagents_learn(tmp_path: Path) -> None:
+    from mlagents_learn_helpers import mlagents_learn, tiny_config
+
+    config = tiny_config(
+        "HalfCheetah.yaml",
+        tmp_path / "cheetah.yaml",
+        max_steps=600,
+        buffer_init_steps=100,
+        latent_size=8,
+    )
+    completed = mlagents_learn(config, ENVS / "HalfCheetah", "cheetah", tmp_path, timeout=240)
+    output = completed.stdout + completed.stderr
+    assert completed.returncode == 0, output[-3000:]
+    assert (tmp_path / "cheetah" / "HalfCheetah.onnx").exists()

@@ -1,0 +1,39 @@
+# Source task: Hopper (gymnasium Hopper-v5, 11 observations), SAC + learned latent
+# dynamics model. Train it first; the HopperMoreSensor target configs transfer from run id
+# "Hopper-source":
+#   mlagents-learn trainer_configs/Hopper.yaml --env=envs/Hopper --run-id=Hopper-source --no-graphics
+# Settings are the paper's (appendix, pranz24's SAC): 2 x 256 hidden units for encoder and
+# head, latent 256, lambda 1, Adam 3e-4, batch 256, 1M buffer and steps, one update per
+# step, 10k initial steps (pranz24's start_steps; here the untrained policy acts).
+behaviors:
+  Hopper:
+    trainer_type: sac_modelreg
+    hyperparameters:
+      learning_rate: 0.0003
+      learning_rate_schedule: constant
+      batch_size: 256
+      buffer_size: 1000000
+      buffer_init_steps: 10000
+      tau: 0.005
+      steps_per_update: 1.0
+      save_replay_buffer: false
+      init_entcoef: 0.2
+      reward_signal_steps_per_update: 1.0
+      mode: learn
+      regularizer_weight: 1.0
+      latent_size: 256
+      policy_head_layers: 2
+      stable_encoder_interval: 100
+    network_settings:
+      normalize: true
+      hidden_units: 256
+      num_layers: 2
+    reward_signals:
+      extrinsic:
+        gamma: 0.99
+        strength: 1.0
+    keep_checkpoints: 5
+    checkpoint_interval: 100000
+    time_horizon: 1000
+    summary_freq: 10000
+    max_steps: 1000000

@@ -1,0 +1,35 @@
+# Target task: Walker2dMoreSensor (Walker2d-v5 plus MuJoCo's cinert and cvel of every body,
+# 145 observations instead of 17).
+# Baseline "Single": the same SAC network trained from scratch, no regulariser.
+#   mlagents-learn trainer_configs/Walker2dMoreSensor_single.yaml --env=envs/Walker2dMoreSensor --run-id=Walker2dMoreSensor-single --no-graphics
+# SAC settings are those of the source config Walker2d.yaml (the paper's).
+behaviors:
+  Walker2dMoreSensor:
+    trainer_type: sac_modelreg
+    hyperparameters:
+      learning_rate: 0.0003
+      learning_rate_schedule: constant
+      batch_size: 256
+      buffer_size: 1000000
+      buffer_init_steps: 10000
+      tau: 0.005
+      steps_per_update: 1.0
+      save_replay_buffer: false
+      init_entcoef: 0.2
+      reward_signal_steps_per_update: 1.0
+      mode: single
+      latent_size: 256
+      policy_head_layers: 2
+    network_settings:
+      normalize: true
+      hidden_units: 256
+      num_layers: 2
+    reward_signals:
+      extrinsic:
+        gamma: 0.99
+        strength: 1.0
+    keep_checkpoints: 5
+    checkpoint_interval: 100000
+    time_horizon: 1000
+    summary_freq: 10000
+    max_steps: 1000000
