@@ -23,10 +23,9 @@ from gymnasium.vector import VectorEnv
 
 SCRIPTS = Path(__file__).resolve().parent
 REPO = SCRIPTS.parent
-sys.path[:0] = [str(REPO), str(SCRIPTS)]
+sys.path.insert(0, str(REPO))
 
-from bench_host import _free_port  # noqa: E402
-
+from mlagents_modelreg.envs.describe import started_via_host  # noqa: E402
 from mlagents_modelreg.envs.gym_factory import SPEC_SUFFIX, load_spec, make_vector_env  # noqa: E402
 from mlagents_modelreg.host import registry  # noqa: E402
 
@@ -55,34 +54,24 @@ def bench_direct(env: VectorEnv, steps: int) -> float:
 
 def bench_hosted(launcher: Path, num_areas: int, steps: int) -> tuple[float, int, str]:
     """Vector steps/s through UnityEnvironment and the host, agents, and the host's timings."""
-    from mlagents_envs.environment import UnityEnvironment
-
     with tempfile.TemporaryDirectory() as tmp:
-        env = UnityEnvironment(
-            file_name=str(launcher),
-            base_port=_free_port(),
-            log_folder=tmp,
-            timeout_wait=60,
-            num_areas=num_areas,
-            seed=0,
-        )
-        env.reset()
-        behavior = next(iter(env.behavior_specs))
-        action_spec = env.behavior_specs[behavior].action_spec
-        agents = len(env.get_steps(behavior)[0])
+        with started_via_host(launcher, tmp, num_areas=num_areas, seed=0) as env:
+            env.reset()
+            behavior = next(iter(env.behavior_specs))
+            action_spec = env.behavior_specs[behavior].action_spec
+            agents = len(env.get_steps(behavior)[0])
 
-        def one_step() -> None:
-            decisions, _ = env.get_steps(behavior)
-            env.set_actions(behavior, action_spec.random_action(len(decisions)))
-            env.step()
+            def one_step() -> None:
+                decisions, _ = env.get_steps(behavior)
+                env.set_actions(behavior, action_spec.random_action(len(decisions)))
+                env.step()
 
-        for _ in range(min(50, steps)):  # warm-up
-            one_step()
-        start = time.perf_counter()
-        for _ in range(steps):
-            one_step()
-        elapsed = time.perf_counter() - start
-        env.close()
+            for _ in range(min(50, steps)):  # warm-up
+                one_step()
+            start = time.perf_counter()
+            for _ in range(steps):
+                one_step()
+            elapsed = time.perf_counter() - start
         log = (Path(tmp) / "Player-0.log").read_text()
     timings = re.findall(r"served \d+ steps: (.*)", log)
     return steps / elapsed, agents, timings[-1] if timings else "no host timings"

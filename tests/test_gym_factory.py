@@ -29,6 +29,12 @@ from mlagents_modelreg.host.spaces import BehaviorAdapter
 SEED = 13
 
 
+@pytest.fixture(autouse=True)
+def _run_in_tmp(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # HalfCheetah-v5's model makes MuJoCo append a deprecation warning to ./MUJOCO_LOG.TXT.
+    monkeypatch.chdir(tmp_path)
+
+
 class TinyEnv(gym.Env[np.ndarray, Any]):
     """Observes [seeded draw, steps, sum of the last action]; any action space."""
 
@@ -55,6 +61,19 @@ class TinyEnv(gym.Env[np.ndarray, Any]):
         return self._obs(), 1.0, self._last > 100, False, {}
 
 
+class NoRendererEnv(TinyEnv):
+    """Renders like a classic-control env whose drawing package is missing."""
+
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"]}
+
+    def __init__(self, render_mode: str | None = None) -> None:
+        super().__init__()
+        self.render_mode = render_mode
+
+    def render(self) -> None:
+        raise gym.error.DependencyNotInstalled("pygame is not installed, run `pip install pygame`")
+
+
 def _register() -> None:
     entry = f"{__name__}:TinyEnv"
     gym.register("Tiny-v0", entry_point=entry)
@@ -63,6 +82,7 @@ def _register() -> None:
     gym.register("TinyMultiDiscrete-v0", entry_point=entry, kwargs={"action_space": multi})
     gym.register("TinyDict-v0", entry_point=entry, kwargs={"dict_obs": True})
     gym.register("TinyMissingDependency-v0", entry_point="not_installed_physics_xyz:Env")
+    gym.register("TinyNoRenderer-v0", entry_point=f"{__name__}:NoRendererEnv")
 
 
 _register()
@@ -200,6 +220,10 @@ def test_unreadable_or_invalid_spec_files_are_refused(tmp_path: Path) -> None:
             _spec("TinyDict-v0"),
             "behaviour 'B': unsupported observation space Dict.*FlattenObservation",
         ),
+        (
+            _spec("TinyNoRenderer-v0", wrappers=["vec_to_pixel"]),
+            "behaviour 'B' .*: a dependency is not installed: pygame is not installed",
+        ),
         (_spec("Tiny-v0", wrappers=["more_sensr"]), "unknown wrapper 'more_sensr'; known"),
         (
             _spec("Tiny-v0", wrappers=["more_sensor"]),
@@ -210,4 +234,16 @@ def test_unreadable_or_invalid_spec_files_are_refused(tmp_path: Path) -> None:
 )
 def test_launch_errors_name_the_behaviour_and_the_problem(spec: EnvSpec, message: str) -> None:
     with pytest.raises(HostError, match=message):
+        make_vector_env(spec, copies=1, behavior="B")
+
+
+def test_mujoco_frames_without_a_headless_opengl_library_are_refused(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import ctypes.util
+
+    monkeypatch.delenv("MUJOCO_GL", raising=False)
+    monkeypatch.setattr(ctypes.util, "find_library", lambda name: None)
+    spec = _spec("HalfCheetah-v5", wrappers=["vec_to_pixel"])
+    with pytest.raises(HostError, match="renders with MuJoCo, which needs a headless OpenGL"):
         make_vector_env(spec, copies=1, behavior="B")

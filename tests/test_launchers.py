@@ -8,13 +8,9 @@ from __future__ import annotations
 
 import os
 import re
-import socket
 import stat
 import sys
-from collections.abc import Iterator
-from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
@@ -49,29 +45,6 @@ def _run_in_tmp(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("PYTHONPATH", str(TESTS))
 
 
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("localhost", 0))
-        return sock.getsockname()[1]
-
-
-@contextmanager
-def _unity_env(launcher: Path, logs: Path, **kwargs: Any) -> Iterator[Any]:
-    from mlagents_envs.environment import UnityEnvironment
-
-    env = UnityEnvironment(
-        file_name=str(launcher),
-        base_port=_free_port(),
-        log_folder=str(logs),
-        timeout_wait=30,
-        **kwargs,
-    )
-    try:
-        yield env
-    finally:
-        env.close()
-
-
 def _write(directory: Path, name: str, spec: EnvSpec) -> Path:
     launcher, _ = make_launcher.write_launcher(name, spec, directory)
     return launcher
@@ -104,7 +77,7 @@ def test_describe_prints_the_shapes_the_trainer_sees(capsys: pytest.CaptureFixtu
 def test_half_cheetah_launcher_serves_copies_per_num_areas(tmp_path: Path) -> None:
     from mlagents_envs.base_env import ActionTuple
 
-    with _unity_env(ENVS / "HalfCheetah", tmp_path, num_areas=2, seed=1) as env:
+    with describe.started_via_host(ENVS / "HalfCheetah", str(tmp_path), num_areas=2, seed=1) as env:
         env.reset()
         spec = env.behavior_specs["HalfCheetah?team=0"]
         env.set_actions("HalfCheetah?team=0", ActionTuple(continuous=np.zeros((2, 6), np.float32)))
@@ -118,7 +91,7 @@ def test_half_cheetah_launcher_serves_copies_per_num_areas(tmp_path: Path) -> No
 def test_truncation_reaches_the_trainer_as_an_interruption(tmp_path: Path) -> None:
     spec = EnvSpec("test_gym_factory:TinyDiscrete-v0", kwargs={"max_episode_steps": 2}, copies=2)
     launcher = _write(tmp_path, "Tiny", spec)
-    with _unity_env(launcher, tmp_path) as env:
+    with describe.started_via_host(launcher, str(tmp_path)) as env:
         env.reset()
         assert env.behavior_specs["Tiny?team=0"].action_spec.discrete_branches == (3,)
         env.step()
@@ -149,7 +122,7 @@ def test_launch_errors_are_reported_by_the_host(tmp_path: Path, env_id: str, mes
     from mlagents_envs.exception import UnityEnvironmentException
 
     launcher = _write(tmp_path, "Broken", EnvSpec(env_id))
-    with _unity_env(launcher, tmp_path) as env:
+    with describe.started_via_host(launcher, str(tmp_path)) as env:
         with pytest.raises(UnityEnvironmentException, match="return code 1"):
             env.reset()
     assert message in (tmp_path / "Player-0.log").read_text()

@@ -16,8 +16,10 @@ import os
 import socket
 import sys
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 from gymnasium.vector import VectorEnv
 
@@ -63,26 +65,43 @@ def _free_port() -> int:
         return sock.getsockname()[1]
 
 
-def _describe_via_host(launcher: Path) -> str:
-    from mlagents_envs.base_env import DimensionProperty
+@contextmanager
+def started_via_host(launcher: Path, log_folder: str, **kwargs: Any) -> Iterator[Any]:
+    """Starts a launcher as mlagents-learn would and yields ML-Agents' UnityEnvironment.
+
+    Args:
+        launcher: The executable.
+        log_folder: Where the host writes ``Player-0.log``.
+        **kwargs: More UnityEnvironment arguments (num_areas, seed, ...).
+
+    Yields:
+        The connected ``mlagents_envs.environment.UnityEnvironment``; closed afterwards.
+    """
     from mlagents_envs.environment import UnityEnvironment
 
+    env = UnityEnvironment(
+        file_name=str(launcher),
+        base_port=_free_port(),
+        no_graphics=True,
+        timeout_wait=60,
+        log_folder=log_folder,
+        **kwargs,
+    )
+    try:
+        yield env
+    finally:
+        env.close()
+
+
+def _describe_via_host(launcher: Path) -> str:
+    from mlagents_envs.base_env import DimensionProperty
+
     translational = DimensionProperty.TRANSLATIONAL_EQUIVARIANCE
-    with tempfile.TemporaryDirectory() as logs:
-        env = UnityEnvironment(
-            file_name=str(launcher),
-            base_port=_free_port(),
-            no_graphics=True,
-            timeout_wait=60,
-            log_folder=logs,
-        )
-        try:
-            env.reset()
-            (behavior,) = env.behavior_specs
-            spec = env.behavior_specs[behavior]
-            decisions, terminals = env.get_steps(behavior)
-        finally:
-            env.close()
+    with tempfile.TemporaryDirectory() as logs, started_via_host(launcher, logs) as env:
+        env.reset()
+        (behavior,) = env.behavior_specs
+        spec = env.behavior_specs[behavior]
+        decisions, terminals = env.get_steps(behavior)
     observations = [
         (tuple(o.shape), translational in o.dimension_property) for o in spec.observation_specs
     ]
