@@ -265,7 +265,7 @@ def _import_target(path: str, what: str) -> Any:
     try:
         return pkgutil.resolve_name(path)
     except ModuleNotFoundError:
-        raise
+        raise  # a missing package: make_vector_env names it with an install hint
     except (ImportError, AttributeError, ValueError) as error:
         raise EnvSpecError(f"{what} {path!r} cannot be imported: {error}") from error
 

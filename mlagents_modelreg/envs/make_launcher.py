@@ -39,6 +39,7 @@ from mlagents_modelreg.envs.gym_factory import (
     EnvSpec,
     EnvSpecError,
     WrapperSpec,
+    load_spec,
     make_vector_env,
 )
 from mlagents_modelreg.host.errors import HostError
@@ -223,8 +224,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _spec_from_options(options: argparse.Namespace) -> EnvSpec:
     if options.from_spec:
-        data = yaml.safe_load(Path(options.from_spec).read_text(encoding="utf-8"))
-        return EnvSpec.from_dict(data, source=options.from_spec)
+        return load_spec(options.from_spec)
     kind = "pettingzoo" if options.pettingzoo else "gymnasium"
     wrappers = [parse_wrapper(w).to_value() for w in options.wrapper]
     data = {
