@@ -98,29 +98,30 @@ class DQNModelRegOptimizer(TorchOptimizer):
             batch, len(self.policy.behavior_spec.observation_specs), discrete=True
         )
         actions = transitions.actions.long()
-        both = [
-            torch.cat([obs, next_obs])
-            for obs, next_obs in zip(
-                transitions.observations, transitions.next_observations, strict=True
-            )
-        ]
+        observations, next_observations = transitions.observations, transitions.next_observations
         self.target_network.network_body.copy_normalization(self.q_network.network_body)
-        with torch.no_grad():
-            stable_latents, target_q = self.target_network.latent_and_q(both)
         fit_losses = None
+        with torch.no_grad():
+            if self.dynamics.learns_model:
+                both = [
+                    torch.cat([obs, next_obs])
+                    for obs, next_obs in zip(observations, next_observations, strict=True)
+                ]
+                stable_latents, target_q = self.target_network.latent_and_q(both)
+                next_target_q = _halves(target_q)[1]
+            else:
+                next_target_q = self.target_network.q_values(next_observations)
+            next_latent, next_online_q = self.q_network.latent_and_q(next_observations)
         if self.dynamics.learns_model:
             stable_latent, stable_next_latent = _halves(stable_latents)
             fit_losses = self.dynamics.fit(
                 stable_latent, actions, stable_next_latent, transitions.rewards
             )
 
-        latents, q_values = self.q_network.latent_and_q(both)
-        latent, next_latent = _halves(latents)
-        q_current, q_next_online = _halves(q_values)
+        latent, q_current = self.q_network.latent_and_q(observations)
         q_taken = q_current.gather(1, actions.unsqueeze(1)).squeeze(1)
         with torch.no_grad():
-            next_target_q = _halves(target_q)[1]
-            chooser = q_next_online if self.hyperparameters.double_dqn else next_target_q
+            chooser = next_online_q if self.hyperparameters.double_dqn else next_target_q
             next_actions = chooser.argmax(dim=1, keepdim=True)
             next_q = next_target_q.gather(1, next_actions).squeeze(1)
             td_target = self._rewards(batch) + self.gamma * (1.0 - transitions.dones) * next_q
