@@ -77,7 +77,9 @@ def test_describe_prints_the_shapes_the_trainer_sees(capsys: pytest.CaptureFixtu
 def test_half_cheetah_launcher_serves_copies_per_num_areas(tmp_path: Path) -> None:
     from mlagents_envs.base_env import ActionTuple
 
-    with describe.started_via_host(ENVS / "HalfCheetah", str(tmp_path), num_areas=2, seed=1) as env:
+    with describe.started_via_host(
+        ENVS / "HalfCheetah", str(tmp_path), num_areas=2, seed=1, timeout_wait=10
+    ) as env:
         env.reset()
         spec = env.behavior_specs["HalfCheetah?team=0"]
         env.set_actions("HalfCheetah?team=0", ActionTuple(continuous=np.zeros((2, 6), np.float32)))
@@ -91,7 +93,7 @@ def test_half_cheetah_launcher_serves_copies_per_num_areas(tmp_path: Path) -> No
 def test_truncation_reaches_the_trainer_as_an_interruption(tmp_path: Path) -> None:
     spec = EnvSpec("test_gym_factory:TinyDiscrete-v0", kwargs={"max_episode_steps": 2}, copies=2)
     launcher = _write(tmp_path, "Tiny", spec)
-    with describe.started_via_host(launcher, str(tmp_path)) as env:
+    with describe.started_via_host(launcher, str(tmp_path), timeout_wait=10) as env:
         env.reset()
         assert env.behavior_specs["Tiny?team=0"].action_spec.discrete_branches == (3,)
         env.step()
@@ -122,7 +124,7 @@ def test_launch_errors_are_reported_by_the_host(tmp_path: Path, env_id: str, mes
     from mlagents_envs.exception import UnityEnvironmentException
 
     launcher = _write(tmp_path, "Broken", EnvSpec(env_id))
-    with describe.started_via_host(launcher, str(tmp_path)) as env:
+    with describe.started_via_host(launcher, str(tmp_path), timeout_wait=10) as env:
         with pytest.raises(UnityEnvironmentException, match="return code 1"):
             env.reset()
     assert message in (tmp_path / "Player-0.log").read_text()

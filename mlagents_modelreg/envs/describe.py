@@ -72,18 +72,19 @@ def started_via_host(launcher: Path, log_folder: str, **kwargs: Any) -> Iterator
     Args:
         launcher: The executable.
         log_folder: Where the host writes ``Player-0.log``.
-        **kwargs: More UnityEnvironment arguments (num_areas, seed, ...).
+        **kwargs: More UnityEnvironment arguments (num_areas, seed, timeout_wait, ...).
 
     Yields:
         The connected ``mlagents_envs.environment.UnityEnvironment``; closed afterwards.
     """
     from mlagents_envs.environment import UnityEnvironment
 
+    # UnityEnvironment notices a build that exited only every timeout_wait / 10 seconds.
+    kwargs.setdefault("timeout_wait", 60)
     env = UnityEnvironment(
         file_name=str(launcher),
         base_port=_free_port(),
         no_graphics=True,
-        timeout_wait=60,
         log_folder=log_folder,
         **kwargs,
     )
