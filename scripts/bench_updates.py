@@ -1,10 +1,13 @@
-"""Updates per second of sac_modelreg against ML-Agents' stock sac, same config, same run.
+"""Updates per second of the trainers' optimizers on a shipped config, with a baseline.
 
-Both trainers' optimizers are built from a shipped config (stock sac gets the same SAC
-hyperparameters), fed the same replay buffer of random 3DBall-shaped transitions, and timed
-over interleaved rounds of `sample_mini_batch` + `update`, as OffPolicyTrainer does them.
+For a sac_modelreg config, ML-Agents' stock sac is built from the same SAC hyperparameters
+and network settings and timed in the same run, over interleaved rounds of
+`sample_mini_batch` + `update` as OffPolicyTrainer does them, on one replay buffer of random
+transitions shaped like the behaviour's. For a dqn_modelreg config (ML-Agents has no DQN) the
+baseline is the same config in mode `single`, so the ratio is the regulariser's cost.
 
-    .venv/bin/python scripts/bench_updates.py [--config 3DBall.yaml] [--updates 300]
+    .venv/bin/python scripts/bench_updates.py --config 3DBall.yaml
+    .venv/bin/python scripts/bench_updates.py --config CartPolePixels_transfer.yaml --updates 20
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from collections.abc import Callable
 
 import attr
 import numpy as np
@@ -21,7 +25,7 @@ from mlagents.plugins.trainer_type import register_trainer_plugins
 from mlagents.trainers.buffer import AgentBuffer, BufferKey, RewardSignalUtil
 from mlagents.trainers.policy.torch_policy import TorchPolicy
 from mlagents.trainers.sac.optimizer_torch import SACSettings, TorchSACOptimizer
-from mlagents.trainers.settings import RunOptions
+from mlagents.trainers.settings import RunOptions, TrainerSettings
 from mlagents.trainers.torch_entities.networks import SimpleActor
 from mlagents.trainers.trajectory import ObsUtil
 from mlagents_envs.base_env import (
@@ -32,19 +36,39 @@ from mlagents_envs.base_env import (
     ObservationType,
 )
 
-from mlagents_modelreg.networks import ModelRegActor
+from mlagents_modelreg.dqn.optimizer import DQNModelRegOptimizer
+from mlagents_modelreg.networks import ModelRegActor, ModelRegQNetwork
 from mlagents_modelreg.runs import CONFIG_DIR
 from mlagents_modelreg.sac.optimizer import SACModelRegOptimizer
 
-OBS_SIZES = {"3DBall": (8,), "3DBallHard": (27, 18)}
+#: Observation shapes (channels first for images) and actions of the shipped behaviours.
+BEHAVIORS: dict[str, tuple[list[tuple[int, ...]], ActionSpec]] = {
+    "3DBall": ([(8,)], ActionSpec.create_continuous(2)),
+    "3DBallHard": ([(27,), (18,)], ActionSpec.create_continuous(2)),
+    "CartPole": ([(4,)], ActionSpec.create_discrete((2,))),
+    "CartPolePixels": ([(3, 40, 90)], ActionSpec.create_discrete((2,))),
+    "Acrobot": ([(6,)], ActionSpec.create_discrete((3,))),
+    "AcrobotPixels": ([(3, 40, 40)], ActionSpec.create_discrete((3,))),
+}
 
 
-def _spec(obs_sizes: tuple[int, ...]) -> BehaviorSpec:
+def _spec(behavior: str) -> BehaviorSpec:
+    shapes, action_spec = BEHAVIORS[behavior]
+    image = (
+        DimensionProperty.NONE,
+        DimensionProperty.TRANSLATIONAL_EQUIVARIANCE,
+        DimensionProperty.TRANSLATIONAL_EQUIVARIANCE,
+    )
     specs = [
-        ObservationSpec((n,), (DimensionProperty.NONE,), ObservationType.DEFAULT, f"obs_{i}")
-        for i, n in enumerate(obs_sizes)
+        ObservationSpec(
+            shape,
+            image if len(shape) == 3 else (DimensionProperty.NONE,),
+            ObservationType.DEFAULT,
+            f"obs_{i}",
+        )
+        for i, shape in enumerate(shapes)
     ]
-    return BehaviorSpec(specs, ActionSpec.create_continuous(2))
+    return BehaviorSpec(specs, action_spec)
 
 
 def _buffer(spec: BehaviorSpec, size: int) -> AgentBuffer:
@@ -52,35 +76,24 @@ def _buffer(spec: BehaviorSpec, size: int) -> AgentBuffer:
     buffer = AgentBuffer()
     for i, obs_spec in enumerate(spec.observation_specs):
         for key in (ObsUtil.get_name_at(i), ObsUtil.get_name_at_next(i)):
-            buffer[key].extend(list(rng.normal(size=(size, *obs_spec.shape)).astype(np.float32)))
-    buffer[BufferKey.CONTINUOUS_ACTION].extend(
-        list(rng.uniform(-1, 1, (size, 2)).astype(np.float32))
-    )
+            buffer[key].extend(list(rng.random((size, *obs_spec.shape), dtype=np.float32)))
+    action_spec = spec.action_spec
+    if action_spec.continuous_size:
+        actions = rng.uniform(-1, 1, (size, action_spec.continuous_size)).astype(np.float32)
+        buffer[BufferKey.CONTINUOUS_ACTION].extend(list(actions))
+    else:
+        branches = [rng.integers(0, n, size) for n in action_spec.discrete_branches]
+        buffer[BufferKey.DISCRETE_ACTION].extend(list(np.stack(branches, axis=1)))
     rewards = list(np.full(size, 0.1, dtype=np.float32))
     buffer[BufferKey.ENVIRONMENT_REWARDS].extend(rewards)
     buffer[RewardSignalUtil.rewards_key("extrinsic")].extend(rewards)
     buffer[BufferKey.DONE].extend([0.0] * size)
     buffer[BufferKey.MASKS].extend([1.0] * size)
-    buffer[BufferKey.ACTION_MASK].extend([np.ones(0, dtype=np.float32)] * size)
     return buffer
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--config", default="3DBall.yaml")
-    parser.add_argument("--updates", type=int, default=300)
-    parser.add_argument("--rounds", type=int, default=5)
-    args = parser.parse_args()
-    register_trainer_plugins()
-    torch.set_num_threads(1)
-
-    options = RunOptions.from_dict(yaml.safe_load((CONFIG_DIR / args.config).read_text()))
-    behavior, settings = next(iter(options.behaviors.items()))
+def _sac_pair(settings: TrainerSettings, spec: BehaviorSpec, behavior: str) -> tuple:
     hyperparameters = settings.hyperparameters
-    spec = _spec(OBS_SIZES[behavior])
-    if hyperparameters.parsed_mode.needs_source:
-        raise SystemExit("benchmark a config that needs no source (e.g. 3DBall.yaml)")
-
     ours = SACModelRegOptimizer(
         TorchPolicy(
             0,
@@ -111,35 +124,79 @@ def main() -> None:
         ),
         stock_settings,
     )
-    buffer = _buffer(spec, 20000)
-    batch_size = hyperparameters.batch_size
+    return ("stock sac", stock), ("sac_modelreg", ours)
 
-    def rate(optimizer) -> float:
+
+def _dqn_pair(settings: TrainerSettings, spec: BehaviorSpec, behavior: str) -> tuple:
+    def build(trainer_settings: TrainerSettings) -> DQNModelRegOptimizer:
+        policy = TorchPolicy(
+            0,
+            spec,
+            trainer_settings.network_settings,
+            ModelRegQNetwork,
+            trainer_settings.hyperparameters.network_kwargs(),
+        )
+        return DQNModelRegOptimizer(
+            policy, trainer_settings, behavior_name=behavior, results_dir="results"
+        )
+
+    single = attr.evolve(
+        settings,
+        hyperparameters=attr.evolve(settings.hyperparameters, mode="single", transfer_from=None),
+    )
+    learn = attr.evolve(
+        settings,
+        hyperparameters=attr.evolve(settings.hyperparameters, mode="learn", transfer_from=None),
+    )
+    return ("dqn_modelreg single", build(single)), ("dqn_modelreg learn", build(learn))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", default="3DBall.yaml")
+    parser.add_argument("--updates", type=int, default=300)
+    parser.add_argument("--rounds", type=int, default=5)
+    args = parser.parse_args()
+    register_trainer_plugins()
+    torch.set_num_threads(1)
+
+    options = RunOptions.from_dict(yaml.safe_load((CONFIG_DIR / args.config).read_text()))
+    behavior, settings = next(iter(options.behaviors.items()))
+    spec = _spec(behavior)
+    if settings.trainer_type == "dqn_modelreg":
+        pair = _dqn_pair(settings, spec, behavior)
+    else:
+        if settings.hyperparameters.parsed_mode.needs_source:
+            raise SystemExit("for sac_modelreg, benchmark a config that needs no source")
+        pair = _sac_pair(settings, spec, behavior)
+    buffer = _buffer(spec, 5000)
+    batch_size = settings.hyperparameters.batch_size
+
+    def rate(optimizer: Callable) -> float:
         start = time.perf_counter()
         for _ in range(args.updates):
             optimizer.update(buffer.sample_mini_batch(batch_size, 1), batch_size)
         return args.updates / (time.perf_counter() - start)
 
-    rate(stock), rate(ours)  # warm-up
-    stock_rates, our_rates = [], []
+    for _, optimizer in pair:
+        rate(optimizer)  # warm-up
+    rates: dict[str, list[float]] = {name: [] for name, _ in pair}
     for _ in range(args.rounds):
-        stock_rates.append(rate(stock))
-        our_rates.append(rate(ours))
-    stock_median, our_median = statistics.median(stock_rates), statistics.median(our_rates)
+        for name, optimizer in pair:
+            rates[name].append(rate(optimizer))
+    network = settings.network_settings
     print(
-        f"config {args.config} (behaviour {behavior}, batch {batch_size}, "
-        f"hidden {settings.network_settings.hidden_units}x{settings.network_settings.num_layers}, "
-        f"mode {hyperparameters.mode}), 1 torch thread, {args.rounds} rounds x {args.updates}"
+        f"config {args.config} (behaviour {behavior}, batch {batch_size}, hidden "
+        f"{network.hidden_units}x{network.num_layers}, observations "
+        f"{[s.shape for s in spec.observation_specs]}), 1 torch thread, "
+        f"{args.rounds} rounds x {args.updates} updates"
     )
-    print(
-        f"stock sac     : {stock_median:7.1f} updates/s  (rounds: "
-        f"{', '.join(f'{r:.0f}' for r in stock_rates)})"
-    )
-    print(
-        f"sac_modelreg  : {our_median:7.1f} updates/s  (rounds: "
-        f"{', '.join(f'{r:.0f}' for r in our_rates)})"
-    )
-    print(f"ratio modelreg/stock: {our_median / stock_median:.2f}")
+    medians = {name: statistics.median(values) for name, values in rates.items()}
+    for name, values in rates.items():
+        listed = ", ".join(f"{v:.1f}" for v in values)
+        print(f"{name:22s}: {medians[name]:8.1f} updates/s  (rounds: {listed})")
+    (baseline, _), (candidate, _) = pair
+    print(f"ratio {candidate} / {baseline}: {medians[candidate] / medians[baseline]:.2f}")
 
 
 if __name__ == "__main__":
