@@ -54,9 +54,9 @@ def _write(directory: Path, name: str, spec: EnvSpec) -> Path:
 def test_shipped_launchers_are_written_from_their_spec(spec_file: str) -> None:
     name = spec_file.removesuffix(SPEC_SUFFIX)
     launcher = ENVS / name
-    spec = load_spec(ENVS / spec_file)
+    load_spec(ENVS / spec_file)  # the spec is valid
     assert launcher.stat().st_mode & stat.S_IXUSR
-    assert launcher.read_text() == make_launcher.launcher_text(name, spec, ENVS)
+    assert launcher.read_text() == make_launcher.launcher_text(name, ENVS)
     for text in (launcher.read_text(), (ENVS / spec_file).read_text()):
         assert not re.search(r"(?<![\w$.])/(work|home|root|tmp|opt|usr)/", text)
 

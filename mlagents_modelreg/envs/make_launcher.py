@@ -52,8 +52,7 @@ _FACTORY = "mlagents_modelreg.envs.gym_factory:make_from_spec"
 _LAUNCHER = """\
 #!/bin/sh
 # mlagents-learn runs this file as if it were a Unity build: --env={env_arg}.
-# It serves the environment that {spec_name} beside it describes:
-# {summary}.
+# It serves the environment that {spec_name} beside it describes.
 # Written by `python -m mlagents_modelreg.envs.make_launcher`: edit the spec, not this file.
 # Python: $MLAGENTS_MODELREG_PYTHON (set by the trainer plugin), else the repository's .venv,
 # else python3. The repository root goes on PYTHONPATH so an uninstalled checkout works too.
@@ -73,12 +72,11 @@ exec "$python" -m mlagents_modelreg.host {name} --factory {factory} "$@"
 """
 
 
-def launcher_text(name: str, spec: EnvSpec, directory: Path) -> str:
-    """The sh launcher of ``directory/name``.
+def launcher_text(name: str, directory: Path) -> str:
+    """The sh launcher of ``directory/name``; what it serves is in ``name.env.yaml`` beside it.
 
     Args:
         name: Launcher and behaviour name.
-        spec: What it serves (for the header comment).
         directory: Where it will be written; the checkout's root is found relative to it.
 
     Returns:
@@ -89,7 +87,6 @@ def launcher_text(name: str, spec: EnvSpec, directory: Path) -> str:
     return _LAUNCHER.format(
         env_arg=env_arg if not env_arg.startswith("..") else name,
         spec_name=name + SPEC_SUFFIX,
-        summary=spec.summary(),
         root=root,
         spec_var=SPEC_ENV_VAR,
         name=name,
@@ -148,7 +145,7 @@ def write_launcher(
         if path.exists() and not force:
             raise FileExistsError(f"{path} exists; pass --force to replace it")
     spec_file.write_text(spec_text(name, spec, comment), encoding="utf-8")
-    launcher.write_text(launcher_text(name, spec, directory), encoding="utf-8")
+    launcher.write_text(launcher_text(name, directory), encoding="utf-8")
     mode = launcher.stat().st_mode
     launcher.chmod(mode | stat.S_IXUSR | stat.S_IXGRP | stat.S_IXOTH)
     return launcher, spec_file

@@ -108,7 +108,8 @@ class VecToPixel(gym.Wrapper[np.ndarray, Any, Any, Any], gym.utils.RecordConstru
             mujoco_shadows=mujoco_shadows,
         )
         gym.Wrapper.__init__(self, env)
-        for flag, value in (("grey", grey), ("difference", difference)):
+        flags = (("grey", grey), ("difference", difference), ("mujoco_shadows", mujoco_shadows))
+        for flag, value in flags:
             if not isinstance(value, bool):
                 raise ValueError(f"{flag} must be true or false, actual value: {value!r}")
         if env.render_mode != "rgb_array":
