@@ -34,8 +34,6 @@ import importlib.machinery
 import importlib.util
 import os
 import pkgutil
-import sys
-import types
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -240,27 +238,6 @@ def spec_path_for(launcher: str | os.PathLike[str]) -> Path:
     return launcher.with_name(launcher.name + SPEC_SUFFIX)
 
 
-def _stub_missing_imageio() -> None:
-    """Lets gymnasium's MuJoCo envs import when imageio is not installed.
-
-    gymnasium 1.x imports imageio at the top of its MuJoCo renderer but uses it only to save
-    screenshots of the interactive viewer. Without imageio, no MuJoCo env can even be made;
-    the stub below makes any real use of imageio fail with an ImportError that says so.
-    """
-    if "imageio" in sys.modules or importlib.util.find_spec("imageio") is not None:
-        return
-    stub = types.ModuleType("imageio")
-    stub.__spec__ = importlib.machinery.ModuleSpec("imageio", None)
-
-    def missing(attribute: str) -> Any:
-        if attribute.startswith("__"):
-            raise AttributeError(attribute)
-        raise ImportError(f"imageio is not installed ({_INSTALL_HINTS['imageio']})")
-
-    stub.__getattr__ = missing  # PEP 562: called for any attribute the module lacks
-    sys.modules["imageio"] = stub
-
-
 def _import_target(path: str, what: str) -> Any:
     try:
         return pkgutil.resolve_name(path)
@@ -313,7 +290,6 @@ def make_env(spec: EnvSpec) -> gym.Env:
         choose_mujoco_gl()
     if spec.id.startswith(DM_CONTROL_PREFIX):
         importlib.import_module("mlagents_modelreg.envs.dm_control_env")
-    _stub_missing_imageio()
     env = gym.make(spec.id, **kwargs)
     if kwargs.get("render_mode") is not None and hasattr(env.unwrapped, "model"):
         require_mujoco_gl(f"gymnasium id {spec.id!r}")
