@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+import functools
 import os
-from typing import TextIO
+from typing import Any, TextIO
 
 from mlagents.trainers.exception import UnityTrainerException
-from mlagents.trainers.settings import NetworkSettings
+from mlagents.trainers.model_saver.model_saver import BaseModelSaver
+from mlagents.trainers.settings import NetworkSettings, TrainerSettings
+
+from mlagents_modelreg.export import ModelRegModelSaver
 
 
 def refuse_memory(trainer_name: str, behavior_name: str, network_settings: NetworkSettings) -> None:
@@ -64,3 +68,30 @@ def read_episode_returns(behavior_dir: str) -> list[float]:
     with open(path, encoding="utf-8") as file:
         next(file, None)
         return [float(line.split(",")[1]) for line in file if line.strip()]
+
+
+class ModelRegTrainerMixin:
+    """What both trainers add to ML-Agents' trainer classes; list it before their base.
+
+    The ONNX exporter that works on current torch, and the per-episode log.
+    """
+
+    artifact_path: str
+    collected_rewards: dict[str, dict[str, float]]
+    _step: int
+
+    @functools.cached_property
+    def episode_log(self) -> EpisodeLog:
+        """The per-episode returns of this run (episodes.csv)."""
+        return EpisodeLog(self.artifact_path)
+
+    def _update_end_episode_stats(self, agent_id: str, optimizer: Any) -> None:
+        self.episode_log.record(self._step, self.collected_rewards["environment"].get(agent_id, 0))
+        super()._update_end_episode_stats(agent_id, optimizer)  # type: ignore[misc]
+
+    @staticmethod
+    def create_model_saver(
+        trainer_settings: TrainerSettings, model_path: str, load: bool
+    ) -> BaseModelSaver:
+        """ML-Agents' saver with an ONNX exporter that works on current torch."""
+        return ModelRegModelSaver(trainer_settings, model_path, load)

@@ -2,26 +2,21 @@
 
 from __future__ import annotations
 
-import functools
-
 import numpy as np
 from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
 from mlagents.trainers.buffer import BufferKey
 from mlagents.trainers.exception import UnityTrainerException
-from mlagents.trainers.model_saver.model_saver import BaseModelSaver
 from mlagents.trainers.optimizer.torch_optimizer import TorchOptimizer
 from mlagents.trainers.policy.policy import Policy
 from mlagents.trainers.policy.torch_policy import TorchPolicy
-from mlagents.trainers.settings import TrainerSettings
 from mlagents.trainers.trainer.off_policy_trainer import OffPolicyTrainer
 from mlagents.trainers.trajectory import Trajectory
 from mlagents_envs.base_env import BehaviorSpec
 
 from mlagents_modelreg.dqn.optimizer import DQNModelRegOptimizer
-from mlagents_modelreg.export import ModelRegModelSaver
 from mlagents_modelreg.networks import ModelRegQNetwork
 from mlagents_modelreg.settings import DQNModelRegSettings
-from mlagents_modelreg.trainer_support import EpisodeLog, refuse_memory, results_dir_of
+from mlagents_modelreg.trainer_support import ModelRegTrainerMixin, refuse_memory, results_dir_of
 
 TRAINER_NAME = "dqn_modelreg"
 
@@ -46,7 +41,7 @@ def check_action_spec(behavior_name: str, behavior_spec: BehaviorSpec) -> None:
         )
 
 
-class DQNModelRegTrainer(OffPolicyTrainer):
+class DQNModelRegTrainer(ModelRegTrainerMixin, OffPolicyTrainer):
     """DQN with an encoder -> unit-norm latent -> Q head network and the latent model.
 
     Args are those of ML-Agents' OffPolicyTrainer; the hyperparameters are
@@ -114,22 +109,6 @@ class DQNModelRegTrainer(OffPolicyTrainer):
     def get_policy(self, name_behavior_id: str) -> Policy:
         """The trainer's only policy."""
         return self.policy
-
-    @functools.cached_property
-    def episode_log(self) -> EpisodeLog:
-        """The per-episode returns of this run (episodes.csv)."""
-        return EpisodeLog(self.artifact_path)
-
-    def _update_end_episode_stats(self, agent_id: str, optimizer: TorchOptimizer) -> None:
-        self.episode_log.record(self._step, self.collected_rewards["environment"].get(agent_id, 0))
-        super()._update_end_episode_stats(agent_id, optimizer)
-
-    @staticmethod
-    def create_model_saver(
-        trainer_settings: TrainerSettings, model_path: str, load: bool
-    ) -> BaseModelSaver:
-        """ML-Agents' saver with an ONNX exporter that works on current torch."""
-        return ModelRegModelSaver(trainer_settings, model_path, load)
 
     @staticmethod
     def get_trainer_name() -> str:
