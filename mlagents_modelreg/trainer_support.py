@@ -11,6 +11,7 @@ from mlagents.trainers.model_saver.model_saver import BaseModelSaver
 from mlagents.trainers.settings import NetworkSettings, TrainerSettings
 
 from mlagents_modelreg.export import ModelRegModelSaver
+from mlagents_modelreg.replay import MirroredAgentBuffer
 
 
 def refuse_memory(trainer_name: str, behavior_name: str, network_settings: NetworkSettings) -> None:
@@ -73,12 +74,17 @@ def read_episode_returns(behavior_dir: str) -> list[float]:
 class ModelRegTrainerMixin:
     """What both trainers add to ML-Agents' trainer classes; list it before their base.
 
-    The ONNX exporter that works on current torch, and the per-episode log.
+    A replay buffer that samples with numpy (MirroredAgentBuffer), the ONNX exporter that
+    works on current torch, and the per-episode log.
     """
 
     artifact_path: str
     collected_rewards: dict[str, dict[str, float]]
     _step: int
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.update_buffer = MirroredAgentBuffer()
 
     @functools.cached_property
     def episode_log(self) -> EpisodeLog:

@@ -1,0 +1,86 @@
+"""MirroredAgentBuffer samples exactly what ML-Agents' AgentBuffer samples."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from mlagents.trainers.buffer import AgentBuffer, BufferKey
+from mlagents.trainers.trajectory import ObsUtil
+
+from mlagents_modelreg.replay import MirroredAgentBuffer
+
+
+def _append(buffers: list[AgentBuffer], rng: np.random.Generator, count: int) -> None:
+    chunk = AgentBuffer()
+    for _ in range(count):
+        chunk[ObsUtil.get_name_at(0)].append(rng.normal(size=3).astype(np.float32))
+        chunk[BufferKey.CONTINUOUS_ACTION].append(rng.normal(size=2).astype(np.float32))
+        chunk[BufferKey.ENVIRONMENT_REWARDS].append(float(rng.normal()))
+        chunk[BufferKey.ACTION_MASK].append(np.ones(0, dtype=np.float32))
+    for buffer in buffers:
+        chunk.resequence_and_append(buffer, training_length=1)
+
+
+def _assert_same_batches(stock: AgentBuffer, mirrored: MirroredAgentBuffer, seed: int) -> None:
+    np.random.seed(seed)
+    expected = stock.sample_mini_batch(32)
+    np.random.seed(seed)
+    actual = mirrored.sample_mini_batch(32)
+    assert set(expected.keys()) == set(actual.keys())
+    for key in expected.keys():
+        np.testing.assert_array_equal(np.asarray(expected[key]), np.asarray(actual[key]))
+
+
+def test_same_batches_as_agent_buffer_through_appends_and_truncation() -> None:
+    rng = np.random.default_rng(0)
+    stock, mirrored = AgentBuffer(), MirroredAgentBuffer()
+    _append([stock, mirrored], rng, 100)
+    _assert_same_batches(stock, mirrored, 1)
+    _append([stock, mirrored], rng, 37)
+    _assert_same_batches(stock, mirrored, 2)
+    _assert_same_batches(stock, mirrored, 3)
+    stock.truncate(80)
+    mirrored.truncate(80)
+    _assert_same_batches(stock, mirrored, 4)
+    _append([stock, mirrored], rng, 500)
+    _assert_same_batches(stock, mirrored, 5)
+    stock.reset_agent()
+    mirrored.reset_agent()
+    _append([stock, mirrored], rng, 50)
+    _assert_same_batches(stock, mirrored, 6)
+
+
+def test_sequences_fall_back_to_agent_buffer() -> None:
+    rng = np.random.default_rng(1)
+    stock, mirrored = AgentBuffer(), MirroredAgentBuffer()
+    _append([stock, mirrored], rng, 64)
+    np.random.seed(0)
+    expected = stock.sample_mini_batch(16, sequence_length=4)
+    np.random.seed(0)
+    actual = mirrored.sample_mini_batch(16, sequence_length=4)
+    for key in expected.keys():
+        np.testing.assert_array_equal(np.asarray(expected[key]), np.asarray(actual[key]))
+
+
+@pytest.mark.parametrize("size", [1, 7])
+def test_small_buffers(size: int) -> None:
+    rng = np.random.default_rng(2)
+    stock, mirrored = AgentBuffer(), MirroredAgentBuffer()
+    _append([stock, mirrored], rng, size)
+    _assert_same_batches(stock, mirrored, 0)
+
+
+def test_both_trainers_use_the_mirrored_buffer(tmp_path) -> None:
+    from mlagents.plugins.trainer_type import register_trainer_plugins
+    from trainer_helpers import dqn_settings, trainer_settings
+
+    from mlagents_modelreg.dqn.trainer import DQNModelRegTrainer
+    from mlagents_modelreg.sac.trainer import SACModelRegTrainer
+
+    register_trainer_plugins()
+    for trainer_class, settings in (
+        (SACModelRegTrainer, trainer_settings()),
+        (DQNModelRegTrainer, dqn_settings()),
+    ):
+        trainer = trainer_class("B", 10, settings, True, False, 0, str(tmp_path / "B"))
+        assert isinstance(trainer.update_buffer, MirroredAgentBuffer)
