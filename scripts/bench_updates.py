@@ -2,9 +2,11 @@
 
 For a sac_modelreg config, ML-Agents' stock sac is built from the same SAC hyperparameters
 and network settings and timed in the same run, over interleaved rounds of
-`sample_mini_batch` + `update` as OffPolicyTrainer does them, on one replay buffer of random
+`sample_mini_batch` + `update` as OffPolicyTrainer does them, on a replay buffer of random
 transitions shaped like the behaviour's. For a dqn_modelreg config (ML-Agents has no DQN) the
-baseline is the same config in mode `single`, so the ratio is the regulariser's cost.
+baseline is the same config in mode `single`. Each candidate is timed twice: sampling from
+ML-Agents' AgentBuffer (the regulariser's own cost) and from MirroredAgentBuffer (what the
+trainers ship with).
 
     .venv/bin/python scripts/bench_updates.py --config 3DBall.yaml
     .venv/bin/python scripts/bench_updates.py --config CartPolePixels_transfer.yaml --updates 20
@@ -38,6 +40,7 @@ from mlagents_envs.base_env import (
 
 from mlagents_modelreg.dqn.optimizer import DQNModelRegOptimizer
 from mlagents_modelreg.networks import ModelRegActor, ModelRegQNetwork
+from mlagents_modelreg.replay import MirroredAgentBuffer
 from mlagents_modelreg.runs import CONFIG_DIR
 from mlagents_modelreg.sac.optimizer import SACModelRegOptimizer
 
@@ -71,9 +74,8 @@ def _spec(behavior: str) -> BehaviorSpec:
     return BehaviorSpec(specs, action_spec)
 
 
-def _buffer(spec: BehaviorSpec, size: int) -> AgentBuffer:
+def _buffer(spec: BehaviorSpec, size: int, buffer: AgentBuffer) -> AgentBuffer:
     rng = np.random.default_rng(0)
-    buffer = AgentBuffer()
     for i, obs_spec in enumerate(spec.observation_specs):
         for key in (ObsUtil.get_name_at(i), ObsUtil.get_name_at_next(i)):
             buffer[key].extend(list(rng.random((size, *obs_spec.shape), dtype=np.float32)))
@@ -156,6 +158,7 @@ def main() -> None:
     parser.add_argument("--config", default="3DBall.yaml")
     parser.add_argument("--updates", type=int, default=300)
     parser.add_argument("--rounds", type=int, default=5)
+    parser.add_argument("--buffer-size", type=int, default=50000)
     args = parser.parse_args()
     register_trainer_plugins()
     torch.set_num_threads(1)
@@ -169,34 +172,42 @@ def main() -> None:
         if settings.hyperparameters.parsed_mode.needs_source:
             raise SystemExit("for sac_modelreg, benchmark a config that needs no source")
         pair = _sac_pair(settings, spec, behavior)
-    buffer = _buffer(spec, 5000)
+    plain = _buffer(spec, args.buffer_size, AgentBuffer())
+    mirrored = _buffer(spec, args.buffer_size, MirroredAgentBuffer())
     batch_size = settings.hyperparameters.batch_size
+    (baseline, baseline_optimizer), (candidate, candidate_optimizer) = pair
+    cases = [
+        (f"{baseline} [AgentBuffer]", baseline_optimizer, plain),
+        (f"{candidate} [AgentBuffer]", candidate_optimizer, plain),
+        (f"{candidate} [Mirrored]", candidate_optimizer, mirrored),
+    ]
 
-    def rate(optimizer: Callable) -> float:
+    def rate(optimizer: Callable, buffer: AgentBuffer) -> float:
         start = time.perf_counter()
         for _ in range(args.updates):
             optimizer.update(buffer.sample_mini_batch(batch_size, 1), batch_size)
         return args.updates / (time.perf_counter() - start)
 
-    for _, optimizer in pair:
-        rate(optimizer)  # warm-up
-    rates: dict[str, list[float]] = {name: [] for name, _ in pair}
+    for _, optimizer, buffer in cases:
+        rate(optimizer, buffer)  # warm-up
+    rates: dict[str, list[float]] = {name: [] for name, _, _ in cases}
     for _ in range(args.rounds):
-        for name, optimizer in pair:
-            rates[name].append(rate(optimizer))
+        for name, optimizer, buffer in cases:
+            rates[name].append(rate(optimizer, buffer))
     network = settings.network_settings
     print(
         f"config {args.config} (behaviour {behavior}, batch {batch_size}, hidden "
         f"{network.hidden_units}x{network.num_layers}, observations "
         f"{[s.shape for s in spec.observation_specs]}), 1 torch thread, "
-        f"{args.rounds} rounds x {args.updates} updates"
+        f"{args.rounds} rounds x {args.updates} updates, buffer of {args.buffer_size}"
     )
     medians = {name: statistics.median(values) for name, values in rates.items()}
     for name, values in rates.items():
         listed = ", ".join(f"{v:.1f}" for v in values)
-        print(f"{name:22s}: {medians[name]:8.1f} updates/s  (rounds: {listed})")
-    (baseline, _), (candidate, _) = pair
-    print(f"ratio {candidate} / {baseline}: {medians[candidate] / medians[baseline]:.2f}")
+        print(f"{name:36s}: {medians[name]:8.1f} updates/s  (rounds: {listed})")
+    reference = medians[cases[0][0]]
+    for name, _, _ in cases[1:]:
+        print(f"ratio {name} / {cases[0][0]}: {medians[name] / reference:.2f}")
 
 
 if __name__ == "__main__":
