@@ -10,6 +10,8 @@ it writes, under the results folder:
 
     .venv/bin/python scripts/reproduce.py 3dball --seeds 0 1 2 --methods transfer single
     .venv/bin/python scripts/reproduce.py cartpole --seeds 0 1 2 3 4 --methods transfer single
+    .venv/bin/python scripts/reproduce.py halfcheetah --seeds 0 --source-steps 2000 \
+        --target-steps 2000 --methods transfer --summary-freq 1000   # a smoke run
 """
 
 from __future__ import annotations
@@ -57,6 +59,12 @@ SCENARIOS = {
     "3dball": Scenario("3DBall", "3DBallHard", 100000, 150000, (60000, 120000, 150000)),
     "cartpole": Scenario("CartPole", "CartPolePixels", 60000, 60000, (100, 200), True),
     "acrobot": Scenario("Acrobot", "AcrobotPixels", 250000, 500000, (250000, 500000)),
+    "halfcheetah": Scenario(
+        "HalfCheetah", "HalfCheetahMoreSensor", 1000000, 1000000, (200000, 1000000)
+    ),
+    "hopper": Scenario("Hopper", "HopperMoreSensor", 1000000, 1000000, (200000, 1000000)),
+    "walker2d": Scenario("Walker2d", "Walker2dMoreSensor", 1000000, 1000000, (200000, 1000000)),
+    "cheetahrun": Scenario("CheetahRun", "CheetahRunPixels", 125000, 125000, (125000,)),
 }
 
 
