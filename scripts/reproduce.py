@@ -151,6 +151,9 @@ def main() -> None:
     parser.add_argument(
         "--summarize-only", action="store_true", help="only summarise runs already in the folder"
     )
+    parser.add_argument(
+        "--reuse-sources", action="store_true", help="keep the source runs already in the folder"
+    )
     args = parser.parse_args()
     scenario = SCENARIOS[args.scenario]
     source_steps = args.source_steps or scenario.source_steps
@@ -171,7 +174,11 @@ def main() -> None:
     ]
     print(f"sources: {len(sources)} runs of {source_steps} steps", flush=True)
     source_results = _run_all(
-        sources, results_dir, args.workers, args.base_port, reuse=args.summarize_only
+        sources,
+        results_dir,
+        args.workers,
+        args.base_port,
+        reuse=args.summarize_only or args.reuse_sources,
     )
     targets = [
         RunSpec(

@@ -2,7 +2,9 @@
 # Train it first; the CartPolePixels target configs transfer from run id "CartPole-source":
 #   mlagents-learn trainer_configs/CartPole.yaml --env=envs/CartPole --run-id=CartPole-source --no-graphics
 # DQN settings follow the paper's appendix (PyTorch DQN tutorial): Adam 1e-3, replay 10000,
-# target network copied every 10 updates; lambda 18 and latent size 16 are the paper's.
+# target network copied every 10 updates, epsilon 0.9 -> 0.05 (linear over 3000 steps; the
+# tutorial decays it exponentially with a 1000-step constant); lambda 18 and latent size 16
+# are the paper's.
 behaviors:
   CartPole:
     trainer_type: dqn_modelreg
@@ -14,9 +16,9 @@ behaviors:
       steps_per_update: 1.0
       target_update_interval: 10
       double_dqn: true
-      exploration_initial_eps: 1.0
+      exploration_initial_eps: 0.9
       exploration_final_eps: 0.05
-      exploration_steps: 10000
+      exploration_steps: 3000
       mode: learn
       regularizer_weight: 18.0
       latent_size: 16

@@ -12,9 +12,9 @@ behaviors:
       steps_per_update: 1.0
       target_update_interval: 10
       double_dqn: true
-      exploration_initial_eps: 1.0
+      exploration_initial_eps: 0.9
       exploration_final_eps: 0.05
-      exploration_steps: 10000
+      exploration_steps: 3000
       mode: transfer_transition
       transfer_from: CartPole-source
       regularizer_weight: 18.0
