@@ -37,17 +37,21 @@ class EpisodeLog:
 
     TensorBoard's 'Environment/Cumulative Reward' averages the episodes of each summary
     period; comparing methods "after N episodes", as the paper does for CartPole, needs the
-    episodes themselves. Rows are `step,return`; a resumed run appends.
+    episodes themselves. Rows are `step,return`.
 
     Args:
         artifact_path: The trainer's `results/<run-id>/<behaviour>` folder.
+        resume: Append to the file of the run being resumed; otherwise (a new run, also
+            with --force over an old one) start a new file.
     """
 
     FILE_NAME = "episodes.csv"
 
-    def __init__(self, artifact_path: str) -> None:
+    def __init__(self, artifact_path: str, *, resume: bool) -> None:
         self.path = os.path.join(artifact_path, self.FILE_NAME)
         self._file: TextIO | None = None
+        if not resume and os.path.exists(self.path):
+            os.remove(self.path)
 
     def record(self, step: int, episode_return: float) -> None:
         """Writes one episode."""
@@ -80,6 +84,7 @@ class ModelRegTrainerMixin:
 
     artifact_path: str
     collected_rewards: dict[str, dict[str, float]]
+    load: bool
     _step: int
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -89,7 +94,7 @@ class ModelRegTrainerMixin:
     @functools.cached_property
     def episode_log(self) -> EpisodeLog:
         """The per-episode returns of this run (episodes.csv)."""
-        return EpisodeLog(self.artifact_path)
+        return EpisodeLog(self.artifact_path, resume=self.load)
 
     def _update_end_episode_stats(self, agent_id: str, optimizer: Any) -> None:
         self.episode_log.record(self._step, self.collected_rewards["environment"].get(agent_id, 0))

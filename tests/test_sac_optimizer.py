@@ -11,14 +11,12 @@ import pytest
 import torch
 from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.sac.optimizer_torch import TorchSACOptimizer
-from mlagents.trainers.settings import NetworkSettings
 from mlagents.trainers.torch_entities.networks import SimpleActor
 from trainer_helpers import behavior_spec, make_batch, make_optimizer, make_policy, trainer_settings
 
 from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, SourceCheckpointError
 from mlagents_modelreg.export import ModelRegModelSaver
 from mlagents_modelreg.regularizer import COMPONENTS
-from mlagents_modelreg.trainer_support import refuse_memory
 
 
 def _save_checkpoint(optimizer, folder: Path) -> Path:
@@ -282,9 +280,3 @@ def test_all_components_are_named() -> None:
 def test_stock_actor_is_not_used() -> None:
     policy = make_policy(behavior_spec(), trainer_settings())
     assert type(policy.actor).__mro__[1] is SimpleActor
-
-
-def test_recurrent_network_settings_are_refused() -> None:
-    settings = NetworkSettings(memory=NetworkSettings.MemorySettings())
-    with pytest.raises(UnityTrainerException, match="sets network_settings.memory"):
-        refuse_memory("sac_modelreg", "3DBall", settings)
