@@ -66,13 +66,24 @@ class EpisodeLog:
 
 
 def read_episode_returns(behavior_dir: str) -> list[float]:
-    """The returns of a run's episodes in the order they ended (empty if none logged)."""
+    """The returns of a run's episodes in the order they ended (empty if none logged).
+
+    Steps only grow within a run and its resumptions; if the file still holds an older run
+    (written before new runs started new files), only the rows after the last drop in step
+    are returned.
+    """
     path = os.path.join(behavior_dir, EpisodeLog.FILE_NAME)
     if not os.path.exists(path):
         return []
+    rows: list[tuple[int, float]] = []
     with open(path, encoding="utf-8") as file:
-        next(file, None)
-        return [float(line.split(",")[1]) for line in file if line.strip()]
+        for line in file:
+            step, _, value = line.strip().partition(",")
+            if step.isdigit():
+                if rows and int(step) < rows[-1][0]:
+                    rows = []
+                rows.append((int(step), float(value)))
+    return [value for _, value in rows]
 
 
 class ModelRegTrainerMixin:

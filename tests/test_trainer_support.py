@@ -21,3 +21,8 @@ def test_recurrent_network_settings_are_refused() -> None:
     settings = NetworkSettings(memory=NetworkSettings.MemorySettings())
     with pytest.raises(UnityTrainerException, match="sets network_settings.memory"):
         refuse_memory("sac_modelreg", "3DBall", settings)
+
+
+def test_episode_returns_of_the_last_run_in_an_old_file(tmp_path) -> None:
+    (tmp_path / "episodes.csv").write_text("step,return\n10,1\n20,2\n5,7\n9,8\n")
+    assert read_episode_returns(str(tmp_path)) == [7.0, 8.0]
