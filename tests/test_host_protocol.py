@@ -8,7 +8,6 @@ file with ``--factory test_host_protocol:<factory>``).
 from __future__ import annotations
 
 import os
-import socket
 import stat
 import subprocess
 import sys
@@ -23,6 +22,7 @@ import pytest
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
+from mlagents_learn_helpers import free_port, launcher
 
 REPO = Path(__file__).resolve().parents[1]
 TESTS = Path(__file__).resolve().parent
@@ -163,22 +163,9 @@ def make_unsupported_env(name: str, *, num_areas: int, seed: int | None) -> Vect
     return EchoVectorEnv(num_areas, action_space=spaces.Dict({"a": spaces.Discrete(2)}))
 
 
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("localhost", 0))
-        return s.getsockname()[1]
-
-
 def _launcher(directory: Path, name: str, factory: str, areas_per_build: int = 4) -> Path:
     """Writes an executable launcher serving one of this file's factories as `name`."""
-    script = directory / name
-    script.write_text(
-        "#!/bin/sh\n"
-        f'PYTHONPATH="{REPO}:{TESTS}" exec "{sys.executable}" -m mlagents_modelreg.host {name} '
-        f'--factory test_host_protocol:{factory} --areas-per-build {areas_per_build} "$@"\n'
-    )
-    script.chmod(script.stat().st_mode | stat.S_IXUSR)
-    return script
+    return launcher(directory / name, name, f"test_host_protocol:{factory}", areas=areas_per_build)
 
 
 @contextmanager
@@ -187,7 +174,7 @@ def _unity_env(launcher: Path, tmp_path: Path, **kwargs: Any) -> Iterator[Any]:
 
     kwargs.setdefault("timeout_wait", 10)
     env = UnityEnvironment(
-        file_name=str(launcher), base_port=_free_port(), log_folder=str(tmp_path), **kwargs
+        file_name=str(launcher), base_port=free_port(), log_folder=str(tmp_path), **kwargs
     )
     try:
         yield env
@@ -404,7 +391,7 @@ def test_host_gives_up_when_no_trainer_answers(tmp_path: Path) -> None:
     log_file = tmp_path / "nested" / "host.log"
     env = dict(os.environ, PYTHONPATH=f"{REPO}:{TESTS}")
     args = [sys.executable, "-m", "mlagents_modelreg.host", "Echo", "--factory"]
-    args += ["test_host_protocol:make_echo_env", "--mlagents-port", str(_free_port())]
+    args += ["test_host_protocol:make_echo_env", "--mlagents-port", str(free_port())]
     args += ["--timeout", "1", "-logFile", str(log_file)]
     result = subprocess.run(args, env=env, capture_output=True, text=True, timeout=30)
     assert result.returncode == 3
@@ -416,7 +403,7 @@ def test_host_exits_when_its_parent_dies(tmp_path: Path) -> None:
     log_file = tmp_path / "host.log"
     env = dict(os.environ, PYTHONPATH=f"{REPO}:{TESTS}")
     host = [sys.executable, "-m", "mlagents_modelreg.host", "Echo", "--factory"]
-    host += ["test_host_protocol:make_echo_env", "--mlagents-port", str(_free_port())]
+    host += ["test_host_protocol:make_echo_env", "--mlagents-port", str(free_port())]
     host += ["--timeout", "60", "-logFile", str(log_file)]
     # The parent starts the host and exits once the host runs (it has opened its log),
     # orphaning it. Waiting for the log keeps this right on a loaded machine.
