@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -11,6 +12,8 @@ from pathlib import Path
 from typing import Any, Optional
 
 import yaml
+
+from mlagents_modelreg.trainer_support import read_episode_returns
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 CONFIG_DIR = REPO_ROOT / "trainer_configs"
@@ -30,6 +33,9 @@ class RunSpec:
         transfer_from: Overrides `hyperparameters.transfer_from` where the config has one.
         summary_freq: Overrides `summary_freq` (steps between curve points).
         overrides: Further hyperparameter overrides, e.g. {"regularizer_weight": 5.0}.
+        stop_after_episodes: Interrupt the run (as Ctrl-C does: checkpoint and .onnx are
+            written) once the behaviour named like `env` has logged this many episodes in
+            its episodes.csv; max_steps still bounds it.
     """
 
     config: str
@@ -40,6 +46,7 @@ class RunSpec:
     transfer_from: Optional[str] = None
     summary_freq: Optional[int] = None
     overrides: Optional[dict[str, Any]] = None
+    stop_after_episodes: Optional[int] = None
 
 
 @dataclass(frozen=True)
@@ -82,6 +89,19 @@ def mlagents_learn_command() -> list[str]:
     return [sys.executable, "-m", "mlagents.trainers.learn"]
 
 
+def _wait(process: subprocess.Popen, spec: RunSpec, behavior_dir: Path) -> int:
+    if spec.stop_after_episodes is None:
+        return process.wait()
+    interrupted = False
+    while process.poll() is None:
+        episodes = len(read_episode_returns(str(behavior_dir)))
+        if not interrupted and episodes >= spec.stop_after_episodes:
+            process.send_signal(signal.SIGINT)
+            interrupted = True
+        time.sleep(1.0)
+    return process.returncode
+
+
 def run(spec: RunSpec, *, results_dir: Path, base_port: int, quiet: bool = True) -> RunResult:
     """Runs mlagents-learn for `spec` and waits for it.
 
@@ -110,16 +130,20 @@ def run(spec: RunSpec, *, results_dir: Path, base_port: int, quiet: bool = True)
     environment = dict(os.environ, MLAGENTS_MODELREG_PYTHON=sys.executable)
     start = time.monotonic()
     with open(log_path, "w") as log:
-        completed = subprocess.run(
+        process = subprocess.Popen(
             command,
             stdout=log if quiet else None,
             stderr=subprocess.STDOUT if quiet else None,
             env=environment,
-            check=False,
         )
+        try:
+            returncode = _wait(process, spec, results_dir / spec.run_id / spec.env)
+        finally:
+            if process.poll() is None:
+                process.kill()
     return RunResult(
         spec=spec,
-        returncode=completed.returncode,
+        returncode=returncode,
         wall_seconds=time.monotonic() - start,
         run_dir=results_dir / spec.run_id,
         log_path=log_path,

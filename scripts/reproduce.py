@@ -145,6 +145,12 @@ def main() -> None:
     parser.add_argument("--target-steps", type=int)
     parser.add_argument("--report-at", type=int, nargs="+")
     parser.add_argument("--summary-freq", type=int, default=6000)
+    parser.add_argument(
+        "--stop-after-episodes",
+        type=int,
+        help="interrupt each target run once it has this many episodes (default for the DQN "
+        "scenarios: the last --report-at point; 0 never stops early)",
+    )
     parser.add_argument("--results-dir", type=Path)
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--base-port", type=int, default=5600)
@@ -159,6 +165,9 @@ def main() -> None:
     source_steps = args.source_steps or scenario.source_steps
     target_steps = args.target_steps or scenario.target_steps
     report_at = tuple(args.report_at or scenario.report_at)
+    stop_after = args.stop_after_episodes
+    if stop_after is None and scenario.by_episode:
+        stop_after = max(report_at)
     results_dir = (args.results_dir or Path("results") / f"reproduce-{args.scenario}").resolve()
 
     sources = [
@@ -189,11 +198,13 @@ def main() -> None:
             seed,
             transfer_from=f"{scenario.source}-source-s{seed}",
             summary_freq=args.summary_freq,
+            stop_after_episodes=stop_after or None,
         )
         for seed in args.seeds
         for method in args.methods
     ]
-    print(f"targets: {len(targets)} runs of {target_steps} steps", flush=True)
+    stop_note = f", stopped after {stop_after} episodes" if stop_after else ""
+    print(f"targets: {len(targets)} runs of at most {target_steps} steps{stop_note}", flush=True)
     target_results = _run_all(
         targets, results_dir, args.workers, args.base_port, reuse=args.summarize_only
     )
