@@ -1,4 +1,4 @@
-"""A replay buffer that samples mini-batches with numpy instead of Python loops.
+"""Replay buffers that sample mini-batches with numpy instead of Python loops.
 
 ML-Agents' `AgentBuffer.sample_mini_batch` gathers every sampled entry of every field in
 Python; in an off-policy run on this project's stand-ins it takes more than half of the
@@ -7,14 +7,18 @@ field, extended as the field grows at its end and rebuilt after a truncation, an
 with one fancy index per field. It is an AgentBuffer in every other respect (ML-Agents
 appends to it, truncates it, saves and loads it as usual), and for the same numpy random
 state it returns exactly the mini-batch that AgentBuffer would.
+
+PrioritizedAgentBuffer adds proportional prioritized replay (Schaul et al. 2016) on top,
+for dqn_modelreg; ML-Agents has none.
 """
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any, BinaryIO, Optional
 
 import numpy as np
 from mlagents.trainers.buffer import AgentBuffer, AgentBufferField
+from mlagents.trainers.exception import UnityTrainerException
 
 
 class _FieldMirror:
@@ -76,11 +80,122 @@ class MirroredAgentBuffer(AgentBuffer):
         if sequence_length != 1 or any(field.contains_lists for _, field in fields):
             return super().sample_mini_batch(batch_size, sequence_length)
         indices = np.random.randint(self.num_experiences, size=batch_size)
-        mini_batch = AgentBuffer()
-        for key, field in fields:
+        return self._gather(indices, AgentBuffer())
+
+    def _gather(self, indices: np.ndarray, mini_batch: AgentBuffer) -> AgentBuffer:
+        for key, field in self.items():
             if len(field) == 0:
                 mini_batch[key].set([])
+                continue
+            if field.contains_lists:  # group observations: a list per step, kept as lists
+                mini_batch[key].set([field[index] for index in indices])
                 continue
             mirror = self._mirrors.setdefault(key, _FieldMirror())
             mini_batch[key].set(list(mirror.array(field)[indices]))
         return mini_batch
+
+
+class PrioritizedMiniBatch(AgentBuffer):
+    """A mini-batch drawn by PrioritizedAgentBuffer, with what the optimizer needs.
+
+    Attributes:
+        indices: The buffer rows the batch holds, in order.
+        importance_weights: (N * P(i)) ** -beta per row, divided by the largest weight any
+            row of the buffer could get, so all are <= 1.
+    """
+
+    def __init__(
+        self, indices: np.ndarray, importance_weights: np.ndarray, source: PrioritizedAgentBuffer
+    ) -> None:
+        super().__init__()
+        self.indices = indices
+        self.importance_weights = importance_weights
+        self._source = source
+
+    def update_priorities(self, td_errors: np.ndarray) -> None:
+        """Gives each sampled row the priority |TD error| + epsilon."""
+        self._source.update_priorities(self.indices, td_errors)
+
+
+class PrioritizedAgentBuffer(MirroredAgentBuffer):
+    """Proportional prioritized replay: P(i) = p_i ** alpha / sum_k p_k ** alpha.
+
+    New rows get the largest priority seen so far, so each is replayed soon at least once;
+    after an update the optimizer sets the sampled rows' priorities to |TD error| + epsilon.
+    Priorities follow ML-Agents' appends (at the end) and truncations (from the front). They
+    are not saved with the replay buffer (`save_replay_buffer`): a loaded buffer starts with
+    equal priorities. Sampling is O(buffer size) per batch with numpy (about 0.1 ms at 100k
+    rows), so no sum tree is needed at ML-Agents' buffer sizes.
+
+    Args:
+        alpha: Priority exponent (0 gives uniform sampling).
+        beta: Importance-sampling exponent; the trainer raises it towards 1 as it trains.
+        epsilon: Added to |TD error|.
+    """
+
+    def __init__(self, *, alpha: float, beta: float, epsilon: float) -> None:
+        super().__init__()
+        self.alpha = alpha
+        self.beta = beta
+        self.epsilon = epsilon
+        self._priorities = np.zeros(0)
+        self._max_priority = 1.0
+
+    def _synced_priorities(self) -> np.ndarray:
+        missing = self.num_experiences - len(self._priorities)
+        if missing > 0:
+            self._priorities = np.concatenate(
+                [self._priorities, np.full(missing, self._max_priority)]
+            )
+        elif missing < 0:  # rows dropped from the front other than by truncate()
+            self._priorities = self._priorities[-missing:]
+        return self._priorities
+
+    def priorities(self) -> np.ndarray:
+        """The current priority of every row (a copy)."""
+        return self._synced_priorities().copy()
+
+    def sample_mini_batch(self, batch_size: int, sequence_length: int = 1) -> AgentBuffer:
+        """A mini-batch drawn in proportion to priority ** alpha, with its IS weights."""
+        if sequence_length != 1:
+            raise UnityTrainerException(
+                "prioritized_replay: expected transitions of one step (no memory), got "
+                f"sequence_length {sequence_length}"
+            )
+        scaled = self._synced_priorities() ** self.alpha
+        probabilities = scaled / scaled.sum()
+        cumulative = np.cumsum(probabilities)
+        draws = np.random.random(batch_size) * cumulative[-1]
+        indices = np.minimum(np.searchsorted(cumulative, draws, side="right"), len(scaled) - 1)
+        count = len(scaled)
+        largest_weight = (count * probabilities.min()) ** -self.beta
+        weights = (count * probabilities[indices]) ** -self.beta / largest_weight
+        return self._gather(
+            indices, PrioritizedMiniBatch(indices, weights.astype(np.float32), self)
+        )
+
+    def update_priorities(self, indices: np.ndarray, td_errors: np.ndarray) -> None:
+        """Sets the priorities of `indices` to |td_errors| + epsilon."""
+        priorities = np.abs(np.asarray(td_errors, dtype=np.float64)) + self.epsilon
+        self._synced_priorities()[indices] = priorities
+        self._max_priority = max(self._max_priority, float(priorities.max()))
+
+    def truncate(self, max_length: int, sequence_length: int = 1) -> None:
+        """Drops the oldest rows, and their priorities, beyond `max_length`."""
+        priorities = self._synced_priorities()
+        super().truncate(max_length, sequence_length)
+        self._priorities = priorities[len(priorities) - self.num_experiences :]
+
+    def reset_agent(self) -> None:
+        """Empties the buffer and its priorities."""
+        super().reset_agent()
+        self._forget_priorities()
+
+    def load_from_file(self, file_object: BinaryIO) -> None:
+        """Loads a saved buffer; its rows start with equal priorities."""
+        super().load_from_file(file_object)
+        self._forget_priorities()
+
+    def _forget_priorities(self) -> None:
+        self._priorities = np.zeros(0)
+        self._max_priority = 1.0

@@ -214,6 +214,14 @@ class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
         exploration_final_eps: Epsilon after `exploration_steps` (and in inference).
         exploration_steps: Steps over which epsilon decays linearly.
         gradient_clip_norm: Maximum global norm of the Q-network's gradient; 0 disables.
+        prioritized_replay: Sample transitions in proportion to |TD error| ** alpha
+            (proportional prioritized replay, Schaul et al. 2016; the paper uses it for
+            Acrobot) and weight the TD loss by importance-sampling weights.
+        prioritized_replay_alpha: How strongly priorities shape sampling (0 = uniform).
+        prioritized_replay_beta: Importance-sampling exponent at step 0; it rises linearly
+            to 1 at `max_steps`.
+        prioritized_replay_epsilon: Added to |TD error| so that no transition has
+            priority 0.
     """
 
     learning_rate: float = attr.ib(
@@ -242,6 +250,20 @@ class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
     gradient_clip_norm: float = attr.ib(
         default=10.0, validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a number >= 0")
     )
+    prioritized_replay: bool = attr.ib(
+        default=False, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+    prioritized_replay_alpha: float = attr.ib(
+        default=0.6,
+        validator=_expect(lambda v: _is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
+    )
+    prioritized_replay_beta: float = attr.ib(
+        default=0.4,
+        validator=_expect(lambda v: _is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
+    )
+    prioritized_replay_epsilon: float = attr.ib(
+        default=1e-6, validator=_expect(lambda v: _is_finite_number(v) and v > 0, "a number > 0")
+    )
 
     def epsilon_at(self, step: int) -> float:
         """Epsilon of the linear exploration schedule at a training step."""
@@ -251,3 +273,8 @@ class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
         return self.exploration_initial_eps + fraction * (
             self.exploration_final_eps - self.exploration_initial_eps
         )
+
+    def importance_exponent_at(self, step: int, max_steps: int) -> float:
+        """Beta of prioritized replay at a training step: linear from its start to 1."""
+        fraction = min(step / max_steps, 1.0) if max_steps > 0 else 1.0
+        return self.prioritized_replay_beta + fraction * (1.0 - self.prioritized_replay_beta)

@@ -2,8 +2,8 @@
 # Train it first; the AcrobotPixels target configs transfer from run id "Acrobot-source":
 #   mlagents-learn trainer_configs/Acrobot.yaml --env=envs/Acrobot --run-id=Acrobot-source --no-graphics
 # DQN settings follow the paper's appendix: Adam 1e-3, replay 100000, target network copied
-# every 10 updates; lambda 5 and latent size 32 are the paper's. The paper used prioritized
-# replay for Acrobot; dqn_modelreg samples uniformly (prioritized replay is not implemented).
+# every 10 updates, prioritized replay (alpha 0.6, beta 0.4 -> 1, the common defaults; the
+# paper does not give its own); lambda 5 and latent size 32 are the paper's.
 behaviors:
   Acrobot:
     trainer_type: dqn_modelreg
@@ -11,6 +11,7 @@ behaviors:
       learning_rate: 0.001
       batch_size: 128
       buffer_size: 100000
+      prioritized_replay: true
       buffer_init_steps: 500
       steps_per_update: 1.0
       target_update_interval: 10

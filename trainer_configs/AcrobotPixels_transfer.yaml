@@ -9,6 +9,7 @@ behaviors:
       learning_rate: 0.001
       batch_size: 128
       buffer_size: 100000
+      prioritized_replay: true
       buffer_init_steps: 500
       steps_per_update: 1.0
       target_update_interval: 10

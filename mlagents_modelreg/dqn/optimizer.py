@@ -18,6 +18,7 @@ from torch.nn import functional
 from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
 from mlagents_modelreg.networks import ModelRegQNetwork
 from mlagents_modelreg.regularizer import regularized_loss
+from mlagents_modelreg.replay import PrioritizedMiniBatch
 from mlagents_modelreg.settings import DQNModelRegSettings
 
 
@@ -125,7 +126,7 @@ class DQNModelRegOptimizer(TorchOptimizer):
             next_actions = chooser.argmax(dim=1, keepdim=True)
             next_q = next_target_q.gather(1, next_actions).squeeze(1)
             td_target = self._rewards(batch) + self.gamma * (1.0 - transitions.dones) * next_q
-        td_loss = functional.smooth_l1_loss(q_taken, td_target)
+        td_loss = self._td_loss(batch, q_taken, td_target)
         encoder_losses = None
         if self.dynamics.mode.uses_regularizer:
             encoder_losses = self.dynamics.encoder_losses(
@@ -153,6 +154,21 @@ class DQNModelRegOptimizer(TorchOptimizer):
         }
         stats.update(self.dynamics.stats(encoder_losses, fit_losses))
         return stats
+
+    @staticmethod
+    def _td_loss(
+        batch: AgentBuffer, q_taken: torch.Tensor, td_target: torch.Tensor
+    ) -> torch.Tensor:
+        """Huber TD loss; importance-weighted, with priorities updated, for prioritized replay.
+
+        Only the TD loss is weighted: the latent model's losses are not estimates of the
+        value update that the sampling skews.
+        """
+        if not isinstance(batch, PrioritizedMiniBatch):
+            return functional.smooth_l1_loss(q_taken, td_target)
+        batch.update_priorities((q_taken - td_target).detach().numpy())
+        per_sample = functional.smooth_l1_loss(q_taken, td_target, reduction="none")
+        return (torch.as_tensor(batch.importance_weights) * per_sample).mean()
 
     def get_modules(self) -> dict[str, object]:
         """Checkpointed modules: target network, optimizers, dynamics model, reward signals."""

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
 from mlagents.trainers.buffer import BufferKey
@@ -15,6 +17,7 @@ from mlagents_envs.base_env import BehaviorSpec
 
 from mlagents_modelreg.dqn.optimizer import DQNModelRegOptimizer
 from mlagents_modelreg.networks import ModelRegQNetwork
+from mlagents_modelreg.replay import PrioritizedAgentBuffer
 from mlagents_modelreg.settings import DQNModelRegSettings
 from mlagents_modelreg.trainer_support import ModelRegTrainerMixin, refuse_memory, results_dir_of
 
@@ -52,6 +55,15 @@ class DQNModelRegTrainer(ModelRegTrainerMixin, OffPolicyTrainer):
     optimizer: DQNModelRegOptimizer
     hyperparameters: DQNModelRegSettings
 
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        if self.hyperparameters.prioritized_replay:
+            self.update_buffer = PrioritizedAgentBuffer(
+                alpha=self.hyperparameters.prioritized_replay_alpha,
+                beta=self.hyperparameters.prioritized_replay_beta,
+                epsilon=self.hyperparameters.prioritized_replay_epsilon,
+            )
+
     def _process_trajectory(self, trajectory: Trajectory) -> None:
         """Adds a trajectory to the replay buffer and advances the exploration schedule."""
         super()._process_trajectory(trajectory)
@@ -73,6 +85,10 @@ class DQNModelRegTrainer(ModelRegTrainerMixin, OffPolicyTrainer):
         epsilon = self.hyperparameters.epsilon_at(self._step) if self.is_training else 0.0
         self.policy.actor.exploration_epsilon = epsilon
         self._stats_reporter.add_stat("Policy/Epsilon", epsilon)
+        if isinstance(self.update_buffer, PrioritizedAgentBuffer):
+            self.update_buffer.beta = self.hyperparameters.importance_exponent_at(
+                self._step, self.trainer_settings.max_steps
+            )
         if trajectory.done_reached:
             self._update_end_episode_stats(agent_id, self.optimizer)
 
