@@ -76,8 +76,7 @@ class MirroredAgentBuffer(AgentBuffer):
 
     def sample_mini_batch(self, batch_size: int, sequence_length: int = 1) -> AgentBuffer:
         """A uniformly sampled mini-batch, as AgentBuffer.sample_mini_batch returns it."""
-        fields = list(self.items())
-        if sequence_length != 1 or any(field.contains_lists for _, field in fields):
+        if sequence_length != 1:
             return super().sample_mini_batch(batch_size, sequence_length)
         indices = np.random.randint(self.num_experiences, size=batch_size)
         return self._gather(indices, AgentBuffer())
@@ -87,8 +86,9 @@ class MirroredAgentBuffer(AgentBuffer):
             if len(field) == 0:
                 mini_batch[key].set([])
                 continue
-            if field.contains_lists:  # group observations: a list per step, kept as lists
-                mini_batch[key].set([field[index] for index in indices])
+            if field.contains_lists:
+                # Group observations and actions: a (usually empty) list per step.
+                mini_batch[key].set([list.__getitem__(field, index) for index in indices])
                 continue
             mirror = self._mirrors.setdefault(key, _FieldMirror())
             mini_batch[key].set(list(mirror.array(field)[indices]))

@@ -17,6 +17,9 @@ def _append(buffers: list[AgentBuffer], rng: np.random.Generator, count: int) ->
         chunk[BufferKey.CONTINUOUS_ACTION].append(rng.normal(size=2).astype(np.float32))
         chunk[BufferKey.ENVIRONMENT_REWARDS].append(float(rng.normal()))
         chunk[BufferKey.ACTION_MASK].append(np.ones(0, dtype=np.float32))
+        # As Trajectory.to_agentbuffer writes them: a list of group mates' entries per step.
+        chunk[BufferKey.GROUP_CONTINUOUS_ACTION].append([])
+        chunk[BufferKey.GROUPMATE_REWARDS].append([float(rng.normal())])
     for buffer in buffers:
         chunk.resequence_and_append(buffer, training_length=1)
 
@@ -84,3 +87,18 @@ def test_both_trainers_use_the_mirrored_buffer(tmp_path) -> None:
     ):
         trainer = trainer_class("B", 10, settings, True, False, 0, str(tmp_path / "B"))
         assert isinstance(trainer.update_buffer, MirroredAgentBuffer)
+
+
+def test_group_fields_of_real_trajectories_keep_the_numpy_path(monkeypatch) -> None:
+    # Trajectory.to_agentbuffer always writes GROUP_* fields as lists (empty without group
+    # mates); they must not send every real run back to AgentBuffer's Python loop.
+    rng = np.random.default_rng(3)
+    mirrored = MirroredAgentBuffer()
+    _append([mirrored], rng, 40)
+
+    def stock_sampler(*args, **kwargs):
+        raise AssertionError("fell back to AgentBuffer.sample_mini_batch")
+
+    monkeypatch.setattr(AgentBuffer, "sample_mini_batch", stock_sampler)
+    batch = mirrored.sample_mini_batch(8)
+    assert len(batch[BufferKey.GROUPMATE_REWARDS]) == 8
