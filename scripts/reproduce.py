@@ -69,13 +69,25 @@ SCENARIOS = {
 
 
 def _run_all(
-    specs: list[RunSpec], results_dir: Path, workers: int, port: int, *, reuse: bool
+    specs: list[RunSpec],
+    results_dir: Path,
+    workers: int,
+    port: int,
+    *,
+    reuse: bool,
+    run_missing: bool = True,
 ) -> list[RunResult]:
-    if reuse:
-        return [
-            RunResult(spec, 0, 0.0, results_dir / spec.run_id, results_dir / "logs")
-            for spec in specs
-        ]
+    """Runs `specs`; with `reuse`, a run whose folder holds a checkpoint is kept instead.
+
+    With `reuse` and not `run_missing`, nothing runs (summarising what is there).
+    """
+
+    def kept(spec: RunSpec) -> bool:
+        return reuse and (results_dir / spec.run_id / spec.env / "checkpoint.pt").is_file()
+
+    to_run = [spec for spec in specs if not kept(spec)] if run_missing or not reuse else []
+    if reuse and to_run:
+        print(f"  not found, running: {', '.join(spec.run_id for spec in to_run)}", flush=True)
 
     def one(indexed: tuple[int, RunSpec]) -> RunResult:
         index, spec = indexed
@@ -85,7 +97,12 @@ def _run_all(
         return result
 
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(one, enumerate(specs)))
+        ran = {result.spec.run_id: result for result in pool.map(one, enumerate(to_run))}
+    return [
+        ran.get(spec.run_id)
+        or RunResult(spec, 0, 0.0, results_dir / spec.run_id, results_dir / "logs")
+        for spec in specs
+    ]
 
 
 def _stats(values: list[float]) -> str:
@@ -158,7 +175,9 @@ def main() -> None:
         "--summarize-only", action="store_true", help="only summarise runs already in the folder"
     )
     parser.add_argument(
-        "--reuse-sources", action="store_true", help="keep the source runs already in the folder"
+        "--reuse-sources",
+        action="store_true",
+        help="keep the source runs already in the folder (those with a checkpoint), run the others",
     )
     args = parser.parse_args()
     scenario = SCENARIOS[args.scenario]
@@ -188,6 +207,7 @@ def main() -> None:
         args.workers,
         args.base_port,
         reuse=args.summarize_only or args.reuse_sources,
+        run_missing=not args.summarize_only,
     )
     targets = [
         RunSpec(
@@ -206,7 +226,12 @@ def main() -> None:
     stop_note = f", stopped after {stop_after} episodes" if stop_after else ""
     print(f"targets: {len(targets)} runs of at most {target_steps} steps{stop_note}", flush=True)
     target_results = _run_all(
-        targets, results_dir, args.workers, args.base_port, reuse=args.summarize_only
+        targets,
+        results_dir,
+        args.workers,
+        args.base_port,
+        reuse=args.summarize_only,
+        run_missing=False,
     )
 
     unit = "episodes" if scenario.by_episode else "steps"
