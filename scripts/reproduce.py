@@ -77,13 +77,14 @@ def _run_all(
     reuse: bool,
     run_missing: bool = True,
 ) -> list[RunResult]:
-    """Runs `specs`; with `reuse`, a run whose folder holds a checkpoint is kept instead.
+    """Runs `specs`; with `reuse`, a finished run (its final .onnx written) is kept instead.
 
     With `reuse` and not `run_missing`, nothing runs (summarising what is there).
     """
 
     def kept(spec: RunSpec) -> bool:
-        return reuse and (results_dir / spec.run_id / spec.env / "checkpoint.pt").is_file()
+        # The behaviour's .onnx beside its folder is written when a run ends, not at checkpoints.
+        return reuse and (results_dir / spec.run_id / f"{spec.env}.onnx").is_file()
 
     to_run = [spec for spec in specs if not kept(spec)] if run_missing or not reuse else []
     if reuse and to_run:
@@ -177,7 +178,7 @@ def main() -> None:
     parser.add_argument(
         "--reuse-sources",
         action="store_true",
-        help="keep the source runs already in the folder (those with a checkpoint), run the others",
+        help="keep the source runs already in the folder (those that finished), run the others",
     )
     args = parser.parse_args()
     scenario = SCENARIOS[args.scenario]
