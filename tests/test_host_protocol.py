@@ -448,23 +448,31 @@ def test_step_encoder_matches_the_protobuf_classes() -> None:
     from mlagents_envs.communicator_objects.observation_pb2 import ObservationProto
     from mlagents_envs.communicator_objects.unity_message_pb2 import UnityMessageProto
 
-    from mlagents_modelreg.host.protocol import ObservationHeader, StepEncoder
+    from mlagents_modelreg.host.protocol import ObservationHeader, StepEncoder, brain_parameters
 
     headers = [ObservationHeader((3,), (1,), "V"), ObservationHeader((2, 1, 2), (1, 2, 2), "C")]
-    encoder = StepEncoder("B?team=0", headers, b"")
+    encoder = StepEncoder("B?team=0", headers, brain_parameters("B?team=0", 2, ()))
     rows = [np.arange(6, dtype=np.float32).reshape(2, 3), np.ones((2, 4), np.float32)]
     rewards = np.array([0.5, -1.0], np.float32)
     done, max_step = np.array([False, True]), np.array([False, True])
-    encoded = encoder.encode(rewards, done, max_step, [0, 300], [r.tobytes() for r in rows], b"sc")
+    row_bytes = [r.tobytes() for r in rows]
+    encoded = encoder.encode(rewards, done, max_step, [0, 300], row_bytes, b"sc", [0, 7])
 
     expected = UnityMessageProto()
     expected.header.status = 200
-    expected.unity_output.rl_initialization_output.SetInParent()
+    brain = expected.unity_output.rl_initialization_output.brain_parameters.add()
+    brain.brain_name = "B?team=0"
+    brain.is_training = True
+    brain.action_spec.num_continuous_actions = 2
     output = expected.unity_output.rl_output
     output.side_channel = b"sc"
     for i in range(2):
         info = AgentInfoProto(
-            reward=rewards[i], done=done[i], max_step_reached=max_step[i], id=[0, 300][i]
+            reward=rewards[i],
+            done=done[i],
+            max_step_reached=max_step[i],
+            id=[0, 300][i],
+            group_id=[0, 7][i],
         )
         for header, row in zip(headers, rows, strict=True):
             info.observations.append(
@@ -477,6 +485,43 @@ def test_step_encoder_matches_the_protobuf_classes() -> None:
             )
         output.agentInfos["B?team=0"].value.append(info)
     assert UnityMessageProto.FromString(encoded) == expected
+    # The brain parameters ride on the first output only.
+    again = UnityMessageProto.FromString(encoder.encode(rewards, done, max_step, [1, 2], row_bytes))
+    assert not again.unity_output.HasField("rl_initialization_output")
+
+
+def test_output_message_holds_one_entry_and_one_brain_per_behaviour() -> None:
+    from mlagents_envs.communicator_objects.unity_message_pb2 import UnityMessageProto
+
+    from mlagents_modelreg.host.protocol import (
+        ObservationHeader,
+        StepEncoder,
+        brain_parameters,
+        output_message,
+    )
+
+    header = ObservationHeader((2,), (1,), "V")
+    encoders = {
+        key: StepEncoder(key, [header], brain_parameters(key, 0, (3,)))
+        for key in ("A?team=0", "B?team=0")
+    }
+    rows = [np.ones((1, 2), np.float32).tobytes()]
+    flags = np.zeros(1, dtype=bool)
+    entries = [
+        encoder.entry(np.ones(1), flags, flags, [agent_id], rows, [agent_id])
+        for agent_id, encoder in enumerate(encoders.values(), start=5)
+    ]
+    init = b"".join(encoder.take_brain_parameters() for encoder in encoders.values())
+    message = UnityMessageProto.FromString(output_message(entries, b"", init))
+    output = message.unity_output
+    assert [b.brain_name for b in output.rl_initialization_output.brain_parameters] == list(
+        encoders
+    )
+    assert {key: [i.id for i in v.value] for key, v in output.rl_output.agentInfos.items()} == {
+        "A?team=0": [5],
+        "B?team=0": [6],
+    }
+    assert output.rl_output.agentInfos["B?team=0"].value[0].group_id == 6
 
 
 def test_trainer_input_decoder_reads_what_unity_environment_writes() -> None:
@@ -484,20 +529,22 @@ def test_trainer_input_decoder_reads_what_unity_environment_writes() -> None:
     from mlagents_envs.communicator_objects.command_pb2 import RESET
     from mlagents_envs.communicator_objects.unity_message_pb2 import UnityMessageProto
 
-    from mlagents_modelreg.host.protocol import decode_trainer_input
+    from mlagents_modelreg.host.protocol import action_keys, decode_trainer_input
 
     message = UnityMessageProto()
     message.header.status = 200
     rl_input = message.unity_input.rl_input
     rl_input.command = RESET
     rl_input.side_channel = b"abc"
-    for key in ("Other?team=0", "B?team=0"):
-        for k in range(3):
+    for key in ("Other?team=0", "B?team=0", "C?team=0"):
+        for k in range(3 if key != "C?team=0" else 1):
             action = AgentActionProto(continuous_actions=[k, -k], discrete_actions=[k, -1])
             rl_input.agent_actions[key].value.append(action)
-    decoded = decode_trainer_input(message.SerializeToString(), "B?team=0")
+    decoded = decode_trainer_input(message.SerializeToString(), action_keys(["B", "C"]))
     assert (decoded.status, decoded.command, decoded.side_channel) == (200, RESET, b"abc")
-    assert decoded.actions is not None and len(decoded.actions) == 3
-    values = np.frombuffer(b"".join(decoded.actions.continuous), "<f4")
+    assert sorted(decoded.actions) == ["B", "C"]
+    actions = decoded.actions["B"]
+    assert len(actions) == 3 and len(decoded.actions["C"]) == 1
+    values = np.frombuffer(b"".join(actions.continuous), "<f4")
     np.testing.assert_array_equal(values, [0, 0, 1, -1, 2, -2])
-    assert decoded.actions.discrete == [[0, -1], [1, -1], [2, -1]]
+    assert actions.discrete == [[0, -1], [1, -1], [2, -1]]

@@ -20,6 +20,7 @@ from pathlib import Path
 from gymnasium.vector import VectorEnv
 
 from mlagents_modelreg.host import registry
+from mlagents_modelreg.host.behaviors import MultiBehaviorEnv
 from mlagents_modelreg.host.serve import EXIT_ERROR, EXIT_TRAINER_LOST, serve
 
 DEFAULT_PORT = 5004  # Unity's default communicator port
@@ -30,7 +31,8 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser (unknown arguments are left to the caller)."""
     parser = argparse.ArgumentParser(
         prog="python -m mlagents_modelreg.host",
-        description="Serve a gymnasium vector env to mlagents-learn as if it were a Unity build.",
+        description="Serve a gymnasium vector env or a multi-behaviour env to mlagents-learn as if "
+        "it were a Unity build.",
         allow_abbrev=False,
     )
     parser.add_argument("env_name", help="launcher name, also the behaviour name")
@@ -179,5 +181,5 @@ def main(argv: Sequence[str] | None = None, *, parent_pid: int | None = None) ->
         logging.shutdown()
 
 
-def _make_env(name: str, num_areas: int, seed: int) -> VectorEnv:
+def _make_env(name: str, num_areas: int, seed: int) -> VectorEnv | MultiBehaviorEnv:
     return registry.make_env(name, num_areas=num_areas, seed=seed)

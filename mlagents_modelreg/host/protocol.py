@@ -65,8 +65,8 @@ def behavior_key(behavior_name: str) -> str:
 def capabilities() -> UnityRLCapabilitiesProto:
     """What this host implements of the protocol.
 
-    Training analytics are accepted (and ignored); PNG observations, variable-length
-    observations and agent groups are never sent.
+    Training analytics are accepted (and ignored); PNG observations and variable-length
+    observations are never sent. Agent group ids are sent where an env has teams.
     """
     return UnityRLCapabilitiesProto(
         baseRLCapabilities=True,
@@ -75,7 +75,7 @@ def capabilities() -> UnityRLCapabilitiesProto:
         hybridActions=True,
         trainingAnalytics=True,
         variableLengthObservation=False,
-        multiAgentGroups=False,
+        multiAgentGroups=True,
     )
 
 
@@ -119,7 +119,7 @@ def status_message(status: int, text: str = "") -> bytes:
 def brain_parameters(
     behavior_key_: str, continuous_size: int, discrete_branches: Sequence[int]
 ) -> bytes:
-    """The rl_initialization_output Unity attaches to the first output with agents.
+    """The rl_initialization_output Unity attaches to a behaviour's first output with agents.
 
     Args:
         behavior_key_: Fully qualified behaviour name.
@@ -127,7 +127,8 @@ def brain_parameters(
         discrete_branches: Size of each discrete action branch.
 
     Returns:
-        Serialized UnityRLInitializationOutputProto holding one BrainParametersProto.
+        Serialized UnityRLInitializationOutputProto holding one BrainParametersProto;
+        concatenated, several of them parse as one message holding them all.
     """
     spec = ActionSpecProto(
         num_continuous_actions=continuous_size,
@@ -193,13 +194,14 @@ class TrainerInput:
         status: Header status: 200 normally, 400 when the trainer closes.
         command: STEP, RESET or QUIT (command_pb2).
         side_channel: Concatenated side-channel messages.
-        actions: Actions for the requested behaviour; None when it has no entry.
+        actions: Actions by fully qualified behaviour name, for the requested behaviours that
+            have an entry.
     """
 
     status: int = 0
     command: int = STEP
     side_channel: bytes = b""
-    actions: AgentActions | None = None
+    actions: dict[str, AgentActions] = field(default_factory=dict)
 
 
 def _decode_agent_action(buf: bytes, start: int, end: int, into: AgentActions) -> None:
@@ -221,7 +223,9 @@ def _decode_agent_action(buf: bytes, start: int, end: int, into: AgentActions) -
     into.discrete.append(discrete)
 
 
-def _decode_actions_entry(buf: bytes, start: int, end: int, key: bytes) -> AgentActions | None:
+def _decode_actions_entry(
+    buf: bytes, start: int, end: int, keys: dict[bytes, str], into: dict[str, AgentActions]
+) -> None:
     entry_key = b""
     value_span: tuple[int, int] | None = None
     for number, wire_type, a, b in iter_fields(buf, start, end):
@@ -229,34 +233,37 @@ def _decode_actions_entry(buf: bytes, start: int, end: int, key: bytes) -> Agent
             entry_key = buf[a:b]
         elif number == 2 and wire_type == LENGTH_DELIMITED:
             value_span = (a, b)
-    if entry_key != key:
-        return None
+    name = keys.get(entry_key)
+    if name is None:
+        return
     actions = AgentActions()
     if value_span is not None:
         for number, wire_type, a, b in iter_fields(buf, *value_span):
             if number == 1 and wire_type == LENGTH_DELIMITED:
                 _decode_agent_action(buf, a, b, actions)
-    return actions
+    into[name] = actions
 
 
-def _decode_rl_input(buf: bytes, start: int, end: int, key: bytes, into: TrainerInput) -> None:
+def _decode_rl_input(
+    buf: bytes, start: int, end: int, keys: dict[bytes, str], into: TrainerInput
+) -> None:
     for number, wire_type, a, b in iter_fields(buf, start, end):
         if number == 1 and wire_type == LENGTH_DELIMITED:
-            actions = _decode_actions_entry(buf, a, b, key)
-            if actions is not None:
-                into.actions = actions
+            _decode_actions_entry(buf, a, b, keys, into.actions)
         elif number == 4 and wire_type == VARINT:
             into.command = a
         elif number == 5 and wire_type == LENGTH_DELIMITED:
             into.side_channel = buf[a:b]
 
 
-def decode_trainer_input(buf: bytes, behavior_key_: str) -> TrainerInput:
-    """Parses a UnityMessageProto from the trainer, keeping one behaviour's actions.
+def decode_trainer_input(buf: bytes, behavior_keys: dict[bytes, str]) -> TrainerInput:
+    """Parses a UnityMessageProto from the trainer, keeping the actions of some behaviours.
 
     Args:
         buf: Serialized UnityMessageProto.
-        behavior_key_: Fully qualified name of the behaviour whose actions to keep.
+        behavior_keys: The UTF-8 fully qualified names of the behaviours whose actions to keep,
+            mapped to the names under which :attr:`TrainerInput.actions` holds them (see
+            :func:`action_keys`).
 
     Returns:
         The decoded input.
@@ -265,7 +272,6 @@ def decode_trainer_input(buf: bytes, behavior_key_: str) -> TrainerInput:
         HostError: The bytes are not a well-formed message.
     """
     result = TrainerInput()
-    key = behavior_key_.encode()
     try:
         for number, wire_type, a, b in iter_fields(buf):
             if wire_type != LENGTH_DELIMITED:
@@ -277,10 +283,22 @@ def decode_trainer_input(buf: bytes, behavior_key_: str) -> TrainerInput:
             elif number == 3:  # unity_input
                 for i_number, i_type, ia, ib in iter_fields(buf, a, b):
                     if i_number == 1 and i_type == LENGTH_DELIMITED:
-                        _decode_rl_input(buf, ia, ib, key, result)
+                        _decode_rl_input(buf, ia, ib, behavior_keys, result)
     except IndexError as error:
         raise HostError("malformed message from the trainer: truncated") from error
     return result
+
+
+def action_keys(behaviors: Sequence[str]) -> dict[bytes, str]:
+    """The ``behavior_keys`` of :func:`decode_trainer_input` for behaviour names (team 0).
+
+    Args:
+        behaviors: Behaviour names.
+
+    Returns:
+        Each behaviour's fully qualified name in UTF-8, mapped to the behaviour name.
+    """
+    return {behavior_key(name).encode(): name for name in behaviors}
 
 
 @dataclass(frozen=True)
@@ -304,18 +322,45 @@ class ObservationHeader:
 
 
 # AgentInfoProto fields: reward (7, float), done (8), max_step_reached (9), id (10),
-# observations (13). Zero values are omitted, as proto3 does.
+# observations (13), group_id (14). Zero values are omitted, as proto3 does.
 _REWARD_KEY = tag(7, FIXED32)
 _ID_KEY = tag(10, VARINT)
+_GROUP_KEY = tag(14, VARINT)
 _FLAG_BYTES = (b"", varint_field(8, 1), varint_field(9, 1), varint_field(8, 1) + varint_field(9, 1))
 _LIST_ENTRY_KEY = tag(1, LENGTH_DELIMITED)
 
 
-class StepEncoder:
-    """Writes the UnityMessageProto that reports every agent of one behaviour.
+def output_message(entries: Sequence[bytes], side_channel: bytes = b"", init: bytes = b"") -> bytes:
+    """The UnityMessageProto of one step, from its encoded agentInfos entries.
 
-    Observation headers are encoded once; per step only rewards, flags, ids and the raw
-    float32 observation rows are written. The brain parameters ride on the first output.
+    Args:
+        entries: Per behaviour, :meth:`StepEncoder.entry`'s bytes.
+        side_channel: Side-channel bytes for the trainer.
+        init: Serialized UnityRLInitializationOutputProto (brain parameters), or empty.
+
+    Returns:
+        Serialized UnityMessageProto.
+    """
+    tail = length_delimited(3, side_channel) if side_channel else b""  # rl_output.side_channel
+    rl_output_len = sum(len(e) for e in entries) + len(tail)
+    init_part = length_delimited(2, init) if init else b""
+    output_len = 1 + len(encode_varint(rl_output_len)) + rl_output_len + len(init_part)
+    head = (
+        EMPTY_OK_MESSAGE
+        + b"\x12"  # UnityMessageProto.unity_output (2)
+        + encode_varint(output_len)
+        + b"\x0a"  # UnityOutputProto.rl_output (1)
+        + encode_varint(rl_output_len)
+    )
+    return b"".join([head, *entries, tail, init_part])
+
+
+class StepEncoder:
+    """Writes the agentInfos entry that reports the agents of one behaviour.
+
+    Observation headers are encoded once; per step only rewards, flags, ids, group ids and the
+    raw float32 observation rows are written. The behaviour's brain parameters are handed out
+    once, for the first output that reports one of its agents.
     """
 
     def __init__(
@@ -350,18 +395,23 @@ class StepEncoder:
             )
             self._row_bytes.append(n_bytes)
         self._obs_bytes = sum(len(p) for p in self._prefixes) + sum(self._row_bytes)
-        self._pending_init = length_delimited(2, brain_parameters_)
+        self._pending_init = brain_parameters_
 
-    def encode(
+    def take_brain_parameters(self) -> bytes:
+        """The brain parameters the first time, then b"" (they ride on one output only)."""
+        init, self._pending_init = self._pending_init, b""
+        return init
+
+    def entry(
         self,
         rewards: np.ndarray,
         done: np.ndarray,
         max_step_reached: np.ndarray,
         agent_ids: Sequence[int],
         observations: Sequence[bytes],
-        side_channel: bytes = b"",
+        group_ids: Sequence[int] | None = None,
     ) -> bytes:
-        """Encodes one output message.
+        """Encodes the UnityRLOutputProto.agentInfos entry of this behaviour.
 
         Args:
             rewards: (n,) rewards.
@@ -370,15 +420,16 @@ class StepEncoder:
             agent_ids: n agent ids, nonnegative.
             observations: Per observation, the C-ordered float32 little-endian bytes of all n
                 agents' values.
-            side_channel: Side-channel bytes for the trainer.
+            group_ids: n group ids (nonnegative, 0 for none), or None for all 0.
 
         Returns:
-            Serialized UnityMessageProto.
+            The serialized map entry, field tag included.
         """
         reward_bytes = np.asarray(rewards, dtype="<f4").tobytes()
         flags = (
             np.asarray(done, dtype=np.int8) + 2 * np.asarray(max_step_reached, np.int8)
         ).tolist()
+        groups = None if group_ids is None else list(group_ids)
         obs_parts = list(zip(self._prefixes, observations, self._row_bytes, strict=True))
         obs_bytes = self._obs_bytes
         parts: list[bytes] = []
@@ -388,6 +439,8 @@ class StepEncoder:
             scalars = _REWARD_KEY + reward_bytes[4 * i : 4 * i + 4] + _FLAG_BYTES[flags[i]]
             if agent_id:
                 scalars += _ID_KEY + encode_varint(agent_id)
+            if groups is not None and groups[i]:
+                scalars += _GROUP_KEY + encode_varint(groups[i])
             body_len = len(scalars) + obs_bytes
             head = _LIST_ENTRY_KEY + encode_varint(body_len) + scalars
             append(head)
@@ -398,16 +451,32 @@ class StepEncoder:
 
         list_head = b"\x12" + encode_varint(list_len)  # AgentInfosEntry.value (2)
         entry_len = len(self._key_part) + len(list_head) + list_len
-        tail = length_delimited(3, side_channel) if side_channel else b""  # rl_output.side_channel
-        rl_output_len = 1 + len(encode_varint(entry_len)) + entry_len + len(tail)
-        init, self._pending_init = self._pending_init, b""
-        output_len = 1 + len(encode_varint(rl_output_len)) + rl_output_len + len(init)
-        head_parts = [
-            EMPTY_OK_MESSAGE,
-            b"\x12" + encode_varint(output_len),  # UnityMessageProto.unity_output (2)
-            b"\x0a" + encode_varint(rl_output_len),  # UnityOutputProto.rl_output (1)
-            b"\x12" + encode_varint(entry_len),  # UnityRLOutputProto.agentInfos (2)
-            self._key_part,
-            list_head,
-        ]
-        return b"".join(head_parts + parts + [tail, init])
+        # UnityRLOutputProto.agentInfos (2)
+        return b"".join([b"\x12", encode_varint(entry_len), self._key_part, list_head, *parts])
+
+    def encode(
+        self,
+        rewards: np.ndarray,
+        done: np.ndarray,
+        max_step_reached: np.ndarray,
+        agent_ids: Sequence[int],
+        observations: Sequence[bytes],
+        side_channel: bytes = b"",
+        group_ids: Sequence[int] | None = None,
+    ) -> bytes:
+        """Encodes a whole output message that reports this behaviour alone.
+
+        Args:
+            rewards: (n,) rewards.
+            done: (n,) bool, episode ended.
+            max_step_reached: (n,) bool, episode ended by truncation.
+            agent_ids: n agent ids, nonnegative.
+            observations: Per observation, the float32 bytes of all n agents' values.
+            side_channel: Side-channel bytes for the trainer.
+            group_ids: n group ids, or None for all 0.
+
+        Returns:
+            Serialized UnityMessageProto (with the brain parameters the first time).
+        """
+        entry = self.entry(rewards, done, max_step_reached, agent_ids, observations, group_ids)
+        return output_message([entry], side_channel, self.take_brain_parameters())

@@ -1,8 +1,10 @@
 """Launcher names mapped to the factories of the vector environments they serve.
 
 A factory is called as ``factory(name, *, num_areas=..., seed=...)`` and returns a
-``gymnasium.vector.VectorEnv`` with one slot per agent. It may be a callable or a
-``"package.module:function"`` string, imported on first use so that registering costs nothing.
+``gymnasium.vector.VectorEnv`` with one slot per agent (served as the behaviour ``name``), or a
+:class:`~mlagents_modelreg.host.behaviors.MultiBehaviorEnv` that names its behaviours. It may
+be a callable or a ``"package.module:function"`` string, imported on first use so that
+registering costs nothing.
 
 ``num_areas`` follows Unity: a build holds ``areas_per_build`` agent areas (3DBall: 12), and the
 trainer's ``--num-areas N`` asks for N copies of them, so the factory gets
@@ -17,9 +19,10 @@ from dataclasses import dataclass
 
 from gymnasium.vector import VectorEnv
 
+from mlagents_modelreg.host.behaviors import MultiBehaviorEnv
 from mlagents_modelreg.host.errors import HostError
 
-EnvFactory = Callable[..., VectorEnv]
+EnvFactory = Callable[..., VectorEnv | MultiBehaviorEnv]
 
 
 @dataclass(frozen=True)
@@ -80,8 +83,8 @@ def resolve_factory(spec: EnvFactory | str) -> EnvFactory:
     return target
 
 
-def make_env(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
-    """Builds the vector env registered under a launcher name.
+def make_env(name: str, *, num_areas: int, seed: int | None) -> VectorEnv | MultiBehaviorEnv:
+    """Builds the env registered under a launcher name.
 
     Args:
         name: Launcher name.
@@ -89,7 +92,7 @@ def make_env(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
         seed: Seed for the env (the host also passes it to the first reset).
 
     Returns:
-        The env, built with ``areas_per_build * max(1, num_areas)`` slots.
+        The env, built with ``areas_per_build * max(1, num_areas)`` slots (or copies).
 
     Raises:
         HostError: The name is not registered or the factory cannot be imported.

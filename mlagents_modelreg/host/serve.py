@@ -1,16 +1,17 @@
-"""The host loop: plays the Unity side of mlagents-learn's protocol for one vector env.
+"""The host loop: plays the Unity side of mlagents-learn's protocol for one environment.
 
 Sequence (the client calls Exchange, the trainer answers):
 
 1. initialization output (versions, capabilities) -> rl_initialization_input (seed, num_areas);
 2. empty status-200 message -> the first command, normally RESET with side-channel data;
-3. agent infos of every slot (brain parameters on the first) -> actions or a command, repeated
-   until the trainer answers with status 400 or QUIT.
+3. agent infos of every behaviour (each behaviour's brain parameters on its first report) ->
+   actions or a command, repeated until the trainer answers with status 400 or QUIT.
 
-Every slot is reported at every step, in slot order: ML-Agents routes the actions of its
-deciding (not done) agents back in that order. A slot whose episode ended is reported done;
-on the next step the NEXT_STEP vector env ignores its (placeholder) action and returns its reset
-observation, which the host reports under a new agent id, as Unity starts a new episode id.
+The environment is a :class:`~mlagents_modelreg.host.behaviors.MultiBehaviorEnv` (a gymnasium
+VectorEnv is served as one behaviour). Each output holds one agentInfos entry per behaviour
+that reports agents; ML-Agents answers with the actions of every behaviour's deciding (not
+done) agents, in the order they were reported, in one message, and the env is stepped once
+with all of them.
 """
 
 from __future__ import annotations
@@ -19,48 +20,57 @@ import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
 
 import numpy as np
-from gymnasium.vector import VectorEnv
 from mlagents_envs.communicator_objects.command_pb2 import QUIT, RESET
 
+from mlagents_modelreg.host.behaviors import BehaviorStep, MultiBehaviorEnv, per_agent
 from mlagents_modelreg.host.errors import HostError
 from mlagents_modelreg.host.protocol import (
     EMPTY_OK_MESSAGE,
     STATUS_ERROR,
     STATUS_OK,
-    AgentActions,
     StepEncoder,
+    TrainerInput,
+    action_keys,
     behavior_key,
     brain_parameters,
     decode_initialization_input,
     decode_trainer_input,
     initialization_message,
+    output_message,
     status_message,
 )
 from mlagents_modelreg.host.side_channels import EnvironmentParameters
 from mlagents_modelreg.host.spaces import BehaviorAdapter
 from mlagents_modelreg.host.transport import Exchanger, TrainerConnection, TrainerGoneError
+from mlagents_modelreg.host.vector_behavior import as_multi_behavior
 
 EXIT_OK = 0
 EXIT_ERROR = 1
 EXIT_TRAINER_LOST = 3
 
-EnvMaker = Callable[[int, int], VectorEnv]
-"""Builds the env from the trainer's (num_areas, seed)."""
+EnvMaker = Callable[[int, int], object]
+"""Builds the env (a VectorEnv or a MultiBehaviorEnv) from the trainer's (num_areas, seed)."""
 
 logger = logging.getLogger(__name__)
 
 
-class _Output(NamedTuple):
-    """One step's report, in the argument order of StepEncoder.encode."""
+@dataclass
+class _Served:
+    """One behaviour as the host serves it.
 
-    rewards: np.ndarray
-    done: np.ndarray
-    max_step_reached: np.ndarray
-    agent_ids: list[int]
-    observations: list[bytes]
+    Attributes:
+        name: Behaviour name.
+        adapter: Its space conversions.
+        encoder: Its agentInfos encoder.
+        deciding: Agents of its last report that were neither terminated nor truncated.
+    """
+
+    name: str
+    adapter: BehaviorAdapter
+    encoder: StepEncoder
+    deciding: int = 0
 
 
 @dataclass
@@ -85,7 +95,7 @@ class _Timings:
 
 
 class Host:
-    """Serves one vector env as one behaviour over one trainer connection."""
+    """Serves one environment (one or several behaviours) over one trainer connection."""
 
     def __init__(
         self,
@@ -98,25 +108,23 @@ class Host:
         """Prepares the host; nothing is sent before :meth:`run`.
 
         Args:
-            behavior: Behaviour name (the trainer sees "<behavior>?team=0").
+            behavior: Launcher name: the behaviour name of a VectorEnv (the trainer sees
+                "<behavior>?team=0"); a MultiBehaviorEnv names its own behaviours.
             make_env: Builds the env from the trainer's num_areas and seed.
             connection: The trainer connection.
             log_path: Log file, reported to the trainer in the handshake.
         """
         self._behavior = behavior
-        self._key = behavior_key(behavior)
         self._make_env = make_env
         self._connection = connection
         self._log_path = log_path
         self._params = EnvironmentParameters()
-        self._env: VectorEnv | None = None
-        self._adapter: BehaviorAdapter | None = None
+        self._env: MultiBehaviorEnv | None = None
+        self._served: list[_Served] = []
+        self._keys: dict[bytes, str] = {}
         self._seed: int | None = None
         self._started = False
-        self._next_id = 0
-        self._ids = np.zeros(0, dtype=np.int64)
-        self._done = np.zeros(0, dtype=bool)
-        self._deciding = np.zeros(0, dtype=np.int64)
+        self._restarting = False
         self._warned_parameters = False
         self._timings = _Timings()
 
@@ -161,7 +169,7 @@ class Host:
         )
         self._seed = init.seed
         try:
-            encoder = self._build(init.num_areas, init.seed)
+            self._build(init.num_areas, init.seed)
         except Exception as error:
             # The trainer reads the next message without a deadline: send one before exiting.
             self._send_quietly(status_message(STATUS_ERROR, str(error)))
@@ -174,7 +182,7 @@ class Host:
         reply = self._connection.exchange(EMPTY_OK_MESSAGE)  # answered with the first command
         loop_start = time.perf_counter()
         while True:
-            message = decode_trainer_input(reply, self._key)
+            message = decode_trainer_input(reply, self._keys)
             if message.status != STATUS_OK:
                 logger.info("the trainer closed the environment (status %d)", message.status)
                 return EXIT_OK
@@ -184,19 +192,19 @@ class Host:
                 logger.info("the trainer sent QUIT")
                 return EXIT_OK
             if message.command == RESET or not self._started:
-                output = self._reset()
+                reports = self._reset()
             else:
-                output = self._step(message.actions)
-            payload = encoder.encode(*output)
+                reports = self._step(message)
+            payload = self._encode(reports)
             sent = time.perf_counter()
             reply = self._connection.exchange(payload)
             self._timings.wait_s += time.perf_counter() - sent
             self._timings.steps += 1
             self._timings.total_s = time.perf_counter() - loop_start
 
-    def _build(self, num_areas: int, seed: int) -> StepEncoder:
+    def _build(self, num_areas: int, seed: int) -> None:
         try:
-            self._env = self._make_env(num_areas, seed)
+            env = self._make_env(num_areas, seed)
         except HostError:
             raise
         except Exception as error:  # any failure of user code is reported, not crashed on
@@ -204,96 +212,108 @@ class Host:
                 f"behaviour {self._behavior!r}: the env factory raised "
                 f"{type(error).__name__}: {error}"
             ) from error
-        adapter = BehaviorAdapter.from_env(self._behavior, self._env)
-        self._adapter = adapter
-        actions = adapter.actions
-        logger.info(
-            "serving %r: %d slots, observations %s, %s",
-            self._behavior,
-            adapter.num_envs,
-            [o.header.shape for o in adapter.observations],
-            f"{actions.continuous_size} continuous actions"
-            if actions.continuous_size
-            else f"discrete branches {actions.discrete_branches}",
-        )
-        brain = brain_parameters(self._key, actions.continuous_size, actions.discrete_branches)
-        return StepEncoder(self._key, [o.header for o in adapter.observations], brain)
+        try:
+            self._env = as_multi_behavior(self._behavior, env)
+        except HostError:
+            close = getattr(env, "close", None)
+            if callable(close):
+                close()
+            raise
+        names = [b.name for b in self._env.behaviors]
+        if not names or len(set(names)) != len(names):
+            raise HostError(
+                f"behaviour {self._behavior!r}: expected one or more distinct behaviour names, "
+                f"got {names}"
+            )
+        for spaces_ in self._env.behaviors:
+            adapter = BehaviorAdapter.from_spaces(spaces_)
+            actions = adapter.actions
+            logger.info(
+                "serving %r: observations %s, %s",
+                spaces_.name,
+                [o.header.shape for o in adapter.observations],
+                f"{actions.continuous_size} continuous actions"
+                if actions.continuous_size
+                else f"discrete branches {actions.discrete_branches}",
+            )
+            key = behavior_key(spaces_.name)
+            brain = brain_parameters(key, actions.continuous_size, actions.discrete_branches)
+            headers = [o.header for o in adapter.observations]
+            self._served.append(_Served(spaces_.name, adapter, StepEncoder(key, headers, brain)))
+        self._keys = action_keys(names)
 
-    def _reset(self) -> _Output:
-        env, adapter = self._env, self._adapter
-        assert env is not None and adapter is not None
+    def _encode(self, reports: dict[str, BehaviorStep]) -> bytes:
+        entries: list[bytes] = []
+        init: list[bytes] = []
+        restarting = False
+        for served in self._served:
+            report = reports.get(served.name)
+            n = 0 if report is None else len(report.agent_ids)
+            if not n:
+                served.deciding = 0
+                continue
+            assert report is not None
+            name = served.name
+            rows = served.adapter.observation_rows(report.observations, n)
+            reward = per_agent(name, "reward", report.rewards, np.float32, n)
+            if not np.isfinite(reward).all():
+                raise HostError(
+                    f"behaviour {name!r}: expected finite rewards, got "
+                    f"{reward[~np.isfinite(reward)][:5].tolist()} for agent(s) "
+                    f"{np.flatnonzero(~np.isfinite(reward))[:10].tolist()}"
+                )
+            terminated = per_agent(name, "terminated", report.terminated, bool, n)
+            truncated = per_agent(name, "truncated", report.truncated, bool, n)
+            done = terminated | truncated
+            ended = int(np.count_nonzero(done))
+            served.deciding = n - ended
+            restarting = restarting or ended > 0
+            groups = report.group_ids
+            entries.append(
+                served.encoder.entry(
+                    reward,
+                    done,
+                    truncated & ~terminated,
+                    report.agent_ids.tolist(),
+                    rows,
+                    None if groups is None else groups.tolist(),
+                )
+            )
+            init.append(served.encoder.take_brain_parameters())
+        self._restarting = restarting
+        return output_message(entries, b"", b"".join(init))
+
+    def _reset(self) -> dict[str, BehaviorStep]:
+        env = self._env
+        assert env is not None
         parameters = self._take_parameter_updates()
         parameters.update(self._params.draw())
         self._set_parameters(parameters)
         seed = None if self._started else self._seed
         env_start = time.perf_counter()
-        result = self._call_env("reset", lambda: env.reset(seed=seed))
+        reports = self._call_env("reset", lambda: env.reset(seed=seed))
         self._timings.env_s += time.perf_counter() - env_start
-        if not isinstance(result, tuple) or len(result) != 2:
-            raise HostError(f"behaviour {self._behavior!r}: env.reset must return (obs, info)")
-        rows = adapter.observation_rows(result[0])
-        n = adapter.num_envs
         self._started = True
-        self._ids = np.arange(self._next_id, self._next_id + n, dtype=np.int64)
-        self._next_id += n
-        self._done = np.zeros(n, dtype=bool)
-        self._deciding = np.arange(n)
-        no_flags = np.zeros(n, dtype=bool)
-        return _Output(np.zeros(n, dtype=np.float32), no_flags, no_flags, self._ids.tolist(), rows)
+        return reports
 
-    def _step(self, actions: AgentActions | None) -> _Output:
-        env, adapter = self._env, self._adapter
-        assert env is not None and adapter is not None
-        n = adapter.num_envs
-        action = adapter.actions.batch(self._behavior, actions, self._deciding, n)
-        restarting = self._done
+    def _step(self, message: TrainerInput) -> dict[str, BehaviorStep]:
+        env = self._env
+        assert env is not None
+        actions = {
+            served.name: served.adapter.actions.decode(
+                served.name, message.actions.get(served.name), served.deciding
+            )
+            for served in self._served
+            if served.deciding
+        }
         parameters = self._take_parameter_updates()
-        if self._params.has_samplers and restarting.any():
+        if self._params.has_samplers and self._restarting:
             parameters.update(self._params.draw())
         self._set_parameters(parameters)
-
         env_start = time.perf_counter()
-        result = self._call_env("step", lambda: env.step(action))
+        reports = self._call_env("step", lambda: env.step(actions))
         self._timings.env_s += time.perf_counter() - env_start
-        if not isinstance(result, tuple) or len(result) != 5:
-            raise HostError(
-                f"behaviour {self._behavior!r}: env.step must return "
-                "(obs, reward, terminated, truncated, info)"
-            )
-        obs, reward, terminated, truncated, _info = result
-        rows = adapter.observation_rows(obs)
-        reward = self._per_slot("reward", reward, np.float32, n)
-        if not np.isfinite(reward).all():
-            raise HostError(
-                f"behaviour {self._behavior!r}: expected finite rewards, got "
-                f"{reward[~np.isfinite(reward)][:5].tolist()} for agent slot(s) "
-                f"{np.flatnonzero(~np.isfinite(reward))[:10].tolist()}"
-            )
-        terminated = self._per_slot("terminated", terminated, bool, n)
-        truncated = self._per_slot("truncated", truncated, bool, n)
-
-        restarted = np.flatnonzero(restarting)
-        if len(restarted):
-            self._ids[restarted] = np.arange(self._next_id, self._next_id + len(restarted))
-            self._next_id += len(restarted)
-        done = terminated | truncated
-        self._done = done
-        self._deciding = np.flatnonzero(~done)
-        return _Output(reward, done, truncated & ~terminated, self._ids.tolist(), rows)
-
-    def _per_slot(self, what: str, values: object, dtype: type, n: int) -> np.ndarray:
-        try:
-            array = np.asarray(values, dtype=dtype)
-        except (TypeError, ValueError) as error:
-            raise HostError(
-                f"behaviour {self._behavior!r}: env.step returned a non-numeric {what}"
-            ) from error
-        if array.shape != (n,):
-            raise HostError(
-                f"behaviour {self._behavior!r}: env.step returned {what} of the wrong shape. "
-                f"Expected: ({n},), actual: {array.shape}"
-            )
-        return array
+        return reports
 
     def _take_parameter_updates(self) -> dict[str, float]:
         updates = self._params.take_updates()
@@ -305,25 +325,33 @@ class Host:
         if not parameters:
             return
         env = self._env
-        setter = getattr(env, "set_environment_parameters", None)
-        if setter is None:
-            if not self._warned_parameters:
-                logger.warning(
-                    "behaviour %r: the env has no set_environment_parameters(); ignoring %s",
-                    self._behavior,
-                    sorted(parameters),
-                )
-                self._warned_parameters = True
-            return
-        self._call_env("set_environment_parameters", lambda: setter(parameters))
+        assert env is not None
+        taken = self._call_env(
+            "set_environment_parameters", lambda: env.set_environment_parameters(parameters)
+        )
+        if not taken and not self._warned_parameters:
+            logger.warning(
+                "behaviour %r: the env has no set_environment_parameters(); ignoring %s",
+                self._behavior,
+                sorted(parameters),
+            )
+            self._warned_parameters = True
 
     def _call_env(self, method: str, call: Callable[[], object]) -> object:
         try:
-            return call()
+            result = call()
+        except HostError:
+            raise
         except Exception as error:
             raise HostError(
                 f"behaviour {self._behavior!r}: env.{method} raised {type(error).__name__}: {error}"
             ) from error
+        if method in ("reset", "step") and not isinstance(result, dict):
+            raise HostError(
+                f"behaviour {self._behavior!r}: env.{method} must return a dict of "
+                f"BehaviorStep by behaviour name, got {type(result).__name__}"
+            )
+        return result
 
     def _send_quietly(self, payload: bytes) -> None:
         try:
@@ -349,10 +377,10 @@ def serve(
     timeout_s: float = 300.0,
     log_path: str = "",
 ) -> int:
-    """Connects to mlagents' server on localhost and serves one vector env until it closes.
+    """Connects to mlagents' server on localhost and serves one environment until it closes.
 
     Args:
-        behavior: Behaviour name.
+        behavior: Launcher name (the behaviour name of a VectorEnv).
         make_env: Builds the env from the trainer's (num_areas, seed).
         port: The trainer's port (``--mlagents-port``).
         timeout_s: Longest wait for any reply from the trainer.

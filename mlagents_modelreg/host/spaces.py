@@ -1,4 +1,4 @@
-"""How a gymnasium vector environment's spaces look to ML-Agents, and the conversions per step.
+"""How a behaviour's gymnasium spaces look to ML-Agents, and the conversions per step.
 
 Observations: a rank-1 Box is a vector observation; a rank-3 Box is an (H, W, C) image, sent
 channels-first as ML-Agents' visual encoders expect, and scaled to [0, 1] when its dtype is
@@ -17,6 +17,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from mlagents_envs.base_env import DimensionProperty
 
+from mlagents_modelreg.host.behaviors import BehaviorSpaces
 from mlagents_modelreg.host.errors import HostError
 from mlagents_modelreg.host.protocol import AgentActions, ObservationHeader
 
@@ -134,40 +135,46 @@ class ActionAdapter:
     start: np.ndarray
     squeeze: bool
 
-    def batch(
-        self, behavior: str, actions: AgentActions | None, slots: np.ndarray, num_envs: int
-    ) -> np.ndarray:
-        """Builds the env action; slots that got no action get a placeholder.
+    def placeholder(self, count: int) -> np.ndarray:
+        """The action of agents that got none: zeros, or each branch's ``start``.
+
+        Args:
+            count: Number of agents.
+
+        Returns:
+            The batched placeholder action.
+        """
+        if self.continuous_size:
+            out = np.zeros((count, self.continuous_size), dtype=self.dtype)
+        else:
+            out = np.tile(self.start, (count, 1))
+        return out[:, 0] if self.squeeze else out
+
+    def decode(self, behavior: str, actions: AgentActions | None, count: int) -> np.ndarray:
+        """The trainer's actions for `count` deciding agents, batched for the env.
 
         Args:
             behavior: Behaviour name, for error messages.
             actions: The trainer's actions, one per deciding agent; None if it sent none.
-            slots: Vector slot of each deciding agent, in the trainer's order.
-            num_envs: Number of vector slots.
+            count: Number of deciding agents.
 
         Returns:
-            The batched action.
+            The batched action, ``placeholder(count)`` when the trainer sent none.
 
         Raises:
             HostError: The trainer sent the wrong number or size of actions.
         """
+        if actions is None or not len(actions):
+            return self.placeholder(count)
+        if len(actions) != count:
+            raise HostError(
+                f"behaviour {behavior!r}: the trainer sent {len(actions)} actions for "
+                f"{count} agents that requested a decision"
+            )
         if self.continuous_size:
-            out = np.zeros((num_envs, self.continuous_size), dtype=self.dtype)
-        else:
-            out = np.tile(self.start, (num_envs, 1))
-        if actions is not None and len(actions):
-            if len(actions) != len(slots):
-                raise HostError(
-                    f"behaviour {behavior!r}: the trainer sent {len(actions)} actions for "
-                    f"{len(slots)} agents that requested a decision"
-                )
-            if self.continuous_size:
-                out[slots] = self._continuous(behavior, actions)
-            else:
-                out[slots] = self._discrete(behavior, actions) + self.start
-        if self.squeeze:
-            return out[:, 0]
-        return out
+            return self._continuous(behavior, actions).astype(self.dtype, copy=False)
+        values = self._discrete(behavior, actions) + self.start
+        return values[:, 0] if self.squeeze else values
 
     def _continuous(self, behavior: str, actions: AgentActions) -> np.ndarray:
         n_bytes = 4 * self.continuous_size
@@ -211,9 +218,51 @@ def _action_adapter(behavior: str, space: object) -> ActionAdapter:
     )
 
 
+def check_vector_env(behavior: str, env: object) -> VectorEnv:
+    """Checks that a factory returned a NEXT_STEP gymnasium VectorEnv.
+
+    Args:
+        behavior: Behaviour name, for error messages.
+        env: The env the factory returned.
+
+    Returns:
+        The env.
+
+    Raises:
+        HostError: It is not a VectorEnv, or its autoreset mode is not NEXT_STEP.
+    """
+    if not isinstance(env, VectorEnv):
+        raise HostError(
+            f"behaviour {behavior!r}: the factory returned a {type(env).__name__}, expected "
+            "a gymnasium.vector.VectorEnv"
+        )
+    mode = (env.metadata or {}).get("autoreset_mode", AutoresetMode.NEXT_STEP)
+    if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.NEXT_STEP.value):
+        raise HostError(
+            f"behaviour {behavior!r}: the env's autoreset_mode is {mode}, only "
+            "AutoresetMode.NEXT_STEP is supported"
+        )
+    return env
+
+
+def vector_env_spaces(behavior: str, env: VectorEnv) -> BehaviorSpaces:
+    """The spaces of a VectorEnv's single slot, as one behaviour."""
+    return BehaviorSpaces(
+        behavior, env.single_observation_space, env.single_action_space, _observation_names(env)
+    )
+
+
 @dataclass(frozen=True)
 class BehaviorAdapter:
-    """Everything the host needs to present one vector env as one ML-Agents behaviour."""
+    """Everything the host needs to present one behaviour's spaces to ML-Agents.
+
+    Attributes:
+        behavior: Behaviour name.
+        num_envs: Vector slots (VectorEnv adapters), else 0; a step may report any number.
+        observations: One adapter per observation.
+        actions: The action adapter.
+        tuple_observation: The observation space is a Tuple.
+    """
 
     behavior: str
     num_envs: int
@@ -223,7 +272,7 @@ class BehaviorAdapter:
 
     @classmethod
     def from_env(cls, behavior: str, env: object) -> BehaviorAdapter:
-        """Checks an env and derives its adapter.
+        """Checks a vector env and derives its adapter.
 
         Args:
             behavior: Behaviour name, for error messages.
@@ -235,19 +284,26 @@ class BehaviorAdapter:
         Raises:
             HostError: The env is not a NEXT_STEP VectorEnv or a space is unsupported.
         """
-        if not isinstance(env, VectorEnv):
-            raise HostError(
-                f"behaviour {behavior!r}: the factory returned a {type(env).__name__}, expected "
-                "a gymnasium.vector.VectorEnv"
-            )
-        mode = (env.metadata or {}).get("autoreset_mode", AutoresetMode.NEXT_STEP)
-        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.NEXT_STEP.value):
-            raise HostError(
-                f"behaviour {behavior!r}: the env's autoreset_mode is {mode}, only "
-                "AutoresetMode.NEXT_STEP is supported"
-            )
-        space = env.single_observation_space
-        names = _observation_names(env)
+        env = check_vector_env(behavior, env)
+        return cls.from_spaces(vector_env_spaces(behavior, env), num_envs=int(env.num_envs))
+
+    @classmethod
+    def from_spaces(cls, behavior_spaces: BehaviorSpaces, *, num_envs: int = 0) -> BehaviorAdapter:
+        """Derives the adapter of one behaviour's spaces.
+
+        Args:
+            behavior_spaces: The behaviour's name and spaces.
+            num_envs: Vector slots, for VectorEnv adapters.
+
+        Returns:
+            The adapter.
+
+        Raises:
+            HostError: A space is unsupported.
+        """
+        behavior = behavior_spaces.name
+        space = behavior_spaces.observation_space
+        names = behavior_spaces.observation_names
         if isinstance(space, spaces.Tuple):
             members: Sequence[object] = space.spaces
             is_tuple = True
@@ -261,14 +317,15 @@ class BehaviorAdapter:
             for i, member in enumerate(members)
         )
         observations = _unique_names(observations)
-        adapter = _action_adapter(behavior, env.single_action_space)
-        return cls(behavior, int(env.num_envs), observations, adapter, is_tuple)
+        adapter = _action_adapter(behavior, behavior_spaces.action_space)
+        return cls(behavior, num_envs, observations, adapter, is_tuple)
 
-    def observation_rows(self, obs: object) -> list[bytes]:
+    def observation_rows(self, obs: object, count: int | None = None) -> list[bytes]:
         """Validates a batched observation and returns each observation's float32 bytes.
 
         Args:
             obs: What env.reset or env.step returned as observation.
+            count: Agents in the batch (default: num_envs).
 
         Returns:
             One bytes object per observation.
@@ -276,6 +333,8 @@ class BehaviorAdapter:
         Raises:
             HostError: The observation does not match the observation space.
         """
+        if count is None:
+            count = self.num_envs
         if self.tuple_observation:
             if not isinstance(obs, tuple | list) or len(obs) != len(self.observations):
                 raise HostError(
@@ -286,7 +345,7 @@ class BehaviorAdapter:
         else:
             batches = (obs,)
         return [
-            adapter.rows(self.behavior, batch, self.num_envs)
+            adapter.rows(self.behavior, batch, count)
             for adapter, batch in zip(self.observations, batches, strict=True)
         ]
 
