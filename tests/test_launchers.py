@@ -17,7 +17,13 @@ import pytest
 import yaml
 
 from mlagents_modelreg.envs import describe, make_launcher
-from mlagents_modelreg.envs.gym_factory import SPEC_SUFFIX, EnvSpec, WrapperSpec, load_spec
+from mlagents_modelreg.envs.gym_factory import (
+    SPEC_SUFFIX,
+    EnvSpec,
+    WrapperSpec,
+    load_spec,
+    make_vector_env,
+)
 
 REPO = Path(__file__).resolve().parents[1]
 TESTS = Path(__file__).resolve().parent
@@ -61,10 +67,40 @@ def test_shipped_launchers_are_written_from_their_spec(spec_file: str) -> None:
         assert not re.search(r"(?<![\w$.])/(work|home|root|tmp|opt|usr)/", text)
 
 
+def _served_by(behavior: str) -> Path:
+    """The launcher of a behaviour: envs/NAME, or envs/PREFIX serving NAME among several."""
+    if (ENVS / behavior).exists():
+        return ENVS / behavior
+    prefix = behavior.rpartition("_")[0]
+    spec_file = ENVS / f"{prefix}{SPEC_SUFFIX}"
+    assert prefix and spec_file.exists(), f"no launcher envs/{behavior} or envs/{prefix}"
+    spec = load_spec(spec_file)
+    env = make_vector_env(spec, copies=1, behavior=prefix)
+    names = [b.name for b in env.behaviors]
+    env.close()
+    assert behavior in names, f"envs/{prefix} serves {names}, not {behavior}"
+    return ENVS / prefix
+
+
 def test_every_config_behaviour_has_a_launcher() -> None:
     for config in (REPO / "trainer_configs").glob("*.yaml"):
         for behavior in yaml.safe_load(config.read_text())["behaviors"]:
-            assert (ENVS / behavior).exists(), f"{config.name}: no launcher envs/{behavior}"
+            assert _served_by(behavior).exists(), config.name
+
+
+def test_describe_prints_each_behaviour_of_a_multi_behaviour_launcher(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    pytest.importorskip("pygame", reason="pettingzoo.butterfly imports pygame")
+    assert describe.main(["--dir", str(ENVS), "KnightsArchersZombies"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    shapes = "observations [(135,)]; actions discrete branches (6,); 2 agent(s) per build"
+    assert lines[0].split(None, 1) == [
+        "KnightsArchersZombies",
+        f"behaviour KnightsArchersZombies_archer: {shapes} "
+        "(pettingzoo pettingzoo.butterfly.knights_archers_zombies_v11)",
+    ]
+    assert lines[1].strip() == f"behaviour KnightsArchersZombies_knight: {shapes}"
 
 
 def test_describe_prints_the_shapes_the_trainer_sees(capsys: pytest.CaptureFixture[str]) -> None:

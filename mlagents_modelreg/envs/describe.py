@@ -2,7 +2,9 @@
 
 ``python -m mlagents_modelreg.envs.describe [NAME ...] [--dir envs] [--via-host]``
 
-Shapes are the trainer's: a visual observation is channels first, (C, H, W). By default each
+Shapes are the trainer's: a visual observation is channels first, (C, H, W). A launcher that
+serves several behaviours (a PettingZoo env whose agents form groups) gets one line per
+behaviour, each starting with the behaviour's name. By default each
 environment is built in this process and mapped as the environment host maps it (spec
 launchers from their ``NAME.env.yaml``, the built-in ones from the host's registry); a
 launcher that is neither, or every launcher with ``--via-host``, is started as mlagents-learn
@@ -23,8 +25,14 @@ from typing import Any
 
 from gymnasium.vector import VectorEnv
 
-from mlagents_modelreg.envs.gym_factory import SPEC_SUFFIX, load_spec, make_vector_env
+from mlagents_modelreg.envs.gym_factory import (
+    SPEC_SUFFIX,
+    load_spec,
+    make_vector_env,
+    served_behaviors,
+)
 from mlagents_modelreg.host import registry
+from mlagents_modelreg.host.behaviors import MultiBehaviorEnv
 from mlagents_modelreg.host.errors import HostError
 from mlagents_modelreg.host.spaces import BehaviorAdapter
 
@@ -40,23 +48,36 @@ def _format(
     return f"observations [{shown}]; actions {actions}; {agents} agent(s) per build"
 
 
-def describe_env(name: str, env: VectorEnv) -> str:
-    """One line: the observation and action shapes of an env as the host serves it.
+def _describe_adapter(adapter: BehaviorAdapter, agents: int) -> str:
+    observations = [(o.header.shape, o.visual) for o in adapter.observations]
+    actions = adapter.actions
+    return _format(observations, actions.continuous_size, actions.discrete_branches, agents)
+
+
+def describe_env(name: str, env: VectorEnv | MultiBehaviorEnv) -> str:
+    """The observation and action shapes of an env as the host serves it.
 
     Args:
-        name: Behaviour name.
-        env: The vector env.
+        name: The launcher's (a VectorEnv's behaviour) name.
+        env: The env; a MultiBehaviorEnv is reset once to count its agents.
 
     Returns:
-        The description.
+        One line for a VectorEnv; for a MultiBehaviorEnv one line per behaviour, each starting
+        with ``behaviour NAME:``.
 
     Raises:
         HostError: The host cannot serve the env.
     """
-    adapter = BehaviorAdapter.from_env(name, env)
-    observations = [(o.header.shape, o.visual) for o in adapter.observations]
-    actions = adapter.actions
-    return _format(observations, actions.continuous_size, actions.discrete_branches, env.num_envs)
+    adapters = served_behaviors(name, env)
+    if not isinstance(env, MultiBehaviorEnv):
+        return _describe_adapter(adapters[0], env.num_envs)
+    reports = env.reset(seed=0)
+    lines = []
+    for adapter in adapters:
+        report = reports.get(adapter.behavior)
+        agents = 0 if report is None else len(report.agent_ids)
+        lines.append(f"behaviour {adapter.behavior}: {_describe_adapter(adapter, agents)}")
+    return "\n".join(lines)
 
 
 def _free_port() -> int:
@@ -100,15 +121,19 @@ def _describe_via_host(launcher: Path) -> str:
     translational = DimensionProperty.TRANSLATIONAL_EQUIVARIANCE
     with tempfile.TemporaryDirectory() as logs, started_via_host(launcher, logs) as env:
         env.reset()
-        (behavior,) = env.behavior_specs
-        spec = env.behavior_specs[behavior]
-        decisions, terminals = env.get_steps(behavior)
-    observations = [
-        (tuple(o.shape), translational in o.dimension_property) for o in spec.observation_specs
-    ]
-    action = spec.action_spec
-    agents = len(decisions) + len(terminals)
-    return _format(observations, action.continuous_size, action.discrete_branches, agents)
+        specs = dict(env.behavior_specs)
+        steps = {behavior: env.get_steps(behavior) for behavior in specs}
+    lines = []
+    for behavior, spec in specs.items():
+        observations = [
+            (tuple(o.shape), translational in o.dimension_property) for o in spec.observation_specs
+        ]
+        action = spec.action_spec
+        decisions, terminals = steps[behavior]
+        agents = len(decisions) + len(terminals)
+        line = _format(observations, action.continuous_size, action.discrete_branches, agents)
+        lines.append(line if len(specs) == 1 else f"behaviour {behavior.split('?')[0]}: {line}")
+    return "\n".join(lines)
 
 
 def describe_launcher(launcher: Path, *, via_host: bool = False) -> str:
@@ -139,7 +164,8 @@ def describe_launcher(launcher: Path, *, via_host: bool = False) -> str:
     else:
         return _describe_via_host(launcher)
     try:
-        return f"{describe_env(name, env)} ({source})"
+        first, newline, more = describe_env(name, env).partition("\n")
+        return f"{first} ({source}){newline}{more}"
     finally:
         env.close()
 
@@ -179,7 +205,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             failed = True
             message = str(error) if isinstance(error, HostError) else repr(error)
             line = f"ERROR {message}"
-        print(f"{path.name:<{width}}  {line}", flush=True)
+        first, *more = line.splitlines() or [""]
+        print(f"{path.name:<{width}}  {first}", flush=True)
+        for other in more:
+            print(f"{'':<{width}}  {other}", flush=True)
     return 1 if failed else 0
 
 

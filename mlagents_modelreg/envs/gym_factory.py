@@ -11,12 +11,19 @@ An env spec says which environment a launcher serves, in YAML (or JSON) that nee
     wrappers:                  # applied in order; a name, or {name: ..., kwargs: {...}}
       - more_sensor
     copies: 1                  # copies per build, multiplied by mlagents-learn's --num-areas
+    behaviours:                # pettingzoo only, optional: behaviour name -> its agents
+      Adversary: [adversary_0]
+      Good: [agent_0, agent_1]
+    teams: {}                  # pettingzoo only, optional: team name -> agents ({}: no teams)
 
 The launcher ``envs/NAME`` (written by :mod:`mlagents_modelreg.envs.make_launcher`) runs the
 environment host with :func:`make_from_spec` as factory and ``MLAGENTS_MODELREG_ENV_SPEC``
 pointing at ``envs/NAME.env.yaml``. The host gets a ``SyncVectorEnv`` (autoreset NEXT_STEP)
-of ``copies * num_areas`` copies, one agent each (PettingZoo: one agent per agent of each
-copy). Its first reset passes the trainer's seed, which seeds copy i with ``seed + i``.
+of ``copies * num_areas`` copies, one agent each; for PettingZoo a
+:class:`~mlagents_modelreg.envs.pettingzoo_env.PettingZooBehaviors` of as many copies, with one
+behaviour per group of agents (see :mod:`mlagents_modelreg.envs.pettingzoo_groups` for the
+default grouping, ``behaviours:`` and ``teams:``). Its first reset passes the trainer's seed,
+which seeds copy i with ``seed + i``.
 gymnasium's truncation (e.g. the TimeLimit that gymnasium.make adds) reaches the trainer as a
 max-step interruption, termination as the end of the episode.
 
@@ -43,13 +50,16 @@ import gymnasium as gym
 import yaml
 from gymnasium.vector import AutoresetMode, SyncVectorEnv, VectorEnv
 
+from mlagents_modelreg.envs.pettingzoo_groups import AgentMapping, parse_agent_mapping
 from mlagents_modelreg.envs.rendering import (
     RenderingUnavailableError,
     choose_mujoco_gl,
     require_mujoco_gl,
     use_headless_pygame,
 )
+from mlagents_modelreg.envs.spec_errors import EnvSpecError
 from mlagents_modelreg.envs.wrappers import RENDERING_WRAPPERS, WRAPPERS
+from mlagents_modelreg.host.behaviors import MultiBehaviorEnv
 from mlagents_modelreg.host.errors import HostError
 from mlagents_modelreg.host.spaces import BehaviorAdapter
 
@@ -60,7 +70,8 @@ SPEC_SUFFIX = ".env.yaml"
 KINDS = ("gymnasium", "pettingzoo")
 DM_CONTROL_PREFIX = "dm_control/"
 
-_SPEC_KEYS = ("kind", "id", "kwargs", "wrappers", "copies")
+_SPEC_KEYS = ("kind", "id", "kwargs", "wrappers", "copies", "behaviours", "teams")
+_PETTINGZOO_KEYS = ("behaviours", "teams")
 _INSTALL_HINTS = {
     "pygame": "pip install pygame",
     "dm_control": "pip install dm_control",
@@ -69,10 +80,6 @@ _INSTALL_HINTS = {
     "pymunk": "pip install pymunk",
     "Box2D": "pip install box2d",
 }
-
-
-class EnvSpecError(ValueError):
-    """A malformed env spec; the message names the file and quotes the bad value."""
 
 
 @dataclass(frozen=True)
@@ -130,6 +137,8 @@ class EnvSpec:
         kwargs: Arguments of ``gymnasium.make`` (or of the pettingzoo function).
         wrappers: Wrappers applied in order (gymnasium only).
         copies: Environment copies per build; mlagents-learn's num_areas multiplies them.
+        behaviours: (pettingzoo) Behaviour name -> agents; None for the default grouping.
+        teams: (pettingzoo) Team name -> agents; None for one team per behaviour.
     """
 
     id: str
@@ -137,6 +146,8 @@ class EnvSpec:
     kwargs: Mapping[str, Any] = field(default_factory=dict)
     wrappers: tuple[WrapperSpec, ...] = ()
     copies: int = 1
+    behaviours: AgentMapping | None = None
+    teams: AgentMapping | None = None
 
     @classmethod
     def from_dict(cls, data: object, *, source: str = "env spec") -> EnvSpec:
@@ -186,17 +197,32 @@ class EnvSpec:
             raise EnvSpecError(
                 f"{source}: copies must be an integer >= 1, actual value: {copies!r}"
             )
-        return cls(env_id, kind, dict(kwargs), wrappers, copies)
+        mappings: dict[str, AgentMapping | None] = {}
+        for key in _PETTINGZOO_KEYS:
+            if data.get(key) is None:
+                mappings[key] = None
+            elif kind != "pettingzoo":
+                raise EnvSpecError(
+                    f"{source}: {key}: applies to kind pettingzoo only, actual kind: {kind!r}"
+                )
+            else:
+                mappings[key] = parse_agent_mapping(data[key], key=key, source=source)
+        return cls(env_id, kind, dict(kwargs), wrappers, copies, **mappings)
 
     def to_dict(self) -> dict[str, Any]:
         """The spec as a spec file writes it."""
-        return {
+        data: dict[str, Any] = {
             "kind": self.kind,
             "id": self.id,
             "kwargs": dict(self.kwargs),
             "wrappers": [w.to_value() for w in self.wrappers],
             "copies": self.copies,
         }
+        for key in _PETTINGZOO_KEYS:
+            mapping = getattr(self, key)
+            if mapping is not None:
+                data[key] = {name: list(agents) for name, agents in mapping.items()}
+        return data
 
     def summary(self) -> str:
         """One line: kind, id and wrappers."""
@@ -302,8 +328,8 @@ def make_env(spec: EnvSpec) -> gym.Env:
     return env
 
 
-def _make_pettingzoo(spec: EnvSpec, copies: int) -> VectorEnv:
-    from mlagents_modelreg.envs.pettingzoo_env import ParallelVectorEnv
+def _make_pettingzoo(spec: EnvSpec, copies: int, launcher: str) -> MultiBehaviorEnv:
+    from mlagents_modelreg.envs.pettingzoo_env import PettingZooBehaviors
 
     path = spec.id if ":" in spec.id else f"{spec.id}:parallel_env"
     make_parallel = _import_target(path, "pettingzoo env")
@@ -311,19 +337,44 @@ def _make_pettingzoo(spec: EnvSpec, copies: int) -> VectorEnv:
         raise EnvSpecError(f"pettingzoo env {path!r} is not callable")
     use_headless_pygame()
     kwargs = dict(spec.kwargs)
-    return ParallelVectorEnv([lambda: make_parallel(**kwargs) for _ in range(copies)])
+    return PettingZooBehaviors(
+        launcher,
+        [lambda: make_parallel(**kwargs) for _ in range(copies)],
+        behaviours=spec.behaviours,
+        teams=spec.teams,
+    )
 
 
-def make_vector_env(spec: EnvSpec, *, copies: int, behavior: str) -> VectorEnv:
-    """Makes the vector env that the host serves, and checks that the host can map it.
+def served_behaviors(behavior: str, env: VectorEnv | MultiBehaviorEnv) -> list[BehaviorAdapter]:
+    """How the host maps an env: one adapter per behaviour.
+
+    Args:
+        behavior: The launcher's name (a VectorEnv's behaviour name).
+        env: The env.
+
+    Returns:
+        The adapters, in the order the trainer is told about the behaviours.
+
+    Raises:
+        HostError: The host cannot serve the env.
+    """
+    if isinstance(env, MultiBehaviorEnv):
+        return [BehaviorAdapter.from_spaces(b) for b in env.behaviors]
+    return [BehaviorAdapter.from_env(behavior, env)]
+
+
+def make_vector_env(spec: EnvSpec, *, copies: int, behavior: str) -> VectorEnv | MultiBehaviorEnv:
+    """Makes the env that the host serves, and checks that the host can map it.
 
     Args:
         spec: The env spec.
         copies: Number of environment copies.
-        behavior: Behaviour name, for error messages.
+        behavior: The launcher's (behaviour) name.
 
     Returns:
-        A NEXT_STEP vector env: ``copies`` slots (PettingZoo: ``copies * agents``).
+        gymnasium: a NEXT_STEP vector env of ``copies`` slots. PettingZoo: a
+        :class:`~mlagents_modelreg.envs.pettingzoo_env.PettingZooBehaviors` of ``copies``
+        copies.
 
     Raises:
         HostError: The env cannot be made or served; the message says why and how to fix it.
@@ -331,7 +382,7 @@ def make_vector_env(spec: EnvSpec, *, copies: int, behavior: str) -> VectorEnv:
     where = f"behaviour {behavior!r} ({spec.summary()})"
     try:
         if spec.kind == "pettingzoo":
-            env = _make_pettingzoo(spec, copies)
+            env: VectorEnv | MultiBehaviorEnv = _make_pettingzoo(spec, copies, behavior)
         else:
             env = SyncVectorEnv(
                 [lambda: make_env(spec) for _ in range(copies)],
@@ -349,7 +400,7 @@ def make_vector_env(spec: EnvSpec, *, copies: int, behavior: str) -> VectorEnv:
     except (EnvSpecError, RenderingUnavailableError) as error:
         raise HostError(f"{where}: {error}") from error
     try:
-        BehaviorAdapter.from_env(behavior, env)
+        served_behaviors(behavior, env)
     except HostError as error:
         env.close()
         raise HostError(
@@ -360,7 +411,7 @@ def make_vector_env(spec: EnvSpec, *, copies: int, behavior: str) -> VectorEnv:
     return env
 
 
-def make_from_spec(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
+def make_from_spec(name: str, *, num_areas: int, seed: int | None) -> VectorEnv | MultiBehaviorEnv:
     """The host's factory for spec launchers: reads the spec named by MLAGENTS_MODELREG_ENV_SPEC.
 
     Args:
@@ -369,7 +420,7 @@ def make_from_spec(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
         seed: Unused here: the host seeds the env at its first reset.
 
     Returns:
-        The vector env.
+        The env.
 
     Raises:
         HostError: The variable is unset, the spec is invalid, or the env cannot be made.

@@ -14,6 +14,9 @@ Examples::
                                  "resize": [40, 90], "difference": true}'
     python -m mlagents_modelreg.envs.make_launcher Pursuit \\
         --pettingzoo pettingzoo.sisl.pursuit_v5 --kwargs '{"max_cycles": 500}'
+    python -m mlagents_modelreg.envs.make_launcher KnightsArchersZombies \\
+        --pettingzoo pettingzoo.butterfly.knights_archers_zombies_v11 \\
+        --behaviours '{"Archer": ["archer_0", "archer_1"], "Knight": ["knight_0", "knight_1"]}'
 
 By default the environment is built once first, so a spec that cannot launch is refused
 before anything is written; the observation and action shapes are printed.
@@ -108,10 +111,12 @@ def spec_text(name: str, spec: EnvSpec, comment: str = "") -> str:
     lines = [line.rstrip() for line in comment.strip().splitlines()]
     comment_block = "".join(f"# {line}\n" if line else "#\n" for line in lines)
     header = (comment_block + "#\n" if comment_block else "") + (
-        f"# Env spec of the launcher {name} beside this file (behaviour name {name!r}).\n"
-        "# Keys: kind (gymnasium | pettingzoo), id, kwargs, wrappers, copies; see\n"
-        "# mlagents_modelreg/envs/gym_factory.py. `python -m mlagents_modelreg.envs.describe`\n"
-        "# prints the shapes the trainer sees.\n"
+        f"# Env spec of the launcher {name} beside this file. Behaviour name: {name!r}\n"
+        "# (a PettingZoo env whose agents form several groups: one name per group).\n"
+        "# Keys: kind (gymnasium | pettingzoo), id, kwargs, wrappers, copies, and for pettingzoo\n"
+        "# behaviours and teams; see mlagents_modelreg/envs/gym_factory.py and\n"
+        "# mlagents_modelreg/envs/pettingzoo_groups.py.\n"
+        "# `python -m mlagents_modelreg.envs.describe` prints the shapes the trainer sees.\n"
     )
     return header + yaml.safe_dump(spec.to_dict(), sort_keys=False, default_flow_style=None)
 
@@ -209,6 +214,20 @@ def build_parser() -> argparse.ArgumentParser:
         "--copies", type=int, default=1, help="environment copies per build (default 1)"
     )
     parser.add_argument(
+        "--behaviours",
+        default=None,
+        metavar="JSON",
+        help="pettingzoo: JSON object behaviour name -> agents (default: grouped by spaces "
+        "and name prefix)",
+    )
+    parser.add_argument(
+        "--teams",
+        default=None,
+        metavar="JSON",
+        help="pettingzoo: JSON object team name -> agents (default: one team per behaviour; "
+        "'{}': no teams)",
+    )
+    parser.add_argument(
         "--dir", type=Path, default=Path("envs"), help="output folder (default: envs)"
     )
     parser.add_argument("--comment", default="", help="text for the spec file's header comment")
@@ -231,6 +250,10 @@ def _spec_from_options(options: argparse.Namespace) -> EnvSpec:
         "wrappers": wrappers,
         "copies": options.copies,
     }
+    for key in ("behaviours", "teams"):
+        value = getattr(options, key)
+        if value is not None:
+            data[key] = _json_object(f"--{key}", value)
     return EnvSpec.from_dict(data, source="command line")
 
 
