@@ -17,8 +17,15 @@ from __future__ import annotations
 from typing import Any, BinaryIO, Optional
 
 import numpy as np
-from mlagents.trainers.buffer import AgentBuffer, AgentBufferField
+from mlagents.trainers.buffer import (
+    AgentBuffer,
+    AgentBufferField,
+    AgentBufferKey,
+    ObservationKeyPrefix,
+)
 from mlagents.trainers.exception import UnityTrainerException
+
+from mlagents_modelreg import multistep
 
 
 class _FieldMirror:
@@ -90,9 +97,32 @@ class MirroredAgentBuffer(AgentBuffer):
                 # Group observations and actions: a (usually empty) list per step.
                 mini_batch[key].set([list.__getitem__(field, index) for index in indices])
                 continue
-            mirror = self._mirrors.setdefault(key, _FieldMirror())
-            mini_batch[key].set(list(mirror.array(field)[indices]))
+            mini_batch[key].set(list(self._array(key)[indices]))
+        if multistep.OFFSET_KEY in self and len(self[multistep.OFFSET_KEY]) > 0:
+            self._gather_lookahead(indices, mini_batch)
         return mini_batch
+
+    def _array(self, key: AgentBufferKey) -> np.ndarray:
+        return self._mirrors.setdefault(key, _FieldMirror()).array(self[key])
+
+    def _gather_lookahead(self, indices: np.ndarray, mini_batch: AgentBuffer) -> None:
+        # n-step returns: the observation after the lookahead's last row, found by its
+        # offset within the contiguous rows of its trajectory.
+        lookahead = indices + self._array(multistep.OFFSET_KEY)[indices].astype(np.int64)
+        if len(lookahead) and lookahead.max() >= self.num_experiences:
+            raise UnityTrainerException(
+                "n_step: expected lookahead rows inside the replay buffer, got row "
+                f"{lookahead.max()} of {self.num_experiences}"
+            )
+        for key in list(self.keys()):
+            if isinstance(key, tuple) and key[0] is ObservationKeyPrefix.NEXT_OBSERVATION:
+                next_observations = self._array(key)[lookahead]
+                mini_batch[multistep.next_observation_key(key[1])].set(list(next_observations))
+
+    @staticmethod
+    def _decode_key(encoded_key: str) -> AgentBufferKey:
+        """ML-Agents' key decoding, plus the n-step fields (for `save_replay_buffer`)."""
+        return multistep.decode_key(encoded_key) or AgentBuffer._decode_key(encoded_key)
 
 
 class PrioritizedMiniBatch(AgentBuffer):

@@ -214,6 +214,8 @@ class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
         exploration_final_eps: Epsilon after `exploration_steps` (and in inference).
         exploration_steps: Steps over which epsilon decays linearly.
         gradient_clip_norm: Maximum global norm of the Q-network's gradient; 0 disables.
+        n_step: Bootstrap the TD target after n rewards (n-step returns; 1 is plain DQN).
+            The latent model still learns one-step transitions.
         prioritized_replay: Sample transitions in proportion to |TD error| ** alpha
             (proportional prioritized replay, Schaul et al. 2016; the paper uses it for
             Acrobot) and weight the TD loss by importance-sampling weights.
@@ -249,6 +251,9 @@ class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
     )
     gradient_clip_norm: float = attr.ib(
         default=10.0, validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a number >= 0")
+    )
+    n_step: int = attr.ib(
+        default=1, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
     )
     prioritized_replay: bool = attr.ib(
         default=False, validator=_expect(lambda v: isinstance(v, bool), "true or false")

@@ -77,9 +77,9 @@ def test_continuous_behaviour_is_refused_before_training(tmp_path: Path) -> None
     assert "2 continuous actions; expected discrete actions only" in _output(completed)
 
 
-def test_prioritized_replay_run_completes(tmp_path: Path) -> None:
+def test_prioritized_replay_and_n_step_run_completes(tmp_path: Path) -> None:
     env = launcher(tmp_path / "CartPole", "CartPole", "fixtures.gym_envs:cartpole", areas=4)
-    config = _config(tmp_path / "p.yaml", "CartPole", prioritized_replay=True)
+    config = _config(tmp_path / "p.yaml", "CartPole", prioritized_replay=True, n_step=3)
     completed = mlagents_learn(config, env, "per", tmp_path)
     assert completed.returncode == 0, _output(completed)[-3000:]
     assert len(read_episode_returns(str(tmp_path / "per" / "CartPole"))) > 10

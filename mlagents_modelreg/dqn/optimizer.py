@@ -10,11 +10,12 @@ from mlagents.trainers.buffer import AgentBuffer, RewardSignalUtil
 from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.optimizer.torch_optimizer import TorchOptimizer
 from mlagents.trainers.policy.torch_policy import TorchPolicy
-from mlagents.trainers.settings import TrainerSettings
+from mlagents.trainers.settings import RewardSignalType, TrainerSettings
 from mlagents.trainers.torch_entities.utils import ModelUtils
 from mlagents_envs.timers import timed
 from torch.nn import functional
 
+from mlagents_modelreg import multistep
 from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
 from mlagents_modelreg.networks import ModelRegQNetwork
 from mlagents_modelreg.regularizer import regularized_loss
@@ -22,9 +23,25 @@ from mlagents_modelreg.replay import PrioritizedMiniBatch
 from mlagents_modelreg.settings import DQNModelRegSettings
 
 
-def _halves(tensor: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    half = tensor.shape[0] // 2
-    return tensor[:half], tensor[half:]
+def _forward_groups(
+    network: ModelRegQNetwork, groups: list[list[torch.Tensor]]
+) -> list[tuple[torch.Tensor, torch.Tensor]]:
+    """(latent, Q-values) of each group of observations, from one batched forward pass.
+
+    A group given twice (the same list object) is computed once.
+    """
+    distinct: list[list[torch.Tensor]] = []
+    for group in groups:
+        if not any(group is seen for seen in distinct):
+            distinct.append(group)
+    latent, q_values = network.latent_and_q(
+        [torch.cat(parts) for parts in zip(*distinct, strict=True)]
+    )
+    sizes = [group[0].shape[0] for group in distinct]
+    outputs = list(zip(latent.split(sizes), q_values.split(sizes), strict=True))
+    return [
+        outputs[next(i for i, seen in enumerate(distinct) if seen is group)] for group in groups
+    ]
 
 
 class DQNModelRegOptimizer(TorchOptimizer):
@@ -60,6 +77,18 @@ class DQNModelRegOptimizer(TorchOptimizer):
                 f"{sorted(gammas)}; expected one gamma shared by all reward signals"
             )
         self.gamma = gammas.pop()
+        others = [
+            signal.value
+            for signal in trainer_settings.reward_signals
+            if signal is not RewardSignalType.EXTRINSIC
+        ]
+        if self.hyperparameters.n_step > 1 and others:
+            raise UnityTrainerException(
+                f"dqn_modelreg: behaviour {behavior_name!r} has n_step "
+                f"{self.hyperparameters.n_step} and reward signals {others}; expected only "
+                "the extrinsic reward signal with n_step > 1 (n-step returns are summed when "
+                "a trajectory arrives, and learned rewards would go stale)"
+            )
         self.q_network = cast(ModelRegQNetwork, policy.actor)
         self.target_network = copy.deepcopy(self.q_network).requires_grad_(False)
         self.dynamics = DynamicsRegularizer(
@@ -92,6 +121,33 @@ class DQNModelRegOptimizer(TorchOptimizer):
             for name in self.reward_signals
         )
 
+    def _bootstrap(
+        self, batch: AgentBuffer, transitions: TransitionBatch
+    ) -> tuple[torch.Tensor, list[torch.Tensor], torch.Tensor]:
+        """Returns, the observations to bootstrap from and their discounts (0 if terminal).
+
+        One-step: r, o' and gamma * (1 - done). With n-step fields in the batch (see
+        `multistep`): G_t, the observation after the lookahead and d_t.
+        """
+        if multistep.RETURN_KEY not in batch:
+            return (
+                self._rewards(batch),
+                transitions.next_observations,
+                self.gamma * (1.0 - transitions.dones),
+            )
+        count = len(transitions.observations)
+        keys = [multistep.next_observation_key(index) for index in range(count)]
+        if any(key not in batch for key in keys):
+            raise UnityTrainerException(
+                "n_step: expected the mini-batch to hold the lookahead observations "
+                "(sampled by MirroredAgentBuffer), got a batch without them"
+            )
+        return (
+            ModelUtils.list_to_tensor(batch[multistep.RETURN_KEY]),
+            [ModelUtils.list_to_tensor(batch[key]) for key in keys],
+            ModelUtils.list_to_tensor(batch[multistep.DISCOUNT_KEY]),
+        )
+
     @timed
     def update(self, batch: AgentBuffer, num_sequences: int) -> dict[str, float]:
         """One DQN update on a mini-batch; returns the stats to report."""
@@ -100,21 +156,18 @@ class DQNModelRegOptimizer(TorchOptimizer):
         )
         actions = transitions.actions.long()
         observations, next_observations = transitions.observations, transitions.next_observations
+        returns, bootstrap_observations, discounts = self._bootstrap(batch, transitions)
         self.target_network.network_body.copy_normalization(self.q_network.network_body)
         fit_losses = None
         with torch.no_grad():
-            if self.dynamics.learns_model:
-                both = [
-                    torch.cat([obs, next_obs])
-                    for obs, next_obs in zip(observations, next_observations, strict=True)
-                ]
-                stable_latents, target_q = self.target_network.latent_and_q(both)
-                next_target_q = _halves(target_q)[1]
-            else:
-                next_target_q = self.target_network.q_values(next_observations)
-            next_latent, next_online_q = self.q_network.latent_and_q(next_observations)
+            stable = [observations, next_observations] if self.dynamics.learns_model else []
+            target_outputs = _forward_groups(self.target_network, stable + [bootstrap_observations])
+            next_target_q = target_outputs[-1][1]
+            (next_latent, _), (_, next_online_q) = _forward_groups(
+                self.q_network, [next_observations, bootstrap_observations]
+            )
         if self.dynamics.learns_model:
-            stable_latent, stable_next_latent = _halves(stable_latents)
+            (stable_latent, _), (stable_next_latent, _) = target_outputs[:2]
             fit_losses = self.dynamics.fit(
                 stable_latent, actions, stable_next_latent, transitions.rewards
             )
@@ -125,7 +178,7 @@ class DQNModelRegOptimizer(TorchOptimizer):
             chooser = next_online_q if self.hyperparameters.double_dqn else next_target_q
             next_actions = chooser.argmax(dim=1, keepdim=True)
             next_q = next_target_q.gather(1, next_actions).squeeze(1)
-            td_target = self._rewards(batch) + self.gamma * (1.0 - transitions.dones) * next_q
+            td_target = returns + discounts * next_q
         td_loss = self._td_loss(batch, q_taken, td_target)
         encoder_losses = None
         if self.dynamics.mode.uses_regularizer:

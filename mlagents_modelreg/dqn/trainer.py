@@ -16,6 +16,7 @@ from mlagents.trainers.trajectory import Trajectory
 from mlagents_envs.base_env import BehaviorSpec
 
 from mlagents_modelreg.dqn.optimizer import DQNModelRegOptimizer
+from mlagents_modelreg.multistep import add_multi_step_fields
 from mlagents_modelreg.networks import ModelRegQNetwork
 from mlagents_modelreg.replay import PrioritizedAgentBuffer
 from mlagents_modelreg.settings import DQNModelRegSettings
@@ -75,12 +76,21 @@ class DQNModelRegTrainer(ModelRegTrainerMixin, OffPolicyTrainer):
         self.collected_rewards["environment"][agent_id] += np.sum(
             agent_buffer[BufferKey.ENVIRONMENT_REWARDS]
         )
+        rewards = np.zeros(agent_buffer.num_experiences, dtype=np.float32)
         for name, reward_signal in self.optimizer.reward_signals.items():
             evaluated = reward_signal.evaluate(agent_buffer) * reward_signal.strength
             self.collected_rewards[name][agent_id] += np.sum(evaluated)
+            rewards += evaluated
         if trajectory.steps[-1].interrupted:
             # A time limit is no terminal state: bootstrap from the real next observation.
             agent_buffer[BufferKey.DONE][-1] = False
+        if self.hyperparameters.n_step > 1:
+            add_multi_step_fields(
+                agent_buffer,
+                rewards,
+                n_step=self.hyperparameters.n_step,
+                gamma=self.optimizer.gamma,
+            )
         self._append_to_update_buffer(agent_buffer)
         epsilon = self.hyperparameters.epsilon_at(self._step) if self.is_training else 0.0
         self.policy.actor.exploration_epsilon = epsilon
