@@ -10,9 +10,7 @@ import onnx
 import onnxruntime
 import pytest
 import torch
-from mlagents.trainers.buffer import BufferKey, RewardSignalUtil
 from mlagents.trainers.exception import UnityTrainerException
-from mlagents.trainers.trajectory import ObsUtil
 from mlagents_envs.base_env import (
     ActionSpec,
     BehaviorSpec,
@@ -20,7 +18,13 @@ from mlagents_envs.base_env import (
     ObservationSpec,
     ObservationType,
 )
-from trainer_helpers import behavior_spec, dqn_settings, make_batch, make_dqn_optimizer
+from trainer_helpers import (
+    behavior_spec,
+    dqn_settings,
+    make_batch,
+    make_dqn_optimizer,
+    reference_one_step_double_dqn,
+)
 
 from mlagents_modelreg.checkpoint import SourceCheckpointError
 from mlagents_modelreg.dqn.trainer import check_action_spec
@@ -45,18 +49,10 @@ def test_td_target_uses_double_dqn_on_the_next_observation() -> None:
     online_before = copy.deepcopy(optimizer.q_network)
     target = optimizer.target_network
     torch.nn.init.normal_(target.q_head.weight)
+    target_before = copy.deepcopy(target)
     stats = optimizer.update(batch, 16)
-    current = [torch.as_tensor(np.stack(o)) for o in ObsUtil.from_buffer(batch, 1)]
-    following = [torch.as_tensor(np.stack(o)) for o in ObsUtil.from_buffer_next(batch, 1)]
-    actions = torch.as_tensor(np.stack(batch[BufferKey.DISCRETE_ACTION])).long()[:, 0]
-    rewards = torch.as_tensor(np.array(batch[RewardSignalUtil.rewards_key("extrinsic")]))
-    dones = torch.as_tensor(np.array(batch[BufferKey.DONE]))
-    with torch.no_grad():
-        next_actions = online_before.q_values(following).argmax(dim=1, keepdim=True)
-        next_q = target.q_values(following).gather(1, next_actions).squeeze(1)
-        expected_target = rewards + 0.99 * (1 - dones) * next_q
-        q_taken = online_before.q_values(current).gather(1, actions[:, None]).squeeze(1)
-        expected_loss = torch.nn.functional.smooth_l1_loss(q_taken, expected_target)
+    q_taken, td_target = reference_one_step_double_dqn(online_before, target_before, batch)
+    expected_loss = torch.nn.functional.smooth_l1_loss(q_taken, td_target)
     assert stats["Losses/Q Loss"] == pytest.approx(expected_loss.item(), rel=1e-5)
 
 

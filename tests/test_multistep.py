@@ -13,7 +13,13 @@ from mlagents.trainers.buffer import AgentBuffer, BufferKey, RewardSignalUtil
 from mlagents.trainers.exception import TrainerConfigError, UnityTrainerException
 from mlagents.trainers.settings import CuriositySettings, RewardSignalSettings, RewardSignalType
 from mlagents.trainers.trajectory import ObsUtil
-from trainer_helpers import behavior_spec, dqn_settings, make_dqn_optimizer
+from trainer_helpers import (
+    behavior_spec,
+    dqn_settings,
+    make_dqn_optimizer,
+    reference_double_dqn,
+    stacked,
+)
 
 from mlagents_modelreg import multistep
 from mlagents_modelreg.replay import MirroredAgentBuffer, PrioritizedAgentBuffer
@@ -106,18 +112,15 @@ def test_dqn_target_bootstraps_after_the_lookahead() -> None:
 
     stats = optimizer.update(batch, 32)
 
-    def tensor(key) -> torch.Tensor:
-        return torch.as_tensor(np.stack(batch[key]))
-
-    observations = [tensor(ObsUtil.get_name_at(0))]
-    lookahead = [tensor(multistep.next_observation_key(0))]
-    actions = tensor(BufferKey.DISCRETE_ACTION).long()[:, 0]
-    with torch.no_grad():
-        next_actions = online.q_values(lookahead).argmax(dim=1, keepdim=True)
-        next_q = target.q_values(lookahead).gather(1, next_actions).squeeze(1)
-        td_target = tensor(multistep.RETURN_KEY) + tensor(multistep.DISCOUNT_KEY) * next_q
-        q_taken = online.q_values(observations).gather(1, actions[:, None]).squeeze(1)
-        expected = torch.nn.functional.smooth_l1_loss(q_taken, td_target)
+    q_taken, td_target = reference_double_dqn(
+        online,
+        target,
+        batch,
+        bootstrap=[stacked(batch, multistep.next_observation_key(0))],
+        returns=stacked(batch, multistep.RETURN_KEY),
+        discounts=stacked(batch, multistep.DISCOUNT_KEY),
+    )
+    expected = torch.nn.functional.smooth_l1_loss(q_taken, td_target)
     assert stats["Losses/Q Loss"] == pytest.approx(expected.item(), rel=1e-5)
 
 

@@ -8,10 +8,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
-from mlagents.trainers.buffer import AgentBuffer, BufferKey, RewardSignalUtil
+from mlagents.trainers.buffer import AgentBuffer, BufferKey
 from mlagents.trainers.exception import TrainerConfigError, UnityTrainerException
 from mlagents.trainers.trajectory import ObsUtil
-from trainer_helpers import behavior_spec, dqn_settings, make_batch, make_dqn_optimizer
+from trainer_helpers import (
+    behavior_spec,
+    dqn_settings,
+    make_batch,
+    make_dqn_optimizer,
+    reference_one_step_double_dqn,
+)
 
 from mlagents_modelreg.replay import PrioritizedAgentBuffer, PrioritizedMiniBatch
 from mlagents_modelreg.settings import DQNModelRegSettings
@@ -123,17 +129,8 @@ def test_dqn_update_weights_the_td_loss_and_sets_priorities() -> None:
 
     stats = optimizer.update(batch, 16)
 
-    current = [torch.as_tensor(np.stack(o)) for o in ObsUtil.from_buffer(plain, 1)]
-    following = [torch.as_tensor(np.stack(o)) for o in ObsUtil.from_buffer_next(plain, 1)]
-    actions = torch.as_tensor(np.stack(plain[BufferKey.DISCRETE_ACTION])).long()[:, 0]
-    rewards = torch.as_tensor(np.array(plain[RewardSignalUtil.rewards_key("extrinsic")]))
-    dones = torch.as_tensor(np.array(plain[BufferKey.DONE]))
-    with torch.no_grad():
-        next_actions = online.q_values(following).argmax(dim=1, keepdim=True)
-        next_q = target.q_values(following).gather(1, next_actions).squeeze(1)
-        td_target = rewards + 0.99 * (1 - dones) * next_q
-        q_taken = online.q_values(current).gather(1, actions[:, None]).squeeze(1)
-        huber = torch.nn.functional.smooth_l1_loss(q_taken, td_target, reduction="none")
+    q_taken, td_target = reference_one_step_double_dqn(online, target, plain)
+    huber = torch.nn.functional.smooth_l1_loss(q_taken, td_target, reduction="none")
     expected_loss = (torch.as_tensor(weights) * huber).mean().item()
     assert stats["Losses/Q Loss"] == pytest.approx(expected_loss, rel=1e-5)
     np.testing.assert_allclose(

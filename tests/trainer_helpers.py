@@ -134,3 +134,43 @@ def make_dqn_optimizer(
     return DQNModelRegOptimizer(
         policy, settings, behavior_name="TestBehavior", results_dir=results_dir
     )
+
+
+def stacked(batch: AgentBuffer, key: Any) -> torch.Tensor:
+    """One field of a mini-batch as a tensor."""
+    return torch.as_tensor(np.stack(batch[key]))
+
+
+def reference_double_dqn(
+    online: ModelRegQNetwork,
+    target: ModelRegQNetwork,
+    batch: AgentBuffer,
+    *,
+    bootstrap: list[torch.Tensor],
+    returns: torch.Tensor,
+    discounts: torch.Tensor,
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """Double DQN written out: Q(o, a) and returns + discounts * Q_t(o_b, argmax Q(o_b))."""
+    observations = [stacked(batch, ObsUtil.get_name_at(0))]
+    actions = stacked(batch, BufferKey.DISCRETE_ACTION).long()[:, 0]
+    with torch.no_grad():
+        next_actions = online.q_values(bootstrap).argmax(dim=1, keepdim=True)
+        next_q = target.q_values(bootstrap).gather(1, next_actions).squeeze(1)
+        q_taken = online.q_values(observations).gather(1, actions[:, None]).squeeze(1)
+    return q_taken, returns + discounts * next_q
+
+
+def reference_one_step_double_dqn(
+    online: ModelRegQNetwork, target: ModelRegQNetwork, batch: AgentBuffer, gamma: float = 0.99
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """reference_double_dqn with r + gamma * (1 - done) * Q_t(o', argmax Q(o'))."""
+    rewards = stacked(batch, RewardSignalUtil.rewards_key("extrinsic"))
+    dones = stacked(batch, BufferKey.DONE)
+    return reference_double_dqn(
+        online,
+        target,
+        batch,
+        bootstrap=[stacked(batch, ObsUtil.get_name_at_next(0))],
+        returns=rewards,
+        discounts=gamma * (1 - dones),
+    )
