@@ -106,6 +106,7 @@ class LatentNetworkBody(NetworkBody):
             _use_paper_pixel_encoder(self, observation_specs, network_settings.hidden_units)
         self.latent_size = latent_size
         self.latent_layer = linear_layer(self.h_size, latent_size)
+        self.last_latent: Optional[torch.Tensor] = None
         self.policy_head: nn.Module
         if policy_head_layers > 0:
             self.policy_head = LinearEncoder(latent_size, policy_head_layers, self.h_size)
@@ -148,8 +149,15 @@ class LatentNetworkBody(NetworkBody):
         memories: Optional[torch.Tensor] = None,
         sequence_length: int = 1,
     ) -> tuple[torch.Tensor, Optional[torch.Tensor]]:
-        """The policy head's features, as NetworkBody.forward returns its encoding."""
-        return self.policy_head(self.encode(inputs)), memories
+        """The policy head's features, as NetworkBody.forward returns its encoding.
+
+        The latent is kept in `last_latent` (with its graph, until the next call): SAC's
+        update runs the actor once on the mini-batch, and the regulariser reuses that
+        encoding of o instead of encoding o again.
+        """
+        latent = self.encode(inputs)
+        self.last_latent = latent
+        return self.policy_head(latent), memories
 
     def encoder_parameters(self) -> list[nn.Parameter]:
         """Parameters of phi: everything up to and including the latent layer."""

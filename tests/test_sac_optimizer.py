@@ -81,6 +81,36 @@ def test_regularizer_changes_the_encoder_update() -> None:
     assert not torch.allclose(encoder_plain, encoder_reg)
 
 
+@pytest.mark.parametrize("mode", ["learn", "transfer_reward"])
+def test_reusing_the_actors_latent_gives_the_same_update(mode: str, tmp_path: Path) -> None:
+    spec = behavior_spec((8,))
+    extra = {}
+    if mode != "learn":
+        extra = {"transfer_from": str(_trained_source(tmp_path)[1])}
+    settings = trainer_settings(regularizer_weight=10.0, mode=mode, **extra)
+    reusing = make_optimizer(spec, settings, seed=4)
+    encoding_again = make_optimizer(spec, settings, seed=4)
+    body = encoding_again.actor.network_body
+    keeping_forward = body.forward
+
+    def forward_keeping_nothing(*args, **kwargs):
+        output = keeping_forward(*args, **kwargs)
+        body.last_latent = None  # forces the regulariser to encode o itself
+        return output
+
+    body.forward = forward_keeping_nothing
+    batch = make_batch(spec)
+    stats = []
+    for optimizer in (reusing, encoding_again):
+        torch.manual_seed(0)
+        stats.append(optimizer.update(batch, 16))
+    assert stats[0]["Losses/Transition Loss"] == pytest.approx(stats[1]["Losses/Transition Loss"])
+    for mine, theirs in zip(
+        reusing.actor.parameters(), encoding_again.actor.parameters(), strict=True
+    ):
+        torch.testing.assert_close(mine, theirs)
+
+
 def test_learn_mode_fits_model_on_stable_encoder() -> None:
     spec = behavior_spec((8,))
     optimizer = make_optimizer(spec, trainer_settings(stable_encoder_interval=2))

@@ -98,11 +98,18 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         self._base_policy_loss = policy_loss.item()
         if self._transitions is None:
             return policy_loss
-        latent, next_latent = self.actor.network_body.encode_pair(
-            self._transitions.observations, self._transitions.next_observations
-        )
+        transitions = self._transitions
+        body = self.actor.network_body
+        # TorchSACOptimizer.update has just run the actor on this batch's observations: its
+        # latent (with gradients) is phi(o). The next latent is a target (no gradient).
+        latent = body.last_latent
+        batch_size = transitions.observations[0].shape[0]
+        if latent is None or not latent.requires_grad or latent.shape[0] != batch_size:
+            latent = body.encode(transitions.observations)
+        with torch.no_grad():
+            next_latent = body.encode(transitions.next_observations)
         self._encoder_losses = self.dynamics.encoder_losses(
-            latent, self._transitions.actions, next_latent, self._transitions.rewards
+            latent, transitions.actions, next_latent, transitions.rewards
         )
         return regularized_loss(policy_loss, self._encoder_losses, self.dynamics.weight)
 
