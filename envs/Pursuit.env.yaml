@@ -2,13 +2,19 @@
 # a 7x7x3 observation and 5 discrete actions). The 7x7 view is smaller than ML-Agents'
 # simple/nature_cnn/resnet encoders accept: use network_settings.vis_encode_type match3 or
 # fully_connected. Needs pygame (imported by pettingzoo.sisl).
+# teams: {} sends no group ids: with them (drop the key: the 8 pursuers of a copy are one team,
+# for POCA) ML-Agents stores the 7 teammates' observations with every experience, which SAC and
+# DQN do not use.
 #
-# Env spec of the launcher Pursuit beside this file (behaviour name 'Pursuit').
-# Keys: kind (gymnasium | pettingzoo), id, kwargs, wrappers, copies; see
-# mlagents_modelreg/envs/gym_factory.py. `python -m mlagents_modelreg.envs.describe`
-# prints the shapes the trainer sees.
+# Env spec of the launcher Pursuit beside this file. Behaviour name: 'Pursuit'
+# (a PettingZoo env whose agents form several groups: one name per group).
+# Keys: kind (gymnasium | pettingzoo), id, kwargs, wrappers, copies, and for pettingzoo
+# behaviours and teams; see mlagents_modelreg/envs/gym_factory.py and
+# mlagents_modelreg/envs/pettingzoo_groups.py.
+# `python -m mlagents_modelreg.envs.describe` prints the shapes the trainer sees.
 kind: pettingzoo
 id: pettingzoo.sisl.pursuit_v5
 kwargs: {}
 wrappers: []
 copies: 1
+teams: {}
