@@ -62,8 +62,8 @@ def describe_env(name: str, env: VectorEnv | MultiBehaviorEnv) -> str:
         env: The env; a MultiBehaviorEnv is reset once to count its agents.
 
     Returns:
-        One line for a VectorEnv; for a MultiBehaviorEnv one line per behaviour, each starting
-        with ``behaviour NAME:``.
+        One line for a VectorEnv or a single behaviour; for several behaviours one line each,
+        starting with ``behaviour NAME:``.
 
     Raises:
         HostError: The host cannot serve the env.
@@ -76,7 +76,8 @@ def describe_env(name: str, env: VectorEnv | MultiBehaviorEnv) -> str:
     for adapter in adapters:
         report = reports.get(adapter.behavior)
         agents = 0 if report is None else len(report.agent_ids)
-        lines.append(f"behaviour {adapter.behavior}: {_describe_adapter(adapter, agents)}")
+        line = _describe_adapter(adapter, agents)
+        lines.append(line if len(adapters) == 1 else f"behaviour {adapter.behavior}: {line}")
     return "\n".join(lines)
 
 
