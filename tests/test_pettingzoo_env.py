@@ -163,3 +163,14 @@ def test_knights_archers_zombies_launcher_serves_two_behaviours() -> None:
     assert reports["KAZ_archer"].observations.shape == (2, 135)  # 27 x 5, flattened
     assert reports["KAZ_knight"].observations.shape == (2, 135)
     env.close()
+
+
+def test_reset_starts_every_agent_again_under_new_ids() -> None:
+    env = _env(length=10)
+    first = env.reset(seed=SEED)
+    env.step(_actions(first))
+    again = env.reset()
+    old = {*first[HUNTER].agent_ids, *first[PREY].agent_ids}
+    assert not {*again[HUNTER].agent_ids, *again[PREY].agent_ids} & old
+    np.testing.assert_array_equal(again[HUNTER].observations[:, 1], 0)
+    assert not (again[HUNTER].terminated | again[HUNTER].truncated).any()
