@@ -29,7 +29,7 @@ from mlagents.trainers.policy.torch_policy import TorchPolicy
 from mlagents.trainers.sac.optimizer_torch import SACSettings, TorchSACOptimizer
 from mlagents.trainers.settings import RunOptions, TrainerSettings
 from mlagents.trainers.torch_entities.networks import SimpleActor
-from mlagents.trainers.trajectory import ObsUtil
+from mlagents.trainers.trajectory import GroupObsUtil, ObsUtil
 from mlagents_envs.base_env import (
     ActionSpec,
     BehaviorSpec,
@@ -52,6 +52,7 @@ BEHAVIORS: dict[str, tuple[list[tuple[int, ...]], ActionSpec]] = {
     "CartPolePixels": ([(3, 40, 90)], ActionSpec.create_discrete((2,))),
     "Acrobot": ([(6,)], ActionSpec.create_discrete((3,))),
     "AcrobotPixels": ([(3, 40, 40)], ActionSpec.create_discrete((3,))),
+    "CheetahRunPixels": ([(9, 84, 84)], ActionSpec.create_continuous(6)),
 }
 
 
@@ -91,6 +92,20 @@ def _buffer(spec: BehaviorSpec, size: int, buffer: AgentBuffer) -> AgentBuffer:
     buffer[RewardSignalUtil.rewards_key("extrinsic")].extend(rewards)
     buffer[BufferKey.DONE].extend([0.0] * size)
     buffer[BufferKey.MASKS].extend([1.0] * size)
+    # Trajectory.to_agentbuffer writes these in every run, as (here empty) lists per step.
+    group_keys = [
+        BufferKey.GROUP_CONTINUOUS_ACTION,
+        BufferKey.GROUP_DISCRETE_ACTION,
+        BufferKey.GROUPMATE_REWARDS,
+        BufferKey.GROUP_NEXT_CONT_ACTION,
+        BufferKey.GROUP_NEXT_DISC_ACTION,
+        BufferKey.GROUP_DONES,
+    ]
+    for i in range(len(spec.observation_specs)):
+        group_keys += [GroupObsUtil.get_name_at(i), GroupObsUtil.get_name_at_next(i)]
+    for key in group_keys:
+        buffer[key].extend([[] for _ in range(size)])
+    buffer[BufferKey.GROUP_REWARD].extend([0.0] * size)
     return buffer
 
 
