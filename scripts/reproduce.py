@@ -238,7 +238,8 @@ def main() -> None:
     unit = "episodes" if scenario.by_episode else "steps"
     lines = [f"# {scenario.source} -> {scenario.target}", ""]
     lines.append(
-        f"seeds {args.seeds}; source {source_steps} steps, target {target_steps} steps. "
+        f"seeds {args.seeds}; source {source_steps} steps, target {target_steps} steps"
+        + (f" (stopped after {stop_after} episodes). " if stop_after else ". ")
         + (
             "Return = mean of the 10 episodes up to the given episode (episodes.csv)."
             if scenario.by_episode
