@@ -4,7 +4,10 @@
 # DQN settings follow the paper's appendix (PyTorch DQN tutorial): Adam 1e-3, replay 10000,
 # target network copied every 10 updates, epsilon 0.9 -> 0.05 (linear over 3000 steps; the
 # tutorial decays it exponentially with a 1000-step constant); lambda 18 and latent size 16
-# are the paper's.
+# are the paper's. At this constant learning rate DQN reaches 500-step episodes but
+# oscillates; for a policy to keep, add `learning_rate_schedule: linear` (decays to 0 at
+# max_steps; 10-episode means of 480-486 in docs/results/README.md). The transfer
+# experiments used this file as it is.
 behaviors:
   CartPole:
     trainer_type: dqn_modelreg
