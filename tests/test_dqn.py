@@ -24,23 +24,16 @@ from trainer_helpers import (
     make_batch,
     make_dqn_optimizer,
     reference_one_step_double_dqn,
+    save_checkpoint,
 )
 
 from mlagents_modelreg.checkpoint import SourceCheckpointError
 from mlagents_modelreg.dqn.trainer import check_action_spec
-from mlagents_modelreg.export import LegacyOnnxSerializer, ModelRegModelSaver
+from mlagents_modelreg.export import LegacyOnnxSerializer
 from mlagents_modelreg.networks import ModelRegQNetwork, PaperPixelEncoder
 from mlagents_modelreg.settings import DQNModelRegSettings
 
 CARTPOLE = behavior_spec((4,), discrete_branches=(2,))
-
-
-def _save(optimizer, folder: Path) -> Path:
-    saver = ModelRegModelSaver(optimizer.trainer_settings, str(folder))
-    saver.register(optimizer.policy)
-    saver.register(optimizer)
-    saver.save_checkpoint("Source", 10)
-    return folder / "checkpoint.pt"
 
 
 def test_td_target_uses_double_dqn_on_the_next_observation() -> None:
@@ -92,7 +85,7 @@ def test_pixel_target_transfers_the_frozen_state_model(tmp_path: Path) -> None:
     source = make_dqn_optimizer(CARTPOLE, dqn_settings())
     for i in range(3):
         source.update(make_batch(CARTPOLE, seed=i), 16)
-    path = _save(source, tmp_path / "src" / "CartPole")
+    path = save_checkpoint(source, tmp_path / "src" / "CartPole")
     pixels = behavior_spec((4, 7), discrete_branches=(2,))
     target = make_dqn_optimizer(pixels, dqn_settings(mode="transfer", transfer_from=str(path)))
     source_state = source.dynamics.model.state_dict()
@@ -103,7 +96,9 @@ def test_pixel_target_transfers_the_frozen_state_model(tmp_path: Path) -> None:
 
 
 def test_transfer_from_another_number_of_actions_is_refused(tmp_path: Path) -> None:
-    path = _save(make_dqn_optimizer(CARTPOLE, dqn_settings()), tmp_path / "src" / "CartPole")
+    path = save_checkpoint(
+        make_dqn_optimizer(CARTPOLE, dqn_settings()), tmp_path / "src" / "CartPole"
+    )
     three = behavior_spec((4,), discrete_branches=(3,))
     with pytest.raises(SourceCheckpointError, match="2 discrete actions.*3 discrete actions"):
         make_dqn_optimizer(three, dqn_settings(mode="transfer", transfer_from=str(path)))
@@ -111,7 +106,7 @@ def test_transfer_from_another_number_of_actions_is_refused(tmp_path: Path) -> N
 
 def test_finetune_freezes_the_q_head(tmp_path: Path) -> None:
     source = make_dqn_optimizer(CARTPOLE, dqn_settings())
-    path = _save(source, tmp_path / "src" / "CartPole")
+    path = save_checkpoint(source, tmp_path / "src" / "CartPole")
     target = make_dqn_optimizer(
         behavior_spec((6,), discrete_branches=(2,)),
         dqn_settings(mode="finetune", transfer_from=str(path)),

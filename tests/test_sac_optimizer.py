@@ -12,19 +12,18 @@ import torch
 from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.sac.optimizer_torch import TorchSACOptimizer
 from mlagents.trainers.torch_entities.networks import SimpleActor
-from trainer_helpers import behavior_spec, make_batch, make_optimizer, make_policy, trainer_settings
+from trainer_helpers import (
+    behavior_spec,
+    make_batch,
+    make_optimizer,
+    make_policy,
+    save_checkpoint,
+    trainer_settings,
+)
 
 from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, SourceCheckpointError
 from mlagents_modelreg.export import ModelRegModelSaver
 from mlagents_modelreg.regularizer import COMPONENTS
-
-
-def _save_checkpoint(optimizer, folder: Path) -> Path:
-    saver = ModelRegModelSaver(optimizer.trainer_settings, str(folder))
-    saver.register(optimizer.policy)
-    saver.register(optimizer)
-    saver.save_checkpoint("Source", 100)
-    return folder / "checkpoint.pt"
 
 
 def _trained_source(tmp_path: Path, updates: int = 3, **hyperparameters) -> tuple:
@@ -32,7 +31,7 @@ def _trained_source(tmp_path: Path, updates: int = 3, **hyperparameters) -> tupl
     source = make_optimizer(spec, trainer_settings(regularizer_weight=10.0, **hyperparameters))
     for i in range(updates):
         source.update(make_batch(spec, seed=i), 16)
-    path = _save_checkpoint(source, tmp_path / "src" / "Source")
+    path = save_checkpoint(source, tmp_path / "src" / "Source", 100)
     return source, path
 
 
@@ -211,7 +210,7 @@ def test_dynamics_model_is_checkpointed_and_stays_frozen_on_resume(tmp_path: Pat
     target = make_optimizer(spec, settings)
     target.update(make_batch(spec), 16)
     run_folder = tmp_path / "target" / "Target"
-    saved = torch.load(_save_checkpoint(target, run_folder), weights_only=True)
+    saved = torch.load(save_checkpoint(target, run_folder, 100), weights_only=True)
     assert DYNAMICS_MODULE in saved
     resumed = make_optimizer(spec, settings, seed=5)
     saver = ModelRegModelSaver(settings, str(run_folder), load=True)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -19,6 +20,7 @@ from mlagents_envs.base_env import (
 )
 
 from mlagents_modelreg.dqn.optimizer import DQNModelRegOptimizer
+from mlagents_modelreg.export import ModelRegModelSaver
 from mlagents_modelreg.networks import ModelRegActor, ModelRegQNetwork
 from mlagents_modelreg.sac.optimizer import SACModelRegOptimizer
 from mlagents_modelreg.settings import DQNModelRegSettings, SACModelRegSettings
@@ -174,3 +176,12 @@ def reference_one_step_double_dqn(
         returns=rewards,
         discounts=gamma * (1 - dones),
     )
+
+
+def save_checkpoint(optimizer: Any, folder: Path, step: int = 10) -> Path:
+    """Saves policy and optimizer as ModelRegModelSaver does; returns checkpoint.pt."""
+    saver = ModelRegModelSaver(optimizer.trainer_settings, str(folder))
+    saver.register(optimizer.policy)
+    saver.register(optimizer)
+    saver.save_checkpoint("Source", step)
+    return folder / "checkpoint.pt"
