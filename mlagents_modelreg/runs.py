@@ -7,6 +7,8 @@ import signal
 import subprocess
 import sys
 import time
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional
@@ -148,3 +150,35 @@ def run(spec: RunSpec, *, results_dir: Path, base_port: int, quiet: bool = True)
         run_dir=results_dir / spec.run_id,
         log_path=log_path,
     )
+
+
+def run_parallel(
+    specs: list[RunSpec],
+    *,
+    results_dir: Path,
+    base_port: int,
+    workers: int = 2,
+    on_done: Optional[Callable[[RunResult], None]] = None,
+) -> list[RunResult]:
+    """Runs `specs`, `workers` at a time, each on its own ports (10 apart).
+
+    Args:
+        specs: The runs.
+        results_dir: `--results-dir` of every run.
+        base_port: `--base-port` of the first run.
+        workers: How many run at once.
+        on_done: Called with each result as its run ends.
+
+    Returns:
+        The results, in the order of `specs`.
+    """
+
+    def one(indexed: tuple[int, RunSpec]) -> RunResult:
+        index, spec = indexed
+        result = run(spec, results_dir=results_dir, base_port=base_port + 10 * index)
+        if on_done is not None:
+            on_done(result)
+        return result
+
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        return list(pool.map(one, enumerate(specs)))

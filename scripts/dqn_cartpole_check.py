@@ -12,10 +12,9 @@ from __future__ import annotations
 
 import argparse
 import statistics
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from mlagents_modelreg.runs import RunResult, RunSpec, run
+from mlagents_modelreg.runs import RunSpec, run_parallel
 from mlagents_modelreg.trainer_support import read_episode_returns
 
 
@@ -44,14 +43,7 @@ def main() -> None:
         for seed in args.seeds
     ]
 
-    def one(indexed: tuple[int, RunSpec]) -> RunResult:
-        index, spec = indexed
-        return run(
-            spec, results_dir=args.results_dir.resolve(), base_port=args.base_port + 10 * index
-        )
-
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        results = list(pool.map(one, enumerate(specs)))
+    results = run_parallel(specs, results_dir=args.results_dir.resolve(), base_port=args.base_port)
     for result in results:
         returns = read_episode_returns(str(result.run_dir / "CartPole"))
         if len(returns) < 10:

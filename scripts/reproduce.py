@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import statistics
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -28,7 +27,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 from mlagents_modelreg.curves import read_curve  # noqa: E402
-from mlagents_modelreg.runs import RunResult, RunSpec, run  # noqa: E402
+from mlagents_modelreg.runs import RunResult, RunSpec, run_parallel  # noqa: E402
 from mlagents_modelreg.trainer_support import read_episode_returns  # noqa: E402
 
 METHOD_MODES = ("transfer", "single", "auxiliary", "finetune", "transfer_p", "transfer_r")
@@ -90,15 +89,14 @@ def _run_all(
     if reuse and to_run:
         print(f"  not found, running: {', '.join(spec.run_id for spec in to_run)}", flush=True)
 
-    def one(indexed: tuple[int, RunSpec]) -> RunResult:
-        index, spec = indexed
-        result = run(spec, results_dir=results_dir, base_port=port + 10 * index)
+    def report(result: RunResult) -> None:
         status = "ok" if result.returncode == 0 else f"FAILED ({result.log_path})"
-        print(f"  {spec.run_id}: {status}, {result.wall_seconds:.0f} s", flush=True)
-        return result
+        print(f"  {result.spec.run_id}: {status}, {result.wall_seconds:.0f} s", flush=True)
 
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        ran = {result.spec.run_id: result for result in pool.map(one, enumerate(to_run))}
+    results = run_parallel(
+        to_run, results_dir=results_dir, base_port=port, workers=workers, on_done=report
+    )
+    ran = {result.spec.run_id: result for result in results}
     return [
         ran.get(spec.run_id)
         or RunResult(spec, 0, 0.0, results_dir / spec.run_id, results_dir / "logs")

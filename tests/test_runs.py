@@ -1,4 +1,4 @@
-"""runs.run: the experiment launcher's early stop after N episodes."""
+"""runs: launching mlagents-learn runs, in parallel, stopped after N episodes."""
 
 from __future__ import annotations
 
@@ -7,27 +7,37 @@ from pathlib import Path
 import torch
 from mlagents_learn_helpers import free_port
 
-from mlagents_modelreg.runs import RunSpec, run
+from mlagents_modelreg.runs import RunResult, RunSpec, run_parallel
 from mlagents_modelreg.trainer_support import read_episode_returns
 
 
-def test_run_is_interrupted_after_the_requested_episodes(tmp_path: Path) -> None:
-    spec = RunSpec(
-        "CartPole.yaml",
-        "CartPole",
-        "stopped",
-        max_steps=50000,
-        summary_freq=1000,
-        stop_after_episodes=15,
+def test_parallel_runs_are_interrupted_after_the_requested_episodes(tmp_path: Path) -> None:
+    specs = [
+        RunSpec(
+            "CartPole.yaml",
+            "CartPole",
+            f"stopped-{seed}",
+            max_steps=50000,
+            seed=seed,
+            summary_freq=1000,
+            stop_after_episodes=15,
+        )
+        for seed in (0, 1)
+    ]
+    finished: list[RunResult] = []
+
+    results = run_parallel(
+        specs, results_dir=tmp_path, base_port=free_port(), on_done=finished.append
     )
 
-    result = run(spec, results_dir=tmp_path, base_port=free_port())
-
-    assert result.returncode == 0, result.log_path.read_text()[-2000:]
-    episodes = read_episode_returns(str(result.run_dir / "CartPole"))
-    # A random CartPole episode lasts about 20 steps: 15 episodes end far before max_steps,
-    # and the interrupt comes within a second of the 15th.
-    assert 15 <= len(episodes) < 500
-    checkpoint = torch.load(result.run_dir / "CartPole" / "checkpoint.pt", weights_only=True)
-    assert "Policy" in checkpoint
-    assert (result.run_dir / "CartPole.onnx").is_file()
+    assert [result.spec for result in results] == specs
+    assert sorted(r.spec.run_id for r in finished) == ["stopped-0", "stopped-1"]
+    for result in results:
+        assert result.returncode == 0, result.log_path.read_text()[-2000:]
+        episodes = read_episode_returns(str(result.run_dir / "CartPole"))
+        # A random CartPole episode lasts about 20 steps: 15 episodes end far before
+        # max_steps, and the interrupt comes within a second of the 15th.
+        assert 15 <= len(episodes) < 500
+        checkpoint = torch.load(result.run_dir / "CartPole" / "checkpoint.pt", weights_only=True)
+        assert "Policy" in checkpoint
+        assert (result.run_dir / "CartPole.onnx").is_file()
