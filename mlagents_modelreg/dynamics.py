@@ -28,6 +28,7 @@ from mlagents_modelreg.regularizer import (
     DynamicsLosses,
     LatentDynamicsModel,
     latent_dynamics_losses,
+    latent_spread,
 )
 from mlagents_modelreg.settings import Mode, ModelRegFields
 
@@ -102,6 +103,7 @@ class DynamicsRegularizer:
         actor: The trainer's actor or Q-network; it must offer `head_parameters()`.
         behavior_name: The behaviour, for error messages.
         results_dir: Where run ids in `transfer_from` are looked up.
+        max_steps: The run's max_steps, where a linear lambda schedule reaches 0.
         continuous_action_size: Continuous action size (SAC).
         num_discrete_actions: Number of discrete actions of the single branch (DQN).
     """
@@ -113,11 +115,14 @@ class DynamicsRegularizer:
         *,
         behavior_name: str,
         results_dir: str,
+        max_steps: int,
         continuous_action_size: int = 0,
         num_discrete_actions: int = 0,
     ) -> None:
         self.mode: Mode = hyperparameters.parsed_mode
-        self.weight = hyperparameters.regularizer_weight
+        self.hyperparameters = hyperparameters
+        self.max_steps = max_steps
+        self.model_loss = hyperparameters.model_loss
         self.model = LatentDynamicsModel(
             hyperparameters.latent_size,
             continuous_action_size=continuous_action_size,
@@ -153,6 +158,10 @@ class DynamicsRegularizer:
         state = {k: v for k, v in source.dynamics_state.items() if k.startswith(wanted)}
         self.model.load_state_dict(state, strict=False)
 
+    def weight_at(self, step: int) -> float:
+        """lambda at a training step (constant, or the linear schedule to 0 at max_steps)."""
+        return self.hyperparameters.regularizer_weight_at(step, self.max_steps)
+
     @property
     def learns_model(self) -> bool:
         """Whether some part of the model is fitted during training (needs a stable encoder)."""
@@ -164,12 +173,25 @@ class DynamicsRegularizer:
         action: torch.Tensor,
         next_latent: torch.Tensor,
         reward: torch.Tensor,
+        *,
+        mask: Optional[torch.Tensor] = None,
     ) -> Optional[DynamicsLosses]:
-        """One Adam step of the unfrozen parts on stable-encoder latents (Alg. 1, line 5)."""
+        """One Adam step of the unfrozen parts on stable-encoder latents (Alg. 1, line 5).
+
+        `latent`, `action`, `next_latent` and `reward` may hold several stacked batches (SAC
+        fits on the actor's and the critic's stable latents at once); `mask` (batch,) leaves
+        rows out of the losses.
+        """
         if self.optimizer is None:
             return None
         losses = latent_dynamics_losses(
-            self.model, latent.detach(), action, next_latent.detach(), reward
+            self.model,
+            latent.detach(),
+            action,
+            next_latent.detach(),
+            reward,
+            loss=self.model_loss,
+            mask=mask,
         )
         self.optimizer.zero_grad()
         losses.total.backward()
@@ -182,10 +204,25 @@ class DynamicsRegularizer:
         action: torch.Tensor,
         next_latent: torch.Tensor,
         reward: torch.Tensor,
+        *,
+        detach_next_latent: bool = True,
+        mask: Optional[torch.Tensor] = None,
     ) -> DynamicsLosses:
-        """L_P and L_R for the encoder that produced `latent`; the model gets no gradient."""
+        """L_P and L_R for the encoder that produced `latent`; the model gets no gradient.
+
+        With `detach_next_latent` False the gradient of L_P also reaches the encoder through
+        `next_latent`; `mask` (batch,) leaves rows out of the losses.
+        """
         return latent_dynamics_losses(
-            self.model, latent, action, next_latent, reward, detach_model=True
+            self.model,
+            latent,
+            action,
+            next_latent,
+            reward,
+            detach_model=True,
+            loss=self.model_loss,
+            detach_next_latent=detach_next_latent,
+            mask=mask,
         )
 
     def modules(self) -> dict[str, object]:
@@ -196,14 +233,30 @@ class DynamicsRegularizer:
         return modules
 
     def stats(
-        self, encoder: Optional[DynamicsLosses], fit: Optional[DynamicsLosses]
+        self,
+        encoder: Optional[DynamicsLosses],
+        fit: Optional[DynamicsLosses],
+        *,
+        weight: float,
+        latent: Optional[torch.Tensor] = None,
     ) -> dict[str, float]:
-        """TensorBoard scalars of one update."""
+        """TensorBoard scalars of one update.
+
+        Args:
+            encoder: The regulariser's losses on the trained encoder.
+            fit: The model's own fitting losses (learn mode).
+            weight: The lambda the update used.
+            latent: The batch's latents phi(o), for the spread diagnostics.
+        """
         stats: dict[str, float] = {}
+        if latent is not None and latent.shape[0] >= 2:
+            spread = latent_spread(latent)
+            stats["Latent/Mean Squared Distance To Mean"] = spread.mean_squared_distance
+            stats["Latent/Mean Pairwise Cosine"] = spread.mean_pairwise_cosine
         if encoder is not None:
             stats["Losses/Transition Loss"] = encoder.transition.item()
             stats["Losses/Reward Model Loss"] = encoder.reward.item()
-            stats["Policy/Regularizer Weight"] = self.weight
+            stats["Policy/Regularizer Weight"] = weight
         if fit is not None:
             stats["Losses/Model Fit Transition Loss"] = fit.transition.item()
             stats["Losses/Model Fit Reward Loss"] = fit.reward.item()

@@ -15,8 +15,9 @@ from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.settings import EncoderType, NetworkSettings
 from mlagents.trainers.torch_entities.action_model import ActionModel
 from mlagents.trainers.torch_entities.agent_action import AgentAction
+from mlagents.trainers.torch_entities.decoders import ValueHeads
 from mlagents.trainers.torch_entities.layers import LinearEncoder, linear_layer
-from mlagents.trainers.torch_entities.networks import NetworkBody, SimpleActor
+from mlagents.trainers.torch_entities.networks import NetworkBody, SimpleActor, ValueNetwork
 from mlagents_envs.base_env import ActionSpec, ObservationSpec
 from torch import nn
 
@@ -168,6 +169,41 @@ class LatentNetworkBody(NetworkBody):
 def _throwaway_body_settings(network_settings: NetworkSettings) -> NetworkSettings:
     """Settings for the NetworkBody that SimpleActor builds and the subclasses replace."""
     return attr.evolve(network_settings, vis_encode_type=EncoderType.FULLY_CONNECTED)
+
+
+def latent_value_network(
+    stream_names: list[str],
+    observation_specs: list[ObservationSpec],
+    network_settings: NetworkSettings,
+    *,
+    latent_size: int,
+    policy_head_layers: int,
+    pixel_encoder: str = "mlagents",
+) -> ValueNetwork:
+    """ML-Agents' ValueNetwork whose body is a LatentNetworkBody (encoder -> latent -> head).
+
+    SAC's value network V with a latent of its own, so that its encoder can be regularised as
+    the actor's is (the authors' ML-Agents fork, `encode_critic`).
+
+    Args:
+        stream_names: Reward signal names (one value head each).
+        observation_specs: The behaviour's observations.
+        network_settings: ML-Agents' network settings; memory is not supported.
+        latent_size: Size d of the latent.
+        policy_head_layers: Hidden layers between latent and value heads.
+        pixel_encoder: "mlagents" or "paper", see LatentNetworkBody.
+
+    Returns:
+        The value network.
+    """
+    network = ValueNetwork(
+        stream_names, observation_specs, _throwaway_body_settings(network_settings)
+    )
+    network.network_body = LatentNetworkBody(
+        observation_specs, network_settings, latent_size, policy_head_layers, pixel_encoder
+    )
+    network.value_heads = ValueHeads(stream_names, network.network_body.output_size, 1)
+    return network
 
 
 class ModelRegActor(SimpleActor):

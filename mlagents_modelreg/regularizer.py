@@ -4,9 +4,14 @@ Model-Based Regularization" (Sun et al., ICLR 2022), in pure torch.
 The encoder phi maps an observation to an L2-normalised latent z. Two deliberately simple
 models act on that latent:
 
-- transition P: predicts the next latent, trained with
-  L_P = mean_i ||P(z_i, a_i) - stopgrad(z'_i)||^2;
-- reward R: predicts the reward, trained with L_R = mean_i (R(z_i, a_i) - r_i)^2.
+- transition P: predicts the next latent, trained with L_P = mean_{i,k} l(P(z_i, a_i)_k,
+  stopgrad(z'_i)_k), the element-wise loss l averaged over the batch and the latent dims;
+- reward R: predicts the reward, trained with L_R = mean_i l(R(z_i, a_i), r_i).
+
+l is the squared error (`mse`) or the Huber loss (`huber`, torch's SmoothL1 with beta 1). Both
+losses are averaged over every element, as in the authors' released code (torch's MSELoss and
+SmoothL1Loss with mean reduction), so lambda means what the paper's lambda means. A sum over
+the d latent dims instead would make lambda d times stronger.
 
 For continuous actions an action encoder psi maps a to R^d and both models are linear maps of
 z * psi(a) (element-wise product). For discrete actions there is one linear P_a and one linear
@@ -28,6 +33,8 @@ from torch.nn import functional
 
 #: Names of the parts of a LatentDynamicsModel, as used in its state_dict keys.
 COMPONENTS = ("action_encoder", "transition", "reward")
+#: Element-wise losses of L_P and L_R.
+MODEL_LOSSES = ("mse", "huber")
 
 
 def normalize_latent(features: torch.Tensor) -> torch.Tensor:
@@ -190,8 +197,9 @@ class DynamicsLosses:
     """The two model losses of one batch.
 
     Attributes:
-        transition: L_P, mean squared distance between predicted and next latent.
-        reward: L_R, mean squared error of the predicted reward.
+        transition: L_P, the element-wise loss between predicted and next latent, averaged
+            over the batch and the latent dims.
+        reward: L_R, the element-wise loss of the predicted reward, averaged over the batch.
     """
 
     transition: torch.Tensor
@@ -203,6 +211,26 @@ class DynamicsLosses:
         return self.transition + self.reward
 
 
+def _elementwise_loss(prediction: torch.Tensor, target: torch.Tensor, loss: str) -> torch.Tensor:
+    if loss == "mse":
+        return functional.mse_loss(prediction, target, reduction="none")
+    if loss == "huber":
+        return functional.smooth_l1_loss(prediction, target, reduction="none", beta=1.0)
+    raise ValueError(f"loss: expected one of {MODEL_LOSSES}, got {loss!r}")
+
+
+def _masked_mean(values: torch.Tensor, mask: torch.Tensor | None) -> torch.Tensor:
+    """Mean over every element of `values` (batch, ...) in the rows where `mask` is 1."""
+    if mask is None:
+        return values.mean()
+    row_weights = mask.reshape(-1).to(values.dtype)
+    row_weights = row_weights.reshape(-1, *([1] * (values.dim() - 1)))
+    elements_per_row = values[0].numel()
+    # An all-masked batch gives 0 (and zero gradients), not NaN.
+    count = (row_weights.sum() * elements_per_row).clamp(min=1.0)
+    return (values * row_weights).sum() / count
+
+
 def latent_dynamics_losses(
     model: LatentDynamicsModel,
     latent: torch.Tensor,
@@ -211,12 +239,15 @@ def latent_dynamics_losses(
     reward: torch.Tensor,
     *,
     detach_model: bool = False,
+    loss: str = "mse",
+    detach_next_latent: bool = True,
+    mask: torch.Tensor | None = None,
 ) -> DynamicsLosses:
-    """Computes L_P and L_R (Equation 1 of the paper).
+    """Computes L_P and L_R (Equation 1 of the paper), averaged over every element.
 
-    The next latent is always a target: no gradient flows into it. Gradients reach `latent`
-    (hence the encoder that produced it) and, unless `detach_model` is set or the model is
-    frozen, the model's parameters.
+    By default the next latent is a target: no gradient flows into it. Gradients reach
+    `latent` (hence the encoder that produced it) and, unless `detach_model` is set or the
+    model is frozen, the model's parameters.
 
     Args:
         model: The latent dynamics model.
@@ -226,15 +257,62 @@ def latent_dynamics_losses(
         reward: Rewards received, shape (batch,).
         detach_model: Give the model's parameters no gradient (the encoder-regularisation
             step of the source task, where the model has its own update).
+        loss: Element-wise loss, one of MODEL_LOSSES.
+        detach_next_latent: Treat the next latent as a fixed target. False lets the
+            gradient of L_P flow into phi(o') too (the authors' ML-Agents fork,
+            `detach_next: false`).
+        mask: Optional (batch,) weights, 1 for the rows that count (e.g. transitions that
+            do not end in a terminal state) and 0 for the others.
 
     Returns:
         The transition and reward losses.
     """
-    target_next_latent = next_latent.detach()
+    target_next_latent = next_latent.detach() if detach_next_latent else next_latent
     predicted_next_latent, predicted_reward = model(latent, action, detach_parameters=detach_model)
-    transition_loss = (predicted_next_latent - target_next_latent).pow(2).sum(dim=-1).mean()
-    reward_loss = (predicted_reward - reward.reshape(-1)).pow(2).mean()
+    transition_loss = _masked_mean(
+        _elementwise_loss(predicted_next_latent, target_next_latent, loss), mask
+    )
+    reward_loss = _masked_mean(
+        _elementwise_loss(predicted_reward, reward.reshape(-1).to(predicted_reward.dtype), loss),
+        mask,
+    )
     return DynamicsLosses(transition=transition_loss, reward=reward_loss)
+
+
+@dataclass(frozen=True)
+class LatentSpread:
+    """How spread out a batch of unit-norm latents is (a collapsed encoder gives ~0 and ~1).
+
+    Attributes:
+        mean_squared_distance: Mean over the batch of ||z_i - mean_j z_j||^2 (0 when every
+            latent is the same; at most 1 for unit vectors).
+        mean_pairwise_cosine: Mean of z_i . z_j over the pairs i != j (1 when collapsed).
+    """
+
+    mean_squared_distance: float
+    mean_pairwise_cosine: float
+
+
+def latent_spread(latent: torch.Tensor) -> LatentSpread:
+    """Measures the spread of a batch of unit-norm latents (batch, latent_size).
+
+    Args:
+        latent: At least two latents of unit norm.
+
+    Returns:
+        Their mean squared distance to the batch mean and their mean pairwise cosine.
+    """
+    latent = latent.detach()
+    count = latent.shape[0]
+    if count < 2:
+        raise ValueError(f"latent: expected a batch of at least 2 latents, got {count}")
+    centred = latent - latent.mean(dim=0, keepdim=True)
+    distance = centred.pow(2).sum(dim=-1).mean()
+    # sum_{i,j} z_i . z_j = ||sum_i z_i||^2; the diagonal holds the squared norms.
+    total = latent.sum(dim=0).pow(2).sum()
+    diagonal = latent.pow(2).sum()
+    cosine = (total - diagonal) / (count * (count - 1))
+    return LatentSpread(mean_squared_distance=distance.item(), mean_pairwise_cosine=cosine.item())
 
 
 def regularized_loss(

@@ -17,6 +17,8 @@ from mlagents.trainers.exception import TrainerConfigError
 from mlagents.trainers.sac.optimizer_torch import SACSettings
 from mlagents.trainers.settings import OffPolicyHyperparamSettings
 
+from mlagents_modelreg.regularizer import MODEL_LOSSES
+
 
 class Mode(str, enum.Enum):
     """What the trainer does with the latent dynamics model.
@@ -74,6 +76,8 @@ _FROZEN_COMPONENTS: dict[Mode, tuple[str, ...]] = {
     Mode.RANDOM: ("action_encoder", "transition", "reward"),
 }
 MODE_NAMES = tuple(mode.value for mode in Mode)
+#: How lambda changes over a run: fixed, or linear from `regularizer_weight` to 0 at max_steps.
+WEIGHT_SCHEDULES = ("constant", "linear")
 
 
 def _expect(predicate: Callable[[Any], bool], expectation: str) -> Callable[..., None]:
@@ -104,7 +108,13 @@ class ModelRegFields:
             `checkpoint.pt` (or of its behaviour folder), or a source run id looked up in the
             results folder. Required by the transfer and finetune modes, refused otherwise.
         regularizer_weight: lambda in L_base + lambda * (L_P + L_R). The paper uses 10 for
-            3DBall, 1 for MuJoCo.
+            3DBall, 18 for CartPole, 1 for MuJoCo. L_P and L_R are averaged over every
+            element (batch x latent dims), as in the authors' code.
+        regularizer_weight_schedule: "constant", or "linear": lambda falls linearly from
+            `regularizer_weight` at step 0 to 0 at `max_steps` (the authors' ML-Agents fork
+            for 3DBallHard).
+        model_loss: Element-wise loss of L_P and L_R: "mse" (squared error) or "huber"
+            (SmoothL1, the authors' CartPole code).
         latent_size: Size d of the L2-normalised encoder output.
         policy_head_layers: Hidden layers (of `network_settings.hidden_units`) between the
             latent and the action distribution; 0 gives the paper's failing linear head.
@@ -129,6 +139,14 @@ class ModelRegFields:
     regularizer_weight: float = attr.ib(
         default=1.0,
         validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a finite number >= 0"),
+    )
+    regularizer_weight_schedule: str = attr.ib(
+        default="constant",
+        validator=_expect(lambda v: v in WEIGHT_SCHEDULES, f"one of {WEIGHT_SCHEDULES}"),
+    )
+    model_loss: str = attr.ib(
+        default="mse",
+        validator=_expect(lambda v: v in MODEL_LOSSES, f"one of {MODEL_LOSSES}"),
     )
     latent_size: int = attr.ib(
         default=32, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
@@ -169,6 +187,12 @@ class ModelRegFields:
             "pixel_encoder": self.pixel_encoder,
         }
 
+    def regularizer_weight_at(self, step: int, max_steps: int) -> float:
+        """lambda at a training step, following `regularizer_weight_schedule`."""
+        if self.regularizer_weight_schedule == "constant" or max_steps <= 0:
+            return self.regularizer_weight
+        return self.regularizer_weight * max(0.0, 1.0 - step / max_steps)
+
     @property
     def parsed_mode(self) -> Mode:
         """The mode as a Mode member."""
@@ -189,10 +213,22 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
     Attributes:
         stable_encoder_interval: P and R are fitted on a stable copy of the actor's encoder,
             refreshed every this many updates (m in Algorithm 1).
+        detach_next_latent: Treat phi(o') as a fixed target in L_P (true, the paper's
+            stopgrad). False lets the gradient flow into phi(o') as well, as the authors'
+            ML-Agents fork does for 3DBallHard (`detach_next: false`).
+        regularize_critic: Give the value network V its own L2-normalised latent of
+            `latent_size` and regularise its encoder too (the fork's `encode_critic`; the
+            fork regularises V, not Q1 and Q2). Its stable encoder is SAC's target V network.
     """
 
     stable_encoder_interval: int = attr.ib(
         default=100, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
+    )
+    detach_next_latent: bool = attr.ib(
+        default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+    regularize_critic: bool = attr.ib(
+        default=False, validator=_expect(lambda v: isinstance(v, bool), "true or false")
     )
 
 
@@ -204,6 +240,7 @@ class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
     P and R are fitted on its latents.
 
     Attributes:
+        model_loss: As in ModelRegFields, but "huber" by default (the authors' SmoothL1).
         learning_rate: Adam learning rate of the Q-network (paper: 1e-3).
         buffer_size: Replay buffer size (paper: 10000 for CartPole).
         target_update_interval: Updates between copies of the Q-network into the target
@@ -226,6 +263,10 @@ class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
             priority 0.
     """
 
+    model_loss: str = attr.ib(
+        default="huber",
+        validator=_expect(lambda v: v in MODEL_LOSSES, f"one of {MODEL_LOSSES}"),
+    )
     learning_rate: float = attr.ib(
         default=1e-3, validator=_expect(lambda v: _is_finite_number(v) and v > 0, "a number > 0")
     )

@@ -3,9 +3,12 @@
 import pytest
 import torch
 
+from torch import nn
+
 from mlagents_modelreg.regularizer import (
     LatentDynamicsModel,
     latent_dynamics_losses,
+    latent_spread,
     normalize_latent,
     regularized_loss,
 )
@@ -51,18 +54,89 @@ def test_perfect_model_gives_zero_loss_discrete() -> None:
     assert losses.total.item() == pytest.approx(0.0, abs=1e-10)
 
 
-def test_losses_match_the_paper_definition() -> None:
+@pytest.mark.parametrize(
+    ("loss", "torch_loss"), [("mse", nn.MSELoss()), ("huber", nn.SmoothL1Loss())]
+)
+def test_losses_are_the_authors_mean_over_every_element(loss: str, torch_loss: nn.Module) -> None:
     model = LatentDynamicsModel(LATENT, continuous_action_size=2)
     batch = _batch()
-    next_latent = normalize_latent(torch.randn(32, LATENT))
+    next_latent = normalize_latent(torch.randn(32, LATENT)) * 3  # beyond Huber's beta
     losses = latent_dynamics_losses(
-        model, batch["latent"], batch["action"], next_latent, batch["reward"]
+        model, batch["latent"], batch["action"], next_latent, batch["reward"], loss=loss
     )
     features = batch["latent"] * model.action_encoder(batch["action"])
-    expected_p = ((model.transition(features) - next_latent) ** 2).sum(dim=1).mean()
-    expected_r = ((model.reward(features).squeeze(1) - batch["reward"]) ** 2).mean()
+    # The authors' code: torch's MSELoss / SmoothL1Loss with mean reduction, i.e. averaged
+    # over batch x latent dims (a sum over the dims would be LATENT times larger).
+    expected_p = torch_loss(model.transition(features), next_latent)
+    expected_r = torch_loss(model.reward(features).squeeze(1), batch["reward"])
     assert losses.transition.item() == pytest.approx(expected_p.item(), rel=1e-6)
     assert losses.reward.item() == pytest.approx(expected_r.item(), rel=1e-6)
+    summed_over_dims = ((model.transition(features) - next_latent) ** 2).sum(dim=1).mean()
+    if loss == "mse":
+        assert summed_over_dims.item() == pytest.approx(LATENT * losses.transition.item(), rel=1e-5)
+
+
+def test_unknown_loss_is_refused() -> None:
+    model = LatentDynamicsModel(LATENT, continuous_action_size=2)
+    batch = _batch()
+    with pytest.raises(ValueError, match="loss: expected one of"):
+        latent_dynamics_losses(
+            model, batch["latent"], batch["action"], batch["latent"], batch["reward"], loss="l1"
+        )
+
+
+def test_mask_leaves_rows_out_of_both_losses() -> None:
+    model = LatentDynamicsModel(LATENT, num_discrete_actions=2)
+    latent = normalize_latent(torch.randn(6, LATENT))
+    action = torch.tensor([0, 1, 0, 1, 0, 1])
+    next_latent = normalize_latent(torch.randn(6, LATENT))
+    reward = torch.randn(6)
+    mask = torch.tensor([1.0, 1.0, 0.0, 1.0, 0.0, 1.0])
+    kept = mask.bool()
+    masked = latent_dynamics_losses(model, latent, action, next_latent, reward, mask=mask)
+    subset = latent_dynamics_losses(
+        model, latent[kept], action[kept], next_latent[kept], reward[kept]
+    )
+    assert masked.transition.item() == pytest.approx(subset.transition.item(), rel=1e-6)
+    assert masked.reward.item() == pytest.approx(subset.reward.item(), rel=1e-6)
+    nothing = latent_dynamics_losses(
+        model, latent, action, next_latent, reward, mask=torch.zeros(6)
+    )
+    assert nothing.total.item() == 0.0
+
+
+def test_next_latent_gets_gradient_only_when_not_detached() -> None:
+    model = LatentDynamicsModel(LATENT, continuous_action_size=2)
+    batch = _batch()
+    for detach, expect_gradient in [(True, False), (False, True)]:
+        next_features = torch.randn(32, LATENT, requires_grad=True)
+        losses = latent_dynamics_losses(
+            model,
+            batch["latent"],
+            batch["action"],
+            normalize_latent(next_features),
+            batch["reward"],
+            detach_next_latent=detach,
+        )
+        losses.total.backward()
+        assert (next_features.grad is not None) == expect_gradient
+
+
+def test_latent_spread_of_collapsed_and_spread_batches() -> None:
+    collapsed = normalize_latent(torch.ones(10, LATENT))
+    spread = latent_spread(collapsed)
+    assert spread.mean_squared_distance == pytest.approx(0.0, abs=1e-6)
+    assert spread.mean_pairwise_cosine == pytest.approx(1.0, abs=1e-6)
+    opposite = torch.tensor([[1.0, 0.0], [-1.0, 0.0]])
+    spread = latent_spread(opposite)
+    assert spread.mean_squared_distance == pytest.approx(1.0)
+    assert spread.mean_pairwise_cosine == pytest.approx(-1.0)
+    orthogonal = torch.eye(4)
+    spread = latent_spread(orthogonal)
+    assert spread.mean_pairwise_cosine == pytest.approx(0.0, abs=1e-7)
+    assert spread.mean_squared_distance == pytest.approx(1 - 1 / 4)
+    with pytest.raises(ValueError, match="at least 2"):
+        latent_spread(orthogonal[:1])
 
 
 def test_discrete_model_uses_the_taken_action() -> None:

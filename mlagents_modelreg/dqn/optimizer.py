@@ -96,6 +96,7 @@ class DQNModelRegOptimizer(TorchOptimizer):
             self.q_network,
             behavior_name=behavior_name,
             results_dir=results_dir,
+            max_steps=trainer_settings.max_steps,
             num_discrete_actions=self.q_network.num_actions,
         )
         self.q_optimizer = torch.optim.Adam(
@@ -185,7 +186,8 @@ class DQNModelRegOptimizer(TorchOptimizer):
             encoder_losses = self.dynamics.encoder_losses(
                 latent, actions, next_latent, transitions.rewards
             )
-        loss = regularized_loss(td_loss, encoder_losses, self.dynamics.weight)
+        weight = self.dynamics.weight_at(self.policy.get_current_step())
+        loss = regularized_loss(td_loss, encoder_losses, weight)
 
         learning_rate = self.decay_learning_rate.get_value(self.policy.get_current_step())
         ModelUtils.update_learning_rate(self.q_optimizer, learning_rate)
@@ -205,7 +207,14 @@ class DQNModelRegOptimizer(TorchOptimizer):
             "Policy/Q Value": q_taken.mean().item(),
             "Policy/Learning Rate": learning_rate,
         }
-        stats.update(self.dynamics.stats(encoder_losses, fit_losses))
+        stats.update(
+            self.dynamics.stats(
+                encoder_losses,
+                fit_losses,
+                weight=weight,
+                latent=latent if self.dynamics.mode.uses_regularizer else None,
+            )
+        )
         return stats
 
     @staticmethod

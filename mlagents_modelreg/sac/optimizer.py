@@ -1,23 +1,53 @@
-"""ML-Agents' SAC optimizer with the latent dynamics regulariser on the actor's encoder."""
+"""ML-Agents' SAC optimizer with the latent dynamics regulariser on the actor's encoder.
+
+Optionally (`regularize_critic`) the value network V gets a latent of its own and its encoder
+is regularised too, as in the authors' ML-Agents fork (`encode_critic`).
+"""
 
 from __future__ import annotations
 
 import copy
+from dataclasses import dataclass
 from typing import Optional, cast
 
 import torch
+from mlagents.torch_utils import default_device
 from mlagents.trainers.buffer import AgentBuffer
 from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.policy.torch_policy import TorchPolicy
 from mlagents.trainers.sac.optimizer_torch import TorchSACOptimizer
 from mlagents.trainers.settings import TrainerSettings
 from mlagents.trainers.torch_entities.action_log_probs import ActionLogProbs
+from mlagents.trainers.torch_entities.utils import ModelUtils
 from mlagents_envs.timers import timed
 
 from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
-from mlagents_modelreg.networks import LatentNetworkBody, ModelRegActor
+from mlagents_modelreg.networks import LatentNetworkBody, ModelRegActor, latent_value_network
 from mlagents_modelreg.regularizer import DynamicsLosses, regularized_loss
 from mlagents_modelreg.settings import SACModelRegSettings
+
+
+@dataclass
+class _UpdateState:
+    """What one update hands from `update` to the loss hooks SAC's update calls.
+
+    Attributes:
+        transitions: The mini-batch's (o, a, r, o') tensors.
+        weight: lambda for this update.
+        actor_losses: L_P, L_R of the actor's encoder, once computed.
+        critic_losses: L_P, L_R of V's encoder, once computed (regularize_critic).
+        actor_latent: The actor's phi(o), for the spread diagnostics.
+        base_policy_loss: SAC's policy loss without the regulariser.
+        base_value_loss: SAC's value loss without the regulariser.
+    """
+
+    transitions: Optional[TransitionBatch]
+    weight: float
+    actor_losses: Optional[DynamicsLosses] = None
+    critic_losses: Optional[DynamicsLosses] = None
+    actor_latent: Optional[torch.Tensor] = None
+    base_policy_loss: float = 0.0
+    base_value_loss: float = 0.0
 
 
 class SACModelRegOptimizer(TorchSACOptimizer):
@@ -25,7 +55,9 @@ class SACModelRegOptimizer(TorchSACOptimizer):
 
     In learn mode P and R get one Adam step per update on a stable copy of the encoder before
     the actor's step (Algorithm 1); in the transfer modes the loaded parts stay frozen
-    (Algorithm 2). Nothing else of SAC changes.
+    (Algorithm 2). With `regularize_critic` V's loss gets the same term on V's own latent,
+    and in learn mode P and R are also fitted on the target V network's latents. Nothing else
+    of SAC changes.
 
     Args:
         policy: The TorchPolicy, whose actor is a ModelRegActor.
@@ -44,6 +76,7 @@ class SACModelRegOptimizer(TorchSACOptimizer):
     ) -> None:
         super().__init__(policy, trainer_settings)
         hyperparameters = cast(SACModelRegSettings, trainer_settings.hyperparameters)
+        self.hyperparameters = hyperparameters
         action_spec = policy.behavior_spec.action_spec
         if action_spec.discrete_size > 0:
             raise UnityTrainerException(
@@ -52,21 +85,40 @@ class SACModelRegOptimizer(TorchSACOptimizer):
                 "(use dqn_modelreg for discrete actions)"
             )
         self.actor = cast(ModelRegActor, policy.actor)
+        if hyperparameters.regularize_critic:
+            self._use_latent_value_networks(hyperparameters)
         self.dynamics = DynamicsRegularizer(
             hyperparameters,
             self.actor,
             behavior_name=behavior_name,
             results_dir=results_dir,
+            max_steps=trainer_settings.max_steps,
             continuous_action_size=action_spec.continuous_size,
         )
         self.stable_encoder_interval = hyperparameters.stable_encoder_interval
         self.stable_encoder: Optional[LatentNetworkBody] = None
         if self.dynamics.learns_model:
             self.stable_encoder = copy.deepcopy(self.actor.network_body).requires_grad_(False)
-        self._transitions: Optional[TransitionBatch] = None
-        self._encoder_losses: Optional[DynamicsLosses] = None
-        self._base_policy_loss = 0.0
+        self._state: Optional[_UpdateState] = None
         self._num_updates = 0
+
+    def _use_latent_value_networks(self, hyperparameters: SACModelRegSettings) -> None:
+        """Replaces SAC's V and target V by networks with a latent, before anything uses them."""
+        stream_names = list(self.reward_signals.keys())
+        specs = self.policy.behavior_spec.observation_specs
+        kwargs = hyperparameters.network_kwargs()
+        self._critic = latent_value_network(
+            stream_names, specs, self.policy.network_settings, **kwargs
+        )
+        self.target_network = latent_value_network(
+            stream_names, specs, self.policy.network_settings, **kwargs
+        )
+        ModelUtils.soft_update(self._critic, self.target_network, 1.0)
+        self.value_optimizer = torch.optim.Adam(
+            list(self.q_network.parameters()) + list(self._critic.parameters()),
+            lr=hyperparameters.learning_rate,
+        )
+        self._move_to_device(default_device())
 
     @property
     def latent_dynamics(self) -> torch.nn.Module:
@@ -78,14 +130,74 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         """Adam of the model parts that are learned; None when all are frozen."""
         return self.dynamics.optimizer
 
+    @property
+    def _critic_body(self) -> Optional[LatentNetworkBody]:
+        body = self._critic.network_body
+        return body if isinstance(body, LatentNetworkBody) else None
+
     def _fit_dynamics_model(self, transitions: TransitionBatch) -> Optional[DynamicsLosses]:
+        """Algorithm 1, line 5: one step of P and R on the stable encoders' latents."""
         if self.stable_encoder is None:
             return None
+        stable_bodies: list[LatentNetworkBody] = [self.stable_encoder]
+        target_body = self.target_network.network_body
+        if isinstance(target_body, LatentNetworkBody):
+            # V's stable encoder is SAC's own target V network (soft-updated copy of V).
+            target_body.copy_normalization(self.actor.network_body)
+            stable_bodies.append(target_body)
+        latents, next_latents = [], []
         with torch.no_grad():
-            latent, next_latent = self.stable_encoder.encode_pair(
-                transitions.observations, transitions.next_observations
-            )
-        return self.dynamics.fit(latent, transitions.actions, next_latent, transitions.rewards)
+            for body in stable_bodies:
+                latent, next_latent = body.encode_pair(
+                    transitions.observations, transitions.next_observations
+                )
+                latents.append(latent)
+                next_latents.append(next_latent)
+        copies = len(stable_bodies)
+        return self.dynamics.fit(
+            torch.cat(latents),
+            transitions.actions.repeat(copies, 1),
+            torch.cat(next_latents),
+            transitions.rewards.repeat(copies),
+        )
+
+    def _encoder_losses(
+        self, body: LatentNetworkBody, state: _UpdateState
+    ) -> tuple[DynamicsLosses, torch.Tensor]:
+        """L_P, L_R of one encoder; phi(o) comes from the forward pass SAC has just run."""
+        transitions = cast(TransitionBatch, state.transitions)
+        latent = body.last_latent
+        batch_size = transitions.observations[0].shape[0]
+        if latent is None or not latent.requires_grad or latent.shape[0] != batch_size:
+            latent = body.encode(transitions.observations)
+        detach_next = self.hyperparameters.detach_next_latent
+        with torch.set_grad_enabled(not detach_next):
+            next_latent = body.encode(transitions.next_observations)
+        losses = self.dynamics.encoder_losses(
+            latent,
+            transitions.actions,
+            next_latent,
+            transitions.rewards,
+            detach_next_latent=detach_next,
+        )
+        return losses, latent
+
+    def sac_value_loss(
+        self,
+        log_probs: ActionLogProbs,
+        values: dict[str, torch.Tensor],
+        q1p_out: dict[str, torch.Tensor],
+        q2p_out: dict[str, torch.Tensor],
+        loss_masks: torch.Tensor,
+    ) -> torch.Tensor:
+        """SAC's value loss, plus lambda * (L_P + L_R) on V's encoder with regularize_critic."""
+        value_loss = super().sac_value_loss(log_probs, values, q1p_out, q2p_out, loss_masks)
+        state, body = self._state, self._critic_body
+        if state is None or state.transitions is None or body is None:
+            return value_loss
+        state.base_value_loss = value_loss.item()
+        state.critic_losses, _ = self._encoder_losses(body, state)
+        return regularized_loss(value_loss, state.critic_losses, state.weight)
 
     def sac_policy_loss(
         self,
@@ -95,45 +207,58 @@ class SACModelRegOptimizer(TorchSACOptimizer):
     ) -> torch.Tensor:
         """SAC's policy loss plus lambda * (L_P + L_R) on the actor's encoder."""
         policy_loss = super().sac_policy_loss(log_probs, q1p_outs, loss_masks)
-        self._base_policy_loss = policy_loss.item()
-        if self._transitions is None:
+        state = self._state
+        if state is None:
             return policy_loss
-        transitions = self._transitions
-        body = self.actor.network_body
-        # TorchSACOptimizer.update has just run the actor on this batch's observations: its
-        # latent (with gradients) is phi(o). The next latent is a target (no gradient).
-        latent = body.last_latent
-        batch_size = transitions.observations[0].shape[0]
-        if latent is None or not latent.requires_grad or latent.shape[0] != batch_size:
-            latent = body.encode(transitions.observations)
-        with torch.no_grad():
-            next_latent = body.encode(transitions.next_observations)
-        self._encoder_losses = self.dynamics.encoder_losses(
-            latent, transitions.actions, next_latent, transitions.rewards
+        state.base_policy_loss = policy_loss.item()
+        if state.transitions is None:
+            return policy_loss
+        state.actor_losses, state.actor_latent = self._encoder_losses(
+            self.actor.network_body, state
         )
-        return regularized_loss(policy_loss, self._encoder_losses, self.dynamics.weight)
+        return regularized_loss(policy_loss, state.actor_losses, state.weight)
 
     @timed
     def update(self, batch: AgentBuffer, num_sequences: int) -> dict[str, float]:
-        """One SAC update with the regulariser; returns SAC's stats and the model's."""
+        """One SAC update with the regulariser, in Algorithm 1's order.
+
+        1. Fit P and R on the stable encoder (learn mode only).
+        2. SAC's update, whose policy (and, with regularize_critic, value) loss carries
+           lambda * (L_P + L_R) of the encoder being trained.
+        3. Refresh the stable encoder every `stable_encoder_interval` updates.
+        """
         fit_losses = None
+        transitions = None
         if self.dynamics.mode.uses_regularizer:
-            self._transitions = TransitionBatch.from_buffer(
+            transitions = TransitionBatch.from_buffer(
                 batch, len(self.policy.behavior_spec.observation_specs), discrete=False
             )
-            fit_losses = self._fit_dynamics_model(self._transitions)
+            fit_losses = self._fit_dynamics_model(transitions)
+        state = _UpdateState(
+            transitions=transitions,
+            weight=self.dynamics.weight_at(self.policy.get_current_step()),
+        )
+        self._state = state
         try:
             stats = super().update(batch, num_sequences)
         finally:
-            self._transitions = None
+            self._state = None
         self._num_updates += 1
         if (
             self.stable_encoder is not None
             and self._num_updates % self.stable_encoder_interval == 0
         ):
             self.stable_encoder.load_state_dict(self.actor.network_body.state_dict())
-        stats["Losses/Policy Loss"] = self._base_policy_loss
-        stats.update(self.dynamics.stats(self._encoder_losses, fit_losses))
+        stats["Losses/Policy Loss"] = state.base_policy_loss
+        if state.critic_losses is not None:
+            stats["Losses/Value Loss"] = state.base_value_loss
+            stats["Losses/Critic Transition Loss"] = state.critic_losses.transition.item()
+            stats["Losses/Critic Reward Model Loss"] = state.critic_losses.reward.item()
+        stats.update(
+            self.dynamics.stats(
+                state.actor_losses, fit_losses, weight=state.weight, latent=state.actor_latent
+            )
+        )
         return stats
 
     def get_modules(self) -> dict[str, object]:
