@@ -2,7 +2,6 @@
 
 import pytest
 import torch
-
 from torch import nn
 
 from mlagents_modelreg.regularizer import (
