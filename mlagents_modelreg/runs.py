@@ -38,6 +38,8 @@ class RunSpec:
         stop_after_episodes: Interrupt the run (as Ctrl-C does: checkpoint and .onnx are
             written) once the behaviour named like `env` has logged this many episodes in
             its episodes.csv; max_steps still bounds it.
+        resume: Continue the run from its checkpoint (`--resume`) instead of starting it
+            afresh (`--force`).
     """
 
     config: str
@@ -49,6 +51,7 @@ class RunSpec:
     summary_freq: Optional[int] = None
     overrides: Optional[dict[str, Any]] = None
     stop_after_episodes: Optional[int] = None
+    resume: bool = False
 
 
 @dataclass(frozen=True)
@@ -127,11 +130,11 @@ def run(spec: RunSpec, *, results_dir: Path, base_port: int, quiet: bool = True)
         f"--seed={spec.seed}",
         f"--base-port={base_port}",
         "--no-graphics",
-        "--force",
+        "--resume" if spec.resume else "--force",
     ]
     environment = dict(os.environ, MLAGENTS_MODELREG_PYTHON=sys.executable)
     start = time.monotonic()
-    with open(log_path, "w") as log:
+    with open(log_path, "a" if spec.resume else "w") as log:
         process = subprocess.Popen(
             command,
             stdout=log if quiet else None,

@@ -4,9 +4,16 @@ For each seed: a source run (mode learn), then one target run per method, each t
 from that seed's source where the method needs one. Runs go `--workers` at a time. At the end
 it writes, under the results folder:
 
-- summary.md: mean +- std over seeds of the target return at chosen points (steps, or
-  episodes for the DQN scenarios, as in the paper), and of the mean return over training;
-- curves.png: mean return per method with a band of one standard deviation.
+- summary.md: per-seed target returns at chosen points (steps, or episodes for the DQN
+  scenarios, as in the paper), their mean with a 95% Student-t interval over seeds, and a
+  one-sided Mann-Whitney U test of each method against single;
+- curves.png: mean return per method with its 95% interval band.
+
+With `--resume` a run that finished (its final .onnx, or its curve in `--curves-dir`) is
+skipped and one that was interrupted continues from its checkpoint (`mlagents-learn
+--resume`), so an experiment longer than a session is run in parts. `--curves-dir` keeps a
+CSV of each finished target run's curve (small enough to commit); the summary reads runs
+from there when the results folder lacks them.
 
     .venv/bin/python scripts/reproduce.py 3dball --seeds 0 1 2 --methods transfer single
     .venv/bin/python scripts/reproduce.py cartpole --seeds 0 1 2 3 4 --methods transfer single
@@ -17,6 +24,8 @@ it writes, under the results folder:
 from __future__ import annotations
 
 import argparse
+import csv
+import dataclasses
 import statistics
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +37,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from mlagents_modelreg.curves import read_curve  # noqa: E402
 from mlagents_modelreg.runs import RunResult, RunSpec, run_parallel  # noqa: E402
+from mlagents_modelreg.seed_stats import mean_interval, rank_test_greater  # noqa: E402
 from mlagents_modelreg.trainer_support import read_episode_returns  # noqa: E402
 
 METHOD_MODES = ("transfer", "single", "auxiliary", "finetune", "transfer_p", "transfer_r")
@@ -55,7 +65,7 @@ class Scenario:
 
 
 SCENARIOS = {
-    "3dball": Scenario("3DBall", "3DBallHard", 100000, 150000, (60000, 120000, 150000)),
+    "3dball": Scenario("3DBall", "3DBallHard", 120000, 300000, (60000, 120000, 240000)),
     "cartpole": Scenario("CartPole", "CartPolePixels", 60000, 60000, (100, 200), True),
     "acrobot": Scenario("Acrobot", "AcrobotPixels", 250000, 500000, (250000, 500000)),
     "halfcheetah": Scenario(
@@ -67,31 +77,49 @@ SCENARIOS = {
 }
 
 
+def _finished(results_dir: Path, spec: RunSpec) -> bool:
+    # The behaviour's .onnx beside its folder is written when a run ends, not at checkpoints.
+    return (results_dir / spec.run_id / f"{spec.env}.onnx").is_file()
+
+
+def _curve_path(curves_dir: Path | None, spec: RunSpec) -> Path | None:
+    return None if curves_dir is None else curves_dir / f"{spec.run_id}.csv"
+
+
+def _recorded(results_dir: Path, curves_dir: Path | None, spec: RunSpec) -> bool:
+    path = _curve_path(curves_dir, spec)
+    return _finished(results_dir, spec) or (path is not None and path.is_file())
+
+
 def _run_all(
     specs: list[RunSpec],
     results_dir: Path,
     workers: int,
     port: int,
     *,
-    reuse: bool,
-    run_missing: bool = True,
+    skip: set[str],
+    resume: bool,
+    on_finished: object = None,
 ) -> list[RunResult]:
-    """Runs `specs`; with `reuse`, a finished run (its final .onnx written) is kept instead.
+    """Runs the specs whose run id is not in `skip`; with `resume`, from their checkpoints.
 
-    With `reuse` and not `run_missing`, nothing runs (summarising what is there).
+    Returns a result for every spec (a skipped one as if it had ended with status 0).
     """
-
-    def kept(spec: RunSpec) -> bool:
-        # The behaviour's .onnx beside its folder is written when a run ends, not at checkpoints.
-        return reuse and (results_dir / spec.run_id / f"{spec.env}.onnx").is_file()
-
-    to_run = [spec for spec in specs if not kept(spec)] if run_missing or not reuse else []
-    if reuse and to_run:
-        print(f"  not found, running: {', '.join(spec.run_id for spec in to_run)}", flush=True)
+    to_run = []
+    for spec in specs:
+        if spec.run_id in skip:
+            continue
+        checkpoint = results_dir / spec.run_id / spec.env / "checkpoint.pt"
+        to_run.append(dataclasses.replace(spec, resume=resume and checkpoint.is_file()))
+    if skip:
+        print(f"  finished before, skipped: {', '.join(sorted(skip))}", flush=True)
 
     def report(result: RunResult) -> None:
         status = "ok" if result.returncode == 0 else f"FAILED ({result.log_path})"
-        print(f"  {result.spec.run_id}: {status}, {result.wall_seconds:.0f} s", flush=True)
+        how = "resumed, " if result.spec.resume else ""
+        print(f"  {result.spec.run_id}: {how}{status}, {result.wall_seconds:.0f} s", flush=True)
+        if callable(on_finished) and result.returncode == 0:
+            on_finished(result)
 
     results = run_parallel(
         to_run, results_dir=results_dir, base_port=port, workers=workers, on_done=report
@@ -104,16 +132,27 @@ def _run_all(
     ]
 
 
-def _stats(values: list[float]) -> str:
-    values = [v for v in values if v == v]
-    if not values:
-        return "n/a"
-    spread = statistics.stdev(values) if len(values) > 1 else 0.0
-    return f"{statistics.mean(values):.1f} +- {spread:.1f} (n={len(values)})"
+def _write_curve(path: Path, xs: list[int], ys: list[float], unit: str) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow([unit, "return"])
+        writer.writerows(zip(xs, ys, strict=True))
 
 
-def _series(result: RunResult, behavior: str, by_episode: bool) -> tuple[list[int], list[float]]:
+def _read_curve_file(path: Path) -> tuple[list[int], list[float]]:
+    with path.open() as handle:
+        rows = list(csv.reader(handle))[1:]
+    return [int(row[0]) for row in rows], [float(row[1]) for row in rows]
+
+
+def _series(
+    result: RunResult, behavior: str, by_episode: bool, curves_dir: Path | None = None
+) -> tuple[list[int], list[float]]:
     folder = str(result.run_dir / behavior)
+    saved = _curve_path(curves_dir, result.spec)
+    if saved is not None and saved.is_file() and not _finished(result.run_dir.parent, result.spec):
+        return _read_curve_file(saved)
     if by_episode:
         returns = read_episode_returns(folder)
         return list(range(1, len(returns) + 1)), returns
@@ -135,19 +174,13 @@ def _plot(
 ) -> None:
     for method, runs in series.items():
         grid = sorted({x for xs, _ in runs for x in xs})
-        values = [[_value_at(xs, ys, x, by_episode) for xs, ys in runs] for x in grid]
-        kept = [(x, [v for v in vs if v == v]) for x, vs in zip(grid, values, strict=True)]
-        kept = [(x, vs) for x, vs in kept if vs]
-        means = [statistics.mean(vs) for _, vs in kept]
-        spreads = [statistics.stdev(vs) if len(vs) > 1 else 0.0 for _, vs in kept]
+        intervals = [
+            mean_interval([_value_at(xs, ys, x, by_episode) for xs, ys in runs]) for x in grid
+        ]
+        kept = [(x, i) for x, i in zip(grid, intervals, strict=True) if i.count > 0]
         xs = [x for x, _ in kept]
-        axes.plot(xs, means, label=f"{method} ({len(runs)} seeds)")
-        axes.fill_between(
-            xs,
-            [m - s for m, s in zip(means, spreads, strict=True)],
-            [m + s for m, s in zip(means, spreads, strict=True)],
-            alpha=0.2,
-        )
+        axes.plot(xs, [i.mean for _, i in kept], label=f"{method} ({len(runs)} seeds)")
+        axes.fill_between(xs, [i.low for _, i in kept], [i.high for _, i in kept], alpha=0.2)
 
 
 def main() -> None:
@@ -174,9 +207,14 @@ def main() -> None:
         "--summarize-only", action="store_true", help="only summarise runs already in the folder"
     )
     parser.add_argument(
-        "--reuse-sources",
+        "--resume",
         action="store_true",
-        help="keep the source runs already in the folder (those that finished), run the others",
+        help="skip the runs that finished, continue the interrupted ones from their checkpoints",
+    )
+    parser.add_argument(
+        "--curves-dir",
+        type=Path,
+        help="keep a CSV of each finished target run's curve here (and read runs from it)",
     )
     args = parser.parse_args()
     scenario = SCENARIOS[args.scenario]
@@ -199,15 +237,6 @@ def main() -> None:
         )
         for seed in args.seeds
     ]
-    print(f"sources: {len(sources)} runs of {source_steps} steps", flush=True)
-    source_results = _run_all(
-        sources,
-        results_dir,
-        args.workers,
-        args.base_port,
-        reuse=args.summarize_only or args.reuse_sources,
-        run_missing=not args.summarize_only,
-    )
     targets = [
         RunSpec(
             f"{scenario.target}_{method}.yaml",
@@ -222,6 +251,36 @@ def main() -> None:
         for seed in args.seeds
         for method in args.methods
     ]
+    curves_dir = args.curves_dir.resolve() if args.curves_dir else None
+    unit = "episodes" if scenario.by_episode else "steps"
+    keep_finished = args.resume or args.summarize_only
+    done_targets = {
+        t.run_id for t in targets if keep_finished and _recorded(results_dir, curves_dir, t)
+    }
+    # A source is needed while any of its targets is still to run.
+    needed = {t.transfer_from for t in targets if t.run_id not in done_targets}
+    done_sources = {
+        spec.run_id
+        for spec in sources
+        if args.summarize_only
+        or (args.resume and (_finished(results_dir, spec) or spec.run_id not in needed))
+    }
+
+    def keep_curve(result: RunResult) -> None:
+        path = _curve_path(curves_dir, result.spec)
+        if path is not None and _finished(results_dir, result.spec):
+            _write_curve(path, *_series(result, result.spec.env, scenario.by_episode), unit)
+
+    print(f"sources: {len(sources)} runs of {source_steps} steps", flush=True)
+    source_results = _run_all(
+        sources,
+        results_dir,
+        args.workers,
+        args.base_port,
+        skip=done_sources,
+        resume=args.resume,
+        on_finished=keep_curve,
+    )
     stop_note = f", stopped after {stop_after} episodes" if stop_after else ""
     print(f"targets: {len(targets)} runs of at most {target_steps} steps{stop_note}", flush=True)
     target_results = _run_all(
@@ -229,11 +288,11 @@ def main() -> None:
         results_dir,
         args.workers,
         args.base_port,
-        reuse=args.summarize_only,
-        run_missing=False,
+        skip=done_targets,
+        resume=args.resume,
+        on_finished=keep_curve,
     )
 
-    unit = "episodes" if scenario.by_episode else "steps"
     lines = [f"# {scenario.source} -> {scenario.target}", ""]
     lines.append(
         f"seeds {args.seeds}; source {source_steps} steps, target {target_steps} steps"
@@ -248,32 +307,72 @@ def main() -> None:
     lines += ["", f"## Source ({scenario.source})", "", f"| seed | {last_label} | mean return |"]
     lines.append("|---|---|---|")
     for result in source_results:
-        xs, ys = _series(result, scenario.source, scenario.by_episode)
+        xs, ys = _series(result, scenario.source, scenario.by_episode, curves_dir)
         if not ys:
             last = float("nan")
         else:
             last = statistics.mean(ys[-10:]) if scenario.by_episode else ys[-1]
         mean = statistics.mean(ys) if ys else float("nan")
         lines.append(f"| {result.spec.seed} | {last:.1f} | {mean:.1f} |")
-    header = " | ".join(f"@{x} {unit}" for x in report_at)
-    lines += ["", f"## Target ({scenario.target})", "", f"| method | {header} | mean return |"]
-    lines.append("|---|" + "---|" * (len(report_at) + 1))
     series: dict[str, list[tuple[list[int], list[float]]]] = {}
+    seeds: dict[str, list[int]] = {}
     for result in target_results:
         method = result.spec.run_id.split("-")[1]
-        series.setdefault(method, []).append(_series(result, scenario.target, scenario.by_episode))
-    for method, runs in series.items():
-        cells = [
-            _stats([_value_at(xs, ys, x, scenario.by_episode) for xs, ys in runs])
-            for x in report_at
+        xs, ys = _series(result, scenario.target, scenario.by_episode, curves_dir)
+        if not ys:
+            continue  # not run yet (a partial experiment)
+        series.setdefault(method, []).append((xs, ys))
+        seeds.setdefault(method, []).append(result.spec.seed)
+    at = {
+        method: {
+            x: [_value_at(xs, ys, x, scenario.by_episode) for xs, ys in runs] for x in report_at
+        }
+        for method, runs in series.items()
+    }
+    header = " | ".join(f"@{x} {unit}" for x in report_at)
+    lines += [
+        "",
+        f"## Target ({scenario.target}): mean [95% interval] over seeds",
+        "",
+        f"| method | seeds | {header} |",
+        "|---|---|" + "---|" * len(report_at),
+    ]
+    for method in series:
+        cells = [str(mean_interval(at[method][x])) for x in report_at]
+        lines.append(f"| {method} | {len(series[method])} | " + " | ".join(cells) + " |")
+    if "single" in series:
+        lines += [
+            "",
+            "One-sided Mann-Whitney U test, method > single (p-value):",
+            "",
+            f"| method | {header} |",
+            "|---|" + "---|" * len(report_at),
         ]
-        cells.append(_stats([statistics.mean(ys) for _, ys in runs if ys]))
-        lines.append(f"| {method} | " + " | ".join(cells) + " |")
+        for method in series:
+            if method != "single":
+                cells = [
+                    f"{rank_test_greater(at[method][x], at['single'][x]):.3f}" for x in report_at
+                ]
+                lines.append(f"| {method} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "Per seed:",
+        "",
+        f"| method | seed | {header} |",
+        "|---|---|" + "---|" * len(report_at),
+    ]
+    for method in series:
+        for index, seed in enumerate(seeds[method]):
+            cells = [f"{at[method][x][index]:.1f}" for x in report_at]
+            lines.append(f"| {method} | {seed} | " + " | ".join(cells) + " |")
     results_dir.mkdir(parents=True, exist_ok=True)
     (results_dir / "summary.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 
-    source_series = [_series(r, scenario.source, scenario.by_episode) for r in source_results]
+    source_series = [
+        _series(r, scenario.source, scenario.by_episode, curves_dir) for r in source_results
+    ]
+    source_series = [(xs, ys) for xs, ys in source_series if ys]
     figure, (source_axes, target_axes) = plt.subplots(1, 2, figsize=(12, 4.5))
     _plot(source_axes, {"source (learn)": source_series}, scenario.by_episode)
     source_axes.set_title(f"{scenario.source} (source)")

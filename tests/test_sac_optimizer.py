@@ -309,3 +309,108 @@ def test_all_components_are_named() -> None:
 def test_stock_actor_is_not_used() -> None:
     policy = make_policy(behavior_spec(), trainer_settings())
     assert type(policy.actor).__mro__[1] is SimpleActor
+
+
+def test_linear_weight_schedule_reaches_zero_at_max_steps() -> None:
+    spec = behavior_spec((8,))
+    settings = trainer_settings(regularizer_weight=10.0, regularizer_weight_schedule="linear")
+    settings.max_steps = 1000
+    optimizer = make_optimizer(spec, settings)
+    weights = []
+    for step in (0, 250, 1000, 2000):
+        optimizer.policy.set_step(step)
+        weights.append(optimizer.update(make_batch(spec), 16)["Policy/Regularizer Weight"])
+    assert weights == pytest.approx([10.0, 7.5, 0.0, 0.0])
+
+
+def test_constant_weight_schedule_ignores_steps() -> None:
+    spec = behavior_spec((8,))
+    optimizer = make_optimizer(spec, trainer_settings(regularizer_weight=3.0))
+    optimizer.policy.set_step(10**6)
+    assert optimizer.update(make_batch(spec), 16)["Policy/Regularizer Weight"] == 3.0
+
+
+def test_next_latent_gradient_changes_the_encoder_update_only_when_not_detached() -> None:
+    spec = behavior_spec((8,))
+    encoders = []
+    for detach in (True, False):
+        optimizer = make_optimizer(
+            spec, trainer_settings(regularizer_weight=10.0, detach_next_latent=detach), seed=2
+        )
+        torch.manual_seed(0)
+        optimizer.update(make_batch(spec), 16)
+        encoders.append(optimizer.actor.network_body.latent_layer.weight.detach().clone())
+    assert not torch.allclose(encoders[0], encoders[1])
+
+
+def _updated(optimizer, spec, seed: int = 0):
+    torch.manual_seed(seed)
+    return optimizer.update(make_batch(spec), 16)
+
+
+def test_regularize_critic_gives_v_a_latent_and_regularises_only_its_encoder() -> None:
+    spec = behavior_spec((8,))
+    plain = make_optimizer(
+        spec, trainer_settings(regularizer_weight=0.0, regularize_critic=True), seed=5
+    )
+    regularized = make_optimizer(
+        spec, trainer_settings(regularizer_weight=10.0, regularize_critic=True), seed=5
+    )
+    body = regularized._critic.network_body
+    latent = body.encode([torch.randn(4, 8)])
+    assert latent.shape == (4, 8)
+    assert torch.allclose(latent.norm(dim=1), torch.ones(4), atol=1e-5)
+    # The target V has V's architecture and weights, and the value optimizer trains V.
+    for mine, target in zip(
+        regularized._critic.parameters(), regularized.target_network.parameters(), strict=True
+    ):
+        assert torch.equal(mine, target)
+    optimized = {
+        id(p) for group in regularized.value_optimizer.param_groups for p in group["params"]
+    }
+    assert all(id(p) in optimized for p in regularized._critic.parameters())
+    plain_stats = _updated(plain, spec)
+    stats = _updated(regularized, spec)
+    assert stats["Losses/Critic Transition Loss"] > 0
+    # With lambda 0 the loss is still measured, but it does not change the update.
+    assert plain_stats["Losses/Critic Transition Loss"] > 0
+    assert not torch.allclose(
+        plain._critic.network_body.latent_layer.weight,
+        regularized._critic.network_body.latent_layer.weight,
+    )
+    # Q1 and Q2 are not regularised (the fork regularises V only).
+    for mine, theirs in zip(
+        plain.q_network.parameters(), regularized.q_network.parameters(), strict=True
+    ):
+        torch.testing.assert_close(mine, theirs)
+
+
+def test_regularize_critic_in_learn_mode_fits_on_the_target_v_latents_too() -> None:
+    spec = behavior_spec((8,))
+    with_critic = make_optimizer(spec, trainer_settings(regularize_critic=True), seed=6)
+    actor_only = make_optimizer(spec, trainer_settings(), seed=6)
+    actor_only.latent_dynamics.load_state_dict(with_critic.latent_dynamics.state_dict())
+    fitted = [
+        _updated(o, spec)["Losses/Model Fit Transition Loss"] for o in (with_critic, actor_only)
+    ]
+    assert fitted[0] != pytest.approx(fitted[1])
+
+
+def test_transfer_with_regularized_critic_keeps_the_source_model_frozen(tmp_path: Path) -> None:
+    source, path = _trained_source(tmp_path, regularize_critic=True)
+    spec = behavior_spec((27, 18))
+    target = make_optimizer(
+        spec,
+        trainer_settings(
+            mode="transfer",
+            transfer_from=str(path),
+            regularize_critic=True,
+            detach_next_latent=False,
+        ),
+    )
+    for i in range(2):
+        stats = _updated(target, spec, seed=i)
+    for key, value in target.latent_dynamics.state_dict().items():
+        assert torch.equal(value, source.latent_dynamics.state_dict()[key])
+    assert stats["Losses/Critic Reward Model Loss"] >= 0
+    assert "Latent/Mean Pairwise Cosine" in stats

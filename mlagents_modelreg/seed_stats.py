@@ -1,0 +1,77 @@
+"""Statistics over seeds: means with confidence intervals and one-sided rank tests.
+
+No ML-Agents import: the experiment scripts and the tests use it on plain numbers.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from scipy import stats
+
+
+@dataclass(frozen=True)
+class Interval:
+    """The mean of some values and a confidence interval for it.
+
+    Attributes:
+        mean: Sample mean (NaN when there are no values).
+        low: Lower end of the interval (the mean itself for a single value).
+        high: Upper end of the interval.
+        count: How many values (NaNs are left out).
+    """
+
+    mean: float
+    low: float
+    high: float
+    count: int
+
+    def __str__(self) -> str:
+        if self.count == 0:
+            return "n/a"
+        return f"{self.mean:.1f} [{self.low:.1f}, {self.high:.1f}]"
+
+
+def _finite(values: Sequence[float]) -> list[float]:
+    return [float(v) for v in values if not math.isnan(v)]
+
+
+def mean_interval(values: Sequence[float], confidence: float = 0.95) -> Interval:
+    """Mean and Student-t confidence interval of the mean (NaNs left out).
+
+    Args:
+        values: One value per seed.
+        confidence: Coverage of the interval, in (0, 1).
+
+    Returns:
+        The interval; with one value its ends are the value, with none everything is NaN.
+    """
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence: expected a number in (0, 1), got {confidence!r}")
+    kept = _finite(values)
+    if not kept:
+        return Interval(math.nan, math.nan, math.nan, 0)
+    mean = sum(kept) / len(kept)
+    if len(kept) == 1:
+        return Interval(mean, mean, mean, 1)
+    sem = stats.sem(kept)
+    half_width = sem * stats.t.ppf(0.5 + confidence / 2, len(kept) - 1)
+    return Interval(mean, mean - half_width, mean + half_width, len(kept))
+
+
+def rank_test_greater(treated: Sequence[float], baseline: Sequence[float]) -> float:
+    """p-value of a one-sided Mann-Whitney U test that `treated` is larger than `baseline`.
+
+    Args:
+        treated: One value per seed of the method under test.
+        baseline: One value per seed of the baseline.
+
+    Returns:
+        The p-value (exact for small samples without ties); NaN when a side is empty.
+    """
+    treated, baseline = _finite(treated), _finite(baseline)
+    if not treated or not baseline:
+        return math.nan
+    return float(stats.mannwhitneyu(treated, baseline, alternative="greater").pvalue)

@@ -1,0 +1,40 @@
+"""Statistics over seeds, on numbers with known answers."""
+
+import math
+
+import pytest
+
+from mlagents_modelreg.seed_stats import mean_interval, rank_test_greater
+
+
+def test_interval_of_known_values() -> None:
+    # mean 2, sample std 1, n 3: half width = t_{0.975, 2} * 1 / sqrt(3) = 4.3027 / 1.7321.
+    interval = mean_interval([1.0, 2.0, 3.0])
+    assert interval.mean == pytest.approx(2.0)
+    assert interval.high - interval.mean == pytest.approx(4.302653 / math.sqrt(3), rel=1e-5)
+    assert interval.mean - interval.low == pytest.approx(interval.high - interval.mean)
+    assert interval.count == 3
+    assert str(interval) == "2.0 [-0.5, 4.5]"
+
+
+def test_interval_leaves_out_nan_and_handles_one_or_no_value() -> None:
+    assert mean_interval([5.0, math.nan]).count == 1
+    single = mean_interval([5.0])
+    assert (single.low, single.mean, single.high) == (5.0, 5.0, 5.0)
+    empty = mean_interval([math.nan])
+    assert empty.count == 0 and math.isnan(empty.mean) and str(empty) == "n/a"
+
+
+def test_wider_confidence_gives_a_wider_interval() -> None:
+    values = [1.0, 4.0, 2.0, 8.0]
+    narrow, wide = mean_interval(values, 0.8), mean_interval(values, 0.99)
+    assert wide.high - wide.low > narrow.high - narrow.low
+    with pytest.raises(ValueError, match="confidence: expected"):
+        mean_interval(values, 1.0)
+
+
+def test_rank_test_of_separated_and_identical_samples() -> None:
+    # All 5 treated above all 5 baseline: exact one-sided p = 1 / C(10, 5) = 1 / 252.
+    assert rank_test_greater([6, 7, 8, 9, 10], [1, 2, 3, 4, 5]) == pytest.approx(1 / 252)
+    assert rank_test_greater([1, 2, 3, 4, 5], [6, 7, 8, 9, 10]) == pytest.approx(1.0)
+    assert math.isnan(rank_test_greater([], [1.0]))
