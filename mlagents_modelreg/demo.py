@@ -1,94 +1,191 @@
 """`make demo`: a short, real transfer run on the 3DBall stand-ins.
 
-Trains the 3DBall source with sac_modelreg, then 3DBallHard with the transferred dynamics
-model and, as the baseline, from scratch ("single"), all through mlagents-learn. Ends with a
-table of mean return over training and where the results, TensorBoard logs and .onnx files
-are.
+Trains the 3DBall source with sac_modelreg, then 3DBallHard twice at the same time: with the
+transferred dynamics model ("transfer") and from scratch ("single"), all through
+mlagents-learn. It prints each run's progress, ends with each method's return at fixed steps
+and the steps it needed to reach a return threshold, and writes a PNG of both curves.
+
+One seed shows one draw: on this task the runs of one method differ a lot from seed to seed
+(see docs/results/3dball/ for the 5-seed figures), so the demo shows what a run looks like,
+not whether the method wins.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
 
-from mlagents_modelreg.curves import read_curve
-from mlagents_modelreg.runs import REPO_ROOT, RunResult, RunSpec, run
+from mlagents_modelreg.curves import Curve, read_curve
+from mlagents_modelreg.runs import REPO_ROOT, RunResult, RunSpec, run, run_parallel
+
+SOURCE_ID = "demo-3DBall-source"
+TARGET_METHODS = ("transfer", "single")
 
 
-def _specs(source_steps: int, target_steps: int, seed: int) -> list[RunSpec]:
-    source_id = "demo-3DBall-source"
-    return [
-        RunSpec("3DBall.yaml", "3DBall", source_id, source_steps, seed, summary_freq=6000),
-        RunSpec(
-            "3DBallHard_transfer.yaml",
-            "3DBallHard",
-            "demo-3DBallHard-transfer",
-            target_steps,
-            seed,
-            transfer_from=source_id,
-            summary_freq=6000,
-        ),
-        RunSpec(
-            "3DBallHard_single.yaml",
-            "3DBallHard",
-            "demo-3DBallHard-single",
-            target_steps,
-            seed,
-            summary_freq=6000,
-        ),
-    ]
+class Progress:
+    """Prints one line per summary of a run: step, return, and an estimate of the time left.
 
+    Args:
+        total_steps: The run's max_steps, by run id.
+    """
 
-def _table(results: list[RunResult]) -> str:
-    rows = [("run", "behaviour", "steps", "mean return", "last return", "wall s")]
-    for result in results:
-        behavior = result.spec.env
-        curve = read_curve(str(result.run_dir / behavior))
-        rows.append(
-            (
-                result.spec.run_id,
-                behavior,
-                str(curve.steps[-1] if curve.steps else 0),
-                f"{curve.mean():.1f}",
-                f"{curve.last():.1f}",
-                f"{result.wall_seconds:.0f}",
-            )
+    def __init__(self, total_steps: dict[str, int]) -> None:
+        self.total_steps = total_steps
+        self.started = {run_id: time.monotonic() for run_id in total_steps}
+
+    def __call__(self, spec: RunSpec, step: int, value: float) -> None:
+        """Reports a summary of `spec`'s run."""
+        total = self.total_steps[spec.run_id]
+        elapsed = time.monotonic() - self.started[spec.run_id]
+        left = elapsed / step * (total - step) if step > 0 else math.nan
+        print(
+            f"[demo]   {spec.run_id:<26} step {step:>7}/{total}  return {value:6.1f}  "
+            f"~{left / 60:4.1f} min left",
+            flush=True,
         )
-    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
-    return "\n".join(
-        "  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)) for row in rows
+
+
+def _target_spec(method: str, steps: int, seed: int) -> RunSpec:
+    return RunSpec(
+        f"3DBallHard_{method}.yaml",
+        "3DBallHard",
+        f"demo-3DBallHard-{method}",
+        steps,
+        seed,
+        transfer_from=SOURCE_ID if method == "transfer" else None,
+        summary_freq=6000,
     )
+
+
+def steps_to_reach(curve: Curve, threshold: float) -> int | None:
+    """The first summary step at which the return reached `threshold`, or None."""
+    for step, value in zip(curve.steps, curve.values, strict=True):
+        if value >= threshold:
+            return step
+    return None
+
+
+def comparison_table(curves: dict[str, Curve], at_steps: list[int], threshold: float) -> str:
+    """Return of each method at `at_steps` and the steps it needed to reach `threshold`."""
+    header = ["method"] + [f"@{step // 1000}k" for step in at_steps] + [f"steps to {threshold:g}"]
+    rows = [header]
+    for method, curve in curves.items():
+        reached = steps_to_reach(curve, threshold)
+        rows.append(
+            [method]
+            + [f"{curve.value_at(step):.1f}" for step in at_steps]
+            + [f"{reached}" if reached is not None else "not reached"]
+        )
+    widths = [max(len(row[i]) for row in rows) for i in range(len(header))]
+    return "\n".join(
+        "  ".join(
+            cell.rjust(width) if i else cell.ljust(width)
+            for i, (cell, width) in enumerate(zip(row, widths, strict=True))
+        )
+        for row in rows
+    )
+
+
+def plot_curves(source: Curve, curves: dict[str, Curve], destination: Path) -> Path:
+    """Writes a PNG of the target curves, with the source's dashed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(figsize=(7, 4.5))
+    for method, curve in curves.items():
+        axes.plot(curve.steps, curve.values, label=f"3DBallHard, {method}")
+    axes.plot(source.steps, source.values, "k--", label="3DBall source (8 observations)")
+    axes.set_xlabel("steps")
+    axes.set_ylabel("mean return (TensorBoard Environment/Cumulative Reward)")
+    axes.set_title("make demo: one seed")
+    axes.legend()
+    figure.tight_layout()
+    destination.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(destination, dpi=110)
+    plt.close(figure)
+    return destination
 
 
 def main(argv: list[str] | None = None) -> int:
     """Runs the demo; returns the process exit status."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--source-steps", type=int, default=80000)
-    parser.add_argument("--target-steps", type=int, default=70000)
+    parser.add_argument("--target-steps", type=int, default=120000)
+    parser.add_argument("--threshold", type=float, default=50.0)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--results-dir", type=Path, default=REPO_ROOT / "results")
     parser.add_argument("--base-port", type=int, default=5105)
     args = parser.parse_args(argv)
+    if args.source_steps < 1 or args.target_steps < 1:
+        parser.error("--source-steps and --target-steps: expected integers >= 1")
 
-    results: list[RunResult] = []
     start = time.monotonic()
-    for spec in _specs(args.source_steps, args.target_steps, args.seed):
-        print(f"[demo] {spec.run_id}: {spec.max_steps} steps of {spec.env} ...", flush=True)
-        result = run(spec, results_dir=args.results_dir, base_port=args.base_port)
-        results.append(result)
-        if result.returncode != 0:
-            print(f"[demo] {spec.run_id} failed (exit {result.returncode}); see {result.log_path}")
-            return 1
-        print(f"[demo]   done in {result.wall_seconds:.0f} s", flush=True)
+    source = RunSpec(
+        "3DBall.yaml", "3DBall", SOURCE_ID, args.source_steps, args.seed, summary_freq=6000
+    )
+    targets = [_target_spec(method, args.target_steps, args.seed) for method in TARGET_METHODS]
+    progress = Progress({spec.run_id: spec.max_steps for spec in [source, *targets]})
 
-    print("\nMean return over training (TensorBoard 'Environment/Cumulative Reward'):\n")
-    print(_table(results))
-    print(f"\nTotal wall time: {time.monotonic() - start:.0f} s")
+    print(f"[demo] 1/2 source: {source.max_steps} steps of 3DBall (8 observations)", flush=True)
+    source_result = run(
+        source,
+        results_dir=args.results_dir,
+        base_port=args.base_port,
+        on_progress=lambda step, value: progress(source, step, value),
+    )
+    if source_result.returncode != 0:
+        print(
+            f"[demo] {SOURCE_ID} failed (exit {source_result.returncode}); see "
+            f"{source_result.log_path}"
+        )
+        return 1
+    print(f"[demo]   done in {source_result.wall_seconds:.0f} s", flush=True)
+    print(
+        f"[demo] 2/2 targets, side by side: {args.target_steps} steps each of 3DBallHard "
+        "(no velocity, 9 stacked frames), transfer and single",
+        flush=True,
+    )
+    for spec in targets:
+        progress.started[spec.run_id] = time.monotonic()
+    results: list[RunResult] = run_parallel(
+        targets,
+        results_dir=args.results_dir,
+        base_port=args.base_port + 20,
+        workers=len(targets),
+        on_progress=progress,
+    )
+    failed = [result for result in results if result.returncode != 0]
+    for result in failed:
+        print(
+            f"[demo] {result.spec.run_id} failed (exit {result.returncode}); see {result.log_path}"
+        )
+    if failed:
+        return 1
+
+    curves = {
+        method: read_curve(str(result.run_dir / "3DBallHard"))
+        for method, result in zip(TARGET_METHODS, results, strict=True)
+    }
+    source_curve = read_curve(str(source_result.run_dir / "3DBall"))
+    at_steps = [args.target_steps * k // 4 for k in (1, 2, 3, 4)]
+    print("\n3DBallHard return (TensorBoard 'Environment/Cumulative Reward'), one seed:\n")
+    print(comparison_table(curves, at_steps, args.threshold))
+    print(
+        f"\nSource 3DBall: last return {source_curve.last():.1f} after "
+        f"{source_curve.steps[-1] if source_curve.steps else 0} steps."
+    )
+    plot = plot_curves(source_curve, curves, args.results_dir / "demo-curves.png")
+    print(f"Total wall time: {time.monotonic() - start:.0f} s")
+    print("One seed is one draw; docs/results/3dball/summary.md has the 5-seed figures.")
+    print(f"Curves:       {plot}")
     print(f"Results:      {args.results_dir}/<run-id>/ (run_logs/timers.json, configuration.yaml)")
     print(f"TensorBoard:  tensorboard --logdir {args.results_dir}")
-    for result in results:
+    for result in [source_result, *results]:
         print(f"ONNX policy:  {result.run_dir / result.spec.env}.onnx")
     return 0
 

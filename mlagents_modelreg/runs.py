@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -94,20 +95,65 @@ def mlagents_learn_command() -> list[str]:
     return [sys.executable, "-m", "mlagents.trainers.learn"]
 
 
-def _wait(process: subprocess.Popen, spec: RunSpec, behavior_dir: Path) -> int:
-    if spec.stop_after_episodes is None:
+#: mlagents-learn's summary line: "<behaviour>. Step: N. Time Elapsed: T s. Mean Reward: R."
+_SUMMARY_LINE = re.compile(
+    r"\. Step: (\d+)\. Time Elapsed: [0-9.]+ s\. Mean Reward: (-?[0-9]+(?:\.[0-9]+)?)"
+)
+
+#: Called with (step, mean return) for each summary line a run prints.
+ProgressCallback = Callable[[int, float], None]
+
+
+def _new_summaries(log_path: Path, offset: int) -> tuple[list[tuple[int, float]], int]:
+    """The (step, mean return) summary lines written to the log since `offset`."""
+    try:
+        with open(log_path, "rb") as log:
+            log.seek(offset)
+            text = log.read()
+    except OSError:
+        return [], offset
+    complete = text[: text.rfind(b"\n") + 1]
+    found = [
+        (int(step), float(value))
+        for step, value in _SUMMARY_LINE.findall(complete.decode("utf-8", "replace"))
+    ]
+    return found, offset + len(complete)
+
+
+def _wait(
+    process: subprocess.Popen,
+    spec: RunSpec,
+    behavior_dir: Path,
+    log_path: Path,
+    on_progress: Optional[ProgressCallback],
+) -> int:
+    if spec.stop_after_episodes is None and on_progress is None:
         return process.wait()
     interrupted = False
-    while process.poll() is None:
-        episodes = len(read_episode_returns(str(behavior_dir)))
-        if not interrupted and episodes >= spec.stop_after_episodes:
-            process.send_signal(signal.SIGINT)
-            interrupted = True
+    offset = log_path.stat().st_size if spec.resume and log_path.exists() else 0
+    while True:
+        finished = process.poll() is not None
+        if on_progress is not None:
+            summaries, offset = _new_summaries(log_path, offset)
+            for step, value in summaries:
+                on_progress(step, value)
+        if finished:
+            return process.returncode
+        if spec.stop_after_episodes is not None and not interrupted:
+            if len(read_episode_returns(str(behavior_dir))) >= spec.stop_after_episodes:
+                process.send_signal(signal.SIGINT)
+                interrupted = True
         time.sleep(1.0)
-    return process.returncode
 
 
-def run(spec: RunSpec, *, results_dir: Path, base_port: int, quiet: bool = True) -> RunResult:
+def run(
+    spec: RunSpec,
+    *,
+    results_dir: Path,
+    base_port: int,
+    quiet: bool = True,
+    on_progress: Optional[ProgressCallback] = None,
+) -> RunResult:
     """Runs mlagents-learn for `spec` and waits for it.
 
     Args:
@@ -115,6 +161,8 @@ def run(spec: RunSpec, *, results_dir: Path, base_port: int, quiet: bool = True)
         results_dir: `--results-dir`.
         base_port: `--base-port`; give parallel runs ports at least num_envs apart.
         quiet: Send the console output to a log file only.
+        on_progress: Called with (step, mean return) of each summary mlagents-learn prints
+            (needs `quiet`: the summaries are read from the log).
 
     Returns:
         The run's result; a failed run is reported, not raised.
@@ -122,6 +170,8 @@ def run(spec: RunSpec, *, results_dir: Path, base_port: int, quiet: bool = True)
     config_path = write_config(spec, results_dir / "configs" / f"{spec.run_id}.yaml")
     log_path = results_dir / "logs" / f"{spec.run_id}.log"
     log_path.parent.mkdir(parents=True, exist_ok=True)
+    if on_progress is not None and not quiet:
+        raise ValueError("on_progress: expected quiet=True (progress is read from the log)")
     command = mlagents_learn_command() + [
         str(config_path),
         f"--env={ENV_DIR / spec.env}",
@@ -142,7 +192,9 @@ def run(spec: RunSpec, *, results_dir: Path, base_port: int, quiet: bool = True)
             env=environment,
         )
         try:
-            returncode = _wait(process, spec, results_dir / spec.run_id / spec.env)
+            returncode = _wait(
+                process, spec, results_dir / spec.run_id / spec.env, log_path, on_progress
+            )
         finally:
             if process.poll() is None:
                 process.kill()
@@ -162,6 +214,7 @@ def run_parallel(
     base_port: int,
     workers: int = 2,
     on_done: Optional[Callable[[RunResult], None]] = None,
+    on_progress: Optional[Callable[[RunSpec, int, float], None]] = None,
 ) -> list[RunResult]:
     """Runs `specs`, `workers` at a time, each on its own ports (10 apart).
 
@@ -171,6 +224,7 @@ def run_parallel(
         base_port: `--base-port` of the first run.
         workers: How many run at once.
         on_done: Called with each result as its run ends.
+        on_progress: Called with (spec, step, mean return) of each summary a run prints.
 
     Returns:
         The results, in the order of `specs`.
@@ -178,7 +232,15 @@ def run_parallel(
 
     def one(indexed: tuple[int, RunSpec]) -> RunResult:
         index, spec = indexed
-        result = run(spec, results_dir=results_dir, base_port=base_port + 10 * index)
+        progress = None
+        if on_progress is not None:
+
+            def progress(step: int, value: float) -> None:
+                on_progress(spec, step, value)
+
+        result = run(
+            spec, results_dir=results_dir, base_port=base_port + 10 * index, on_progress=progress
+        )
         if on_done is not None:
             on_done(result)
         return result
