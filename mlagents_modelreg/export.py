@@ -23,6 +23,8 @@ from mlagents.trainers.torch_entities.model_serialization import (
 )
 from mlagents_envs.logging_util import get_logger
 
+from mlagents_modelreg.networks import eval_mode
+
 logger = get_logger(__name__)
 
 
@@ -30,13 +32,14 @@ class LegacyOnnxSerializer(ModelSerializer):
     """ModelSerializer that always uses the opset-9 TorchScript exporter."""
 
     def export_policy_model(self, output_filepath: str) -> None:
-        """Writes `<output_filepath>.onnx`, a single self-contained file.
+        """Writes `<output_filepath>.onnx`, a single self-contained file, in eval mode.
 
         Args:
             output_filepath: Path without the `.onnx` suffix, as ML-Agents passes it.
         """
         onnx_output_path = f"{output_filepath}.onnx"
-        with exporting_to_onnx():
+        # Eval mode: BatchNorm layers (pixel_encoder: paper) export their running statistics.
+        with exporting_to_onnx(), eval_mode(self.policy.actor):
             torch.onnx.export(
                 self.policy.actor,
                 self.dummy_input,

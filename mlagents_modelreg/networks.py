@@ -7,6 +7,8 @@ output where they used to see the encoder's.
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
 from typing import Any, Optional, Union
 
 import attr
@@ -29,55 +31,107 @@ PIXEL_ENCODERS = ("mlagents", "paper")
 
 
 class PaperPixelEncoder(nn.Module):
-    """The paper's pixel encoder: three 5x5 convolutions (16, 32, 32 channels), then linear.
+    """The authors' pixel encoder: three times conv(5x5, stride 2) -> BatchNorm2d -> ReLU.
 
-    As in the PyTorch DQN tutorial that the paper follows for pixel CartPole, the
-    convolutions have stride 2 and ReLU activations.
+    16, 32 and 32 channels, as in the authors' released CartPole code (itself the PyTorch DQN
+    tutorial's network). Without `output_size` the flattened convolution features are the
+    output (LatentNetworkBody then maps them straight to the latent with one Linear, as the
+    authors do); with it a Linear + ReLU to `output_size` follows (for images mixed with
+    vector observations, whose encodings ML-Agents' MLP combines).
+
+    BatchNorm2d makes the encoder depend on the module's mode: in train mode it normalises
+    with the batch's statistics and updates its running statistics (buffers, so they are
+    checkpointed), in eval mode it uses the running statistics.
 
     Args:
         height: Image height.
         width: Image width.
         channels: Image channels (ML-Agents passes images channels-first).
-        output_size: Size of the output features.
+        output_size: Size of the output features, or None for the convolution features.
     """
 
-    def __init__(self, height: int, width: int, channels: int, output_size: int) -> None:
+    def __init__(
+        self, height: int, width: int, channels: int, output_size: Optional[int] = None
+    ) -> None:
         super().__init__()
         if min(height, width) < PAPER_ENCODER_MIN_SIZE:
             raise UnityTrainerException(
                 f"pixel_encoder 'paper': visual observation of {height}x{width} is too small; "
                 f"expected at least {PAPER_ENCODER_MIN_SIZE}x{PAPER_ENCODER_MIN_SIZE}"
             )
-        self.convolutions = nn.Sequential(
-            nn.Conv2d(channels, 16, kernel_size=5, stride=2),
-            nn.ReLU(),
-            nn.Conv2d(16, 32, kernel_size=5, stride=2),
-            nn.ReLU(),
-            nn.Conv2d(32, 32, kernel_size=5, stride=2),
-            nn.ReLU(),
-            nn.Flatten(),
-        )
-        with torch.no_grad():
-            flat_size = self.convolutions(torch.zeros(1, channels, height, width)).shape[1]
-        self.dense = nn.Sequential(nn.Linear(flat_size, output_size), nn.ReLU())
+        layers: list[nn.Module] = []
+        in_channels = channels
+        for out_channels in (16, 32, 32):
+            layers += [
+                nn.Conv2d(in_channels, out_channels, kernel_size=5, stride=2),
+                nn.BatchNorm2d(out_channels),
+                nn.ReLU(),
+            ]
+            in_channels = out_channels
+        self.convolutions = nn.Sequential(*layers, nn.Flatten())
+        self.flat_size = 32 * _conv_out(height) * _conv_out(width)
+        self.dense: nn.Module = nn.Identity()
+        self.output_size = self.flat_size
+        if output_size is not None:
+            self.dense = nn.Sequential(nn.Linear(self.flat_size, output_size), nn.ReLU())
+            self.output_size = output_size
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
         """Features (batch, output_size) of images (batch, channels, height, width)."""
         return self.dense(self.convolutions(images))
 
 
+def _conv_out(size: int) -> int:
+    """Side length after three 5x5 convolutions of stride 2 without padding."""
+    for _ in range(3):
+        size = (size - 5) // 2 + 1
+    return size
+
+
+def has_batch_norm(module: nn.Module) -> bool:
+    """Whether a module holds BatchNorm layers (its output then depends on train/eval mode)."""
+    return any(isinstance(m, _BATCH_NORMS) for m in module.modules())
+
+
+_BATCH_NORMS = (nn.BatchNorm1d, nn.BatchNorm2d, nn.BatchNorm3d)
+
+
+@contextlib.contextmanager
+def eval_mode(module: nn.Module) -> Iterator[nn.Module]:
+    """Puts a module in eval mode for the block and restores its previous mode after it."""
+    was_training = module.training
+    module.train(False)
+    try:
+        yield module
+    finally:
+        module.train(was_training)
+
+
 def _use_paper_pixel_encoder(
-    body: NetworkBody, observation_specs: list[ObservationSpec], hidden_units: int
-) -> None:
+    body: NetworkBody, observation_specs: list[ObservationSpec], output_size: Optional[int]
+) -> int:
+    """Puts PaperPixelEncoders in place of the visual processors; returns the encoding size."""
     processors = body.observation_encoder.processors
+    sizes = list(body.observation_encoder.embedding_sizes)
     for index, spec in enumerate(observation_specs):
         if len(spec.shape) == 3:
             channels, height, width = spec.shape
-            processors[index] = PaperPixelEncoder(height, width, channels, hidden_units)
+            encoder = PaperPixelEncoder(height, width, channels, output_size)
+            processors[index] = encoder
+            sizes[index] = encoder.output_size
+    return sum(sizes)
 
 
 class LatentNetworkBody(NetworkBody):
     """ML-Agents' observation encoder and MLP, then a latent layer and a policy head.
+
+    With `pixel_encoder: paper` and visual observations only, the network is the authors':
+    each image goes through PaperPixelEncoder's convolutions, and one Linear maps the
+    (concatenated) convolution features straight to the latent; ML-Agents' MLP
+    (`num_layers`) is left out. When vector observations are mixed in, each image's
+    convolution features go through a Linear + ReLU to `hidden_units`, and ML-Agents' MLP of
+    `num_layers` combines them with the vector encodings before the latent layer, as for
+    `pixel_encoder: mlagents`.
 
     Args:
         observation_specs: The behaviour's observations.
@@ -103,10 +157,21 @@ class LatentNetworkBody(NetworkBody):
                 network_settings, vis_encode_type=EncoderType.FULLY_CONNECTED
             )
         super().__init__(observation_specs, network_settings)
-        if pixel_encoder == "paper":
-            _use_paper_pixel_encoder(self, observation_specs, network_settings.hidden_units)
+        #: conv features -> one Linear -> latent, without ML-Agents' MLP (the authors' net).
+        self.direct_pixel_latent = pixel_encoder == "paper" and all(
+            len(spec.shape) == 3 for spec in observation_specs
+        )
+        self.latent_layer: nn.Module
+        if self.direct_pixel_latent:
+            features = _use_paper_pixel_encoder(self, observation_specs, None)
+            self._body_endoder = nn.Identity()
+            # torch's default Linear initialisation, as the authors' encoder.
+            self.latent_layer = nn.Linear(features, latent_size)
+        else:
+            if pixel_encoder == "paper":
+                _use_paper_pixel_encoder(self, observation_specs, network_settings.hidden_units)
+            self.latent_layer = linear_layer(self.h_size, latent_size)
         self.latent_size = latent_size
-        self.latent_layer = linear_layer(self.h_size, latent_size)
         self.last_latent: Optional[torch.Tensor] = None
         self.policy_head: nn.Module
         if policy_head_layers > 0:
@@ -115,6 +180,8 @@ class LatentNetworkBody(NetworkBody):
         else:
             self.policy_head = nn.Identity()
             self.output_size = latent_size
+        #: Whether the encoder holds BatchNorm layers (its output depends on train/eval mode).
+        self.uses_batch_norm = has_batch_norm(self)
 
     def encode(self, inputs: list[torch.Tensor]) -> torch.Tensor:
         """Encodes observations into unit-norm latents phi(o).
@@ -131,11 +198,16 @@ class LatentNetworkBody(NetworkBody):
     def encode_pair(
         self, inputs: list[torch.Tensor], next_inputs: list[torch.Tensor]
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """Encodes observations and next observations in one batched pass.
+        """Encodes observations and next observations, in one batched pass where that is exact.
+
+        A network with BatchNorm in train mode encodes o and o' in two passes, so that the
+        batch statistics of one do not normalise the other.
 
         Returns:
             phi(o) and phi(o'); the caller decides which of the two carries gradients.
         """
+        if self.training and self.uses_batch_norm:
+            return self.encode(inputs), self.encode(next_inputs)
         batch_size = inputs[0].shape[0]
         both = [
             torch.cat([obs, next_obs]) for obs, next_obs in zip(inputs, next_inputs, strict=True)
@@ -277,6 +349,8 @@ class ModelRegQNetwork(SimpleActor):
         latent_size: Size d of the latent.
         policy_head_layers: Hidden layers between latent and Q-values.
         pixel_encoder: "mlagents" or "paper", see LatentNetworkBody.
+        act_with_batch_statistics: With BatchNorm, choose actions in the network's own mode
+            (train mode while training, the authors' code) instead of eval mode.
     """
 
     def __init__(
@@ -288,6 +362,7 @@ class ModelRegQNetwork(SimpleActor):
         latent_size: int,
         policy_head_layers: int,
         pixel_encoder: str = "mlagents",
+        act_with_batch_statistics: bool = False,
     ) -> None:
         super().__init__(observation_specs, _throwaway_body_settings(network_settings), action_spec)
         self.network_body = LatentNetworkBody(
@@ -298,6 +373,9 @@ class ModelRegQNetwork(SimpleActor):
         self.num_actions = action_spec.discrete_branches[0]
         self.q_head = linear_layer(self.encoding_size, self.num_actions)
         self.exploration_epsilon = 0.0
+        #: With BatchNorm: act with the statistics of the frames acted on (train mode, the
+        #: authors' code) instead of the running statistics (eval mode, as the export).
+        self.act_with_batch_statistics = act_with_batch_statistics
 
     def latent_and_q(self, inputs: list[torch.Tensor]) -> tuple[torch.Tensor, torch.Tensor]:
         """The latents phi(o) and the Q-values of a batch.
@@ -326,8 +404,19 @@ class ModelRegQNetwork(SimpleActor):
         memories: Optional[torch.Tensor] = None,
         sequence_length: int = 1,
     ) -> tuple[AgentAction, dict[str, Any], Optional[torch.Tensor]]:
-        """Epsilon-greedy actions, as TorchPolicy expects them from an actor."""
-        chosen = self.greedy(self.q_values(inputs), masks)
+        """Epsilon-greedy actions, as TorchPolicy expects them from an actor.
+
+        BatchNorm layers act with their running statistics (eval mode, as the exported
+        model does) unless `act_with_batch_statistics` is set: then, as in the authors' code,
+        the network stays in its mode (train mode while training) and normalises with the
+        statistics of the observations acted on, updating its running statistics.
+        """
+        if self.act_with_batch_statistics or not self.network_body.uses_batch_norm:
+            q_values = self.q_values(inputs)
+        else:
+            with eval_mode(self):
+                q_values = self.q_values(inputs)
+        chosen = self.greedy(q_values, masks)
         if self.exploration_epsilon > 0.0:
             allowed = masks if masks is not None else torch.ones(len(chosen), self.num_actions)
             random = torch.multinomial(allowed.float(), 1)
