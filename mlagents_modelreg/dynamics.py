@@ -21,6 +21,7 @@ from mlagents_modelreg.checkpoint import (
     DYNAMICS_MODULE,
     POLICY_HEAD_PREFIXES,
     SourceCheckpoint,
+    SourceCheckpointError,
     check_compatible,
     find_and_load_source,
 )
@@ -152,11 +153,43 @@ class DynamicsRegularizer:
             for parameter in actor.head_parameters():
                 parameter.requires_grad_(False)
             return
-        wanted = ("action_encoder.",) + tuple(
-            f"{name}." for name in self.mode.frozen_components if name != "action_encoder"
-        )
-        state = {k: v for k, v in source.dynamics_state.items() if k.startswith(wanted)}
-        self.model.load_state_dict(state, strict=False)
+        self.model.load_state_dict(self._source_state(source), strict=False)
+
+    def _source_state(self, source: SourceCheckpoint) -> dict[str, torch.Tensor]:
+        """The entries of the source's dynamics state that this mode loads, checked.
+
+        The source must hold every entry the mode loads (with this run's shapes) and no entry
+        that a LatentDynamicsModel does not have: a renamed or missing key is an error, never
+        a partial load that would leave part of the model at its random initialisation.
+
+        Raises:
+            SourceCheckpointError: Naming the file and the missing, unexpected or reshaped
+                keys.
+        """
+        own = self.model.state_dict()
+        loaded = sorted(key for key in own if key.split(".", 1)[0] in self.mode.frozen_components)
+        state = source.dynamics_state
+        missing = [key for key in loaded if key not in state]
+        unexpected = sorted(key for key in state if key not in own)
+        reshaped = [
+            f"{key} {tuple(state[key].shape)} (expected {tuple(own[key].shape)})"
+            for key in loaded
+            if key in state and tuple(state[key].shape) != tuple(own[key].shape)
+        ]
+        problems = []
+        if missing:
+            problems.append(f"missing keys {missing}")
+        if unexpected:
+            problems.append(f"unexpected keys {unexpected}")
+        if reshaped:
+            problems.append(f"other shapes: {reshaped}")
+        if problems:
+            raise SourceCheckpointError(
+                f"transfer source {source.path!r}: mode '{self.mode.value}' loads the latent "
+                f"dynamics entries {loaded}; expected module {DYNAMICS_MODULE!r} to hold them "
+                f"and nothing else, got {'; '.join(problems)}"
+            )
+        return {key: state[key] for key in loaded}
 
     def weight_at(self, step: int) -> float:
         """lambda at a training step (constant, or the linear schedule to 0 at max_steps)."""
@@ -175,12 +208,14 @@ class DynamicsRegularizer:
         reward: torch.Tensor,
         *,
         mask: Optional[torch.Tensor] = None,
+        gradient_clip_value: float = 0.0,
     ) -> Optional[DynamicsLosses]:
         """One Adam step of the unfrozen parts on stable-encoder latents (Alg. 1, line 5).
 
         `latent`, `action`, `next_latent` and `reward` may hold several stacked batches (SAC
         fits on the actor's and the critic's stable latents at once); `mask` (batch,) leaves
-        rows out of the losses.
+        rows out of the losses; a positive `gradient_clip_value` clamps each gradient
+        element to [-v, v] before the step.
         """
         if self.optimizer is None:
             return None
@@ -195,6 +230,8 @@ class DynamicsRegularizer:
         )
         self.optimizer.zero_grad()
         losses.total.backward()
+        if gradient_clip_value > 0:
+            torch.nn.utils.clip_grad_value_(self.model.trainable_parameters(), gradient_clip_value)
         self.optimizer.step()
         return losses
 

@@ -78,6 +78,10 @@ _FROZEN_COMPONENTS: dict[Mode, tuple[str, ...]] = {
 MODE_NAMES = tuple(mode.value for mode in Mode)
 #: How lambda changes over a run: fixed, or linear from `regularizer_weight` to 0 at max_steps.
 WEIGHT_SCHEDULES = ("constant", "linear")
+#: How DQN's epsilon falls from `exploration_initial_eps` to `exploration_final_eps`.
+EXPLORATION_SCHEDULES = ("linear", "exponential")
+#: What `target_update_interval` counts.
+TARGET_UPDATE_UNITS = ("updates", "episodes")
 
 
 def _expect(predicate: Callable[[Any], bool], expectation: str) -> Callable[..., None]:
@@ -243,14 +247,34 @@ class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
         model_loss: As in ModelRegFields, but "huber" by default (the authors' SmoothL1).
         learning_rate: Adam learning rate of the Q-network (paper: 1e-3).
         buffer_size: Replay buffer size (paper: 10000 for CartPole).
-        target_update_interval: Updates between copies of the Q-network into the target
-            network (paper: 10).
+        target_update_interval: Updates (or episodes, see `target_update_unit`) between
+            copies of the Q-network into the target network (paper: 10).
+        target_update_unit: What `target_update_interval` counts: "updates", or
+            "episodes" (finished episodes of all agents, counted as trajectories end; the
+            copy follows the 1st, (N+1)-th, (2N+1)-th ... episode, as the authors' CartPole
+            code, which copies every 10 episodes).
         double_dqn: Choose the next action with the online network and evaluate it with the
-            target network.
+            target network; false gives the vanilla DQN target max_a' Q_target(o', a').
         exploration_initial_eps: Epsilon of epsilon-greedy at step 0.
-        exploration_final_eps: Epsilon after `exploration_steps` (and in inference).
-        exploration_steps: Steps over which epsilon decays linearly.
+        exploration_final_eps: Epsilon at the end of the schedule (and in inference); at most
+            `exploration_initial_eps`.
+        exploration_schedule: "linear": epsilon falls linearly over `exploration_steps`;
+            "exponential": epsilon = final + (initial - final) * exp(-step /
+            `exploration_decay`) (the authors' CartPole code: 0.05 + 0.85 * exp(-t / 200)).
+            Epsilon is refreshed each time a trajectory (`time_horizon` steps) arrives.
+        exploration_steps: Steps over which epsilon decays linearly ("linear" schedule).
+        exploration_decay: Steps in which epsilon's distance to its final value shrinks by a
+            factor e ("exponential" schedule).
         gradient_clip_norm: Maximum global norm of the Q-network's gradient; 0 disables.
+        gradient_clip_value: Clamp each element of the gradients of the Q-network and of the
+            fitted latent model to [-v, v] (the authors' CartPole code: 1); 0 disables.
+            Applied before `gradient_clip_norm` when both are set.
+        model_loss_skip_terminal: Leave transitions into terminal states out of L_P and L_R
+            (the authors' code; a time-limit interruption is no terminal state and stays in).
+        act_with_batch_statistics: With BatchNorm in the encoder (`pixel_encoder: paper`),
+            choose actions in train mode, normalising with the statistics of the observations
+            acted on and updating the running statistics, as the authors' code does. False
+            acts with the running statistics (eval mode), as the exported model does.
         n_step: Bootstrap the TD target after n rewards (n-step returns; 1 is plain DQN).
             The latent model still learns one-step transitions.
         prioritized_replay: Sample transitions in proportion to |TD error| ** alpha
@@ -276,6 +300,10 @@ class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
     target_update_interval: int = attr.ib(
         default=10, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
     )
+    target_update_unit: str = attr.ib(
+        default="updates",
+        validator=_expect(lambda v: v in TARGET_UPDATE_UNITS, f"one of {TARGET_UPDATE_UNITS}"),
+    )
     double_dqn: bool = attr.ib(
         default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
     )
@@ -290,8 +318,25 @@ class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
     exploration_steps: int = attr.ib(
         default=10000, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
     )
+    exploration_schedule: str = attr.ib(
+        default="linear",
+        validator=_expect(lambda v: v in EXPLORATION_SCHEDULES, f"one of {EXPLORATION_SCHEDULES}"),
+    )
+    exploration_decay: float = attr.ib(
+        default=200.0,
+        validator=_expect(lambda v: _is_finite_number(v) and v > 0, "a number > 0"),
+    )
     gradient_clip_norm: float = attr.ib(
         default=10.0, validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a number >= 0")
+    )
+    gradient_clip_value: float = attr.ib(
+        default=0.0, validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a number >= 0")
+    )
+    model_loss_skip_terminal: bool = attr.ib(
+        default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+    act_with_batch_statistics: bool = attr.ib(
+        default=False, validator=_expect(lambda v: isinstance(v, bool), "true or false")
     )
     n_step: int = attr.ib(
         default=1, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
@@ -311,8 +356,28 @@ class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
         default=1e-6, validator=_expect(lambda v: _is_finite_number(v) and v > 0, "a number > 0")
     )
 
+    def __attrs_post_init__(self) -> None:
+        ModelRegFields.__attrs_post_init__(self)
+        if self.exploration_final_eps > self.exploration_initial_eps:
+            raise TrainerConfigError(
+                "hyperparameters.exploration_final_eps: expected a number <= "
+                f"exploration_initial_eps ({self.exploration_initial_eps!r}), "
+                f"got {self.exploration_final_eps!r}"
+            )
+
+    def network_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of ModelRegQNetwork."""
+        return {
+            **ModelRegFields.network_kwargs(self),
+            "act_with_batch_statistics": self.act_with_batch_statistics,
+        }
+
     def epsilon_at(self, step: int) -> float:
-        """Epsilon of the linear exploration schedule at a training step."""
+        """Epsilon of the exploration schedule at a training step."""
+        if self.exploration_schedule == "exponential":
+            return self.exploration_final_eps + (
+                self.exploration_initial_eps - self.exploration_final_eps
+            ) * math.exp(-step / self.exploration_decay)
         if self.exploration_steps == 0 or step >= self.exploration_steps:
             return self.exploration_final_eps
         fraction = step / self.exploration_steps

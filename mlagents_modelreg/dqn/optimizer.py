@@ -28,17 +28,23 @@ def _forward_groups(
 ) -> list[tuple[torch.Tensor, torch.Tensor]]:
     """(latent, Q-values) of each group of observations, from one batched forward pass.
 
-    A group given twice (the same list object) is computed once.
+    A group given twice (the same list object) is computed once. A network with BatchNorm in
+    train mode (the online network with `pixel_encoder: paper`) gets one pass per group, so
+    that the batch statistics of one group do not normalise another.
     """
     distinct: list[list[torch.Tensor]] = []
     for group in groups:
         if not any(group is seen for seen in distinct):
             distinct.append(group)
-    latent, q_values = network.latent_and_q(
-        [torch.cat(parts) for parts in zip(*distinct, strict=True)]
-    )
-    sizes = [group[0].shape[0] for group in distinct]
-    outputs = list(zip(latent.split(sizes), q_values.split(sizes), strict=True))
+    outputs: list[tuple[torch.Tensor, torch.Tensor]]
+    if network.training and network.network_body.uses_batch_norm:
+        outputs = [network.latent_and_q(group) for group in distinct]
+    else:
+        latent, q_values = network.latent_and_q(
+            [torch.cat(parts) for parts in zip(*distinct, strict=True)]
+        )
+        sizes = [group[0].shape[0] for group in distinct]
+        outputs = list(zip(latent.split(sizes), q_values.split(sizes), strict=True))
     return [
         outputs[next(i for i, seen in enumerate(distinct) if seen is group)] for group in groups
     ]
@@ -51,7 +57,13 @@ class DQNModelRegOptimizer(TorchOptimizer):
     network's latents (the stable encoder), then one Adam step of the Q-network on
     Huber(Q(o, a), r + gamma * (1 - done) * Q_target(o', argmax_a' Q(o', a'))) plus the
     regulariser, then, every `target_update_interval` updates, copy the Q-network into the
-    target network.
+    target network (or every `target_update_interval` episodes, see `end_episode`).
+
+    The Q-network is updated in train mode, the target network is kept in eval mode: with
+    BatchNorm (`pixel_encoder: paper`) the online network normalises with batch statistics,
+    one pass per group of observations, and the target network with the running statistics
+    it was copied with, as in the authors' code. With `model_loss_skip_terminal` the
+    transitions into terminal states are left out of L_P and L_R.
 
     Args:
         policy: The TorchPolicy, whose actor is a ModelRegQNetwork.
@@ -90,7 +102,7 @@ class DQNModelRegOptimizer(TorchOptimizer):
                 "a trajectory arrives, and learned rewards would go stale)"
             )
         self.q_network = cast(ModelRegQNetwork, policy.actor)
-        self.target_network = copy.deepcopy(self.q_network).requires_grad_(False)
+        self.target_network = copy.deepcopy(self.q_network).requires_grad_(False).eval()
         self.dynamics = DynamicsRegularizer(
             self.hyperparameters,
             self.q_network,
@@ -110,6 +122,7 @@ class DQNModelRegOptimizer(TorchOptimizer):
             trainer_settings.max_steps,
         )
         self.num_updates = 0
+        self.num_episodes = 0
 
     @property
     def critic(self) -> ModelRegQNetwork:
@@ -160,6 +173,9 @@ class DQNModelRegOptimizer(TorchOptimizer):
         returns, bootstrap_observations, discounts = self._bootstrap(batch, transitions)
         self.target_network.network_body.copy_normalization(self.q_network.network_body)
         fit_losses = None
+        model_mask = (
+            1.0 - transitions.dones if self.hyperparameters.model_loss_skip_terminal else None
+        )
         with torch.no_grad():
             stable = [observations, next_observations] if self.dynamics.learns_model else []
             target_outputs = _forward_groups(self.target_network, stable + [bootstrap_observations])
@@ -170,7 +186,12 @@ class DQNModelRegOptimizer(TorchOptimizer):
         if self.dynamics.learns_model:
             (stable_latent, _), (stable_next_latent, _) = target_outputs[:2]
             fit_losses = self.dynamics.fit(
-                stable_latent, actions, stable_next_latent, transitions.rewards
+                stable_latent,
+                actions,
+                stable_next_latent,
+                transitions.rewards,
+                mask=model_mask,
+                gradient_clip_value=self.hyperparameters.gradient_clip_value,
             )
 
         latent, q_current = self.q_network.latent_and_q(observations)
@@ -184,7 +205,7 @@ class DQNModelRegOptimizer(TorchOptimizer):
         encoder_losses = None
         if self.dynamics.mode.uses_regularizer:
             encoder_losses = self.dynamics.encoder_losses(
-                latent, actions, next_latent, transitions.rewards
+                latent, actions, next_latent, transitions.rewards, mask=model_mask
             )
         weight = self.dynamics.weight_at(self.policy.get_current_step())
         loss = regularized_loss(td_loss, encoder_losses, weight)
@@ -193,14 +214,21 @@ class DQNModelRegOptimizer(TorchOptimizer):
         ModelUtils.update_learning_rate(self.q_optimizer, learning_rate)
         self.q_optimizer.zero_grad()
         loss.backward()
+        if self.hyperparameters.gradient_clip_value > 0:
+            torch.nn.utils.clip_grad_value_(
+                self.q_network.parameters(), self.hyperparameters.gradient_clip_value
+            )
         if self.hyperparameters.gradient_clip_norm > 0:
             torch.nn.utils.clip_grad_norm_(
                 self.q_network.parameters(), self.hyperparameters.gradient_clip_norm
             )
         self.q_optimizer.step()
         self.num_updates += 1
-        if self.num_updates % self.hyperparameters.target_update_interval == 0:
-            self.target_network.load_state_dict(self.q_network.state_dict())
+        if (
+            self.hyperparameters.target_update_unit == "updates"
+            and self.num_updates % self.hyperparameters.target_update_interval == 0
+        ):
+            self.copy_to_target()
 
         stats = {
             "Losses/Q Loss": td_loss.item(),
@@ -216,6 +244,25 @@ class DQNModelRegOptimizer(TorchOptimizer):
             )
         )
         return stats
+
+    def copy_to_target(self) -> None:
+        """Copies the Q-network's weights and BatchNorm statistics into the target network."""
+        self.target_network.load_state_dict(self.q_network.state_dict())
+
+    def end_episode(self) -> None:
+        """Counts a finished episode; copies the target network every N with unit episodes.
+
+        With `target_update_unit: episodes` the copy follows the 1st, (N+1)-th, (2N+1)-th ...
+        episode, as the authors' code (`i_episode % N == 0` counted from 0). The trainer calls
+        this once per episode that ends (terminal or interrupted), of any agent. The count
+        restarts with the process, as the update count does.
+        """
+        self.num_episodes += 1
+        if (
+            self.hyperparameters.target_update_unit == "episodes"
+            and (self.num_episodes - 1) % self.hyperparameters.target_update_interval == 0
+        ):
+            self.copy_to_target()
 
     @staticmethod
     def _td_loss(

@@ -101,6 +101,8 @@ class DQNModelRegTrainer(ModelRegTrainerMixin, OffPolicyTrainer):
             )
         if trajectory.done_reached:
             self._update_end_episode_stats(agent_id, self.optimizer)
+            if self.is_training:
+                self.optimizer.end_episode()
 
     def create_policy(
         self, parsed_behavior_id: BehaviorIdentifiers, behavior_spec: BehaviorSpec
