@@ -1,9 +1,10 @@
-"""DQN alone (dqn_modelreg, mode single) on CartPole from state: does it reach 475+?
+"""DQN alone (dqn_modelreg, mode single) on CartPole-v0 from state: does it reach 195+?
 
-Runs trainer_configs/CartPole.yaml with `mode: single` (no regulariser) for each seed, two
-at a time, and prints per seed the best and last mean of 10 (and 100) consecutive episodes
-from episodes.csv. `--schedule linear` decays the learning rate to 0 at max_steps, which
-keeps the final policy from unlearning (DQN on CartPole oscillates at a constant rate).
+Runs trainer_configs/CartPole.yaml (200-step episodes, envs/CartPoleV0) with `mode: single`
+(no regulariser) for each seed, two at a time, and prints per seed the best and last mean of
+10 (and 100) consecutive episodes from episodes.csv. `--schedule linear` decays the learning
+rate to 0 at max_steps, which keeps the final policy from unlearning (DQN on CartPole
+oscillates at a constant rate).
 
     .venv/bin/python scripts/dqn_cartpole_check.py --seeds 0 1 --schedule linear
 """
@@ -33,7 +34,7 @@ def main() -> None:
     specs = [
         RunSpec(
             "CartPole.yaml",
-            "CartPole",
+            "CartPoleV0",
             f"CartPole-dqn-{args.schedule}-s{seed}",
             args.steps,
             seed,
@@ -45,7 +46,7 @@ def main() -> None:
 
     results = run_parallel(specs, results_dir=args.results_dir.resolve(), base_port=args.base_port)
     for result in results:
-        returns = read_episode_returns(str(result.run_dir / "CartPole"))
+        returns = read_episode_returns(str(result.run_dir / "CartPoleV0"))
         if len(returns) < 10:
             print(f"{result.spec.run_id}: exit {result.returncode}, {len(returns)} episodes")
             continue

@@ -44,6 +44,9 @@ class Scenario:
         target_steps: Default target budget.
         report_at: Default report points (steps, or episodes if by_episode).
         by_episode: Compare after N episodes instead of N steps.
+        source_config: Config name of the source (`<name>.yaml`) when it is not `source`.
+        target_config: Config prefix of the targets (`<name>_<method>.yaml`) when it is not
+            `target`.
     """
 
     source: str
@@ -52,11 +55,23 @@ class Scenario:
     target_steps: int
     report_at: tuple[int, ...]
     by_episode: bool = False
+    source_config: str = ""
+    target_config: str = ""
 
 
 SCENARIOS = {
     "3dball": Scenario("3DBall", "3DBallHard", 100000, 150000, (60000, 120000, 150000)),
-    "cartpole": Scenario("CartPole", "CartPolePixels", 60000, 60000, (100, 200), True),
+    # 200-step episodes (CartPole-v0), as the authors' code and the paper's figure.
+    "cartpole": Scenario(
+        "CartPoleV0",
+        "CartPolePixelsV0",
+        60000,
+        60000,
+        (100, 200),
+        True,
+        source_config="CartPole",
+        target_config="CartPolePixels",
+    ),
     "acrobot": Scenario("Acrobot", "AcrobotPixels", 250000, 500000, (250000, 500000)),
     "halfcheetah": Scenario(
         "HalfCheetah", "HalfCheetahMoreSensor", 1000000, 1000000, (200000, 1000000)
@@ -190,7 +205,7 @@ def main() -> None:
 
     sources = [
         RunSpec(
-            f"{scenario.source}.yaml",
+            f"{scenario.source_config or scenario.source}.yaml",
             scenario.source,
             f"{scenario.source}-source-s{seed}",
             source_steps,
@@ -210,7 +225,7 @@ def main() -> None:
     )
     targets = [
         RunSpec(
-            f"{scenario.target}_{method}.yaml",
+            f"{scenario.target_config or scenario.target}_{method}.yaml",
             scenario.target,
             f"{scenario.target}-{method}-s{seed}",
             target_steps,

@@ -15,7 +15,7 @@ def test_parallel_runs_are_interrupted_after_the_requested_episodes(tmp_path: Pa
     specs = [
         RunSpec(
             "CartPole.yaml",
-            "CartPole",
+            "CartPoleV0",
             f"stopped-{seed}",
             max_steps=50000,
             seed=seed,
@@ -34,10 +34,10 @@ def test_parallel_runs_are_interrupted_after_the_requested_episodes(tmp_path: Pa
     assert sorted(r.spec.run_id for r in finished) == ["stopped-0", "stopped-1"]
     for result in results:
         assert result.returncode == 0, result.log_path.read_text()[-2000:]
-        episodes = read_episode_returns(str(result.run_dir / "CartPole"))
+        episodes = read_episode_returns(str(result.run_dir / "CartPoleV0"))
         # A random CartPole episode lasts about 20 steps: 15 episodes end far before
         # max_steps, and the interrupt comes within a second of the 15th.
         assert 15 <= len(episodes) < 500
-        checkpoint = torch.load(result.run_dir / "CartPole" / "checkpoint.pt", weights_only=True)
+        checkpoint = torch.load(result.run_dir / "CartPoleV0" / "checkpoint.pt", weights_only=True)
         assert "Policy" in checkpoint
-        assert (result.run_dir / "CartPole.onnx").is_file()
+        assert (result.run_dir / "CartPoleV0.onnx").is_file()
