@@ -98,7 +98,11 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         self.stable_encoder_interval = hyperparameters.stable_encoder_interval
         self.stable_encoder: Optional[LatentNetworkBody] = None
         if self.dynamics.learns_model:
-            self.stable_encoder = copy.deepcopy(self.actor.network_body).requires_grad_(False)
+            # Eval mode: a BatchNorm pixel encoder normalises with the running statistics that
+            # each refresh copies from the actor, not with the batch it encodes.
+            self.stable_encoder = (
+                copy.deepcopy(self.actor.network_body).requires_grad_(False).eval()
+            )
         self._state: Optional[_UpdateState] = None
         self._num_updates = 0
 
