@@ -10,18 +10,25 @@ exporter at ML-Agents' opset 9, as ML-Agents intended.
 
 from __future__ import annotations
 
-from typing import Union
+import os
+from typing import Optional, Union
 
 import torch
-from mlagents.trainers.model_saver.torch_model_saver import TorchModelSaver
+from mlagents.trainers.model_saver.torch_model_saver import (
+    DEFAULT_CHECKPOINT_NAME,
+    TorchModelSaver,
+)
 from mlagents.trainers.optimizer.torch_optimizer import TorchOptimizer
 from mlagents.trainers.policy.torch_policy import TorchPolicy
-from mlagents.trainers.settings import SerializationSettings
+from mlagents.trainers.settings import SerializationSettings, TrainerSettings
 from mlagents.trainers.torch_entities.model_serialization import (
     ModelSerializer,
     exporting_to_onnx,
 )
 from mlagents_envs.logging_util import get_logger
+
+from mlagents_modelreg.checkpoint import describe_actions
+from mlagents_modelreg.resume import check_resume
 
 logger = get_logger(__name__)
 
@@ -50,8 +57,38 @@ class LegacyOnnxSerializer(ModelSerializer):
         logger.info(f"Exported {onnx_output_path}")
 
 
+def describe_run(trainer_settings: TrainerSettings, policy: Optional[TorchPolicy]) -> str:
+    """The settings a resumed checkpoint must match, in words, for error messages."""
+    hyperparameters = trainer_settings.hyperparameters
+    parts = [
+        f"{key} {getattr(hyperparameters, key)}"
+        for key in ("latent_size", "policy_head_layers")
+        if hasattr(hyperparameters, key)
+    ]
+    if policy is not None:
+        spec = policy.behavior_spec
+        parts.append(f"observations {[tuple(obs.shape) for obs in spec.observation_specs]}")
+        action_spec = spec.action_spec
+        branches = action_spec.discrete_branches
+        parts.append(
+            describe_actions(action_spec.continuous_size, branches[0] if branches else 0)
+            if len(branches) <= 1
+            else f"discrete branches {branches}"
+        )
+    return ", ".join(parts)
+
+
 class ModelRegModelSaver(TorchModelSaver):
-    """TorchModelSaver whose exporter is LegacyOnnxSerializer."""
+    """TorchModelSaver whose exporter is LegacyOnnxSerializer and whose resume is strict.
+
+    ML-Agents loads a resumed checkpoint module by module and re-initialises what does not
+    fit; this saver first checks that every registered module fits the file
+    (mlagents_modelreg.resume) and stops the run otherwise.
+    """
+
+    def __init__(self, trainer_settings: TrainerSettings, model_path: str, load: bool = False):
+        super().__init__(trainer_settings, model_path, load)
+        self.trainer_settings = trainer_settings
 
     def register(self, module: Union[TorchPolicy, TorchOptimizer]) -> None:
         """Registers a policy or optimizer for checkpoints, as TorchModelSaver does."""
@@ -59,3 +96,19 @@ class ModelRegModelSaver(TorchModelSaver):
         super().register(module)
         if not had_exporter and self.exporter is not None:
             self.exporter = LegacyOnnxSerializer(self.policy)
+
+    def initialize_or_load(self, policy: Optional[TorchPolicy] = None) -> None:
+        """As TorchModelSaver, after checking a resumed checkpoint fits every module.
+
+        Raises:
+            ResumeCheckpointError: If the run's checkpoint is missing, unsafe, truncated or
+                does not fit (nothing is loaded then).
+        """
+        if self.load and self.initialize_path is None and policy is None:
+            check_resume(
+                os.path.join(self.model_path, DEFAULT_CHECKPOINT_NAME),
+                self.modules,
+                behavior_name=os.path.basename(os.path.normpath(self.model_path)),
+                this_run=describe_run(self.trainer_settings, self.policy),
+            )
+        super().initialize_or_load(policy)

@@ -6,12 +6,17 @@ import functools
 import os
 from typing import Any, TextIO
 
+from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
 from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.model_saver.model_saver import BaseModelSaver
+from mlagents.trainers.policy.policy import Policy
 from mlagents.trainers.settings import NetworkSettings, TrainerSettings
+from mlagents_envs.logging_util import get_logger
 
 from mlagents_modelreg.export import ModelRegModelSaver
 from mlagents_modelreg.replay import MirroredAgentBuffer
+
+logger = get_logger(__name__)
 
 
 def refuse_memory(trainer_name: str, behavior_name: str, network_settings: NetworkSettings) -> None:
@@ -90,12 +95,18 @@ class ModelRegTrainerMixin:
     """What both trainers add to ML-Agents' trainer classes; list it before their base.
 
     A replay buffer that samples with numpy (MirroredAgentBuffer), the ONNX exporter that
-    works on current torch, and the per-episode log.
+    works on current torch, the per-episode log, and a set-up that cannot write over a run:
+    ML-Agents keeps a policy in `self.policies` before the optimizer exists and saves every
+    trainer in a `finally:` even when set-up failed, so a failed transfer source or resume
+    would save an empty checkpoint over the trained one. Here the policy is only kept once
+    the optimizer is built and the saver has registered and loaded it.
     """
 
     artifact_path: str
+    brain_name: str
     collected_rewards: dict[str, dict[str, float]]
     load: bool
+    policies: dict[str, Policy]
     _step: int
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -106,6 +117,28 @@ class ModelRegTrainerMixin:
     def episode_log(self) -> EpisodeLog:
         """The per-episode returns of this run (episodes.csv)."""
         return EpisodeLog(self.artifact_path, resume=self.load)
+
+    def add_policy(self, parsed_behavior_id: BehaviorIdentifiers, policy: Policy) -> None:
+        """ML-Agents' add_policy; on any failure the trainer is left with no policy to save.
+
+        Raises:
+            Whatever building the optimizer or loading the checkpoint raised.
+        """
+        try:
+            super().add_policy(parsed_behavior_id, policy)  # type: ignore[misc]
+        except BaseException:
+            self.policies.clear()
+            raise
+
+    def save_model(self) -> None:
+        """Saves model and replay buffer, unless set-up failed (then the run is left alone)."""
+        if not self.policies:
+            logger.warning(
+                f"{self.brain_name}: set-up did not finish; nothing saved, the run's files are "
+                "as they were"
+            )
+            return
+        super().save_model()  # type: ignore[misc]
 
     def _update_end_episode_stats(self, agent_id: str, optimizer: Any) -> None:
         self.episode_log.record(self._step, self.collected_rewards["environment"].get(agent_id, 0))

@@ -1,0 +1,106 @@
+"""--resume checks the run's own checkpoint before anything is loaded or saved."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import torch
+from trainer_helpers import (
+    behavior_spec,
+    dqn_settings,
+    make_dqn_optimizer,
+    make_optimizer,
+    save_checkpoint,
+    trainer_settings,
+)
+
+from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
+from mlagents_modelreg.export import ModelRegModelSaver
+from mlagents_modelreg.resume import ResumeCheckpointError
+
+
+def _resume(optimizer, folder: Path) -> None:
+    saver = ModelRegModelSaver(optimizer.trainer_settings, str(folder), load=True)
+    saver.register(optimizer.policy)
+    saver.register(optimizer)
+    saver.initialize_or_load()
+
+
+def test_matching_checkpoint_resumes_with_its_step(tmp_path: Path) -> None:
+    spec = behavior_spec((8,))
+    source = make_optimizer(spec, trainer_settings())
+    source.policy.set_step(77)
+    path = save_checkpoint(source, tmp_path / "Run", 77)
+    resumed = make_optimizer(spec, trainer_settings(), seed=3)
+    _resume(resumed, path.parent)
+    assert resumed.policy.get_current_step() == 77
+
+
+def test_other_latent_size_names_both_and_loads_nothing(tmp_path: Path) -> None:
+    spec = behavior_spec((8,))
+    path = save_checkpoint(make_optimizer(spec, trainer_settings(latent_size=8)), tmp_path / "R")
+    resumed = make_optimizer(spec, trainer_settings(latent_size=16), seed=3)
+    before = {k: v.clone() for k, v in resumed.policy.actor.state_dict().items()}
+    with pytest.raises(ResumeCheckpointError) as error:
+        _resume(resumed, path.parent)
+    message = str(error.value)
+    assert str(path) in message
+    assert "written with latent_size 8" in message and "configured with latent_size 16" in message
+    for key, value in resumed.policy.actor.state_dict().items():
+        assert torch.equal(value, before[key]), key
+    assert resumed.policy.get_current_step() == 0
+
+
+def test_other_policy_head_layers_names_both(tmp_path: Path) -> None:
+    spec = behavior_spec((8,))
+    path = save_checkpoint(
+        make_optimizer(spec, trainer_settings(policy_head_layers=2)), tmp_path / "R"
+    )
+    resumed = make_optimizer(spec, trainer_settings(policy_head_layers=1))
+    with pytest.raises(ResumeCheckpointError, match="policy_head_layers 2.*policy_head_layers 1"):
+        _resume(resumed, path.parent)
+
+
+def test_other_observation_spec_is_refused(tmp_path: Path) -> None:
+    path = save_checkpoint(make_optimizer(behavior_spec((8,)), trainer_settings()), tmp_path / "R")
+    resumed = make_optimizer(behavior_spec((9,)), trainer_settings())
+    with pytest.raises(ResumeCheckpointError, match=r"observations \[\(9,\)\]"):
+        _resume(resumed, path.parent)
+
+
+def test_missing_modules_are_named(tmp_path: Path) -> None:
+    spec = behavior_spec((8,))
+    path = save_checkpoint(make_optimizer(spec, trainer_settings()), tmp_path / "R")
+    saved = torch.load(path, weights_only=True)
+    del saved[DYNAMICS_MODULE]
+    torch.save(saved, path)
+    with pytest.raises(ResumeCheckpointError, match=f"missing modules \\['{DYNAMICS_MODULE}'\\]"):
+        _resume(make_optimizer(spec, trainer_settings()), path.parent)
+
+
+def test_dqn_resume_with_other_action_count_is_refused(tmp_path: Path) -> None:
+    path = save_checkpoint(
+        make_dqn_optimizer(behavior_spec((4,), discrete_branches=(2,)), dqn_settings()),
+        tmp_path / "R",
+    )
+    resumed = make_dqn_optimizer(behavior_spec((4,), discrete_branches=(3,)), dqn_settings())
+    with pytest.raises(ResumeCheckpointError, match="2 discrete actions.*3 discrete actions"):
+        _resume(resumed, path.parent)
+
+
+@pytest.mark.parametrize("content", [b"", b"PK\x03\x04 truncated", b"not a checkpoint"])
+def test_truncated_or_foreign_file_is_refused_whole(tmp_path: Path, content: bytes) -> None:
+    spec = behavior_spec((8,))
+    path = save_checkpoint(make_optimizer(spec, trainer_settings()), tmp_path / "R")
+    path.write_bytes(content)
+    with pytest.raises(ResumeCheckpointError) as error:
+        _resume(make_optimizer(spec, trainer_settings()), path.parent)
+    assert "is not a checkpoint this package can load safely" in str(error.value)
+    assert "nothing in it was executed" in str(error.value)
+    assert path.read_bytes() == content
+
+
+def test_missing_checkpoint_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(ResumeCheckpointError, match="got no such file"):
+        _resume(make_optimizer(behavior_spec((8,)), trainer_settings()), tmp_path / "Nothing")
