@@ -112,3 +112,16 @@ class ModelRegModelSaver(TorchModelSaver):
                 this_run=describe_run(self.trainer_settings, self.policy),
             )
         super().initialize_or_load(policy)
+
+
+def export_stock_policies_with_legacy_exporter() -> None:
+    """Makes ML-Agents' own ModelSerializer export as LegacyOnnxSerializer does.
+
+    Stock trainers (ppo, sac, poca) build their saver with ML-Agents' ModelSerializer, whose
+    `torch.onnx.export` call on torch >= 2.9 takes the dynamo exporter: the first checkpoint
+    fails with "No module named 'onnxscript'" (or writes an .onnx whose weights are in a
+    .data file ML-Agents does not copy). Called when the plugin loads, this replaces that one
+    method, behind ML-Agents' own interface, so that every behaviour of a run, on a stock
+    trainer or ours, exports ML-Agents' opset-9 file.
+    """
+    ModelSerializer.export_policy_model = LegacyOnnxSerializer.export_policy_model  # type: ignore[method-assign]

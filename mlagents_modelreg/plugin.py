@@ -12,16 +12,26 @@ def get_trainer_types() -> tuple[dict[str, Any], dict[str, Any]]:
 
     Also records this interpreter in MLAGENTS_MODELREG_PYTHON, so that the environment
     launchers in envs/, which mlagents-learn starts as child processes, run on the same
-    Python and packages.
+    Python and packages; and, since mlagents-learn loads plugins before it creates any
+    environment, adjusts ML-Agents for the whole run:
+    - stock trainers export ONNX with ML-Agents' opset-9 exporter (mlagents_modelreg.export);
+    - SIGTERM saves as Ctrl-C does, workers die with the trainer (mlagents_modelreg.signals);
+    - the trainer's gRPC port listens on localhost only (mlagents_modelreg.grpc_bind).
 
     Returns:
         ({trainer name: trainer class}, {trainer name: settings class}).
     """
+    from mlagents_modelreg import grpc_bind, signals
     from mlagents_modelreg.dqn.trainer import TRAINER_NAME as DQN_NAME
     from mlagents_modelreg.dqn.trainer import DQNModelRegTrainer
+    from mlagents_modelreg.export import export_stock_policies_with_legacy_exporter
     from mlagents_modelreg.sac.trainer import TRAINER_NAME as SAC_NAME
     from mlagents_modelreg.sac.trainer import SACModelRegTrainer
     from mlagents_modelreg.settings import DQNModelRegSettings, SACModelRegSettings
+
+    export_stock_policies_with_legacy_exporter()
+    signals.install()
+    grpc_bind.install()
 
     os.environ.setdefault("MLAGENTS_MODELREG_PYTHON", sys.executable)
     trainers = {SAC_NAME: SACModelRegTrainer, DQN_NAME: DQNModelRegTrainer}
