@@ -10,9 +10,10 @@ rejects unknown keys; the validators here reject bad values with
 import enum
 import math
 from collections.abc import Callable
-from typing import Any, Optional
+from typing import Any, NewType, Optional
 
 import attr
+import cattr
 from mlagents.trainers.exception import TrainerConfigError
 from mlagents.trainers.sac.optimizer_torch import SACSettings
 from mlagents.trainers.settings import OffPolicyHyperparamSettings
@@ -80,6 +81,19 @@ MODE_NAMES = tuple(mode.value for mode in Mode)
 WEIGHT_SCHEDULES = ("constant", "linear")
 
 
+#: Field types that cattrs hands to the validators below as YAML wrote them. ML-Agents
+#: structures each hyperparameter with cattrs by its declared type before any validator
+#: runs: `int` makes "abc" a bare "invalid literal for int()" and cuts 8.5 to 8, `bool` makes
+#: "no" True, `str` makes 5 "5". Declared with these types, the value reaches our validators
+#: unconverted, and they refuse it naming the key.
+Integer = NewType("Integer", int)
+Number = NewType("Number", float)
+Flag = NewType("Flag", bool)
+Text = NewType("Text", str)
+_UNCONVERTED = (Integer, Number, Flag, Text, Optional[Number], Optional[Text])
+cattr.register_structure_hook_func(lambda t: t in _UNCONVERTED, lambda value, _t: value)
+
+
 def _expect(predicate: Callable[[Any], bool], expectation: str) -> Callable[..., None]:
     def validate(_instance: Any, attribute: attr.Attribute, value: Any) -> None:
         if not predicate(value):
@@ -125,40 +139,40 @@ class ModelRegFields:
             `learning_rate`.
     """
 
-    mode: str = attr.ib(
+    mode: Text = attr.ib(
         default=Mode.LEARN.value,
         validator=_expect(lambda v: v in MODE_NAMES, f"one of {MODE_NAMES}"),
     )
-    transfer_from: Optional[str] = attr.ib(
+    transfer_from: Optional[Text] = attr.ib(
         default=None,
         validator=_expect(
             lambda v: v is None or (isinstance(v, str) and v.strip() != ""),
             "a checkpoint path or run id (a non-empty string)",
         ),
     )
-    regularizer_weight: float = attr.ib(
+    regularizer_weight: Number = attr.ib(
         default=1.0,
         validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a finite number >= 0"),
     )
-    regularizer_weight_schedule: str = attr.ib(
+    regularizer_weight_schedule: Text = attr.ib(
         default="constant",
         validator=_expect(lambda v: v in WEIGHT_SCHEDULES, f"one of {WEIGHT_SCHEDULES}"),
     )
-    model_loss: str = attr.ib(
+    model_loss: Text = attr.ib(
         default="mse",
         validator=_expect(lambda v: v in MODEL_LOSSES, f"one of {MODEL_LOSSES}"),
     )
-    latent_size: int = attr.ib(
+    latent_size: Integer = attr.ib(
         default=32, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
     )
-    policy_head_layers: int = attr.ib(
+    policy_head_layers: Integer = attr.ib(
         default=2, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
     )
-    pixel_encoder: str = attr.ib(
+    pixel_encoder: Text = attr.ib(
         default="mlagents",
         validator=_expect(lambda v: v in ("mlagents", "paper"), "one of ('mlagents', 'paper')"),
     )
-    model_learning_rate: Optional[float] = attr.ib(
+    model_learning_rate: Optional[Number] = attr.ib(
         default=None,
         validator=_expect(
             lambda v: v is None or (_is_finite_number(v) and v > 0), "a number > 0 or null"
@@ -221,13 +235,13 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
             fork regularises V, not Q1 and Q2). Its stable encoder is SAC's target V network.
     """
 
-    stable_encoder_interval: int = attr.ib(
+    stable_encoder_interval: Integer = attr.ib(
         default=100, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
     )
-    detach_next_latent: bool = attr.ib(
+    detach_next_latent: Flag = attr.ib(
         default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
     )
-    regularize_critic: bool = attr.ib(
+    regularize_critic: Flag = attr.ib(
         default=False, validator=_expect(lambda v: isinstance(v, bool), "true or false")
     )
 
@@ -263,53 +277,62 @@ class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
             priority 0.
     """
 
-    model_loss: str = attr.ib(
+    model_loss: Text = attr.ib(
         default="huber",
         validator=_expect(lambda v: v in MODEL_LOSSES, f"one of {MODEL_LOSSES}"),
     )
-    learning_rate: float = attr.ib(
+    learning_rate: Number = attr.ib(
         default=1e-3, validator=_expect(lambda v: _is_finite_number(v) and v > 0, "a number > 0")
     )
-    buffer_size: int = attr.ib(
+    buffer_size: Integer = attr.ib(
         default=10000, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
     )
-    target_update_interval: int = attr.ib(
+    target_update_interval: Integer = attr.ib(
         default=10, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
     )
-    double_dqn: bool = attr.ib(
+    double_dqn: Flag = attr.ib(
         default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
     )
-    exploration_initial_eps: float = attr.ib(
+    exploration_initial_eps: Number = attr.ib(
         default=1.0,
         validator=_expect(lambda v: _is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
     )
-    exploration_final_eps: float = attr.ib(
+    exploration_final_eps: Number = attr.ib(
         default=0.05,
         validator=_expect(lambda v: _is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
     )
-    exploration_steps: int = attr.ib(
+    exploration_steps: Integer = attr.ib(
         default=10000, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
     )
-    gradient_clip_norm: float = attr.ib(
+    gradient_clip_norm: Number = attr.ib(
         default=10.0, validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a number >= 0")
     )
-    n_step: int = attr.ib(
+    n_step: Integer = attr.ib(
         default=1, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
     )
-    prioritized_replay: bool = attr.ib(
+    prioritized_replay: Flag = attr.ib(
         default=False, validator=_expect(lambda v: isinstance(v, bool), "true or false")
     )
-    prioritized_replay_alpha: float = attr.ib(
+    prioritized_replay_alpha: Number = attr.ib(
         default=0.6,
         validator=_expect(lambda v: _is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
     )
-    prioritized_replay_beta: float = attr.ib(
+    prioritized_replay_beta: Number = attr.ib(
         default=0.4,
         validator=_expect(lambda v: _is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
     )
-    prioritized_replay_epsilon: float = attr.ib(
+    prioritized_replay_epsilon: Number = attr.ib(
         default=1e-6, validator=_expect(lambda v: _is_finite_number(v) and v > 0, "a number > 0")
     )
+
+    def __attrs_post_init__(self) -> None:
+        super().__attrs_post_init__()
+        if self.exploration_final_eps > self.exploration_initial_eps:
+            raise TrainerConfigError(
+                "hyperparameters.exploration_final_eps: expected at most exploration_initial_eps "
+                f"({self.exploration_initial_eps!r}; epsilon decays), "
+                f"got {self.exploration_final_eps!r}"
+            )
 
     def epsilon_at(self, step: int) -> float:
         """Epsilon of the linear exploration schedule at a training step."""

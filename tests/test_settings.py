@@ -75,3 +75,40 @@ def test_shipped_configs_parse(path: Path) -> None:
     options = RunOptions.from_dict(yaml.safe_load(path.read_text()))
     for behavior in options.behaviors.values():
         assert behavior.trainer_type in ("sac_modelreg", "dqn_modelreg")
+
+
+@pytest.mark.parametrize(
+    ("hyperparameters", "message"),
+    [
+        ({"latent_size": "abc"}, r"latent_size: expected an integer >= 1, got 'abc'"),
+        ({"latent_size": 8.5}, r"latent_size: expected an integer >= 1, got 8.5"),
+        ({"policy_head_layers": "2"}, r"policy_head_layers: expected an integer >= 0, got '2'"),
+        ({"regularizer_weight": "ten"}, r"regularizer_weight: expected a finite number >= 0"),
+        ({"model_learning_rate": "x"}, r"model_learning_rate: expected a number > 0 or null"),
+        ({"detach_next_latent": "no"}, r"detach_next_latent: expected true or false, got 'no'"),
+        (
+            {"mode": "transfer", "transfer_from": 5},
+            r"transfer_from: expected a checkpoint path or run id .*, got 5",
+        ),
+    ],
+)
+def test_wrong_types_are_refused_before_conversion(hyperparameters: dict, message: str) -> None:
+    with pytest.raises(TrainerConfigError, match=message):
+        _run_options(**hyperparameters)
+
+
+def _dqn_options(**hyperparameters: Any) -> RunOptions:
+    behaviour = {"trainer_type": "dqn_modelreg", "hyperparameters": hyperparameters}
+    return RunOptions.from_dict({"behaviors": {"CartPole": behaviour}})
+
+
+def test_exploration_final_eps_above_initial_is_refused() -> None:
+    with pytest.raises(TrainerConfigError, match=r"exploration_final_eps: expected at most"):
+        _dqn_options(exploration_initial_eps=0.2, exploration_final_eps=0.5)
+
+
+def test_dqn_integers_arrive_unconverted() -> None:
+    with pytest.raises(TrainerConfigError, match=r"n_step: expected an integer >= 1, got 2.5"):
+        _dqn_options(n_step=2.5)
+    settings = _dqn_options(n_step=3, exploration_final_eps=0.1).behaviors["CartPole"]
+    assert settings.hyperparameters.n_step == 3
