@@ -58,6 +58,19 @@ class SourceCheckpoint:
         }
 
 
+def refusal_reason(error: BaseException) -> str:
+    """Why `torch.load(weights_only=True)` refused a file, reported whole and framed.
+
+    torch's own message ends in advice to re-run with `weights_only=False`, which would run
+    whatever code the file holds; cut short, it reads like a recommendation.
+    """
+    return (
+        "It is not a checkpoint this package can load safely, and nothing in it was "
+        "executed (it is only ever read as data). torch's reason, in full: "
+        f"{type(error).__name__}: {error}"
+    )
+
+
 def describe_actions(continuous_action_size: int, num_discrete_actions: int) -> str:
     """Formats an action space for error messages."""
     if continuous_action_size > 0:
@@ -134,7 +147,7 @@ def load_source(path: str) -> SourceCheckpoint:
     except Exception as error:  # torch raises several types for foreign or unsafe files
         raise SourceCheckpointError(
             f"transfer source {path!r}: expected a torch checkpoint of tensors, got a file "
-            f"that cannot be read safely ({type(error).__name__}: {str(error)[:200]})"
+            f"that cannot be read safely. {refusal_reason(error)}"
         ) from error
     if not isinstance(saved, dict) or DYNAMICS_MODULE not in saved:
         found = sorted(saved) if isinstance(saved, dict) else type(saved).__name__

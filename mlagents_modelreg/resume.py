@@ -18,7 +18,12 @@ from typing import Any
 import torch
 from mlagents.trainers.exception import TrainerConfigError
 
-from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, POLICY_MODULE, describe_actions
+from mlagents_modelreg.checkpoint import (
+    DYNAMICS_MODULE,
+    POLICY_MODULE,
+    describe_actions,
+    refusal_reason,
+)
 
 #: How many mismatching tensors an error lists before it says "and N more".
 _MAX_LISTED = 5
@@ -44,9 +49,9 @@ def read_resume_checkpoint(path: str) -> dict[str, Any]:
         saved = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as error:  # truncated zip, pickle with code, foreign format, ...
         raise ResumeCheckpointError(
-            f"--resume: {path!r} is not a checkpoint this package can load safely "
-            f"({type(error).__name__}; nothing in it was executed). It was left as it was: "
-            "restore it from a copy, or start a new run (another --run-id, or --force)"
+            f"--resume: {path!r} cannot be read (truncated, foreign or unsafe); it was left "
+            "as it was: restore it from a copy, or start a new run (another --run-id, or "
+            f"--force). {refusal_reason(error)}"
         ) from error
     if not isinstance(saved, dict):
         raise ResumeCheckpointError(

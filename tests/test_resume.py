@@ -96,7 +96,7 @@ def test_truncated_or_foreign_file_is_refused_whole(tmp_path: Path, content: byt
     path.write_bytes(content)
     with pytest.raises(ResumeCheckpointError) as error:
         _resume(make_optimizer(spec, trainer_settings()), path.parent)
-    assert "is not a checkpoint this package can load safely" in str(error.value)
+    assert "not a checkpoint this package can load safely" in str(error.value)
     assert "nothing in it was executed" in str(error.value)
     assert path.read_bytes() == content
 

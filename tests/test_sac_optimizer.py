@@ -309,3 +309,17 @@ def test_all_components_are_named() -> None:
 def test_stock_actor_is_not_used() -> None:
     policy = make_policy(behavior_spec(), trainer_settings())
     assert type(policy.actor).__mro__[1] is SimpleActor
+
+
+def test_unsafe_source_is_reported_whole_and_as_not_executed(tmp_path: Path) -> None:
+    evil = tmp_path / "evil.pt"
+    torch.save({DYNAMICS_MODULE: _Exploit(str(tmp_path / "code-ran"))}, evil)
+    settings = trainer_settings(mode="transfer", transfer_from=str(evil))
+    with pytest.raises(SourceCheckpointError) as error:
+        make_optimizer(behavior_spec((45,)), settings)
+    message = str(error.value)
+    assert "not a checkpoint this package can load safely" in message
+    assert "nothing in it was executed" in message
+    # torch's whole refusal, not a sentence cut off before its warning.
+    assert "arbitrary code execution" in message
+    assert not (tmp_path / "code-ran").exists()
