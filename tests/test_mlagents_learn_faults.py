@@ -180,3 +180,21 @@ def test_trainer_port_listens_on_localhost_only(tmp_path: Path) -> None:
     addresses = {line.split()[3].rsplit(":", 1)[0] for line in listening.splitlines()}
     assert addresses, listening
     assert addresses <= {"127.0.0.1", "[::1]", "[::ffff:127.0.0.1]"}, listening
+
+
+def _last_lines(completed: subprocess.CompletedProcess) -> list[str]:
+    return [line for line in completed.stderr.splitlines() if line.strip()][-2:]
+
+
+def test_config_error_ends_with_its_message_and_no_traceback(tmp_path: Path) -> None:
+    config = tiny_config("3DBall.yaml", tmp_path / "abc.yaml", latent_size="abc")
+    completed = mlagents_learn(config, BALL, "abc", tmp_path)
+    assert completed.returncode == 1
+    assert "Traceback" not in _output(completed)
+    assert _last_lines(completed)[-1] == (
+        "TrainerConfigError: hyperparameters.latent_size: expected an integer >= 1, got 'abc'"
+    )
+    assert "--debug" in _last_lines(completed)[0]
+    debug = mlagents_learn(config, BALL, "abc-debug", tmp_path, "--debug")
+    assert debug.returncode == 1
+    assert "Traceback" in debug.stderr
