@@ -52,11 +52,20 @@ def _die_with_parent() -> None:
         return
 
 
-def install() -> bool:
-    """Installs the handlers in this process, once; a no-op where it cannot or should not.
+def is_mlagents_learn(argv0: str) -> bool:
+    """Whether this process is mlagents-learn (the console script or `-m ...learn`)."""
+    path = os.path.normpath(argv0)
+    return os.path.basename(path) == "mlagents-learn" or path.endswith(
+        os.path.join("mlagents", "trainers", "learn.py")
+    )
 
-    Only the main thread may set signal handlers, and a SIGTERM handler someone else set is
-    kept.
+
+def install() -> bool:
+    """Installs the handlers in mlagents-learn, once; a no-op where it cannot or should not.
+
+    Only mlagents-learn gets them (not a program that merely loads the plugins, such as a
+    test runner), only the main thread may set signal handlers, and a SIGTERM handler
+    someone else set is kept.
 
     Returns:
         Whether the handlers are installed (now or before).
@@ -64,6 +73,8 @@ def install() -> bool:
     global _installed
     if _installed:
         return True
+    if not is_mlagents_learn(sys.argv[0]):
+        return False
     if threading.current_thread() is not threading.main_thread():
         return False
     if signal.getsignal(signal.SIGTERM) is not signal.SIG_DFL:
