@@ -414,3 +414,17 @@ def test_transfer_with_regularized_critic_keeps_the_source_model_frozen(tmp_path
         assert torch.equal(value, source.latent_dynamics.state_dict()[key])
     assert stats["Losses/Critic Reward Model Loss"] >= 0
     assert "Latent/Mean Pairwise Cosine" in stats
+
+
+def test_unsafe_source_is_reported_whole_and_as_not_executed(tmp_path: Path) -> None:
+    evil = tmp_path / "evil.pt"
+    torch.save({DYNAMICS_MODULE: _Exploit(str(tmp_path / "code-ran"))}, evil)
+    settings = trainer_settings(mode="transfer", transfer_from=str(evil))
+    with pytest.raises(SourceCheckpointError) as error:
+        make_optimizer(behavior_spec((45,)), settings)
+    message = str(error.value)
+    assert "not a checkpoint this package can load safely" in message
+    assert "nothing in it was executed" in message
+    # torch's whole refusal, not a sentence cut off before its warning.
+    assert "arbitrary code execution" in message
+    assert not (tmp_path / "code-ran").exists()
