@@ -41,6 +41,8 @@ from mlagents_modelreg.seed_stats import mean_interval, rank_test_greater  # noq
 from mlagents_modelreg.trainer_support import read_episode_returns  # noqa: E402
 
 METHOD_MODES = ("transfer", "single", "auxiliary", "finetune", "transfer_p", "transfer_r")
+#: The methods whose target runs load the source run.
+METHODS_WITH_SOURCE = ("transfer", "finetune", "transfer_p", "transfer_r")
 
 
 @dataclass(frozen=True)
@@ -127,7 +129,10 @@ def _run_all(
         checkpoint = results_dir / spec.run_id / spec.env / "checkpoint.pt"
         to_run.append(dataclasses.replace(spec, resume=resume and checkpoint.is_file()))
     if skip:
-        print(f"  finished before, skipped: {', '.join(sorted(skip))}", flush=True)
+        print(
+            f"  skipped (finished, or no target to run needs it): {', '.join(sorted(skip))}",
+            flush=True,
+        )
 
     def report(result: RunResult) -> None:
         status = "ok" if result.returncode == 0 else f"FAILED ({result.log_path})"
@@ -272,13 +277,18 @@ def main() -> None:
     done_targets = {
         t.run_id for t in targets if keep_finished and _recorded(results_dir, curves_dir, t)
     }
-    # A source is needed while any of its targets is still to run.
-    needed = {t.transfer_from for t in targets if t.run_id not in done_targets}
+    # A source is needed while a target that loads it is still to run.
+    needed = {
+        t.transfer_from
+        for t in targets
+        if t.run_id not in done_targets and t.run_id.split("-")[1] in METHODS_WITH_SOURCE
+    }
     done_sources = {
         spec.run_id
         for spec in sources
         if args.summarize_only
-        or (args.resume and (_finished(results_dir, spec) or spec.run_id not in needed))
+        or spec.run_id not in needed
+        or (args.resume and _finished(results_dir, spec))
     }
 
     def keep_curve(result: RunResult) -> None:
