@@ -103,7 +103,7 @@ def _dqn_options(**hyperparameters: Any) -> RunOptions:
 
 
 def test_exploration_final_eps_above_initial_is_refused() -> None:
-    with pytest.raises(TrainerConfigError, match=r"exploration_final_eps: expected at most"):
+    with pytest.raises(TrainerConfigError, match=r"exploration_final_eps: expected a number <= exploration_initial_eps \(0.2\), got 0.5"):
         _dqn_options(exploration_initial_eps=0.2, exploration_final_eps=0.5)
 
 
