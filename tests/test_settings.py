@@ -103,7 +103,10 @@ def _dqn_options(**hyperparameters: Any) -> RunOptions:
 
 
 def test_exploration_final_eps_above_initial_is_refused() -> None:
-    with pytest.raises(TrainerConfigError, match=r"exploration_final_eps: expected a number <= exploration_initial_eps \(0.2\), got 0.5"):
+    expected = (
+        r"exploration_final_eps: expected a number <= exploration_initial_eps \(0.2\), got 0.5"
+    )
+    with pytest.raises(TrainerConfigError, match=expected):
         _dqn_options(exploration_initial_eps=0.2, exploration_final_eps=0.5)
 
 
