@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import matplotlib
+import yaml
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -227,6 +228,19 @@ def main() -> None:
         "--summarize-only", action="store_true", help="only summarise runs already in the folder"
     )
     parser.add_argument(
+        "--override",
+        action="append",
+        default=[],
+        metavar="KEY=YAML",
+        help="a hyperparameter of every target run, e.g. detach_next_latent=true (with --tag)",
+    )
+    parser.add_argument(
+        "--tag",
+        default="",
+        help="appended to the method in the run ids, to tell a variant's runs apart "
+        "(letters and digits only, e.g. 'detached')",
+    )
+    parser.add_argument(
         "--resume",
         action="store_true",
         help="skip the runs that finished, continue the interrupted ones from their checkpoints",
@@ -237,6 +251,14 @@ def main() -> None:
         help="keep a CSV of each finished target run's curve here (and read runs from it)",
     )
     args = parser.parse_args()
+    if not args.tag.isalnum() and args.tag:
+        parser.error(f"--tag: expected letters and digits only, got {args.tag!r}")
+    overrides = {}
+    for item in args.override:
+        key, separator, value = item.partition("=")
+        if not separator or not key:
+            parser.error(f"--override: expected KEY=VALUE, got {item!r}")
+        overrides[key] = yaml.safe_load(value)
     scenario = SCENARIOS[args.scenario]
     source_steps = args.source_steps or scenario.source_steps
     target_steps = args.target_steps or scenario.target_steps
@@ -261,12 +283,13 @@ def main() -> None:
         RunSpec(
             f"{scenario.target_config or scenario.target}_{method}.yaml",
             scenario.target,
-            f"{scenario.target}-{method}-s{seed}",
+            f"{scenario.target}-{method}{args.tag}-s{seed}",
             target_steps,
             seed,
             transfer_from=f"{scenario.source}-source-s{seed}",
             summary_freq=args.summary_freq,
             stop_after_episodes=stop_after or None,
+            overrides=overrides or None,
         )
         for seed in args.seeds
         for method in args.methods
@@ -281,7 +304,7 @@ def main() -> None:
     needed = {
         t.transfer_from
         for t in targets
-        if t.run_id not in done_targets and t.run_id.split("-")[1] in METHODS_WITH_SOURCE
+        if t.run_id not in done_targets and t.run_id.split("-")[1].startswith(METHODS_WITH_SOURCE)
     }
     done_sources = {
         spec.run_id
