@@ -1,4 +1,4 @@
-"""Stock ML-Agents trainers (ppo, sac) next to ours in one run, exporting ONNX Unity reads."""
+"""Stock ML-Agents trainers (ppo, sac, poca) next to ours in one run, exporting ONNX Unity reads."""
 
 from __future__ import annotations
 
@@ -41,6 +41,11 @@ CASES = {
     "stock-ppo-with-sac_modelreg": {
         "Hunt_hunter": _behaviour("sac_modelreg", steps_per_update=10.0, **MODELREG),
         "Hunt_prey": _behaviour("ppo"),
+    },
+    # POCA reads the group ids that the host sends (one team per behaviour and copy).
+    "stock-poca-with-sac_modelreg": {
+        "Hunt_hunter": _behaviour("sac_modelreg", steps_per_update=10.0, **MODELREG),
+        "Hunt_prey": _behaviour("poca"),
     },
 }
 
