@@ -382,25 +382,28 @@ def main() -> None:
         "",
         f"## Target ({scenario.target}): mean [95% interval] over seeds",
         "",
-        f"| method | seeds | {header} |",
-        "|---|---|" + "---|" * len(report_at),
+        f"| method | seeds | {header} | mean over training |",
+        "|---|---|" + "---|" * (len(report_at) + 1),
     ]
+    overall = {method: [statistics.mean(ys) for _, ys in runs] for method, runs in series.items()}
     for method in series:
         cells = [str(mean_interval(at[method][x])) for x in report_at]
+        cells.append(str(mean_interval(overall[method])))
         lines.append(f"| {method} | {len(series[method])} | " + " | ".join(cells) + " |")
     if "single" in series:
         lines += [
             "",
             "One-sided Mann-Whitney U test, method > single (p-value):",
             "",
-            f"| method | {header} |",
-            "|---|" + "---|" * len(report_at),
+            f"| method | {header} | mean over training |",
+            "|---|" + "---|" * (len(report_at) + 1),
         ]
         for method in series:
             if method != "single":
                 cells = [
                     f"{rank_test_greater(at[method][x], at['single'][x]):.3f}" for x in report_at
                 ]
+                cells.append(f"{rank_test_greater(overall[method], overall['single']):.3f}")
                 lines.append(f"| {method} | " + " | ".join(cells) + " |")
     lines += [
         "",
