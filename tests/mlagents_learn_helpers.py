@@ -7,6 +7,8 @@ import socket
 import stat
 import subprocess
 import sys
+import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -79,3 +81,41 @@ def mlagents_learn(
         env=dict(os.environ, MLAGENTS_MODELREG_PYTHON=sys.executable),
         check=False,
     )
+
+
+def start_mlagents_learn(args: list[str], log: Path) -> subprocess.Popen:
+    """Starts mlagents-learn with `args` in the background, its output going to `log`."""
+    return subprocess.Popen(
+        args,
+        stdout=open(log, "w"),  # noqa: SIM115 - closed with the process
+        stderr=subprocess.STDOUT,
+        env=dict(os.environ, MLAGENTS_MODELREG_PYTHON=sys.executable),
+    )
+
+
+def wait_for(predicate: Callable[[], bool], timeout: float) -> bool:
+    """Polls `predicate` every 0.5 s; whether it held within `timeout` seconds."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.5)
+    return False
+
+
+def hunt_launcher(folder: Path) -> Path:
+    """A launcher of the two-behaviour PettingZoo fixture `Hunt` (hunters and a prey).
+
+    The launcher imports tests/fixtures: the caller puts tests/ on PYTHONPATH.
+    """
+    from mlagents_modelreg.envs import make_launcher
+    from mlagents_modelreg.envs.gym_factory import EnvSpec
+
+    spec = EnvSpec(
+        "fixtures.parallel_envs",
+        kind="pettingzoo",
+        kwargs={"length": 20, "hunter_dies": 10},
+        copies=2,
+    )
+    launcher, _ = make_launcher.write_launcher("Hunt", spec, folder)
+    return launcher

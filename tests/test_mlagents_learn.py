@@ -5,7 +5,6 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
@@ -18,7 +17,9 @@ from mlagents_learn_helpers import (
     launcher,
     mlagents_learn,
     mlagents_learn_args,
+    start_mlagents_learn,
     tiny_config,
+    wait_for,
 )
 
 from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
@@ -126,30 +127,12 @@ def test_non_finite_observations_stop_with_the_behaviour_named(tmp_path: Path) -
     assert "behaviour 'NanBall': expected finite observations" in _output(completed)
 
 
-def _start(args: list[str], log: Path) -> subprocess.Popen:
-    return subprocess.Popen(
-        args,
-        stdout=open(log, "w"),  # noqa: SIM115 - closed with the process
-        stderr=subprocess.STDOUT,
-        env=dict(os.environ, MLAGENTS_MODELREG_PYTHON=sys.executable),
-    )
-
-
-def _wait_for(predicate, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.5)
-    return False
-
-
 def test_ctrl_c_writes_checkpoint_and_onnx(tmp_path: Path) -> None:
     config = tiny_config("3DBall.yaml", tmp_path / "long.yaml", max_steps=10**7)
     log = tmp_path / "learn.log"
-    process = _start(mlagents_learn_args(config, BALL, "interrupted", tmp_path), log)
+    process = start_mlagents_learn(mlagents_learn_args(config, BALL, "interrupted", tmp_path), log)
     try:
-        assert _wait_for(lambda: "Step: 500." in log.read_text(), 120), log.read_text()[-2000:]
+        assert wait_for(lambda: "Step: 500." in log.read_text(), 120), log.read_text()[-2000:]
         process.send_signal(signal.SIGINT)
         process.wait(timeout=120)
     finally:
@@ -172,9 +155,9 @@ def _kill_host(pattern: str) -> None:
 def test_dead_environment_is_restarted_like_a_unity_build(tmp_path: Path) -> None:
     config = tiny_config("3DBall.yaml", tmp_path / "long.yaml", max_steps=4000)
     log = tmp_path / "learn.log"
-    process = _start(mlagents_learn_args(config, BALL, "restarted", tmp_path), log)
+    process = start_mlagents_learn(mlagents_learn_args(config, BALL, "restarted", tmp_path), log)
     try:
-        assert _wait_for(lambda: "Step: 500." in log.read_text(), 120), log.read_text()[-2000:]
+        assert wait_for(lambda: "Step: 500." in log.read_text(), 120), log.read_text()[-2000:]
         _kill_host(f"mlagents_modelreg.host 3DBall.*{tmp_path}")
         process.wait(timeout=240)
     finally:
@@ -188,9 +171,9 @@ def test_environment_death_stops_training_in_bounded_time(tmp_path: Path) -> Non
     config = tiny_config("3DBall.yaml", tmp_path / "long.yaml", max_steps=10**7)
     log = tmp_path / "learn.log"
     args = mlagents_learn_args(config, BALL, "env-dies", tmp_path, "--max-lifetime-restarts=0")
-    process = _start(args, log)
+    process = start_mlagents_learn(args, log)
     try:
-        assert _wait_for(lambda: "Step: 500." in log.read_text(), 120), log.read_text()[-2000:]
+        assert wait_for(lambda: "Step: 500." in log.read_text(), 120), log.read_text()[-2000:]
         _kill_host(f"mlagents_modelreg.host 3DBall.*{tmp_path}")
         killed_at = time.monotonic()
         process.wait(timeout=90)

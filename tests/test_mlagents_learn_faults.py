@@ -3,18 +3,22 @@
 from __future__ import annotations
 
 import hashlib
-import os
 import shutil
 import signal
 import socket
 import subprocess
-import sys
-import time
 from pathlib import Path
 
 import pytest
 import torch
-from mlagents_learn_helpers import REPO, mlagents_learn, mlagents_learn_args, tiny_config
+from mlagents_learn_helpers import (
+    REPO,
+    mlagents_learn,
+    mlagents_learn_args,
+    start_mlagents_learn,
+    tiny_config,
+    wait_for,
+)
 
 from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
 
@@ -100,24 +104,6 @@ def test_resume_of_transfer_run_whose_source_moved_leaves_the_run_as_it_was(runs
     assert _digests(run) == before
 
 
-def _start(args: list[str], log: Path) -> subprocess.Popen:
-    return subprocess.Popen(
-        args,
-        stdout=open(log, "w"),  # noqa: SIM115 - closed with the process
-        stderr=subprocess.STDOUT,
-        env=dict(os.environ, MLAGENTS_MODELREG_PYTHON=sys.executable),
-    )
-
-
-def _wait_for(predicate, timeout: float) -> bool:
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.5)
-    return False
-
-
 def _processes_of(folder: Path) -> list[str]:
     """Process ids whose command line names `folder` (worker, host)."""
     found = subprocess.run(["pgrep", "-f", str(folder)], capture_output=True, text=True)
@@ -139,8 +125,8 @@ def _start_long_run(tmp_path: Path, run_id: str) -> tuple[subprocess.Popen, Path
     log = tmp_path / "learn.log"
     args = mlagents_learn_args(config, BALL, run_id, tmp_path)
     port = int(next(a for a in args if a.startswith("--base-port=")).split("=")[1])
-    process = _start(args, log)
-    assert _wait_for(lambda: "Step: 500." in log.read_text(), 120), log.read_text()[-2000:]
+    process = start_mlagents_learn(args, log)
+    assert wait_for(lambda: "Step: 500." in log.read_text(), 120), log.read_text()[-2000:]
     return process, log, port
 
 
@@ -155,8 +141,8 @@ def test_sigterm_saves_like_ctrl_c_and_leaves_no_process(tmp_path: Path) -> None
     checkpoint = tmp_path / "terminated" / "3DBall" / "checkpoint.pt"
     assert DYNAMICS_MODULE in torch.load(checkpoint, weights_only=True)
     assert (tmp_path / "terminated" / "3DBall.onnx").is_file()
-    assert _wait_for(lambda: not _processes_of(tmp_path), 10), _processes_of(tmp_path)
-    assert _wait_for(lambda: _port_is_free(port), 10)
+    assert wait_for(lambda: not _processes_of(tmp_path), 10), _processes_of(tmp_path)
+    assert wait_for(lambda: _port_is_free(port), 10)
 
 
 def test_sigkill_of_the_trainer_leaves_no_worker_or_host(tmp_path: Path) -> None:
@@ -164,8 +150,8 @@ def test_sigkill_of_the_trainer_leaves_no_worker_or_host(tmp_path: Path) -> None
     assert len(_processes_of(tmp_path)) >= 2  # ML-Agents' worker and our host
     process.kill()
     process.wait(timeout=10)
-    assert _wait_for(lambda: not _processes_of(tmp_path), 15), _processes_of(tmp_path)
-    assert _wait_for(lambda: _port_is_free(port), 10)
+    assert wait_for(lambda: not _processes_of(tmp_path), 15), _processes_of(tmp_path)
+    assert wait_for(lambda: _port_is_free(port), 10)
 
 
 def test_trainer_port_listens_on_localhost_only(tmp_path: Path) -> None:

@@ -7,10 +7,7 @@ from pathlib import Path
 import onnxruntime
 import pytest
 import yaml
-from mlagents_learn_helpers import mlagents_learn
-
-from mlagents_modelreg.envs import make_launcher
-from mlagents_modelreg.envs.gym_factory import EnvSpec
+from mlagents_learn_helpers import hunt_launcher, mlagents_learn
 
 TESTS = Path(__file__).resolve().parent
 
@@ -36,13 +33,7 @@ def test_two_behaviours_train_and_each_writes_its_onnx(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setenv("PYTHONPATH", str(TESTS))  # the launcher imports fixtures.parallel_envs
-    spec = EnvSpec(
-        "fixtures.parallel_envs",
-        kind="pettingzoo",
-        kwargs={"length": 20, "hunter_dies": 10},
-        copies=2,
-    )
-    launcher, _ = make_launcher.write_launcher("Hunt", spec, tmp_path)
+    launcher = hunt_launcher(tmp_path)
     config = tmp_path / "hunt.yaml"
     behaviours = {
         "Hunt_hunter": _behaviour("sac_modelreg", steps_per_update=10.0),

@@ -8,10 +8,7 @@ import numpy as np
 import onnxruntime
 import pytest
 import yaml
-from mlagents_learn_helpers import mlagents_learn
-
-from mlagents_modelreg.envs import make_launcher
-from mlagents_modelreg.envs.gym_factory import EnvSpec
+from mlagents_learn_helpers import hunt_launcher, mlagents_learn
 
 TESTS = Path(__file__).resolve().parent
 #: Outputs of ML-Agents' ModelSerializer that Unity's inference engine reads.
@@ -67,13 +64,7 @@ def test_stock_trainer_next_to_ours_trains_and_exports(
     case: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setenv("PYTHONPATH", str(TESTS))  # the launcher imports fixtures.parallel_envs
-    spec = EnvSpec(
-        "fixtures.parallel_envs",
-        kind="pettingzoo",
-        kwargs={"length": 20, "hunter_dies": 10},
-        copies=2,
-    )
-    launcher, _ = make_launcher.write_launcher("Hunt", spec, tmp_path)
+    launcher = hunt_launcher(tmp_path)
     config = tmp_path / "mixed.yaml"
     config.write_text(yaml.safe_dump({"behaviors": CASES[case]}))
     completed = mlagents_learn(config, launcher, "mixed", tmp_path, timeout=240)
