@@ -14,13 +14,11 @@ from mlagents.trainers.exception import UnityTrainerException
 from mlagents_envs.base_env import (
     ActionSpec,
     BehaviorSpec,
-    DimensionProperty,
-    ObservationSpec,
-    ObservationType,
 )
 from trainer_helpers import (
     behavior_spec,
     dqn_settings,
+    image_spec,
     make_batch,
     make_dqn_optimizer,
     reference_one_step_double_dqn,
@@ -167,17 +165,7 @@ def test_onnx_export_outputs_the_greedy_action(tmp_path: Path) -> None:
 
 
 def _pixel_spec(height: int, width: int) -> BehaviorSpec:
-    image = ObservationSpec(
-        shape=(1, height, width),
-        dimension_property=(
-            DimensionProperty.NONE,
-            DimensionProperty.TRANSLATIONAL_EQUIVARIANCE,
-            DimensionProperty.TRANSLATIONAL_EQUIVARIANCE,
-        ),
-        observation_type=ObservationType.DEFAULT,
-        name="CameraSensor",
-    )
-    return BehaviorSpec([image], ActionSpec.create_discrete((2,)))
+    return BehaviorSpec([image_spec(height, width)], ActionSpec.create_discrete((2,)))
 
 
 def test_paper_pixel_encoder_is_used_for_images() -> None:

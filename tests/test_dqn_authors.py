@@ -16,13 +16,11 @@ from mlagents.trainers.trajectory import ObsUtil
 from mlagents_envs.base_env import (
     ActionSpec,
     BehaviorSpec,
-    DimensionProperty,
-    ObservationSpec,
-    ObservationType,
 )
 from trainer_helpers import (
     behavior_spec,
     dqn_settings,
+    image_spec,
     make_batch,
     make_dqn_optimizer,
     save_checkpoint,
@@ -39,20 +37,7 @@ CARTPOLE = behavior_spec((4,), discrete_branches=(2,))
 OLD_SOURCE = Path(__file__).resolve().parent / "data" / "dqn_source_5641084" / "checkpoint.pt"
 
 
-def _image_spec(height: int = 40, width: int = 90) -> ObservationSpec:
-    return ObservationSpec(
-        shape=(1, height, width),
-        dimension_property=(
-            DimensionProperty.NONE,
-            DimensionProperty.TRANSLATIONAL_EQUIVARIANCE,
-            DimensionProperty.TRANSLATIONAL_EQUIVARIANCE,
-        ),
-        observation_type=ObservationType.DEFAULT,
-        name="CameraSensor",
-    )
-
-
-PIXELS = BehaviorSpec([_image_spec()], ActionSpec.create_discrete((2,)))
+PIXELS = BehaviorSpec([image_spec()], ActionSpec.create_discrete((2,)))
 
 
 def _pixel_optimizer(**hyperparameters):
@@ -94,7 +79,7 @@ def test_paper_encoder_is_conv_batchnorm_relu_then_one_linear_to_the_latent() ->
 
 def test_mixed_vector_and_images_keep_the_mlp() -> None:
     spec = BehaviorSpec(
-        [_image_spec(), behavior_spec((3,)).observation_specs[0]],
+        [image_spec(), behavior_spec((3,)).observation_specs[0]],
         ActionSpec.create_discrete((2,)),
     )
     body = make_dqn_optimizer(spec, dqn_settings(pixel_encoder="paper")).q_network.network_body

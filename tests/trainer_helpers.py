@@ -47,6 +47,20 @@ def behavior_spec(
     return BehaviorSpec(observation_specs, ActionSpec.create_continuous(action_size))
 
 
+def image_spec(height: int = 40, width: int = 90, channels: int = 1) -> ObservationSpec:
+    """A channels-first visual observation, as ML-Agents describes a camera sensor."""
+    return ObservationSpec(
+        shape=(channels, height, width),
+        dimension_property=(
+            DimensionProperty.NONE,
+            DimensionProperty.TRANSLATIONAL_EQUIVARIANCE,
+            DimensionProperty.TRANSLATIONAL_EQUIVARIANCE,
+        ),
+        observation_type=ObservationType.DEFAULT,
+        name="CameraSensor",
+    )
+
+
 def trainer_settings(**hyperparameters: Any) -> TrainerSettings:
     """TrainerSettings of sac_modelreg with small networks."""
     defaults: dict[str, Any] = {"batch_size": 16, "buffer_size": 1000, "latent_size": 8}
