@@ -1,0 +1,109 @@
+"""The trainer's gRPC server: localhost, the thread channel and the fast request parser."""
+
+from __future__ import annotations
+
+import socket
+import threading
+import time
+
+import grpc
+import pytest
+from mlagents_envs.communicator_objects.unity_message_pb2 import UnityMessageProto
+from mlagents_envs.rpc_communicator import RpcCommunicator, UnityToExternalServicerImplementation
+
+from mlagents_modelreg import grpc_bind
+from mlagents_modelreg.grpc_bind import ThreadChannel, ThreadChannelServicer
+from mlagents_modelreg.host.wire import length_delimited
+
+
+def test_thread_channel_passes_the_objects_themselves_both_ways() -> None:
+    left, right = ThreadChannel.pair()
+    message = UnityMessageProto()
+    left.send(message)
+    assert right.poll(1.0)
+    assert right.recv() is message
+    right.send("answer")
+    assert left.recv() == "answer"
+
+
+def test_thread_channel_poll_waits_at_most_its_timeout() -> None:
+    left, right = ThreadChannel.pair()
+    start = time.monotonic()
+    assert not right.poll(0.2)
+    assert 0.15 < time.monotonic() - start < 2.0
+    threading.Timer(0.1, left.send, args=("late",)).start()
+    assert right.poll(5.0)
+    assert right.recv() == "late"
+
+
+def test_closing_one_end_releases_a_reader_of_the_other_with_eof() -> None:
+    left, right = ThreadChannel.pair()
+    errors: list[BaseException] = []
+
+    def read() -> None:
+        try:
+            right.recv()
+        except EOFError as error:
+            errors.append(error)
+
+    reader = threading.Thread(target=read)
+    reader.start()
+    left.close()
+    reader.join(5.0)
+    assert not reader.is_alive()
+    assert len(errors) == 1
+    assert right.poll() and right.poll()  # stays readable (as EOF), like a closed Pipe
+    with pytest.raises(EOFError):
+        right.recv()
+
+
+def _free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("localhost", 0))
+        return int(sock.getsockname()[1])
+
+
+@pytest.mark.parametrize("fast", ["1", "0"])
+def test_a_build_message_reaches_the_communicator_parsed(
+    fast: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv(grpc_bind.FAST_TRANSPORT_VARIABLE, fast)
+    monkeypatch.setattr(RpcCommunicator, "create_server", grpc_bind._create_server)
+    port = _free_port()
+    communicator = RpcCommunicator(worker_id=0, base_port=port)
+    servicer = communicator.unity_to_external
+    expected_class = ThreadChannelServicer if fast == "1" else UnityToExternalServicerImplementation
+    assert type(servicer) is expected_class
+
+    floats = length_delimited(4, length_delimited(1, b"\x00\x00\x80?\x00\x00\x00\xc0"))
+    observation = length_delimited(13, length_delimited(1, b"\x02") + floats)
+    entry = length_delimited(1, b"B?team=0") + length_delimited(2, length_delimited(1, observation))
+    request = length_delimited(1, b"\x08\xc8\x01") + length_delimited(
+        2, length_delimited(1, length_delimited(2, entry))
+    )
+    replies: list[bytes] = []
+    channel = grpc.insecure_channel(f"localhost:{port}")
+    exchange = channel.unary_unary(f"/{grpc_bind.SERVICE_NAME}/Exchange")
+    client = threading.Thread(target=lambda: replies.append(exchange(request, timeout=20)))
+    client.start()
+    try:
+        assert servicer.parent_conn.poll(20)
+        received = servicer.parent_conn.recv()
+        assert received == UnityMessageProto.FromString(request)
+        answer = UnityMessageProto()
+        answer.header.status = 200
+        servicer.parent_conn.send(answer)
+        client.join(20)
+        assert replies == [answer.SerializeToString()]
+    finally:
+        channel.close()
+        communicator.close()
+
+
+def test_the_server_listens_on_localhost_unless_told_otherwise(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.delenv(grpc_bind.HOST_VARIABLE, raising=False)
+    assert grpc_bind.listen_address(5005) == "localhost:5005"
+    monkeypatch.setenv(grpc_bind.HOST_VARIABLE, "[::]")
+    assert grpc_bind.listen_address(5005) == "[::]:5005"
