@@ -109,6 +109,23 @@ def test_online_network_updates_in_train_mode_and_target_network_in_eval_mode() 
     assert optimizer.q_network.training and not optimizer.target_network.training
 
 
+@pytest.mark.parametrize(
+    ("mode", "double_dqn", "online_passes"),
+    [("single", False, 1), ("single", True, 2), ("learn", False, 2)],
+)
+def test_the_online_network_sees_next_observations_only_where_they_are_used(
+    mode: str, double_dqn: bool, online_passes: int
+) -> None:
+    """Each train-mode pass moves BatchNorm's running statistics: none that nothing reads."""
+    optimizer = _pixel_optimizer(mode=mode, double_dqn=double_dqn)
+    passes: list[int] = []
+    first_norm = _batch_norms(optimizer.q_network)[0]
+    first_norm.register_forward_pre_hook(lambda module, inputs: passes.append(len(inputs[0])))
+    optimizer.update(make_batch(PIXELS), 16)
+    assert len(passes) == online_passes
+    assert first_norm.num_batches_tracked.item() == online_passes
+
+
 def test_batchnorm_groups_are_encoded_in_separate_passes() -> None:
     network = _pixel_optimizer().q_network
     first, second = [_frame_differences(8, seed=1)], [_frame_differences(8, seed=2) * 3.0]

@@ -180,9 +180,15 @@ class DQNModelRegOptimizer(TorchOptimizer):
             stable = [observations, next_observations] if self.dynamics.learns_model else []
             target_outputs = _forward_groups(self.target_network, stable + [bootstrap_observations])
             next_target_q = target_outputs[-1][1]
-            (next_latent, _), (_, next_online_q) = _forward_groups(
-                self.q_network, [next_observations, bootstrap_observations]
-            )
+            # The online network sees o' only where it is used: in train mode every pass also
+            # moves BatchNorm's running statistics (the authors' single run never shows it o').
+            uses_regularizer = self.dynamics.mode.uses_regularizer
+            double_dqn = self.hyperparameters.double_dqn
+            online_groups = [next_observations] if uses_regularizer else []
+            online_groups += [bootstrap_observations] if double_dqn else []
+            online_outputs = _forward_groups(self.q_network, online_groups) if online_groups else []
+            next_latent = online_outputs[0][0] if uses_regularizer else None
+            next_online_q = online_outputs[-1][1] if double_dqn else None
         if self.dynamics.learns_model:
             (stable_latent, _), (stable_next_latent, _) = target_outputs[:2]
             fit_losses = self.dynamics.fit(
@@ -197,13 +203,13 @@ class DQNModelRegOptimizer(TorchOptimizer):
         latent, q_current = self.q_network.latent_and_q(observations)
         q_taken = q_current.gather(1, actions.unsqueeze(1)).squeeze(1)
         with torch.no_grad():
-            chooser = next_online_q if self.hyperparameters.double_dqn else next_target_q
+            chooser = next_online_q if next_online_q is not None else next_target_q
             next_actions = chooser.argmax(dim=1, keepdim=True)
             next_q = next_target_q.gather(1, next_actions).squeeze(1)
             td_target = returns + discounts * next_q
         td_loss = self._td_loss(batch, q_taken, td_target)
         encoder_losses = None
-        if self.dynamics.mode.uses_regularizer:
+        if next_latent is not None:
             encoder_losses = self.dynamics.encoder_losses(
                 latent, actions, next_latent, transitions.rewards, mask=model_mask
             )
