@@ -15,7 +15,7 @@ where protobuf 3.20 has no compiled backend, and are replaced behind the same in
   ML-Agents' servicer uses a multiprocessing Pipe inside one process, which pickles, that is
   serializes and parses again, every message in both directions. :class:`ThreadChannel`
   hands the objects over with a queue.
-MLAGENTS_MODELREG_FAST_TRANSPORT=0 keeps ML-Agents' own (for comparisons and bug reports).
+MLAGENTS_MODELREG_FAST_TRANSPORT=0 keeps ML-Agents' own (mlagents_modelreg.fast_transport).
 
 The communicator is created in ML-Agents' environment workers, which are forked from
 mlagents-learn after the plugins load, so they inherit the replaced method.
@@ -34,18 +34,13 @@ from mlagents_envs.communicator_objects.unity_message_pb2 import UnityMessagePro
 from mlagents_envs.exception import UnityWorkerInUseException
 from mlagents_envs.rpc_communicator import RpcCommunicator, UnityToExternalServicerImplementation
 
+from mlagents_modelreg.fast_transport import fast_transport_enabled
 from mlagents_modelreg.message_parsing import fast_parsing_available, parse_unity_message
 
 SERVICE_NAME = "communicator_objects.UnityToExternalProto"
 
 HOST_VARIABLE = "MLAGENTS_MODELREG_GRPC_HOST"
-FAST_TRANSPORT_VARIABLE = "MLAGENTS_MODELREG_FAST_TRANSPORT"
 DEFAULT_HOST = "localhost"
-
-
-def fast_transport_enabled() -> bool:
-    """False where MLAGENTS_MODELREG_FAST_TRANSPORT is 0: ML-Agents' own servicer and parser."""
-    return os.environ.get(FAST_TRANSPORT_VARIABLE, "1") != "0"
 
 
 def listen_address(port: int) -> str:

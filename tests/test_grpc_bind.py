@@ -12,6 +12,7 @@ from mlagents_envs.communicator_objects.unity_message_pb2 import UnityMessagePro
 from mlagents_envs.rpc_communicator import RpcCommunicator, UnityToExternalServicerImplementation
 
 from mlagents_modelreg import grpc_bind
+from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE
 from mlagents_modelreg.grpc_bind import ThreadChannel, ThreadChannelServicer
 from mlagents_modelreg.host.wire import length_delimited
 
@@ -67,7 +68,7 @@ def _free_port() -> int:
 def test_a_build_message_reaches_the_communicator_parsed(
     fast: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setenv(grpc_bind.FAST_TRANSPORT_VARIABLE, fast)
+    monkeypatch.setenv(FAST_TRANSPORT_VARIABLE, fast)
     monkeypatch.setattr(RpcCommunicator, "create_server", grpc_bind._create_server)
     port = _free_port()
     communicator = RpcCommunicator(worker_id=0, base_port=port)

@@ -65,13 +65,14 @@ def behavior_key(behavior_name: str) -> str:
 def capabilities() -> UnityRLCapabilitiesProto:
     """What this host implements of the protocol.
 
-    Training analytics are accepted (and ignored); PNG observations and variable-length
-    observations are never sent. Agent group ids are sent where an env has teams.
+    Training analytics are accepted (and ignored); uint8 images are sent as concatenated PNGs
+    with a channel mapping, as Unity's camera sensors do; variable-length observations are
+    never sent. Agent group ids are sent where an env has teams.
     """
     return UnityRLCapabilitiesProto(
         baseRLCapabilities=True,
-        concatenatedPngObservations=False,
-        compressedChannelMapping=False,
+        concatenatedPngObservations=True,
+        compressedChannelMapping=True,
         hybridActions=True,
         trainingAnalytics=True,
         variableLengthObservation=False,
@@ -148,6 +149,7 @@ class InitializationInput:
     num_areas: int
     communication_version: str
     package_version: str
+    png_observations: bool = False
 
 
 def decode_initialization_input(buf: bytes) -> InitializationInput:
@@ -157,16 +159,20 @@ def decode_initialization_input(buf: bytes) -> InitializationInput:
         buf: Serialized UnityMessageProto.
 
     Returns:
-        Its header status and rl_initialization_input fields.
+        Its header status and rl_initialization_input fields; png_observations says whether
+        the trainer reads concatenated PNGs with a channel mapping (as Unity checks before it
+        sends compressed observations).
     """
     message = UnityMessageProto.FromString(buf)
     init = message.unity_input.rl_initialization_input
+    trainer = init.capabilities
     return InitializationInput(
         status=message.header.status,
         seed=init.seed,
         num_areas=init.num_areas,
         communication_version=init.communication_version,
         package_version=init.package_version,
+        png_observations=trainer.concatenatedPngObservations and trainer.compressedChannelMapping,
     )
 
 
@@ -309,11 +315,24 @@ class ObservationHeader:
         shape: Shape as the trainer sees it (channels first for images).
         dimension_properties: One DimensionProperty value per dimension.
         name: Sensor name.
+        png: Sent as concatenated PNGs (a channels-first uint8 image), not as floats.
     """
 
     shape: tuple[int, ...]
     dimension_properties: tuple[int, ...]
     name: str
+    png: bool = False
+
+    @property
+    def channel_mapping(self) -> tuple[int, ...]:
+        """compressed_channel_mapping of a PNG observation: the padding channels are -1.
+
+        The channels travel three at a time as RGB PNGs; ML-Agents maps PNG channel i to
+        observation channel mapping[i] and drops those mapped to -1.
+        """
+        channels = self.shape[0]
+        padded = 3 * math.ceil(channels / 3)
+        return tuple(c if c < channels else -1 for c in range(padded))
 
     @property
     def size(self) -> int:
@@ -328,6 +347,9 @@ _ID_KEY = tag(10, VARINT)
 _GROUP_KEY = tag(14, VARINT)
 _FLAG_BYTES = (b"", varint_field(8, 1), varint_field(9, 1), varint_field(8, 1) + varint_field(9, 1))
 _LIST_ENTRY_KEY = tag(1, LENGTH_DELIMITED)
+_OBSERVATION_KEY = tag(13, LENGTH_DELIMITED)  # AgentInfoProto.observations
+_COMPRESSED_DATA_KEY = tag(3, LENGTH_DELIMITED)  # ObservationProto.compressed_data
+COMPRESSION_PNG = 1  # CompressionTypeProto.PNG
 
 
 def output_message(entries: Sequence[bytes], side_channel: bytes = b"", init: bytes = b"") -> bytes:
@@ -359,8 +381,9 @@ class StepEncoder:
     """Writes the agentInfos entry that reports the agents of one behaviour.
 
     Observation headers are encoded once; per step only rewards, flags, ids, group ids and the
-    raw float32 observation rows are written. The behaviour's brain parameters are handed out
-    once, for the first output that reports one of its agents.
+    observations are written: raw float32 rows, or for PNG observations each agent's
+    concatenated PNGs. The behaviour's brain parameters are handed out once, for the first
+    output that reports one of its agents.
     """
 
     def __init__(
@@ -377,24 +400,29 @@ class StepEncoder:
             brain_parameters_: Serialized UnityRLInitializationOutputProto for the first output.
         """
         self._key_part = length_delimited(1, behavior_key_.encode())
-        self._prefixes: list[bytes] = []
-        self._row_bytes: list[int] = []
+        # Per observation: for floats (prefix up to the values, bytes per agent), for PNGs
+        # (the fields before compressed_data, 0).
+        self._observations: list[tuple[bytes, int]] = []
+        float_bytes = 0
         for obs in observations:
-            n_bytes = 4 * obs.size
-            float_data_head = tag(1, LENGTH_DELIMITED) + encode_varint(n_bytes)
             head = (
                 packed_varints(1, obs.shape)
                 + packed_varints(6, obs.dimension_properties)
                 + length_delimited(8, obs.name.encode())
-                + tag(4, LENGTH_DELIMITED)
-                + encode_varint(len(float_data_head) + n_bytes)
-                + float_data_head
             )
-            self._prefixes.append(
-                tag(13, LENGTH_DELIMITED) + encode_varint(len(head) + n_bytes) + head
-            )
-            self._row_bytes.append(n_bytes)
-        self._obs_bytes = sum(len(p) for p in self._prefixes) + sum(self._row_bytes)
+            if obs.png:
+                head += varint_field(2, COMPRESSION_PNG) + packed_varints(5, obs.channel_mapping)
+                self._observations.append((head, 0))
+                continue
+            n_bytes = 4 * obs.size
+            float_data_head = tag(1, LENGTH_DELIMITED) + encode_varint(n_bytes)
+            head += (
+                tag(4, LENGTH_DELIMITED) + encode_varint(len(float_data_head) + n_bytes)
+            ) + float_data_head
+            prefix = tag(13, LENGTH_DELIMITED) + encode_varint(len(head) + n_bytes) + head
+            self._observations.append((prefix, n_bytes))
+            float_bytes += len(prefix) + n_bytes
+        self._float_obs_bytes = float_bytes
         self._pending_init = brain_parameters_
 
     def take_brain_parameters(self) -> bytes:
@@ -408,7 +436,7 @@ class StepEncoder:
         done: np.ndarray,
         max_step_reached: np.ndarray,
         agent_ids: Sequence[int],
-        observations: Sequence[bytes],
+        observations: Sequence[bytes | Sequence[bytes]],
         group_ids: Sequence[int] | None = None,
     ) -> bytes:
         """Encodes the UnityRLOutputProto.agentInfos entry of this behaviour.
@@ -419,7 +447,7 @@ class StepEncoder:
             max_step_reached: (n,) bool, episode ended by truncation.
             agent_ids: n agent ids, nonnegative.
             observations: Per observation, the C-ordered float32 little-endian bytes of all n
-                agents' values.
+                agents' values, or for a PNG observation the n agents' concatenated PNGs.
             group_ids: n group ids (nonnegative, 0 for none), or None for all 0.
 
         Returns:
@@ -430,8 +458,7 @@ class StepEncoder:
             np.asarray(done, dtype=np.int8) + 2 * np.asarray(max_step_reached, np.int8)
         ).tolist()
         groups = None if group_ids is None else list(group_ids)
-        obs_parts = list(zip(self._prefixes, observations, self._row_bytes, strict=True))
-        obs_bytes = self._obs_bytes
+        obs_parts = list(zip(self._observations, observations, strict=True))
         parts: list[bytes] = []
         append = parts.append
         list_len = 0
@@ -441,12 +468,22 @@ class StepEncoder:
                 scalars += _ID_KEY + encode_varint(agent_id)
             if groups is not None and groups[i]:
                 scalars += _GROUP_KEY + encode_varint(groups[i])
+            agent_parts: list[bytes] = []
+            obs_bytes = self._float_obs_bytes
+            for (prefix, row_bytes), rows in obs_parts:
+                if row_bytes:
+                    agent_parts += (prefix, rows[i * row_bytes : (i + 1) * row_bytes])
+                    continue
+                image = rows[i]
+                data_field = _COMPRESSED_DATA_KEY + encode_varint(len(image))
+                observation_len = len(prefix) + len(data_field) + len(image)
+                observation_key = _OBSERVATION_KEY + encode_varint(observation_len)
+                agent_parts += (observation_key, prefix, data_field, image)
+                obs_bytes += len(observation_key) + observation_len
             body_len = len(scalars) + obs_bytes
             head = _LIST_ENTRY_KEY + encode_varint(body_len) + scalars
             append(head)
-            for prefix, rows, row_bytes in obs_parts:
-                append(prefix)
-                append(rows[i * row_bytes : (i + 1) * row_bytes])
+            parts += agent_parts
             list_len += len(head) + obs_bytes
 
         list_head = b"\x12" + encode_varint(list_len)  # AgentInfosEntry.value (2)
@@ -471,7 +508,8 @@ class StepEncoder:
             done: (n,) bool, episode ended.
             max_step_reached: (n,) bool, episode ended by truncation.
             agent_ids: n agent ids, nonnegative.
-            observations: Per observation, the float32 bytes of all n agents' values.
+            observations: Per observation, the float32 bytes of all n agents' values, or the n
+                agents' concatenated PNGs.
             side_channel: Side-channel bytes for the trainer.
             group_ids: n group ids, or None for all 0.
 

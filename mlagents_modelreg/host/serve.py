@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from mlagents_envs.communicator_objects.command_pb2 import QUIT, RESET
 
+from mlagents_modelreg.fast_transport import fast_transport_enabled
 from mlagents_modelreg.host.behaviors import BehaviorStep, MultiBehaviorEnv, per_agent
 from mlagents_modelreg.host.errors import HostError
 from mlagents_modelreg.host.protocol import (
@@ -169,7 +170,7 @@ class Host:
         )
         self._seed = init.seed
         try:
-            self._build(init.num_areas, init.seed)
+            self._build(init.num_areas, init.seed, png_images=init.png_observations)
         except Exception as error:
             # The trainer reads the next message without a deadline: send one before exiting.
             self._send_quietly(status_message(STATUS_ERROR, str(error)))
@@ -202,7 +203,7 @@ class Host:
             self._timings.steps += 1
             self._timings.total_s = time.perf_counter() - loop_start
 
-    def _build(self, num_areas: int, seed: int) -> None:
+    def _build(self, num_areas: int, seed: int, *, png_images: bool) -> None:
         try:
             env = self._make_env(num_areas, seed)
         except HostError:
@@ -226,7 +227,9 @@ class Host:
                 f"got {names}"
             )
         for spaces_ in self._env.behaviors:
-            adapter = BehaviorAdapter.from_spaces(spaces_)
+            adapter = BehaviorAdapter.from_spaces(
+                spaces_, png_images=png_images and fast_transport_enabled()
+            )
             actions = adapter.actions
             logger.info(
                 "serving %r: observations %s, %s",

@@ -2,13 +2,17 @@
 
 Observations: a rank-1 Box is a vector observation; a rank-3 Box is an (H, W, C) image, sent
 channels-first as ML-Agents' visual encoders expect, and scaled to [0, 1] when its dtype is
-uint8 (Unity sends camera pixels that way). A Tuple of such Boxes gives several observations in
+uint8 (Unity sends camera pixels that way). A uint8 image goes as lossless PNGs, three channels
+to a PNG, as Unity's camera sensors send it (ML-Agents decodes them to the values / 255 that
+the float path also sends, bit for bit), unless the trainer cannot read them or
+MLAGENTS_MODELREG_FAST_TRANSPORT is 0. A Tuple of such Boxes gives several observations in
 order. Actions: Box (rank 1) is continuous, Discrete is one branch, MultiDiscrete (rank 1) one
 branch per entry. Continuous actions reach the env unscaled, as ML-Agents produces them.
 """
 
 from __future__ import annotations
 
+import io
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -16,12 +20,35 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from mlagents_envs.base_env import DimensionProperty
+from PIL import Image
 
 from mlagents_modelreg.host.behaviors import BehaviorSpaces
 from mlagents_modelreg.host.errors import HostError
 from mlagents_modelreg.host.protocol import AgentActions, ObservationHeader
 
 _NUMERIC_KINDS = "biuf"
+_UINT8_DIVISOR = 255.0
+PNG_COMPRESS_LEVEL = 1  # zlib level: lossless at every level; 1 encodes fastest
+
+
+def encode_png_channels(image: np.ndarray) -> bytes:
+    """One agent's (H, W, C) uint8 image as concatenated RGB PNGs, channels zero-padded to 3s.
+
+    Args:
+        image: The image.
+
+    Returns:
+        The PNGs, one per three channels, back to back (ML-Agents' concatenated PNGs).
+    """
+    height, width, channels = image.shape
+    padded = -(-channels // 3) * 3
+    if padded != channels:
+        image = np.concatenate([image, np.zeros((height, width, padded - channels), np.uint8)], 2)
+    out = io.BytesIO()
+    for first in range(0, padded, 3):
+        rgb = np.ascontiguousarray(image[:, :, first : first + 3])
+        Image.fromarray(rgb, "RGB").save(out, format="PNG", compress_level=PNG_COMPRESS_LEVEL)
+    return out.getvalue()
 
 
 def _describe(space: object) -> str:
@@ -37,17 +64,17 @@ class ObservationAdapter:
         shape: Per-agent shape as the env returns it.
         header: What the trainer is told about it.
         visual: Whether it is an (H, W, C) image.
-        scale: Factor applied to the values (1/255 for uint8 images).
+        divisor: The values are divided by it (255 for uint8 images).
     """
 
     index: int
     shape: tuple[int, ...]
     header: ObservationHeader
     visual: bool
-    scale: float
+    divisor: float
 
-    def rows(self, behavior: str, batch: object, num_envs: int) -> bytes:
-        """Validates a batch and returns its float32 bytes, agent after agent.
+    def rows(self, behavior: str, batch: object, num_envs: int) -> bytes | list[bytes]:
+        """Validates a batch and returns what the trainer is sent of it.
 
         Args:
             behavior: Behaviour name, for error messages.
@@ -55,10 +82,12 @@ class ObservationAdapter:
             num_envs: Number of vector slots.
 
         Returns:
-            num_envs * header.size little-endian float32 values.
+            num_envs * header.size little-endian float32 values, agent after agent; for a PNG
+            observation (header.png) each agent's concatenated PNGs.
 
         Raises:
-            HostError: The batch is not a numeric array of shape (num_envs, *shape).
+            HostError: The batch is not a numeric array of shape (num_envs, *shape), or a PNG
+                observation holds values that are not integers from 0 to 255.
         """
         if not isinstance(batch, np.ndarray):
             raise HostError(
@@ -82,15 +111,31 @@ class ObservationAdapter:
                 f"behaviour {behavior!r}: expected finite observations, got NaN or infinite "
                 f"values in observation {self.index} of agent slot(s) {slots[:10].tolist()}"
             )
+        if self.header.png:
+            return [encode_png_channels(image) for image in self._uint8(behavior, batch)]
         if self.visual:
             batch = batch.transpose(0, 3, 1, 2)
         values = batch.astype("<f4", copy=False)
-        if self.scale != 1.0:
-            values = values * np.float32(self.scale)
+        if self.divisor != 1.0:
+            values = values / np.float32(self.divisor)  # as ML-Agents' PNG decoder divides
         return np.ascontiguousarray(values).tobytes()
 
+    def _uint8(self, behavior: str, batch: np.ndarray) -> np.ndarray:
+        if batch.dtype == np.uint8:
+            return batch
+        exact = batch.astype(np.uint8)
+        if not np.array_equal(exact, batch):
+            raise HostError(
+                f"behaviour {behavior!r}: observation {self.index} is a uint8 image, expected "
+                f"integers from 0 to 255, got values from {batch.min()} to {batch.max()} "
+                f"({batch.dtype})"
+            )
+        return exact
 
-def _observation_adapter(behavior: str, index: int, space: object, name: str) -> ObservationAdapter:
+
+def _observation_adapter(
+    behavior: str, index: int, space: object, name: str, png: bool
+) -> ObservationAdapter:
     if not isinstance(space, spaces.Box):
         raise HostError(
             f"behaviour {behavior!r}: unsupported observation space {_describe(space)}; "
@@ -100,17 +145,19 @@ def _observation_adapter(behavior: str, index: int, space: object, name: str) ->
     if len(shape) == 1 and shape[0] > 0:
         default_name = f"VectorSensor_size{shape[0]}"  # Unity's name for a vector sensor
         header = ObservationHeader(shape, (int(DimensionProperty.NONE),), name or default_name)
-        return ObservationAdapter(index, shape, header, visual=False, scale=1.0)
+        return ObservationAdapter(index, shape, header, visual=False, divisor=1.0)
     if len(shape) == 3 and min(shape) > 0:
         height, width, channels = shape
         translational = int(DimensionProperty.TRANSLATIONAL_EQUIVARIANCE)
+        uint8 = space.dtype == np.uint8
         header = ObservationHeader(
             (channels, height, width),
             (int(DimensionProperty.NONE), translational, translational),
             name or "CameraSensor",
+            png=png and uint8,
         )
-        scale = 1.0 / 255.0 if space.dtype == np.uint8 else 1.0
-        return ObservationAdapter(index, shape, header, visual=True, scale=scale)
+        divisor = _UINT8_DIVISOR if uint8 else 1.0
+        return ObservationAdapter(index, shape, header, visual=True, divisor=divisor)
     raise HostError(
         f"behaviour {behavior!r}: unsupported observation space {_describe(space)}; a Box must "
         "have rank 1 (vector) or rank 3 (H, W, C image) and no empty dimension"
@@ -288,12 +335,15 @@ class BehaviorAdapter:
         return cls.from_spaces(vector_env_spaces(behavior, env), num_envs=int(env.num_envs))
 
     @classmethod
-    def from_spaces(cls, behavior_spaces: BehaviorSpaces, *, num_envs: int = 0) -> BehaviorAdapter:
+    def from_spaces(
+        cls, behavior_spaces: BehaviorSpaces, *, num_envs: int = 0, png_images: bool = False
+    ) -> BehaviorAdapter:
         """Derives the adapter of one behaviour's spaces.
 
         Args:
             behavior_spaces: The behaviour's name and spaces.
             num_envs: Vector slots, for VectorEnv adapters.
+            png_images: Send uint8 images as PNGs (the trainer must read them).
 
         Returns:
             The adapter.
@@ -313,22 +363,24 @@ class BehaviorAdapter:
         if not members:
             raise HostError(f"behaviour {behavior!r}: the observation space is an empty Tuple")
         observations = tuple(
-            _observation_adapter(behavior, i, member, names[i] if i < len(names) else "")
+            _observation_adapter(
+                behavior, i, member, names[i] if i < len(names) else "", png_images
+            )
             for i, member in enumerate(members)
         )
         observations = _unique_names(observations)
         adapter = _action_adapter(behavior, behavior_spaces.action_space)
         return cls(behavior, num_envs, observations, adapter, is_tuple)
 
-    def observation_rows(self, obs: object, count: int | None = None) -> list[bytes]:
-        """Validates a batched observation and returns each observation's float32 bytes.
+    def observation_rows(self, obs: object, count: int | None = None) -> list[bytes | list[bytes]]:
+        """Validates a batched observation and returns what the trainer is sent of each.
 
         Args:
             obs: What env.reset or env.step returned as observation.
             count: Agents in the batch (default: num_envs).
 
         Returns:
-            One bytes object per observation.
+            Per observation, ObservationAdapter.rows.
 
         Raises:
             HostError: The observation does not match the observation space.
@@ -368,7 +420,7 @@ def _unique_names(observations: tuple[ObservationAdapter, ...]) -> tuple[Observa
         header = obs.header
         if seen.count(header.name) > 1:
             header = ObservationHeader(
-                header.shape, header.dimension_properties, f"{header.name}_{obs.index}"
+                header.shape, header.dimension_properties, f"{header.name}_{obs.index}", header.png
             )
-        renamed.append(ObservationAdapter(obs.index, obs.shape, header, obs.visual, obs.scale))
+        renamed.append(ObservationAdapter(obs.index, obs.shape, header, obs.visual, obs.divisor))
     return tuple(renamed)
