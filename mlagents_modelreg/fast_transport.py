@@ -1,9 +1,10 @@
 """The switch for the fast observation transport, on both ends of the connection.
 
-On the trainer's end (mlagents_modelreg.grpc_bind) it replaces ML-Agents' request parser and
-its in-process Pipe; on the build's end (mlagents_modelreg.host) uint8 images go as PNGs.
-MLAGENTS_MODELREG_FAST_TRANSPORT=0 turns both off: ML-Agents' own code and float images, for
-comparisons and bug reports. The host inherits the variable from mlagents-learn.
+On the trainer's end it replaces ML-Agents' request parser and its in-process Pipe
+(mlagents_modelreg.grpc_bind) and the busy wait for environment workers
+(mlagents_modelreg.env_manager); on the build's end (mlagents_modelreg.host) uint8 images go as
+PNGs. MLAGENTS_MODELREG_FAST_TRANSPORT=0 turns all of it off: ML-Agents' own code and float
+images, for comparisons and bug reports. The host inherits the variable from mlagents-learn.
 """
 
 from __future__ import annotations

@@ -16,14 +16,17 @@ def get_trainer_types() -> tuple[dict[str, Any], dict[str, Any]]:
     environment, adjusts ML-Agents for the whole run:
     - stock trainers export ONNX with ML-Agents' opset-9 exporter (mlagents_modelreg.export);
     - SIGTERM saves as Ctrl-C does, workers die with the trainer (mlagents_modelreg.signals);
-    - the trainer's gRPC port listens on localhost only (mlagents_modelreg.grpc_bind);
+    - the trainer's gRPC port listens on localhost only and parses observations fast
+      (mlagents_modelreg.grpc_bind);
+    - the trainer blocks instead of spinning while it waits for its environment workers
+      (mlagents_modelreg.env_manager);
     - config and checkpoint errors end with their message, no traceback
       (mlagents_modelreg.error_report).
 
     Returns:
         ({trainer name: trainer class}, {trainer name: settings class}).
     """
-    from mlagents_modelreg import error_report, grpc_bind, signals
+    from mlagents_modelreg import env_manager, error_report, grpc_bind, signals
     from mlagents_modelreg.dqn.trainer import TRAINER_NAME as DQN_NAME
     from mlagents_modelreg.dqn.trainer import DQNModelRegTrainer
     from mlagents_modelreg.export import export_stock_policies_with_legacy_exporter
@@ -34,6 +37,7 @@ def get_trainer_types() -> tuple[dict[str, Any], dict[str, Any]]:
     export_stock_policies_with_legacy_exporter()
     signals.install()
     grpc_bind.install()
+    env_manager.install()
     error_report.install()
 
     os.environ.setdefault("MLAGENTS_MODELREG_PYTHON", sys.executable)

@@ -1,0 +1,168 @@
+"""Steps per second of a launcher: stepped directly, and through mlagents-learn both ways.
+
+For each launcher, in one invocation on one machine:
+1. ``direct``: the environment the launcher serves, built in this process and stepped with
+   random actions (rendering and wrappers included): the rate no transport can beat;
+2. ``fast``: mlagents-learn with the launcher as its --env, the trainer taking no updates
+   (``buffer_init_steps`` above ``max_steps``), with this package's transport;
+3. ``stock``: the same with MLAGENTS_MODELREG_FAST_TRANSPORT=0 (ML-Agents' own request parser
+   and Pipe, images as floats).
+The rate through mlagents-learn is the environment steps of the run's last summary over the
+wall time of ``TrainerController.advance`` in its timers.json (start-up left out); it includes
+the policy's forward pass for every decision.
+
+    python benchmarks/transport.py CartPolePixelsV0 CheetahRunPixels --steps 600
+
+Prints one table; ``--markdown`` prints it as a markdown table for benchmarks/RESULTS.md.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE  # noqa: E402
+from mlagents_modelreg.host import registry  # noqa: E402
+from mlagents_modelreg.host.behaviors import MultiBehaviorEnv  # noqa: E402
+
+CONFIGS = {
+    "CartPolePixelsV0": "CartPolePixels_single.yaml",
+    "CheetahRunPixels": "CheetahRunPixels_single.yaml",
+    "HalfCheetahMoreSensor": "HalfCheetahMoreSensor_single.yaml",
+    "3DBallHard": "3DBallHard_single.yaml",
+    "3DBall": "3DBall.yaml",
+}
+
+
+def _make_env(launcher: str):
+    spec = ROOT / "envs" / f"{launcher}.env.yaml"
+    if spec.is_file():
+        os.environ["MLAGENTS_MODELREG_ENV_SPEC"] = str(spec)
+        from mlagents_modelreg.envs.gym_factory import make_from_spec
+
+        return make_from_spec(launcher, num_areas=1, seed=0)
+    return registry.make_env(launcher, num_areas=1, seed=0)
+
+
+def direct_rate(launcher: str, steps: int) -> float:
+    """Agent steps per second of the launcher's env, stepped in this process.
+
+    Agent steps, as ML-Agents counts them: a step of a 12-area 3DBall is 12.
+    """
+    env = _make_env(launcher)
+    if isinstance(env, MultiBehaviorEnv):
+        raise SystemExit(f"{launcher}: serves several behaviours; not measured directly")
+    env.action_space.seed(0)
+    env.reset(seed=0)
+    start = time.perf_counter()
+    for _ in range(steps):
+        env.step(env.action_space.sample())
+    elapsed = time.perf_counter() - start
+    env.close()
+    return steps * env.num_envs / elapsed
+
+
+def _config(launcher: str, steps: int, folder: Path) -> Path:
+    config = yaml.safe_load((ROOT / "trainer_configs" / CONFIGS[launcher]).read_text())
+    (behavior,) = config["behaviors"]
+    settings = config["behaviors"][behavior]
+    settings["max_steps"] = steps
+    settings["summary_freq"] = steps
+    settings["hyperparameters"]["buffer_init_steps"] = 10 * steps  # no updates
+    settings["hyperparameters"]["buffer_size"] = max(1000, 2 * steps)
+    path = folder / f"{launcher}.yaml"
+    path.write_text(yaml.safe_dump(config))
+    return path
+
+
+def trainer_rate(launcher: str, steps: int, fast: bool, folder: Path, port: int) -> float:
+    """Trainer steps per second of mlagents-learn on the launcher, without updates."""
+    run_id = f"{launcher}-{'fast' if fast else 'stock'}"
+    env = dict(os.environ, **{FAST_TRANSPORT_VARIABLE: "1" if fast else "0"})
+    command = [
+        str(Path(sys.executable).with_name("mlagents-learn")),
+        str(_config(launcher, steps, folder)),
+        f"--env={ROOT / 'envs' / launcher}",
+        f"--run-id={run_id}",
+        f"--results-dir={folder}",
+        f"--base-port={port}",
+        "--no-graphics",
+        "--force",
+    ]
+    log = folder / f"{run_id}.log"
+    with log.open("w") as out:
+        subprocess.run(command, env=env, stdout=out, stderr=subprocess.STDOUT, check=True)
+    timers = json.loads((folder / run_id / "run_logs" / "timers.json").read_text())
+    advance = timers["children"]["TrainerController.start_learning"]["children"][
+        "TrainerController.advance"
+    ]
+    status = json.loads((folder / run_id / "run_logs" / "training_status.json").read_text())
+    (behavior,) = [key for key in status if key != "metadata"]
+    done = status[behavior]["checkpoints"][-1]["steps"]
+    return done / advance["total"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("launchers", nargs="+", choices=sorted(CONFIGS))
+    parser.add_argument("--steps", type=int, default=600)
+    parser.add_argument("--base-port", type=int, default=6300)
+    parser.add_argument("--markdown", action="store_true")
+    args = parser.parse_args(argv)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for index, launcher in enumerate(args.launchers):
+            direct = direct_rate(launcher, args.steps)
+            port = args.base_port + 10 * index
+            fast = trainer_rate(launcher, args.steps, True, Path(tmp), port)
+            stock = trainer_rate(launcher, args.steps, False, Path(tmp), port + 5)
+            rows.append((launcher, direct, fast, stock))
+            print(
+                f"{launcher}: direct {direct:.1f}, fast {fast:.1f}, stock {stock:.1f}", flush=True
+            )
+    header = (
+        "launcher",
+        "direct steps/s",
+        "fast steps/s",
+        "stock steps/s",
+        "fast/direct",
+        "fast/stock",
+    )
+    lines = (
+        [" | ".join(header)]
+        if not args.markdown
+        else ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    )
+    for launcher, direct, fast, stock in rows:
+        cells = (
+            launcher,
+            f"{direct:.1f}",
+            f"{fast:.1f}",
+            f"{stock:.1f}",
+            f"{fast / direct:.2f}",
+            f"{fast / stock:.2f}",
+        )
+        lines.append("| " + " | ".join(cells) + " |" if args.markdown else " | ".join(cells))
+    print("\n".join(lines))
+    print(
+        f"{platform.node()}: {os.cpu_count()} cores, {platform.processor() or platform.machine()}, "
+        f"python {platform.python_version()}, numpy {np.__version__}"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

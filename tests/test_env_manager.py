@@ -1,0 +1,95 @@
+"""SubprocessEnvManager._step blocks for its workers instead of spinning, same steps returned."""
+
+from __future__ import annotations
+
+import threading
+import time
+from multiprocessing import Queue
+from types import SimpleNamespace
+
+import pytest
+from mlagents.trainers.subprocess_env_manager import (
+    EnvironmentCommand,
+    EnvironmentResponse,
+    SubprocessEnvManager,
+)
+
+from mlagents_modelreg import env_manager
+from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE
+
+
+class FakeManager:
+    """What _step touches of a SubprocessEnvManager."""
+
+    def __init__(self, workers: int) -> None:
+        self.step_queue: Queue = Queue()
+        self.env_workers = [SimpleNamespace(waiting=True) for _ in range(workers)]
+        self.queued = 0
+        self.restarted: list[EnvironmentResponse] = []
+
+    def _queue_steps(self) -> None:
+        self.queued += 1
+
+    def _restart_failed_workers(self, step: EnvironmentResponse) -> None:
+        self.restarted.append(step)
+
+    def _postprocess_steps(self, steps: list[EnvironmentResponse]) -> list[EnvironmentResponse]:
+        return steps
+
+
+def _response(worker: int, payload: str) -> EnvironmentResponse:
+    return EnvironmentResponse(EnvironmentCommand.STEP, worker, payload)
+
+
+def _settle(manager: FakeManager, count: int) -> None:
+    """Waits until the multiprocessing queue's feeder thread has delivered count items."""
+    deadline = time.monotonic() + 5
+    while manager.step_queue.qsize() < count and time.monotonic() < deadline:
+        time.sleep(0.01)
+
+
+def test_returns_every_waiting_worker_step_once() -> None:
+    manager = FakeManager(workers=3)
+    for item in (_response(0, "a"), _response(2, "b"), _response(0, "late")):
+        manager.step_queue.put(item)
+    _settle(manager, 3)
+    steps = env_manager._step(manager)
+    assert [(s.worker_id, s.payload) for s in steps] == [(0, "a"), (2, "b")]
+    assert [w.waiting for w in manager.env_workers] == [False, True, False]
+    assert manager.queued == 1
+
+
+def test_waits_for_a_step_without_using_the_cpu() -> None:
+    manager = FakeManager(workers=1)
+    threading.Timer(0.5, manager.step_queue.put, args=(_response(0, "x"),)).start()
+    cpu_start, wall_start = time.process_time(), time.monotonic()
+    steps = env_manager._step(manager)
+    cpu, wall = time.process_time() - cpu_start, time.monotonic() - wall_start
+    assert [s.payload for s in steps] == ["x"]
+    assert wall >= 0.45
+    assert cpu < 0.25 * wall, f"used {cpu:.3f} s of CPU in {wall:.3f} s of waiting"
+
+
+def test_an_exited_worker_is_restarted_and_its_stale_steps_dropped() -> None:
+    manager = FakeManager(workers=2)
+    exited = EnvironmentResponse(EnvironmentCommand.ENV_EXITED, 1, RuntimeError("gone"))
+    for item in (_response(0, "stale"), exited):
+        manager.step_queue.put(item)
+    _settle(manager, 2)
+    threading.Timer(0.3, manager.step_queue.put, args=(_response(1, "fresh"),)).start()
+    steps = env_manager._step(manager)
+    assert [(r.cmd, r.worker_id) for r in manager.restarted] == [(exited.cmd, 1)]
+    assert [s.payload for s in steps] == ["fresh"]
+    assert manager.queued == 2
+
+
+@pytest.mark.parametrize("switch", ["1", "0"])
+def test_install_follows_the_fast_transport_switch(
+    switch: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    original = SubprocessEnvManager._step
+    monkeypatch.setattr(SubprocessEnvManager, "_step", original)
+    monkeypatch.setenv(FAST_TRANSPORT_VARIABLE, switch)
+    env_manager.install()
+    expected = env_manager._step if switch == "1" else original
+    assert SubprocessEnvManager._step is expected
