@@ -68,7 +68,11 @@ class PaperPixelEncoder(nn.Module):
                 nn.ReLU(),
             ]
             in_channels = out_channels
-        self.convolutions = nn.Sequential(*layers, nn.Flatten())
+        # channels-last convolutions: the same results (up to float rounding) about a quarter
+        # faster on the CPU (measured: one update's passes, batch 128 of 3x40x90).
+        self.convolutions = nn.Sequential(*layers, nn.Flatten()).to(
+            memory_format=torch.channels_last
+        )
         self.flat_size = 32 * _conv_out(height) * _conv_out(width)
         self.dense: nn.Module = nn.Identity()
         self.output_size = self.flat_size
@@ -78,7 +82,7 @@ class PaperPixelEncoder(nn.Module):
 
     def forward(self, images: torch.Tensor) -> torch.Tensor:
         """Features (batch, output_size) of images (batch, channels, height, width)."""
-        return self.dense(self.convolutions(images))
+        return self.dense(self.convolutions(images.contiguous(memory_format=torch.channels_last)))
 
 
 def _conv_out(size: int) -> int:
