@@ -11,7 +11,8 @@ The rate through mlagents-learn is the environment steps of the run's last summa
 wall time of ``TrainerController.advance`` in its timers.json (start-up left out); it includes
 the policy's forward pass for every decision.
 
-    python benchmarks/transport.py CartPolePixelsV0 CheetahRunPixels --steps 600
+    python benchmarks/transport.py CartPolePixelsV0 CheetahRunPixels 3DBallHard \
+        HalfCheetahMoreSensor
 
 Prints one table; ``--markdown`` prints it as a markdown table for benchmarks/RESULTS.md.
 """
@@ -38,12 +39,13 @@ from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE  # noqa: E4
 from mlagents_modelreg.host import registry  # noqa: E402
 from mlagents_modelreg.host.behaviors import MultiBehaviorEnv  # noqa: E402
 
+# launcher: (config, agent steps per run by default)
 CONFIGS = {
-    "CartPolePixelsV0": "CartPolePixels_single.yaml",
-    "CheetahRunPixels": "CheetahRunPixels_single.yaml",
-    "HalfCheetahMoreSensor": "HalfCheetahMoreSensor_single.yaml",
-    "3DBallHard": "3DBallHard_single.yaml",
-    "3DBall": "3DBall.yaml",
+    "CartPolePixelsV0": ("CartPolePixels_single.yaml", 600),
+    "CheetahRunPixels": ("CheetahRunPixels_single.yaml", 400),
+    "HalfCheetahMoreSensor": ("HalfCheetahMoreSensor_single.yaml", 2000),
+    "3DBallHard": ("3DBallHard_single.yaml", 12000),
+    "3DBall": ("3DBall.yaml", 12000),
 }
 
 
@@ -68,15 +70,15 @@ def direct_rate(launcher: str, steps: int) -> float:
     env.action_space.seed(0)
     env.reset(seed=0)
     start = time.perf_counter()
-    for _ in range(steps):
+    for _ in range(max(1, steps // env.num_envs)):
         env.step(env.action_space.sample())
     elapsed = time.perf_counter() - start
     env.close()
-    return steps * env.num_envs / elapsed
+    return max(1, steps // env.num_envs) * env.num_envs / elapsed
 
 
 def _config(launcher: str, steps: int, folder: Path) -> Path:
-    config = yaml.safe_load((ROOT / "trainer_configs" / CONFIGS[launcher]).read_text())
+    config = yaml.safe_load((ROOT / "trainer_configs" / CONFIGS[launcher][0]).read_text())
     (behavior,) = config["behaviors"]
     settings = config["behaviors"][behavior]
     settings["max_steps"] = steps
@@ -118,17 +120,18 @@ def trainer_rate(launcher: str, steps: int, fast: bool, folder: Path, port: int)
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("launchers", nargs="+", choices=sorted(CONFIGS))
-    parser.add_argument("--steps", type=int, default=600)
+    parser.add_argument("--steps", type=int, help="agent steps per run (default: per launcher)")
     parser.add_argument("--base-port", type=int, default=6300)
     parser.add_argument("--markdown", action="store_true")
     args = parser.parse_args(argv)
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         for index, launcher in enumerate(args.launchers):
-            direct = direct_rate(launcher, args.steps)
+            steps = args.steps or CONFIGS[launcher][1]
+            direct = direct_rate(launcher, steps)
             port = args.base_port + 10 * index
-            fast = trainer_rate(launcher, args.steps, True, Path(tmp), port)
-            stock = trainer_rate(launcher, args.steps, False, Path(tmp), port + 5)
+            fast = trainer_rate(launcher, steps, True, Path(tmp), port)
+            stock = trainer_rate(launcher, steps, False, Path(tmp), port + 5)
             rows.append((launcher, direct, fast, stock))
             print(
                 f"{launcher}: direct {direct:.1f}, fast {fast:.1f}, stock {stock:.1f}", flush=True

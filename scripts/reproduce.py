@@ -7,7 +7,8 @@ it writes, under the results folder:
 - summary.md: per-seed target returns at chosen points (steps, or episodes for the DQN
   scenarios, as in the paper), their mean with a 95% Student-t interval over seeds, and a
   one-sided Mann-Whitney U test of each method against single;
-- curves.png: mean return per method with its 95% interval band.
+- curves.png: mean return per method with its 95% interval band; for the per-episode (DQN)
+  scenarios in 10-episode bins, and the same bins smoothed exponentially in a third panel.
 
 With `--resume` a run that finished (its final .onnx, or its curve in `--curves-dir`) is
 skipped and one that was interrupted continues from its checkpoint (`mlagents-learn
@@ -188,6 +189,45 @@ def _value_at(xs: list[int], ys: list[float], x: int, by_episode: bool) -> float
         return statistics.mean(window) if len(window) == 10 else float("nan")
     earlier = [y for xi, y in zip(xs, ys, strict=True) if xi <= x]
     return earlier[-1] if earlier else float("nan")
+
+
+EPISODE_BIN = 10  # episodes per point of the per-episode plots, as the paper's figures
+SMOOTHING_WEIGHT = 0.6  # the paper smooths its CartPole figure but gives no weight; ours
+
+
+def _binned(
+    xs: list[int], ys: list[float], width: int = EPISODE_BIN
+) -> tuple[list[int], list[float]]:
+    """Means of consecutive bins of `width` episodes, at each bin's last episode."""
+    ends = list(range(width, (max(xs) if xs else 0) + 1, width))
+    return ends, [_value_at(xs, ys, end, True) for end in ends]
+
+
+def _smoothed(values: list[float], weight: float = SMOOTHING_WEIGHT) -> list[float]:
+    """Exponential smoothing as TensorBoard's: s_0 = v_0, s_t = w s_(t-1) + (1 - w) v_t."""
+    out: list[float] = []
+    for value in values:
+        out.append(value if not out else weight * out[-1] + (1 - weight) * value)
+    return out
+
+
+def _plot_episode_bins(
+    axes: plt.Axes, series: dict[str, list[tuple[list[int], list[float]]]], smooth: bool
+) -> None:
+    for method, runs in series.items():
+        binned = [_binned(xs, ys) for xs, ys in runs]
+        if smooth:
+            binned = [(ends, _smoothed(means)) for ends, means in binned]
+        grid = sorted({x for ends, _ in binned for x in ends})
+        kept = []
+        for x in grid:
+            values = [means[ends.index(x)] for ends, means in binned if x in ends]
+            interval = mean_interval(values)
+            if interval.count > 0:
+                kept.append((x, interval))
+        xs = [x for x, _ in kept]
+        axes.plot(xs, [i.mean for _, i in kept], label=f"{method} ({len(runs)} seeds)")
+        axes.fill_between(xs, [i.low for _, i in kept], [i.high for _, i in kept], alpha=0.2)
 
 
 def _plot(
@@ -424,12 +464,24 @@ def main() -> None:
         _series(r, scenario.source, scenario.by_episode, curves_dir) for r in source_results
     ]
     source_series = [(xs, ys) for xs, ys in source_series if ys]
-    figure, (source_axes, target_axes) = plt.subplots(1, 2, figsize=(12, 4.5))
-    _plot(source_axes, {"source (learn)": source_series}, scenario.by_episode)
+    if scenario.by_episode:
+        figure, (source_axes, target_axes, smooth_axes) = plt.subplots(1, 3, figsize=(18, 4.5))
+        _plot_episode_bins(source_axes, {"source (learn)": source_series}, smooth=False)
+        _plot_episode_bins(target_axes, series, smooth=False)
+        _plot_episode_bins(smooth_axes, series, smooth=True)
+        target_axes.set_title(f"{scenario.target} (target): {EPISODE_BIN}-episode bins")
+        smooth_axes.set_title(
+            f"{scenario.target}: bins smoothed exponentially (weight {SMOOTHING_WEIGHT})"
+        )
+        panels = (source_axes, target_axes, smooth_axes)
+    else:
+        figure, (source_axes, target_axes) = plt.subplots(1, 2, figsize=(12, 4.5))
+        _plot(source_axes, {"source (learn)": source_series}, scenario.by_episode)
+        _plot(target_axes, series, scenario.by_episode)
+        target_axes.set_title(f"{scenario.target} (target)")
+        panels = (source_axes, target_axes)
     source_axes.set_title(f"{scenario.source} (source)")
-    _plot(target_axes, series, scenario.by_episode)
-    target_axes.set_title(f"{scenario.target} (target)")
-    for axes in (source_axes, target_axes):
+    for axes in panels:
         axes.set_xlabel(unit)
         axes.set_ylabel("return")
         axes.legend()

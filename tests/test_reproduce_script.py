@@ -48,3 +48,16 @@ def test_a_committed_curve_counts_as_recorded_and_reads_back(tmp_path: Path) -> 
 )
 def test_value_at(xs: list, ys: list, x: int, by_episode: bool, expected: float) -> None:
     assert reproduce._value_at(xs, ys, x, by_episode) == pytest.approx(expected)
+
+
+def test_episode_bins_are_means_of_ten_consecutive_episodes() -> None:
+    episodes = list(range(1, 26))
+    returns = [float(e) for e in episodes]
+    ends, means = reproduce._binned(episodes, returns)
+    assert ends == [10, 20]  # episodes 21-25 make no full bin
+    assert means == [5.5, 15.5]
+
+
+def test_exponential_smoothing_starts_at_the_first_value() -> None:
+    assert reproduce._smoothed([10.0, 0.0, 0.0], weight=0.5) == [10.0, 5.0, 2.5]
+    assert reproduce._smoothed([]) == []
