@@ -8,6 +8,10 @@ with one fancy index per field. It is an AgentBuffer in every other respect (ML-
 appends to it, truncates it, saves and loads it as usual), and for the same numpy random
 state it returns exactly the mini-batch that AgentBuffer would.
 
+Observation fields are held once each, compactly (mlagents_modelreg.replay_storage), and a
+buffer that would not fit in memory stops the run when its first rows show how large a
+transition is, before any update, with the bytes it needs and the largest size that fits.
+
 PrioritizedAgentBuffer adds proportional prioritized replay (Schaul et al. 2016) on top,
 for dqn_modelreg; ML-Agents has none.
 """
@@ -16,6 +20,7 @@ from __future__ import annotations
 
 from typing import Any, BinaryIO, Optional
 
+import h5py
 import numpy as np
 from mlagents.trainers.buffer import (
     AgentBuffer,
@@ -23,9 +28,14 @@ from mlagents.trainers.buffer import (
     AgentBufferKey,
     ObservationKeyPrefix,
 )
-from mlagents.trainers.exception import UnityTrainerException
+from mlagents.trainers.exception import TrainerConfigError, UnityTrainerException
 
 from mlagents_modelreg import multistep
+from mlagents_modelreg.replay_storage import NextObservationField, ObservationField
+from mlagents_modelreg.system_memory import available_memory_bytes
+
+DEFAULT_CAPACITY = 1_000_000
+_LIST_ENTRY_OVERHEAD = 112  # bytes of a small numpy array object in ML-Agents' list fields
 
 
 class _FieldMirror:
@@ -75,11 +85,105 @@ class _FieldMirror:
 
 
 class MirroredAgentBuffer(AgentBuffer):
-    """AgentBuffer whose sample_mini_batch gathers from numpy mirrors of its fields."""
+    """AgentBuffer whose observations are stored compactly and that samples with numpy.
 
-    def __init__(self) -> None:
+    Args:
+        capacity: The trainer's buffer_size: observation fields preallocate up to it, and
+            the memory check is made for it.
+    """
+
+    def __init__(self, capacity: int = DEFAULT_CAPACITY) -> None:
         super().__init__()
         self._mirrors: dict[Any, _FieldMirror] = {}
+        self.capacity = capacity
+        self._memory_checked_for: Optional[tuple[int, ...]] = None
+
+    def __getitem__(self, key: AgentBufferKey) -> AgentBufferField:
+        if key not in self._fields and isinstance(key, tuple):
+            prefix, index = key[0], key[1]
+            if prefix is ObservationKeyPrefix.OBSERVATION:
+                self._fields[key] = ObservationField(self.capacity)
+            elif prefix is ObservationKeyPrefix.NEXT_OBSERVATION:
+                observations = self[(ObservationKeyPrefix.OBSERVATION, index)]
+                assert isinstance(observations, ObservationField)
+                self._fields[key] = NextObservationField(self.capacity, observations)
+        return super().__getitem__(key)
+
+    def bytes_per_transition(self) -> int:
+        """Estimated bytes one transition takes, from the rows stored so far."""
+        total = 0
+        for field in self._fields.values():
+            if isinstance(field, NextObservationField):
+                continue  # refers to the next observation row, or a rare copy of its own
+            if isinstance(field, ObservationField):
+                total += field.row_bytes
+            elif len(field) and not field.contains_lists:
+                entry = np.asarray(list.__getitem__(field, 0))
+                total += 2 * (entry.nbytes + _LIST_ENTRY_OVERHEAD)  # list entry + mirror
+        return total
+
+    def check_memory(self) -> None:
+        """Stops the run if a buffer of `capacity` transitions would not fit in memory.
+
+        Checked again whenever the observations' storage changes (their first rows, or a
+        wider dtype).
+
+        Raises:
+            TrainerConfigError: The buffer would need more memory than is available.
+        """
+        layout = tuple(
+            f.row_bytes for f in self._fields.values() if isinstance(f, ObservationField)
+        )
+        if layout == self._memory_checked_for or not any(layout):
+            return
+        self._memory_checked_for = layout
+        per_transition = self.bytes_per_transition()
+        needed = per_transition * self.capacity
+        held = per_transition * self.num_experiences
+        available = available_memory_bytes()
+        if available is None or needed <= available + held:
+            return
+        fits = int((available + held) // max(1, per_transition))
+        raise TrainerConfigError(
+            f"hyperparameters.buffer_size: expected a replay buffer that fits in memory, got "
+            f"{self.capacity} transitions of {per_transition / 1024:.1f} KiB "
+            f"({needed / 2**30:.1f} GiB) where {(available + held) / 2**30:.1f} GiB is "
+            f"available; the largest buffer_size that fits is about {fits}"
+        )
+
+    def truncate(self, max_length: int, sequence_length: int = 1) -> None:
+        """AgentBuffer.truncate: keeps the newest max_length transitions."""
+        current_length = self.num_experiences
+        max_length -= max_length % sequence_length
+        if current_length <= max_length:
+            return
+        for key in list(self.keys()):
+            field = self[key]
+            if isinstance(field, ObservationField):
+                field.drop_oldest(current_length - max_length)
+            else:
+                field[:] = field[current_length - max_length :]
+
+    def save_to_file(self, file_object: BinaryIO) -> None:
+        """AgentBuffer.save_to_file: the same HDF5 layout (float32 per field)."""
+        with h5py.File(file_object, "w") as write_file:
+            for key, field in self.items():
+                write_file.create_dataset(
+                    self._encode_key(key),
+                    data=np.asarray(field, dtype=np.float32),
+                    dtype="f",
+                    compression="gzip",
+                )
+
+    def load_from_file(self, file_object: BinaryIO) -> None:
+        """AgentBuffer.load_from_file, into compact observation fields."""
+        with h5py.File(file_object, "r") as read_file:
+            keys = {encoded: self._decode_key(encoded) for encoded in read_file.keys()}
+            for key in keys.values():  # replaced, as ML-Agents replaces them
+                self._fields.pop(key, None)
+            for encoded, key in keys.items():
+                self[key].extend(read_file[encoded][()])
+        self.check_memory()
 
     def sample_mini_batch(self, batch_size: int, sequence_length: int = 1) -> AgentBuffer:
         """A uniformly sampled mini-batch, as AgentBuffer.sample_mini_batch returns it."""
@@ -89,9 +193,13 @@ class MirroredAgentBuffer(AgentBuffer):
         return self._gather(indices, AgentBuffer())
 
     def _gather(self, indices: np.ndarray, mini_batch: AgentBuffer) -> AgentBuffer:
+        self.check_memory()
         for key, field in self.items():
             if len(field) == 0:
                 mini_batch[key].set([])
+                continue
+            if isinstance(field, ObservationField):
+                mini_batch[key].set(list(field.gather(indices)))
                 continue
             if field.contains_lists:
                 # Group observations and actions: a (usually empty) list per step.
@@ -116,7 +224,12 @@ class MirroredAgentBuffer(AgentBuffer):
             )
         for key in list(self.keys()):
             if isinstance(key, tuple) and key[0] is ObservationKeyPrefix.NEXT_OBSERVATION:
-                next_observations = self._array(key)[lookahead]
+                field = self[key]
+                next_observations = (
+                    field.gather(lookahead)
+                    if isinstance(field, ObservationField)
+                    else self._array(key)[lookahead]
+                )
                 mini_batch[multistep.next_observation_key(key[1])].set(list(next_observations))
 
     @staticmethod
@@ -163,8 +276,10 @@ class PrioritizedAgentBuffer(MirroredAgentBuffer):
         epsilon: Added to |TD error|.
     """
 
-    def __init__(self, *, alpha: float, beta: float, epsilon: float) -> None:
-        super().__init__()
+    def __init__(
+        self, *, alpha: float, beta: float, epsilon: float, capacity: int = DEFAULT_CAPACITY
+    ) -> None:
+        super().__init__(capacity)
         self.alpha = alpha
         self.beta = beta
         self.epsilon = epsilon

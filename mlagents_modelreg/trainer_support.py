@@ -107,11 +107,12 @@ class ModelRegTrainerMixin:
     collected_rewards: dict[str, dict[str, float]]
     load: bool
     policies: dict[str, Policy]
+    hyperparameters: Any
     _step: int
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        self.update_buffer = MirroredAgentBuffer()
+        self.update_buffer = MirroredAgentBuffer(self.hyperparameters.buffer_size)
 
     @functools.cached_property
     def episode_log(self) -> EpisodeLog:
