@@ -146,7 +146,8 @@ class MirroredAgentBuffer(AgentBuffer):
         fits = int((available + held) // max(1, per_transition))
         raise TrainerConfigError(
             f"hyperparameters.buffer_size: expected a replay buffer that fits in memory, got "
-            f"{self.capacity} transitions of {per_transition / 1024:.1f} KiB "
+            f"{self.capacity} transitions (buffer_size, or max_steps if fewer) of "
+            f"{per_transition / 1024:.1f} KiB "
             f"({needed / 2**30:.1f} GiB) where {(available + held) / 2**30:.1f} GiB is "
             f"available; the largest buffer_size that fits is about {fits}"
         )

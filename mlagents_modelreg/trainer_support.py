@@ -108,11 +108,21 @@ class ModelRegTrainerMixin:
     load: bool
     policies: dict[str, Policy]
     hyperparameters: Any
+    trainer_settings: Any
     _step: int
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        self.update_buffer = MirroredAgentBuffer(self.hyperparameters.buffer_size)
+        self.update_buffer = MirroredAgentBuffer(self.replay_capacity)
+
+    @property
+    def replay_capacity(self) -> int:
+        """Transitions the replay buffer can come to hold.
+
+        buffer_size, or max_steps if fewer: a run never stores more transitions than it takes
+        steps.
+        """
+        return min(self.hyperparameters.buffer_size, self.trainer_settings.max_steps)
 
     @functools.cached_property
     def episode_log(self) -> EpisodeLog:

@@ -164,6 +164,6 @@ def test_a_buffer_that_cannot_fit_is_refused_with_the_size_that_fits(monkeypatch
         buffer.sample_mini_batch(2)
     message = str(error.value)
     assert message.startswith("hyperparameters.buffer_size: expected a replay buffer that fits")
-    assert "got 1000000 transitions of" in message and "largest buffer_size that fits" in message
+    assert "got 1000000 transitions" in message and "largest buffer_size that fits" in message
     fits = int(message.rsplit(" ", 1)[1])
     assert 500 < fits < 900  # 50 MiB of 63.5 KiB frames, and a little for the rest

@@ -63,7 +63,7 @@ class DQNModelRegTrainer(ModelRegTrainerMixin, OffPolicyTrainer):
                 alpha=self.hyperparameters.prioritized_replay_alpha,
                 beta=self.hyperparameters.prioritized_replay_beta,
                 epsilon=self.hyperparameters.prioritized_replay_epsilon,
-                capacity=self.hyperparameters.buffer_size,
+                capacity=self.replay_capacity,
             )
 
     def _process_trajectory(self, trajectory: Trajectory) -> None:
