@@ -7,9 +7,12 @@ L2-normalised latents of those frames (regularizer.latent_spread), in train mode
 statistics, as the online network trains) and eval mode (running statistics, as the target
 network and the exported model act), at initialisation and after the running statistics
 have seen 50 batches. Run it on a checkout before issue 8 to measure the old
-encoder (no BatchNorm; train and eval modes agree there).
+encoder (no BatchNorm; train and eval modes agree there). With ``--checkpoints``, the same
+for trained Q-networks: each run's checkpoint.pt (dqn_modelreg on CartPolePixelsV0).
 
     .venv/bin/python scripts/latent_spread_at_init.py --frames 400 --seeds 0 1 2
+    .venv/bin/python scripts/latent_spread_at_init.py --checkpoints \
+        results/CartPolePixelsV0-single-s*/CartPolePixelsV0/checkpoint.pt
 """
 
 from __future__ import annotations
@@ -55,6 +58,7 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=400)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--latent-size", type=int, default=16)
+    parser.add_argument("--checkpoints", type=Path, nargs="*", default=[])
     args = parser.parse_args()
     images = torch.as_tensor(frames(args.frames, seed=0))
     nonzero = (images != 0).float().mean().item()
@@ -67,9 +71,9 @@ def main() -> None:
         name="CameraSensor",
     )
     settings = NetworkSettings(hidden_units=32, num_layers=1, normalize=False)
-    for seed in args.seeds:
-        torch.manual_seed(seed)
-        network = ModelRegQNetwork(
+
+    def network() -> ModelRegQNetwork:
+        return ModelRegQNetwork(
             [observation],
             settings,
             ActionSpec.create_discrete((2,)),
@@ -77,7 +81,24 @@ def main() -> None:
             policy_head_layers=1,
             pixel_encoder="paper",
         )
-        body = network.network_body
+
+    for path in args.checkpoints:
+        trained = network()
+        state = torch.load(path, map_location="cpu", weights_only=True)
+        trained.load_state_dict(state["Policy"])
+        for mode in ("train", "eval"):
+            trained.network_body.train(mode == "train")
+            with torch.no_grad():
+                spread = latent_spread(trained.network_body.encode([images]))
+            print(
+                f"{path} {mode}: mean pairwise cosine {spread.mean_pairwise_cosine:.3f}, "
+                f"mean squared distance to mean {spread.mean_squared_distance:.3f}"
+            )
+    if args.checkpoints:
+        return
+    for seed in args.seeds:
+        torch.manual_seed(seed)
+        body = network().network_body
         generator = torch.Generator().manual_seed(seed)
         for mode in ("train", "eval at init", "eval after 50 batches"):
             if mode == "eval after 50 batches":
