@@ -1,0 +1,358 @@
+"""`mlagents-modelreg inspect`: is a trained source worth transferring from?
+
+Reads a source run (run id, run folder or checkpoint.pt) without training: its behaviour,
+trainer type, mode, latent size, steps and the dynamics model's action space. With an
+environment it also rolls the source's own policy out for fresh transitions and measures how
+well the frozen model predicts them in the source's latent space: the held-out transition
+error mean((P(phi(o), a) - phi(o'))^2) over every latent dimension (transitions into terminal
+states left out) and the reward error mean((R(phi(o), a) - r)^2), each next to the same
+errors of a randomly initialised model of the same shape and of predicting no change. The
+paper's theory says transfer helps when the model's errors are small; the verdict compares
+them with both references (see :func:`verdict`).
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Optional
+
+import numpy as np
+import torch
+import yaml
+
+from mlagents_modelreg.checkpoint import (
+    CHECKPOINT_NAME,
+    DYNAMICS_MODULE,
+    POLICY_MODULE,
+    SourceCheckpoint,
+    SourceCheckpointError,
+    load_source,
+    refusal_reason,
+    resolve_source,
+)
+from mlagents_modelreg.regularizer import LatentDynamicsModel
+
+GOOD_RATIO = 0.1  # at most a tenth of a random model's transition error ...
+POOR_RATIO = 0.5  # ... and at most half of predicting no change: a good source
+
+
+class InspectError(Exception):
+    """The source cannot be inspected; the message says what it is and what it lacks."""
+
+
+@dataclass(frozen=True)
+class SourceRun:
+    """A source checkpoint and what its run folder says about it."""
+
+    checkpoint: SourceCheckpoint
+    behavior: str
+    trainer_type: str
+    mode: str
+    steps: int
+    config: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class ModelErrors:
+    """Held-out errors of a dynamics model on fresh transitions.
+
+    Attributes:
+        transition: mean((P(phi(o), a) - phi(o'))^2) over non-terminal transitions.
+        reward: mean((R(phi(o), a) - r)^2).
+        transitions: Transitions measured.
+        no_change: mean((phi(o) - phi(o'))^2): the error of predicting no change.
+    """
+
+    transition: float
+    reward: float
+    transitions: int
+    no_change: float
+
+
+def _read_checkpoint(path: str) -> dict[str, Any]:
+    try:
+        saved = torch.load(path, map_location="cpu", weights_only=True)
+    except FileNotFoundError as error:
+        raise InspectError(f"{path}: file not found") from error
+    except Exception as error:  # torch raises several types for files that are not its own
+        raise InspectError(
+            f"{path}: not a torch checkpoint (expected ML-Agents' checkpoint.pt of a "
+            f"sac_modelreg or dqn_modelreg run). {refusal_reason(error)}"
+        ) from error
+    if not isinstance(saved, dict):
+        raise InspectError(
+            f"{path}: expected a checkpoint holding a dict of modules, got a {type(saved).__name__}"
+        )
+    if DYNAMICS_MODULE not in saved:
+        modules = ", ".join(sorted(saved)) or "none"
+        what = (
+            "an ML-Agents checkpoint of a stock trainer (ppo, sac, poca)"
+            if POLICY_MODULE in saved
+            else "a torch file that is not an ML-Agents checkpoint"
+        )
+        raise InspectError(
+            f"{path}: this is {what}: it holds the modules {modules} but no latent dynamics "
+            f"model ({DYNAMICS_MODULE!r}), which only sac_modelreg and dqn_modelreg runs in "
+            "modes learn, transfer* and finetune save. Train the source with trainer_type "
+            "sac_modelreg or dqn_modelreg, mode learn."
+        )
+    return saved
+
+
+def load_source_run(source: str, results_dir: str = "results") -> SourceRun:
+    """Finds and reads a source run.
+
+    Args:
+        source: A run id (under results_dir), a run or behaviour folder, or a checkpoint.pt.
+        results_dir: Where run ids are looked up.
+
+    Returns:
+        The source run.
+
+    Raises:
+        InspectError: Nothing is found, or what is found is not a model-regularised checkpoint.
+    """
+    path = resolve_source(source, results_dir)
+    if path is None:
+        raise InspectError(
+            f"{source!r}: no {CHECKPOINT_NAME} found (looked for a file, a run or behaviour "
+            f"folder, and a run id under {results_dir!r})"
+        )
+    saved = _read_checkpoint(path)
+    try:
+        checkpoint = load_source(path)
+    except SourceCheckpointError as error:
+        raise InspectError(str(error)) from error
+    step = saved.get("global_step", {})
+    steps = int(next(iter(step.values())).item()) if isinstance(step, dict) and step else 0
+    behavior_dir = Path(path).parent
+    configuration = behavior_dir.parent / "configuration.yaml"
+    config: dict[str, Any] = {}
+    if configuration.is_file():
+        config = yaml.safe_load(configuration.read_text()) or {}
+    behaviors = config.get("behaviors") or {}
+    settings = behaviors.get(behavior_dir.name, {})
+    return SourceRun(
+        checkpoint=checkpoint,
+        behavior=behavior_dir.name,
+        trainer_type=str(settings.get("trainer_type", "unknown (no configuration.yaml)")),
+        mode=str((settings.get("hyperparameters") or {}).get("mode", "unknown")),
+        steps=steps,
+        config=config,
+    )
+
+
+def describe(run: SourceRun) -> list[str]:
+    """What the checkpoint and its run folder say, one fact per line."""
+    checkpoint = run.checkpoint
+    return [
+        f"source: {checkpoint.path}",
+        f"behaviour: {run.behavior} (trainer {run.trainer_type}, mode {run.mode})",
+        f"steps trained: {run.steps}",
+        f"latent size: {checkpoint.latent_size}; actions: {checkpoint.describe_actions()}",
+    ]
+
+
+def _model(
+    checkpoint: SourceCheckpoint, *, random_seed: Optional[int] = None
+) -> LatentDynamicsModel:
+    """The source's model, or (with random_seed) a freshly initialised one of the same shape."""
+    with torch.random.fork_rng():
+        if random_seed is not None:
+            torch.manual_seed(random_seed)
+        model = LatentDynamicsModel(
+            checkpoint.latent_size,
+            continuous_action_size=checkpoint.continuous_action_size,
+            num_discrete_actions=checkpoint.num_discrete_actions,
+        )
+    if random_seed is None:
+        model.load_state_dict(checkpoint.dynamics_state)
+    return model.eval()
+
+
+def model_errors(
+    model: LatentDynamicsModel,
+    latent: torch.Tensor,
+    action: torch.Tensor,
+    next_latent: torch.Tensor,
+    reward: torch.Tensor,
+    done: torch.Tensor,
+) -> ModelErrors:
+    """Transition and reward errors of a model on transitions (terminal ones left out of P's).
+
+    Args:
+        model: The dynamics model.
+        latent: phi(o), (n, d).
+        action: Actions, (n, a) continuous or (n,) discrete.
+        next_latent: phi(o'), (n, d).
+        reward: Rewards, (n,).
+        done: 1 where o' is terminal, (n,).
+
+    Returns:
+        The mean squared errors.
+    """
+    with torch.no_grad():
+        predicted_next, predicted_reward = model(latent, action)
+        keep = done < 0.5
+        transition = ((predicted_next - next_latent) ** 2)[keep].mean()
+        reward_error = ((predicted_reward - reward) ** 2).mean()
+        no_change = ((latent - next_latent) ** 2)[keep].mean()
+    return ModelErrors(float(transition), float(reward_error), int(len(latent)), float(no_change))
+
+
+def verdict(trained: ModelErrors, random: ModelErrors) -> str:
+    """A plain sentence on whether the source is worth transferring from.
+
+    Two references: a random model of the same shape (has the model learned anything?) and
+    predicting no change, phi(o') = phi(o) (does it know what the action does, beyond
+    "the next latent is near this one"?). Good: under a tenth of the random model's error and
+    under half of no change's; poor: no better than no change; weak in between.
+    """
+    explained = 1.0 - trained.transition / max(trained.no_change, 1e-12)
+    versus_random = trained.transition / max(random.transition, 1e-12)
+    if trained.transition >= trained.no_change:
+        return (
+            "poor source: its model predicts the next latent no better than assuming nothing "
+            f"changes ({trained.transition:.4f} vs {trained.no_change:.4f}); transfer from it "
+            "is not expected to help. Train the source longer, with regularizer_weight > 0."
+        )
+    if versus_random < GOOD_RATIO and explained > 1.0 - POOR_RATIO:
+        return (
+            f"good source: its model explains {100 * explained:.0f}% of the change from "
+            f"phi(o) to phi(o') and has {100 * versus_random:.1f}% of a random model's error; "
+            "transferring it should help a new encoder."
+        )
+    return (
+        f"weak source: its model explains {100 * explained:.0f}% of the change from phi(o) "
+        f"to phi(o') ({100 * versus_random:.0f}% of a random model's error); transfer may "
+        "help less than the paper reports. A source trained longer or with "
+        "regularizer_weight > 0 (the encoder shaped by the model) may be better."
+    )
+
+
+def _policy(run: SourceRun, behavior_spec: Any) -> Any:
+    """The source's TorchPolicy, rebuilt from its configuration and checkpoint."""
+    from mlagents.plugins.trainer_type import register_trainer_plugins
+    from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
+    from mlagents.trainers.settings import RunOptions
+
+    trainers, _ = register_trainer_plugins()
+    options = RunOptions.from_dict(run.config)
+    settings = options.behaviors[run.behavior]
+    trainer = trainers[settings.trainer_type](
+        run.behavior, 0, settings, False, False, 0, tempfile.mkdtemp(prefix="inspect-")
+    )
+
+    policy = trainer.create_policy(
+        BehaviorIdentifiers.from_name_behavior_id(f"{run.behavior}?team=0"), behavior_spec
+    )
+    saved = torch.load(run.checkpoint.path, map_location="cpu", weights_only=True)
+    policy.actor.load_state_dict(saved[POLICY_MODULE])
+    policy.actor.eval()
+    return policy
+
+
+def rollout_errors(
+    run: SourceRun, launcher: Path, steps: int, seed: int = 0
+) -> tuple[ModelErrors, ModelErrors]:
+    """Rolls the source policy out in a launcher and measures the model against a random one.
+
+    Args:
+        run: The source run.
+        launcher: The environment's launcher (envs/NAME) or Unity build.
+        steps: Environment steps to collect.
+        seed: Environment seed.
+
+    Returns:
+        (trained model's errors, random model's errors).
+    """
+    from mlagents_modelreg.envs.describe import started_via_host
+
+    if not run.config:
+        raise InspectError(
+            f"{run.checkpoint.path}: no configuration.yaml beside the run's behaviour folder, "
+            "so the source network cannot be rebuilt; inspect a run folder as mlagents-learn "
+            "wrote it"
+        )
+    records: list[tuple[np.ndarray, np.ndarray, float, np.ndarray, bool]] = []
+    with tempfile.TemporaryDirectory() as logs, started_via_host(launcher, logs, seed=seed) as env:
+        env.reset()
+        name = next(n for n in env.behavior_specs if n.split("?")[0] == run.behavior)
+        spec = env.behavior_specs[name]
+        policy = _policy(run, spec)
+        pending: dict[int, tuple[list[np.ndarray], np.ndarray]] = {}
+        for _ in range(steps):
+            decisions, terminals = env.get_steps(name)
+            for group, done in ((terminals, True), (decisions, False)):
+                for agent_id in group.agent_id:
+                    if agent_id in pending:
+                        index = group.agent_id_to_index[agent_id]
+                        observation, action = pending.pop(agent_id)
+                        next_observation = [o[index] for o in group.obs]
+                        terminal = done and not bool(group.interrupted[index])
+                        records.append(
+                            (
+                                observation,
+                                action,
+                                float(group.reward[index]),
+                                next_observation,
+                                terminal,
+                            )
+                        )
+            if len(decisions) > 0:
+                info = policy.get_action(decisions)
+                env.set_actions(name, info.env_action)
+                actions = (
+                    info.env_action.continuous
+                    if spec.action_spec.continuous_size
+                    else info.env_action.discrete[:, 0]
+                )
+                for index, agent_id in enumerate(decisions.agent_id):
+                    pending[agent_id] = ([o[index] for o in decisions.obs], actions[index])
+            env.step()
+    if not records:
+        raise InspectError(f"{launcher}: no transitions in {steps} steps")
+    count = len(spec.observation_specs)
+    observations = [torch.as_tensor(np.stack([r[0][i] for r in records])) for i in range(count)]
+    next_observations = [
+        torch.as_tensor(np.stack([r[3][i] for r in records])) for i in range(count)
+    ]
+    with torch.no_grad():
+        latent = policy.actor.network_body.encode(observations)
+        next_latent = policy.actor.network_body.encode(next_observations)
+    action = torch.as_tensor(np.stack([r[1] for r in records]))
+    if not spec.action_spec.continuous_size:
+        action = action.long()
+    reward = torch.as_tensor([r[2] for r in records], dtype=torch.float32)
+    done = torch.as_tensor([float(r[4]) for r in records])
+    trained = model_errors(_model(run.checkpoint), latent, action, next_latent, reward, done)
+    random = model_errors(
+        _model(run.checkpoint, random_seed=seed), latent, action, next_latent, reward, done
+    )
+    return trained, random
+
+
+def inspect(source: str, *, env: Optional[str], steps: int, results_dir: str) -> str:
+    """The report `mlagents-modelreg inspect` prints."""
+    run = load_source_run(source, results_dir)
+    lines = describe(run)
+    if env is None:
+        lines.append("(give --env to measure the model on fresh rollouts)")
+        return "\n".join(lines)
+    launcher = Path(env)
+    if not launcher.exists() or not os.access(launcher, os.X_OK):
+        raise InspectError(f"--env {env}: expected an executable launcher or build, got none")
+    trained, random = rollout_errors(run, launcher, steps)
+    lines += [
+        f"held-out transitions: {trained.transitions} ({steps} steps of the source policy "
+        f"in {env})",
+        f"transition error: {trained.transition:.5f} (random model of the same shape: "
+        f"{random.transition:.5f})",
+        f"reward error: {trained.reward:.5f} (random model: {random.reward:.5f})",
+        f"for scale, predicting no change (phi(o') = phi(o)): {trained.no_change:.5f}",
+        f"verdict: {verdict(trained, random)}",
+    ]
+    return "\n".join(lines)

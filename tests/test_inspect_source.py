@@ -1,0 +1,102 @@
+"""`mlagents-modelreg inspect`: what a source is, its model's held-out errors, the verdict."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+import torch
+from mlagents_learn_helpers import REPO, mlagents_learn, tiny_config
+
+from mlagents_modelreg import cli
+from mlagents_modelreg.inspect_source import (
+    InspectError,
+    ModelErrors,
+    inspect,
+    load_source_run,
+    model_errors,
+    verdict,
+)
+from mlagents_modelreg.regularizer import LatentDynamicsModel, normalize_latent
+
+DQN_SOURCE = Path(__file__).resolve().parent / "data" / "dqn_source_5641084" / "checkpoint.pt"
+
+
+def test_a_file_that_is_not_a_checkpoint_is_named_as_such(tmp_path: Path) -> None:
+    path = tmp_path / "checkpoint.pt"
+    path.write_text("not a checkpoint")
+    with pytest.raises(InspectError, match="not a torch checkpoint"):
+        load_source_run(str(path))
+
+
+def test_a_stock_ml_agents_checkpoint_is_told_what_it_lacks(tmp_path: Path) -> None:
+    path = tmp_path / "checkpoint.pt"
+    torch.save({"Policy": {}, "Optimizer:value_optimizer": {}, "global_step": {}}, path)
+    with pytest.raises(InspectError) as error:
+        load_source_run(str(path))
+    message = str(error.value)
+    assert "stock trainer" in message and "no latent dynamics model" in message
+    assert "Optimizer:value_optimizer" in message and "sac_modelreg or dqn_modelreg" in message
+
+
+def test_a_missing_source_says_where_it_looked(tmp_path: Path) -> None:
+    with pytest.raises(InspectError, match="no checkpoint.pt found"):
+        load_source_run("no-such-run", str(tmp_path))
+
+
+def test_without_an_env_it_describes_the_checkpoint() -> None:
+    report = inspect(str(DQN_SOURCE), env=None, steps=10, results_dir="results")
+    assert "latent size: 8; actions: 2 discrete actions" in report
+    assert "steps trained:" in report and "--env" in report
+
+
+def test_model_errors_are_zero_for_a_perfect_model_and_skip_terminal_rows() -> None:
+    torch.manual_seed(0)
+    model = LatentDynamicsModel(4, continuous_action_size=2)
+    latent = normalize_latent(torch.randn(32, 4))
+    action = torch.randn(32, 2)
+    with torch.no_grad():
+        next_latent, reward = model(latent, action)
+    done = torch.zeros(32)
+    assert model_errors(model, latent, action, next_latent, reward, done).transition == 0.0
+    wrong = next_latent.clone()
+    wrong[:5] += 1.0  # transitions into terminal states: their o' is not the model's business
+    done[:5] = 1.0
+    errors = model_errors(model, latent, action, wrong, reward, done)
+    assert errors.transition == 0.0 and errors.reward == 0.0 and errors.transitions == 32
+
+
+@pytest.mark.parametrize(
+    ("trained", "word"),
+    [
+        (ModelErrors(0.001, 0.0, 100, 0.02), "good source"),
+        (ModelErrors(0.015, 0.0, 100, 0.02), "weak source"),
+        (ModelErrors(0.03, 0.0, 100, 0.02), "poor source"),
+    ],
+)
+def test_the_verdict_weighs_both_references(trained: ModelErrors, word: str) -> None:
+    random = ModelErrors(0.13, 0.2, 100, 0.02)
+    assert verdict(trained, random).startswith(word)
+
+
+def test_the_command_reports_bad_input_without_a_traceback(tmp_path: Path, capsys) -> None:
+    path = tmp_path / "checkpoint.pt"
+    path.write_bytes(b"\x00\x01")
+    assert cli.main(["inspect", str(path)]) == 1
+    error = capsys.readouterr().err
+    assert error.startswith("mlagents-modelreg inspect: ") and "Traceback" not in error
+    assert cli.main(["inspect", str(DQN_SOURCE), "--steps", "0"]) == 1
+
+
+def test_a_trained_source_is_measured_on_fresh_rollouts(tmp_path: Path) -> None:
+    config = tiny_config("3DBall.yaml", tmp_path / "source.yaml", max_steps=1200)
+    run = mlagents_learn(config, REPO / "envs" / "3DBall", "src", tmp_path)
+    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    report = inspect("src", env=str(REPO / "envs" / "3DBall"), steps=30, results_dir=str(tmp_path))
+    lines = dict(line.split(": ", 1) for line in report.splitlines())
+    assert lines["behaviour"] == "3DBall (trainer sac_modelreg, mode learn)"
+    assert int(lines["held-out transitions"].split()[0]) > 12 * 20
+    trained = float(lines["transition error"].split()[0])
+    random = float(lines["transition error"].rsplit(" ", 1)[1].rstrip(")"))
+    assert 0 < trained and 0 < random
+    assert lines["verdict"].split()[0] in ("good", "weak", "poor")
