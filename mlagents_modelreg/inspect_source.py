@@ -53,6 +53,7 @@ class SourceRun:
     mode: str
     steps: int
     config: dict[str, Any]
+    regularizer_weight: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -142,6 +143,7 @@ def load_source_run(source: str, results_dir: str = "results") -> SourceRun:
         mode=str((settings.get("hyperparameters") or {}).get("mode", "unknown")),
         steps=steps,
         config=config,
+        regularizer_weight=(settings.get("hyperparameters") or {}).get("regularizer_weight"),
     )
 
 
@@ -203,21 +205,30 @@ def model_errors(
     return ModelErrors(float(transition), float(reward_error), int(len(latent)), float(no_change))
 
 
-def verdict(trained: ModelErrors, random: ModelErrors) -> str:
+def verdict(
+    trained: ModelErrors, random: ModelErrors, regularizer_weight: Optional[float] = None
+) -> str:
     """A plain sentence on whether the source is worth transferring from.
 
     Two references: a random model of the same shape (has the model learned anything?) and
     predicting no change, phi(o') = phi(o) (does it know what the action does, beyond
     "the next latent is near this one"?). Good: under a tenth of the random model's error and
-    under half of no change's; poor: no better than no change; weak in between.
+    under half of no change's; poor: no better than no change; weak in between. The advice
+    depends on whether the source's encoder was shaped by the model (regularizer_weight > 0).
     """
+    advice = (
+        "Train the source with regularizer_weight > 0, so that its encoder is shaped by the "
+        "model (the paper's Algorithm 1), or longer."
+        if not regularizer_weight
+        else "Train the source longer."
+    )
     explained = 1.0 - trained.transition / max(trained.no_change, 1e-12)
     versus_random = trained.transition / max(random.transition, 1e-12)
     if trained.transition >= trained.no_change:
         return (
             "poor source: its model predicts the next latent no better than assuming nothing "
             f"changes ({trained.transition:.4f} vs {trained.no_change:.4f}); transfer from it "
-            "is not expected to help. Train the source longer, with regularizer_weight > 0."
+            f"is not expected to help. {advice}"
         )
     if versus_random < GOOD_RATIO and explained > 1.0 - POOR_RATIO:
         return (
@@ -228,8 +239,7 @@ def verdict(trained: ModelErrors, random: ModelErrors) -> str:
     return (
         f"weak source: its model explains {100 * explained:.0f}% of the change from phi(o) "
         f"to phi(o') ({100 * versus_random:.0f}% of a random model's error); transfer may "
-        "help less than the paper reports. A source trained longer or with "
-        "regularizer_weight > 0 (the encoder shaped by the model) may be better."
+        f"help less than the paper reports. {advice}"
     )
 
 
@@ -353,6 +363,6 @@ def inspect(source: str, *, env: Optional[str], steps: int, results_dir: str) ->
         f"{random.transition:.5f})",
         f"reward error: {trained.reward:.5f} (random model: {random.reward:.5f})",
         f"for scale, predicting no change (phi(o') = phi(o)): {trained.no_change:.5f}",
-        f"verdict: {verdict(trained, random)}",
+        f"verdict: {verdict(trained, random, run.regularizer_weight)}",
     ]
     return "\n".join(lines)
