@@ -1,9 +1,11 @@
 """The `mlagents-modelreg` command: tools around mlagents-learn runs of this package.
 
     mlagents-modelreg inspect SOURCE [--env envs/3DBall] [--steps 2000] [--results-dir results]
+    mlagents-modelreg report RESULTS_DIR [--out DIR] [--at 120000 240000] [--threshold 50]
 
 `inspect` says what a source run is and, given its environment, how well its dynamics model
-predicts fresh rollouts of its own policy (see mlagents_modelreg.inspect_source).
+predicts fresh rollouts of its own policy (see mlagents_modelreg.inspect_source). `report`
+compares the learning curves of a results folder over seeds (see mlagents_modelreg.report).
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 
 from mlagents_modelreg.inspect_source import InspectError, inspect
 
@@ -29,6 +32,16 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("--env", help="the source's launcher (envs/NAME) or Unity build")
     check.add_argument("--steps", type=int, default=2000, help="environment steps to roll out")
     check.add_argument("--results-dir", default="results", help="where run ids are looked up")
+    compare = commands.add_parser(
+        "report",
+        help="curves, a table with intervals and rank tests, and a plot of a results folder",
+    )
+    compare.add_argument("results_dir", type=Path, help="mlagents-learn's --results-dir")
+    compare.add_argument("--out", type=Path, help="where to write (default RESULTS_DIR/report)")
+    compare.add_argument("--at", type=int, nargs="*", default=[], help="budgets to report")
+    compare.add_argument("--threshold", type=float, help="report the steps to this return")
+    compare.add_argument("--episodes", action="store_true", help="per-episode returns")
+    compare.add_argument("--baseline", help="group to test against (default: the -single one)")
     return parser
 
 
@@ -49,6 +62,23 @@ def main(argv: Sequence[str] | None = None) -> int:
         except InspectError as error:
             print(f"mlagents-modelreg inspect: {error}", file=sys.stderr)
             return 1
+    elif args.command == "report":
+        from mlagents_modelreg.report import report
+
+        try:
+            paths = report(
+                args.results_dir,
+                args.out or args.results_dir / "report",
+                args.at,
+                by_episode=args.episodes,
+                threshold=args.threshold,
+                baseline=args.baseline,
+            )
+        except FileNotFoundError as error:
+            print(f"mlagents-modelreg report: {error}", file=sys.stderr)
+            return 1
+        print(paths[1].read_text())
+        print("wrote " + ", ".join(str(p) for p in paths))
     return 0
 
 

@@ -1,0 +1,260 @@
+"""`mlagents-modelreg report`: the learning curves of a results folder, compared over seeds.
+
+Reads every run under a results folder (mlagents-learn's ``--results-dir``): the TensorBoard
+return ("Environment/Cumulative Reward" at each summary), or with ``by_episode`` each
+episode's return from episodes.csv. Runs are grouped by their run id without its seed suffix
+(``3DBallHard-transfer-s0`` and ``-s1`` form the group ``3DBallHard-transfer``). Writes:
+
+- ``curves.csv``: every run's curve (group, seed, run id, x, return);
+- ``summary.md``: per group, the return at fixed budgets, the mean return over training (the
+  area under the curve divided by its length), the steps to a threshold, each as the mean and
+  95% Student-t interval over seeds, and a one-sided Mann-Whitney test of each group against
+  the baseline group (``...-single`` unless told);
+- ``curves.png``: mean and shaded 95% interval per group, sources dashed, as the paper's
+  figures.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import re
+import statistics
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional
+
+from mlagents_modelreg.curves import read_curve
+from mlagents_modelreg.seed_stats import mean_interval, rank_test_greater
+from mlagents_modelreg.trainer_support import EpisodeLog, read_episode_returns
+
+_SEED_SUFFIX = re.compile(r"^(?P<group>.+?)[-_](?:s|seed)(?P<seed>\d+)$")
+EPISODE_WINDOW = 10  # per-episode returns are read as the mean of the last 10 episodes
+
+
+@dataclass(frozen=True)
+class RunCurve:
+    """One run's learning curve.
+
+    Attributes:
+        run_id: The run id (with the behaviour's name where a run has several).
+        group: The run id without its seed suffix.
+        seed: The seed from the suffix, or None.
+        xs: Steps, or episode numbers from 1.
+        ys: Returns.
+    """
+
+    run_id: str
+    group: str
+    seed: Optional[int]
+    xs: tuple[int, ...]
+    ys: tuple[float, ...]
+
+
+def split_run_id(run_id: str) -> tuple[str, Optional[int]]:
+    """(group, seed) of a run id: ``Env-method-s3`` -> (``Env-method``, 3)."""
+    match = _SEED_SUFFIX.match(run_id)
+    if match is None:
+        return run_id, None
+    return match["group"], int(match["seed"])
+
+
+def _behavior_dirs(run_dir: Path) -> list[Path]:
+    return sorted(
+        d
+        for d in run_dir.iterdir()
+        if d.is_dir()
+        and (any(d.glob("events.out.tfevents.*")) or (d / EpisodeLog.FILE_NAME).is_file())
+    )
+
+
+def discover(results_dir: Path, *, by_episode: bool = False) -> list[RunCurve]:
+    """Every run's curve under a results folder (runs with no data yet are left out)."""
+    curves = []
+    for run_dir in sorted(p for p in results_dir.iterdir() if p.is_dir()):
+        behaviors = _behavior_dirs(run_dir)
+        for behavior in behaviors:
+            run_id = run_dir.name if len(behaviors) == 1 else f"{run_dir.name}/{behavior.name}"
+            if by_episode:
+                ys = read_episode_returns(str(behavior))
+                xs = list(range(1, len(ys) + 1))
+            else:
+                curve = read_curve(str(behavior))
+                xs, ys = list(curve.steps), list(curve.values)
+            if ys:
+                group, seed = split_run_id(run_dir.name)
+                if len(behaviors) > 1:
+                    group = f"{group}/{behavior.name}"
+                curves.append(RunCurve(run_id, group, seed, tuple(xs), tuple(ys)))
+    return curves
+
+
+def value_at(curve: RunCurve, x: int, by_episode: bool) -> float:
+    """The return at x: the last summary at or before x, or the mean of the 10 episodes to x."""
+    if by_episode:
+        window = [
+            y for xi, y in zip(curve.xs, curve.ys, strict=True) if x - EPISODE_WINDOW < xi <= x
+        ]
+        return statistics.mean(window) if len(window) == EPISODE_WINDOW else math.nan
+    earlier = [y for xi, y in zip(curve.xs, curve.ys, strict=True) if xi <= x]
+    return earlier[-1] if earlier else math.nan
+
+
+def mean_over_training(curve: RunCurve) -> float:
+    """The mean of the curve's returns (the area under it over its length)."""
+    return statistics.mean(curve.ys)
+
+
+def steps_to(curve: RunCurve, threshold: float, by_episode: bool) -> float:
+    """The first x at which the return reaches threshold (nan if it never does)."""
+    for x in curve.xs:
+        value = value_at(curve, x, by_episode)
+        if not math.isnan(value) and value >= threshold:
+            return float(x)
+    return math.nan
+
+
+def _groups(curves: Sequence[RunCurve]) -> dict[str, list[RunCurve]]:
+    groups: dict[str, list[RunCurve]] = {}
+    for curve in curves:
+        groups.setdefault(curve.group, []).append(curve)
+    return groups
+
+
+def default_baseline(groups: Sequence[str]) -> Optional[str]:
+    """The group whose method is ``single`` (the paper's from-scratch baseline), if one."""
+    singles = [g for g in groups if g.rsplit("-", 1)[-1] == "single" or g == "single"]
+    return singles[0] if len(singles) == 1 else None
+
+
+def summarize(
+    curves: Sequence[RunCurve],
+    at: Sequence[int],
+    *,
+    by_episode: bool = False,
+    threshold: Optional[float] = None,
+    baseline: Optional[str] = None,
+) -> str:
+    """The markdown summary (see the module docstring)."""
+    groups = _groups(curves)
+    baseline = baseline or default_baseline(list(groups))
+    unit = "episodes" if by_episode else "steps"
+    metrics: dict[str, dict[str, list[float]]] = {}
+    for group, runs in groups.items():
+        metrics[group] = {f"@{x} {unit}": [value_at(r, x, by_episode) for r in runs] for x in at}
+        metrics[group]["mean over training"] = [mean_over_training(r) for r in runs]
+        if threshold is not None:
+            metrics[group][f"{unit} to {threshold:g}"] = [
+                steps_to(r, threshold, by_episode) for r in runs
+            ]
+    columns = list(next(iter(metrics.values()))) if metrics else []
+    how = (
+        f"mean of the {EPISODE_WINDOW} episodes up to the episode (episodes.csv)"
+        if by_episode
+        else "TensorBoard 'Environment/Cumulative Reward', last summary at or before the step"
+    )
+    lines = [
+        f"Return: {how}. Mean [95% interval] over seeds; n = seeds with a value.",
+        "",
+        "| group | seeds | " + " | ".join(columns) + " |",
+        "|---|---|" + "---|" * len(columns),
+    ]
+    for group, values in metrics.items():
+        cells = [str(mean_interval(values[c])) for c in columns]
+        lines.append(f"| {group} | {len(groups[group])} | " + " | ".join(cells) + " |")
+    if baseline in metrics:
+        compared = [c for c in columns if " to " not in c]
+        lines += [
+            "",
+            f"One-sided Mann-Whitney U test, group > {baseline} (p-value):",
+            "",
+            "| group | " + " | ".join(compared) + " |",
+            "|---|" + "---|" * len(compared),
+        ]
+        for group, values in metrics.items():
+            if group != baseline and "source" not in group:
+                cells = [
+                    f"{rank_test_greater(values[c], metrics[baseline][c]):.3f}" for c in compared
+                ]
+                lines.append(f"| {group} | " + " | ".join(cells) + " |")
+    lines += ["", "Per seed:", "", "| group | seed | " + " | ".join(columns) + " |"]
+    lines.append("|---|---|" + "---|" * len(columns))
+    for group, runs in groups.items():
+        for index, run in enumerate(runs):
+            cells = [f"{metrics[group][c][index]:.1f}" for c in columns]
+            lines.append(f"| {group} | {run.seed} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def write_csv(curves: Sequence[RunCurve], path: Path, *, by_episode: bool = False) -> None:
+    """Every run's curve, one row per point."""
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(["group", "seed", "run_id", "episode" if by_episode else "step", "return"])
+        for curve in curves:
+            for x, y in zip(curve.xs, curve.ys, strict=True):
+                writer.writerow([curve.group, curve.seed, curve.run_id, x, y])
+
+
+def plot(curves: Sequence[RunCurve], path: Path, *, by_episode: bool = False) -> None:
+    """Mean and 95% interval per group against steps (or 10-episode bins), sources dashed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(figsize=(7, 4.5))
+    for group, runs in _groups(curves).items():
+        if by_episode:
+            last = max(max(r.xs) for r in runs)
+            grid = list(range(EPISODE_WINDOW, last + 1, EPISODE_WINDOW))
+        else:
+            grid = sorted({x for r in runs for x in r.xs})
+        intervals = [(x, mean_interval([value_at(r, x, by_episode) for r in runs])) for x in grid]
+        kept = [(x, i) for x, i in intervals if i.count > 0]
+        xs = [x for x, _ in kept]
+        style = "--" if "source" in group else "-"
+        axes.plot(xs, [i.mean for _, i in kept], style, label=f"{group} ({len(runs)} seeds)")
+        axes.fill_between(xs, [i.low for _, i in kept], [i.high for _, i in kept], alpha=0.2)
+    axes.set_xlabel("episodes" if by_episode else "steps")
+    axes.set_ylabel("return")
+    axes.grid(alpha=0.3)
+    axes.legend()
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+    plt.close(figure)
+
+
+def report(
+    results_dir: Path,
+    out_dir: Path,
+    at: Sequence[int],
+    *,
+    by_episode: bool = False,
+    threshold: Optional[float] = None,
+    baseline: Optional[str] = None,
+) -> list[Path]:
+    """Writes curves.csv, summary.md and curves.png for a results folder.
+
+    Raises:
+        FileNotFoundError: The folder does not exist or holds no run with a curve.
+    """
+    if not results_dir.is_dir():
+        raise FileNotFoundError(f"{results_dir}: no such results folder")
+    curves = discover(results_dir, by_episode=by_episode)
+    if not curves:
+        raise FileNotFoundError(
+            f"{results_dir}: no run with a curve (expected <run-id>/<behaviour>/ folders with "
+            "TensorBoard event files" + (" or episodes.csv)" if by_episode else ")")
+        )
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if not at:
+        last = min(max(c.xs) for c in curves)
+        at = [last // 4, last // 2, last]
+    paths = [out_dir / "curves.csv", out_dir / "summary.md", out_dir / "curves.png"]
+    write_csv(curves, paths[0], by_episode=by_episode)
+    summary = summarize(curves, at, by_episode=by_episode, threshold=threshold, baseline=baseline)
+    paths[1].write_text(f"# {results_dir.name}\n\n" + summary)
+    plot(curves, paths[2], by_episode=by_episode)
+    return paths

@@ -1,0 +1,97 @@
+"""`mlagents-modelreg report`: grouping by seed suffix, statistics with known answers, outputs."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+from torch.utils.tensorboard import SummaryWriter
+
+from mlagents_modelreg import cli
+from mlagents_modelreg.report import (
+    RunCurve,
+    discover,
+    report,
+    split_run_id,
+    steps_to,
+    summarize,
+    value_at,
+)
+
+
+@pytest.mark.parametrize(
+    ("run_id", "expected"),
+    [
+        ("3DBallHard-transfer-s3", ("3DBallHard-transfer", 3)),
+        ("my_run_seed12", ("my_run", 12)),
+        ("3DBallHard-transferdetached-s0", ("3DBallHard-transferdetached", 0)),
+        ("CartPole-source", ("CartPole-source", None)),
+    ],
+)
+def test_run_ids_split_into_group_and_seed(run_id: str, expected) -> None:
+    assert split_run_id(run_id) == expected
+
+
+def _episodes(results: Path, run_id: str, returns: list[float]) -> None:
+    behavior = results / run_id / "CartPolePixelsV0"
+    behavior.mkdir(parents=True)
+    rows = ["step,return"] + [f"{10 * (i + 1)},{r}" for i, r in enumerate(returns)]
+    (behavior / "episodes.csv").write_text("\n".join(rows) + "\n")
+
+
+def _steps(results: Path, run_id: str, points: list[tuple[int, float]]) -> None:
+    behavior = results / run_id / "3DBallHard"
+    behavior.mkdir(parents=True)
+    writer = SummaryWriter(str(behavior))
+    for step, value in points:
+        writer.add_scalar("Environment/Cumulative Reward", value, step)
+    writer.close()
+
+
+def test_per_episode_statistics_have_the_known_answers(tmp_path: Path) -> None:
+    for seed in range(3):
+        _episodes(tmp_path, f"Env-transfer-s{seed}", [float(10 + seed)] * 20)
+        _episodes(tmp_path, f"Env-single-s{seed}", [float(seed)] * 10 + [5.0] * 10)
+    curves = discover(tmp_path, by_episode=True)
+    assert {c.group for c in curves} == {"Env-transfer", "Env-single"}
+    summary = summarize(curves, [10, 20], by_episode=True, threshold=8.0)
+    # transfer: 10, 11, 12 -> mean 11; single at 10: 0, 1, 2 -> mean 1, at 20: 5.
+    assert "| Env-transfer | 3 | 11.0 [" in summary
+    assert "| Env-single | 3 | 1.0 [-1.5, 3.5] | 5.0 [5.0, 5.0] | 3.0 [1.8, 4.2] | n/a |" in summary
+    # Every transfer seed above every single seed: the smallest p of 3 against 3 is 1/20
+    # (at 20 episodes the single seeds tie, and the test falls back to its normal form).
+    assert "| Env-transfer | 0.050 | 0.032 | 0.050 |" in summary
+    # transfer reaches 8 at its first full 10-episode window; single never does.
+    transfer = next(c for c in curves if c.group == "Env-transfer")
+    single = next(c for c in curves if c.group == "Env-single")
+    assert steps_to(transfer, 8.0, by_episode=True) == 10.0
+    assert math.isnan(steps_to(single, 8.0, by_episode=True))
+
+
+def test_step_curves_come_from_tensorboard_and_the_outputs_are_written(tmp_path: Path) -> None:
+    results = tmp_path / "results"
+    for seed in range(2):
+        _steps(results, f"3DBallHard-single-s{seed}", [(1000, 1.0), (2000, 2.0 + seed)])
+        _steps(results, f"3DBallHard-transfer-s{seed}", [(1000, 5.0), (2000, 9.0)])
+    paths = report(results, tmp_path / "out", [1500, 2000], threshold=4.0)
+    assert [p.name for p in paths] == ["curves.csv", "summary.md", "curves.png"]
+    assert all(p.stat().st_size > 0 for p in paths)
+    summary = paths[1].read_text()
+    assert "| 3DBallHard-single | 2 | 1.0 [1.0, 1.0] | 2.5 [" in summary
+    assert "| 3DBallHard-transfer | 2 | 5.0 [5.0, 5.0] | 9.0 [9.0, 9.0] |" in summary
+    rows = paths[0].read_text().splitlines()
+    assert rows[0] == "group,seed,run_id,step,return" and len(rows) == 1 + 8
+
+
+def test_value_at_reads_the_last_summary_at_or_before_the_step() -> None:
+    curve = RunCurve("r", "g", 0, (100, 200, 300), (1.0, 2.0, 3.0))
+    assert value_at(curve, 250, by_episode=False) == 2.0
+    assert math.isnan(value_at(curve, 50, by_episode=False))
+
+
+def test_an_empty_or_missing_folder_is_reported(tmp_path: Path, capsys) -> None:
+    assert cli.main(["report", str(tmp_path / "missing")]) == 1
+    assert "no such results folder" in capsys.readouterr().err
+    assert cli.main(["report", str(tmp_path)]) == 1
+    assert "no run with a curve" in capsys.readouterr().err
