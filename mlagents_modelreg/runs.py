@@ -36,7 +36,7 @@ class RunSpec:
         transfer_from: Overrides `hyperparameters.transfer_from` where the config has one.
         summary_freq: Overrides `summary_freq` (steps between curve points).
         overrides: Further hyperparameter overrides, e.g. {"regularizer_weight": 5.0}.
-        stop_after_episodes: Interrupt the run (as Ctrl-C does: checkpoint and .onnx are
+        stop_after_episodes: Interrupt the run (SIGTERM, saved as Ctrl-C: checkpoint and .onnx are
             written) once the behaviour named like `env` has logged this many episodes in
             its episodes.csv; max_steps still bounds it.
         resume: Continue the run from its checkpoint (`--resume`) instead of starting it
@@ -141,7 +141,11 @@ def _wait(
             return process.returncode
         if spec.stop_after_episodes is not None and not interrupted:
             if len(read_episode_returns(str(behavior_dir))) >= spec.stop_after_episodes:
-                process.send_signal(signal.SIGINT)
+                # Not SIGINT: a process started from a background shell (nohup, `&` in a
+                # script) inherits SIGINT ignored, and Python then never raises
+                # KeyboardInterrupt for it. This package's plugin turns SIGTERM into the same
+                # save-and-exit (mlagents_modelreg.signals).
+                process.send_signal(signal.SIGTERM)
                 interrupted = True
         time.sleep(1.0)
 

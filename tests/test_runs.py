@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 
 import torch
@@ -41,3 +42,24 @@ def test_parallel_runs_are_interrupted_after_the_requested_episodes(tmp_path: Pa
         checkpoint = torch.load(result.run_dir / "CartPoleV0" / "checkpoint.pt", weights_only=True)
         assert "Policy" in checkpoint
         assert (result.run_dir / "CartPoleV0.onnx").is_file()
+
+
+def test_the_stop_works_in_a_process_that_ignores_ctrl_c(tmp_path: Path) -> None:
+    """As under nohup or `&` in a script: children inherit SIGINT ignored."""
+    spec = RunSpec(
+        "CartPole.yaml",
+        "CartPoleV0",
+        "background",
+        max_steps=50000,
+        summary_freq=1000,
+        stop_after_episodes=10,
+    )
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        (result,) = run_parallel([spec], results_dir=tmp_path, base_port=free_port())
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    assert result.returncode == 0, result.log_path.read_text()[-2000:]
+    episodes = read_episode_returns(str(result.run_dir / "CartPoleV0"))
+    assert 10 <= len(episodes) < 500
+    assert (result.run_dir / "CartPoleV0.onnx").is_file()
