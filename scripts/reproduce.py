@@ -258,7 +258,7 @@ def main() -> None:
     parser.add_argument(
         "--stop-after-episodes",
         type=int,
-        help="interrupt each target run once it has this many episodes (default for the DQN "
+        help="interrupt each run (sources too) once it has this many episodes (default for the DQN "
         "scenarios: the last --report-at point; 0 never stops early)",
     )
     parser.add_argument("--results-dir", type=Path)
@@ -316,6 +316,8 @@ def main() -> None:
             source_steps,
             seed,
             summary_freq=args.summary_freq,
+            # The authors' sources also run a fixed number of episodes (pixel_cart.sh: 200).
+            stop_after_episodes=stop_after or None,
         )
         for seed in args.seeds
     ]
