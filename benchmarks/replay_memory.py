@@ -15,79 +15,36 @@ from __future__ import annotations
 import argparse
 import os
 import platform
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
-import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-CONFIGS = {
+from common import as_stock_sac, run_mlagents_learn, write_config  # noqa: E402
+
+CONFIGS = {  # SAC pixel launchers: (config, observation shape)
     "CheetahRunPixels": ("CheetahRunPixels_single.yaml", (9, 84, 84)),
-    "CartPolePixelsV0": ("CartPolePixels_single.yaml", (3, 40, 90)),
 }
-STOCK_KEYS = {  # ML-Agents' own SAC keys: everything else in our configs is ours
-    "learning_rate",
-    "learning_rate_schedule",
-    "batch_size",
-    "buffer_size",
-    "buffer_init_steps",
-    "tau",
-    "steps_per_update",
-    "save_replay_buffer",
-    "init_entcoef",
-    "reward_signal_steps_per_update",
-}
-
-
-def _config(launcher: str, trainer: str, steps: int, folder: Path) -> Path:
-    config = yaml.safe_load((ROOT / "trainer_configs" / CONFIGS[launcher][0]).read_text())
-    (behavior,) = config["behaviors"]
-    settings = config["behaviors"][behavior]
-    hyperparameters = settings["hyperparameters"]
-    if trainer == "sac":
-        settings["trainer_type"] = "sac"
-        hyperparameters = {k: v for k, v in hyperparameters.items() if k in STOCK_KEYS}
-        hyperparameters.setdefault("tau", 0.005)
-        settings["network_settings"]["vis_encode_type"] = "nature_cnn"
-    hyperparameters["buffer_init_steps"] = 10 * steps
-    hyperparameters["buffer_size"] = 10 * steps
-    settings["hyperparameters"] = hyperparameters
-    settings["max_steps"] = steps
-    settings["summary_freq"] = steps
-    settings["checkpoint_interval"] = 10 * steps
-    path = folder / f"{launcher}-{trainer}-{steps}.yaml"
-    path.write_text(yaml.safe_dump(config))
-    return path
 
 
 def peak_rss_bytes(launcher: str, trainer: str, steps: int, folder: Path, port: int) -> int:
-    """Peak resident memory of mlagents-learn's trainer process over one run."""
+    """Peak resident memory of mlagents-learn's trainer process over one run without updates."""
+
+    def edit(settings: dict, hyperparameters: dict) -> None:
+        if trainer == "sac":
+            as_stock_sac(settings, hyperparameters)
+        hyperparameters["buffer_init_steps"] = 10 * steps
+        hyperparameters["buffer_size"] = 10 * steps
+        settings["max_steps"] = steps
+        settings["summary_freq"] = steps
+        settings["checkpoint_interval"] = 10 * steps
+
     run_id = f"{launcher}-{trainer}-{steps}"
-    command = [
-        str(Path(sys.executable).with_name("mlagents-learn")),
-        str(_config(launcher, trainer, steps, folder)),
-        f"--env={ROOT / 'envs' / launcher}",
-        f"--run-id={run_id}",
-        f"--results-dir={folder}",
-        f"--base-port={port}",
-        "--no-graphics",
-        "--force",
-    ]
-    # Each run in its own child python, so ru_maxrss of its children is this run's alone.
-    probe = (
-        "import resource, subprocess, sys; "
-        "subprocess.run(sys.argv[1:], check=True, stdout=subprocess.DEVNULL, "
-        "stderr=subprocess.DEVNULL); "
-        "print(resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss)"
-    )
-    result = subprocess.run(
-        [sys.executable, "-c", probe, *command], check=True, capture_output=True, text=True
-    )
-    return int(result.stdout.strip().splitlines()[-1]) * 1024  # KiB on Linux
+    config = write_config(CONFIGS[launcher][0], folder / f"{run_id}.yaml", edit)
+    return run_mlagents_learn(config, launcher, run_id, folder, port).peak_rss_bytes
 
 
 def main(argv: list[str] | None = None) -> int:

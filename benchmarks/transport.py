@@ -20,20 +20,18 @@ Prints one table; ``--markdown`` prints it as a markdown table for benchmarks/RE
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
-import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from common import ROOT, run_mlagents_learn, write_config  # noqa: E402
 
 from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE  # noqa: E402
 from mlagents_modelreg.host import registry  # noqa: E402
@@ -77,44 +75,26 @@ def direct_rate(launcher: str, steps: int) -> float:
     return max(1, steps // env.num_envs) * env.num_envs / elapsed
 
 
-def _config(launcher: str, steps: int, folder: Path) -> Path:
-    config = yaml.safe_load((ROOT / "trainer_configs" / CONFIGS[launcher][0]).read_text())
-    (behavior,) = config["behaviors"]
-    settings = config["behaviors"][behavior]
-    settings["max_steps"] = steps
-    settings["summary_freq"] = steps
-    settings["hyperparameters"]["buffer_init_steps"] = 10 * steps  # no updates
-    settings["hyperparameters"]["buffer_size"] = max(1000, 2 * steps)
-    path = folder / f"{launcher}.yaml"
-    path.write_text(yaml.safe_dump(config))
-    return path
-
-
 def trainer_rate(launcher: str, steps: int, fast: bool, folder: Path, port: int) -> float:
     """Trainer steps per second of mlagents-learn on the launcher, without updates."""
+
+    def no_updates(settings: dict, hyperparameters: dict) -> None:
+        settings["max_steps"] = steps
+        settings["summary_freq"] = steps
+        hyperparameters["buffer_init_steps"] = 10 * steps  # no updates
+        hyperparameters["buffer_size"] = max(1000, 2 * steps)
+
     run_id = f"{launcher}-{'fast' if fast else 'stock'}"
-    env = dict(os.environ, **{FAST_TRANSPORT_VARIABLE: "1" if fast else "0"})
-    command = [
-        str(Path(sys.executable).with_name("mlagents-learn")),
-        str(_config(launcher, steps, folder)),
-        f"--env={ROOT / 'envs' / launcher}",
-        f"--run-id={run_id}",
-        f"--results-dir={folder}",
-        f"--base-port={port}",
-        "--no-graphics",
-        "--force",
-    ]
-    log = folder / f"{run_id}.log"
-    with log.open("w") as out:
-        subprocess.run(command, env=env, stdout=out, stderr=subprocess.STDOUT, check=True)
-    timers = json.loads((folder / run_id / "run_logs" / "timers.json").read_text())
-    advance = timers["children"]["TrainerController.start_learning"]["children"][
-        "TrainerController.advance"
-    ]
-    status = json.loads((folder / run_id / "run_logs" / "training_status.json").read_text())
-    (behavior,) = [key for key in status if key != "metadata"]
-    done = status[behavior]["checkpoints"][-1]["steps"]
-    return done / advance["total"]
+    config = write_config(CONFIGS[launcher][0], folder / f"{run_id}.yaml", no_updates)
+    figures = run_mlagents_learn(
+        config,
+        launcher,
+        run_id,
+        folder,
+        port,
+        environment={FAST_TRANSPORT_VARIABLE: "1" if fast else "0"},
+    )
+    return figures.steps / figures.advance_s
 
 
 def main(argv: list[str] | None = None) -> int:
