@@ -2,10 +2,13 @@
 
     mlagents-modelreg inspect SOURCE [--env envs/3DBall] [--steps 2000] [--results-dir results]
     mlagents-modelreg report RESULTS_DIR [--out DIR] [--at 120000 240000] [--threshold 50]
+    mlagents-modelreg experiment GRID.yaml [--results-dir DIR] [--base-port 5600]
 
 `inspect` says what a source run is and, given its environment, how well its dynamics model
 predicts fresh rollouts of its own policy (see mlagents_modelreg.inspect_source). `report`
 compares the learning curves of a results folder over seeds (see mlagents_modelreg.report).
+`experiment` runs a grid of scenarios x methods x seeds, resumably, and reports it (see
+mlagents_modelreg.experiment).
 """
 
 from __future__ import annotations
@@ -42,7 +45,42 @@ def _parser() -> argparse.ArgumentParser:
     compare.add_argument("--threshold", type=float, help="report the steps to this return")
     compare.add_argument("--episodes", action="store_true", help="per-episode returns")
     compare.add_argument("--baseline", help="group to test against (default: the -single one)")
+    grid = commands.add_parser(
+        "experiment", help="run a grid of scenarios x methods x seeds, resumably, and report it"
+    )
+    grid.add_argument("grid", type=Path, help="a grid file, e.g. trainer_configs/grids/*.yaml")
+    grid.add_argument("--results-dir", type=Path, help="default: results/grids/<grid name>")
+    grid.add_argument("--base-port", type=int, default=5600)
     return parser
+
+
+def _experiment(args: argparse.Namespace) -> int:
+    from mlagents_modelreg.experiment import (
+        GridError,
+        default_results_dir,
+        describe,
+        load_grid,
+        run_grid,
+    )
+
+    try:
+        grid = load_grid(args.grid)
+        print(describe(grid), flush=True)
+        failures = run_grid(
+            grid,
+            args.results_dir or default_results_dir(grid),
+            base_port=args.base_port,
+            print_line=lambda line: print(line, flush=True),
+        )
+    except GridError as error:
+        print(f"mlagents-modelreg experiment: {error}", file=sys.stderr)
+        return 1
+    if failures:
+        print(
+            f"{len(failures)} run(s) failed; their logs are listed in failed.txt", file=sys.stderr
+        )
+        return 1
+    return 0
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -62,6 +100,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         except InspectError as error:
             print(f"mlagents-modelreg inspect: {error}", file=sys.stderr)
             return 1
+    elif args.command == "experiment":
+        return _experiment(args)
     elif args.command == "report":
         from mlagents_modelreg.report import report
 

@@ -1,0 +1,391 @@
+"""`mlagents-modelreg experiment GRID.yaml`: scenarios x methods x seeds, resumable, reported.
+
+A grid file names scenarios of mlagents_modelreg.scenarios with their methods, seeds and
+budgets::
+
+    name: 3dball-reduced
+    workers: 2            # runs at once (default 2)
+    retries: 1            # a failed run is tried again this many times, resumed
+    scenarios:
+      3dball:
+        methods: [transfer, single]
+        seeds: [0, 1, 2]
+        source_steps: 60000      # default: the scenario's
+        target_steps: 150000
+        report_at: [60000, 120000]
+        overrides: {detach_next_latent: true}   # hyperparameters of every target run
+
+Every run is a real mlagents-learn invocation of the shipped configs
+(trainer_configs/<target>_<method>.yaml). Sources run first; each target that needs one loads
+its seed's source. Runs go to ``RESULTS/<scenario>/<run id>``; a finished run (its final .onnx)
+is skipped, an interrupted one resumed from its checkpoint. A failed run's log is kept and
+listed in ``RESULTS/failed.txt``. When all have ended, each scenario is reported
+(mlagents_modelreg.report) into ``RESULTS/<scenario>/report``. A results folder remembers its
+grid (``RESULTS/grid.yaml``) and refuses another.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import attr
+import yaml
+
+from mlagents_modelreg.report import report
+from mlagents_modelreg.runs import RunResult, RunSpec, run_parallel
+from mlagents_modelreg.scenarios import METHOD_MODES, METHODS_WITH_SOURCE, SCENARIOS, Scenario
+from mlagents_modelreg.settings import DQNModelRegSettings, SACModelRegSettings
+
+CONFIG_DIR = Path(__file__).resolve().parents[1] / "trainer_configs"
+GRID_COPY = "grid.yaml"
+_TOP_KEYS = {"name", "workers", "retries", "scenarios"}
+_SCENARIO_KEYS = {"methods", "seeds", "source_steps", "target_steps", "report_at", "overrides"}
+_SETTINGS = {"sac_modelreg": SACModelRegSettings, "dqn_modelreg": DQNModelRegSettings}
+
+
+class GridError(Exception):
+    """A grid file that cannot be run; the message names its file and line."""
+
+
+@dataclass(frozen=True)
+class ScenarioPlan:
+    """One scenario of a grid, its defaults filled in."""
+
+    name: str
+    scenario: Scenario
+    methods: tuple[str, ...]
+    seeds: tuple[int, ...]
+    source_steps: int
+    target_steps: int
+    report_at: tuple[int, ...]
+    overrides: dict[str, Any]
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A parsed grid file."""
+
+    name: str
+    workers: int
+    retries: int
+    scenarios: tuple[ScenarioPlan, ...]
+    text: str
+
+
+def _where(path: Path, node: yaml.Node) -> str:
+    return f"{path}:{node.start_mark.line + 1}"
+
+
+def _mapping(path: Path, node: yaml.Node, what: str) -> dict[str, tuple[yaml.Node, yaml.Node]]:
+    if not isinstance(node, yaml.MappingNode):
+        raise GridError(f"{_where(path, node)}: {what}: expected a mapping, got {node.tag}")
+    return {str(key.value): (key, value) for key, value in node.value}
+
+
+def _value(node: yaml.Node) -> Any:
+    return yaml.safe_load(yaml.serialize(node))
+
+
+def _int_list(path: Path, node: yaml.Node, what: str) -> tuple[int, ...]:
+    value = _value(node)
+    if (
+        not isinstance(value, list)
+        or not value
+        or any(not isinstance(v, int) or isinstance(v, bool) or v < 0 for v in value)
+    ):
+        raise GridError(
+            f"{_where(path, node)}: {what}: expected a list of integers >= 0, got {value!r}"
+        )
+    return tuple(value)
+
+
+def _positive(path: Path, node: yaml.Node, what: str, minimum: int = 1) -> int:
+    value = _value(node)
+    if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
+        raise GridError(
+            f"{_where(path, node)}: {what}: expected an integer >= {minimum}, got {value!r}"
+        )
+    return value
+
+
+def _trainer_type(config: str) -> str:
+    data = yaml.safe_load((CONFIG_DIR / config).read_text())
+    (settings,) = data["behaviors"].values()
+    return str(settings["trainer_type"])
+
+
+def _check_overrides(path: Path, node: yaml.Node, name: str, plan_configs: list[str]) -> dict:
+    overrides = _value(node)
+    if not isinstance(overrides, dict):
+        raise GridError(f"{_where(path, node)}: scenarios.{name}.overrides: expected a mapping")
+    for config in plan_configs:
+        settings = _SETTINGS.get(_trainer_type(config))
+        known = {f.name for f in attr.fields(settings)} if settings else set()
+        for key in overrides:
+            if key not in known:
+                raise GridError(
+                    f"{_where(path, node)}: scenarios.{name}.overrides: expected hyperparameters "
+                    f"of {config}, got unknown key {key!r}"
+                )
+    return dict(overrides)
+
+
+def _scenario(path: Path, key: yaml.Node, node: yaml.Node) -> ScenarioPlan:
+    name = str(key.value)
+    if name not in SCENARIOS:
+        raise GridError(
+            f"{_where(path, key)}: scenarios: expected one of {sorted(SCENARIOS)}, got {name!r}"
+        )
+    scenario = SCENARIOS[name]
+    fields = _mapping(path, node, f"scenarios.{name}")
+    for field, (field_key, _) in fields.items():
+        if field not in _SCENARIO_KEYS:
+            raise GridError(
+                f"{_where(path, field_key)}: scenarios.{name}: expected keys from "
+                f"{sorted(_SCENARIO_KEYS)}, got {field!r}"
+            )
+    if "methods" not in fields or "seeds" not in fields:
+        raise GridError(f"{_where(path, node)}: scenarios.{name}: expected methods and seeds")
+    methods_node = fields["methods"][1]
+    methods = _value(methods_node)
+    if not isinstance(methods, list) or not methods or any(m not in METHOD_MODES for m in methods):
+        raise GridError(
+            f"{_where(path, methods_node)}: scenarios.{name}.methods: expected a list from "
+            f"{list(METHOD_MODES)}, got {methods!r}"
+        )
+    target_prefix = scenario.target_config or scenario.target
+    configs = [f"{target_prefix}_{method}.yaml" for method in methods]
+    missing = [c for c in configs if not (CONFIG_DIR / c).is_file()]
+    if missing:
+        raise GridError(
+            f"{_where(path, methods_node)}: scenarios.{name}.methods: no config {missing}"
+        )
+
+    def optional(field: str, default: Any, parse: Callable[[yaml.Node], Any]) -> Any:
+        return parse(fields[field][1]) if field in fields else default
+
+    return ScenarioPlan(
+        name=name,
+        scenario=scenario,
+        methods=tuple(methods),
+        seeds=_int_list(path, fields["seeds"][1], f"scenarios.{name}.seeds"),
+        source_steps=optional(
+            "source_steps",
+            scenario.source_steps,
+            lambda n: _positive(path, n, f"scenarios.{name}.source_steps"),
+        ),
+        target_steps=optional(
+            "target_steps",
+            scenario.target_steps,
+            lambda n: _positive(path, n, f"scenarios.{name}.target_steps"),
+        ),
+        report_at=optional(
+            "report_at",
+            scenario.report_at,
+            lambda n: _int_list(path, n, f"scenarios.{name}.report_at"),
+        ),
+        overrides=optional("overrides", {}, lambda n: _check_overrides(path, n, name, configs)),
+    )
+
+
+def load_grid(path: Path) -> Grid:
+    """Reads and checks a grid file.
+
+    Raises:
+        GridError: The file is missing, not YAML, or names an unknown scenario, method, key or
+            hyperparameter; the message gives the file and line.
+    """
+    try:
+        text = path.read_text()
+        root = yaml.compose(text)
+    except OSError as error:
+        raise GridError(f"{path}: cannot read the grid: {error}") from error
+    except yaml.YAMLError as error:
+        raise GridError(f"{path}: not YAML: {error}") from error
+    if root is None:
+        raise GridError(f"{path}: empty grid")
+    top = _mapping(path, root, "the grid")
+    for key, (key_node, _) in top.items():
+        if key not in _TOP_KEYS:
+            raise GridError(
+                f"{_where(path, key_node)}: expected keys from {sorted(_TOP_KEYS)}, got {key!r}"
+            )
+    if "name" not in top or "scenarios" not in top:
+        raise GridError(f"{path}:1: expected a name and scenarios")
+    name = _value(top["name"][1])
+    if not isinstance(name, str) or not name:
+        raise GridError(f"{_where(path, top['name'][1])}: name: expected a string, got {name!r}")
+    scenarios_node = top["scenarios"][1]
+    plans = tuple(
+        _scenario(path, key, node)
+        for key, node in _mapping(path, scenarios_node, "scenarios").values()
+    )
+    if not plans:
+        raise GridError(f"{_where(path, scenarios_node)}: scenarios: expected at least one")
+    workers = _positive(path, top["workers"][1], "workers") if "workers" in top else 2
+    retries = _positive(path, top["retries"][1], "retries", 0) if "retries" in top else 1
+    return Grid(name, workers, retries, plans, text)
+
+
+def plan_runs(plan: ScenarioPlan) -> tuple[list[RunSpec], list[RunSpec]]:
+    """The source runs and the target runs of one scenario."""
+    scenario = plan.scenario
+    stop_after = max(plan.report_at) if scenario.by_episode else None
+    needs_source = {m for m in plan.methods if m.startswith(METHODS_WITH_SOURCE)}
+    sources = [
+        RunSpec(
+            f"{scenario.source_config or scenario.source}.yaml",
+            scenario.source,
+            f"{scenario.source}-source-s{seed}",
+            plan.source_steps,
+            seed,
+            stop_after_episodes=stop_after,
+        )
+        for seed in plan.seeds
+        if needs_source
+    ]
+    targets = [
+        RunSpec(
+            f"{scenario.target_config or scenario.target}_{method}.yaml",
+            scenario.target,
+            f"{scenario.target}-{method}-s{seed}",
+            plan.target_steps,
+            seed,
+            transfer_from=f"{scenario.source}-source-s{seed}",
+            stop_after_episodes=stop_after,
+            overrides=plan.overrides or None,
+        )
+        for seed in plan.seeds
+        for method in plan.methods
+    ]
+    return sources, targets
+
+
+def finished(results_dir: Path, spec: RunSpec) -> bool:
+    """Whether a run ended (mlagents-learn writes the final .onnx beside its folder at the end)."""
+    return (results_dir / spec.run_id / f"{spec.env}.onnx").is_file()
+
+
+class Progress:
+    """Runs done, running and failed, and the time left, on the console."""
+
+    def __init__(self, total: int, workers: int, print_line: Callable[[str], None]) -> None:
+        """Counts `total` runs, `workers` at a time."""
+        self.total, self.workers, self.print_line = total, workers, print_line
+        self.done = self.failed = 0
+        self.durations: list[float] = []
+
+    def skipped(self, count: int) -> None:
+        """Runs finished before this invocation."""
+        self.done += count
+
+    def ended(self, result: RunResult, final: bool) -> None:
+        """One run ended (final: no retry follows)."""
+        ok = result.returncode == 0
+        if ok or final:
+            self.done += 1
+            self.failed += 0 if ok else 1
+        self.durations.append(result.wall_seconds)
+        left = self.total - self.done
+        eta = sum(self.durations) / len(self.durations) * left / self.workers
+        status = "ok" if ok else f"FAILED ({result.log_path})" + ("" if final else ", retrying")
+        self.print_line(
+            f"[{self.done}/{self.total} done, {self.failed} failed] {result.spec.run_id}: "
+            f"{status}, {result.wall_seconds:.0f} s; about {eta / 60:.0f} min left"
+        )
+
+
+def _run_with_retries(
+    specs: list[RunSpec], results_dir: Path, grid: Grid, port: int, progress: Progress
+) -> list[RunResult]:
+    todo = [s for s in specs if not finished(results_dir, s)]
+    progress.skipped(len(specs) - len(todo))
+    failed: list[RunResult] = []
+    for attempt in range(grid.retries + 1):
+        final = attempt == grid.retries
+        todo = [
+            dataclasses.replace(
+                s, resume=(results_dir / s.run_id / s.env / "checkpoint.pt").is_file()
+            )
+            for s in todo
+        ]
+        results = run_parallel(
+            todo,
+            results_dir=results_dir,
+            base_port=port,
+            workers=grid.workers,
+            on_done=lambda result, final=final: progress.ended(result, final),
+        )
+        failed = [r for r in results if r.returncode != 0]
+        todo = [r.spec for r in failed]
+        if not todo:
+            break
+    return failed
+
+
+def _claim(results_dir: Path, grid: Grid) -> None:
+    copy = results_dir / GRID_COPY
+    if copy.is_file():
+        other = yaml.safe_load(copy.read_text()) or {}
+        if other.get("name") != grid.name:
+            raise GridError(
+                f"{results_dir}: holds the runs of grid {other.get('name')!r}, not {grid.name!r}; "
+                "give this grid its own results folder"
+            )
+    results_dir.mkdir(parents=True, exist_ok=True)
+    copy.write_text(grid.text)
+
+
+def run_grid(
+    grid: Grid,
+    results_dir: Path,
+    *,
+    base_port: int = 5600,
+    print_line: Callable[[str], None] = print,
+    run_reports: bool = True,
+) -> list[RunResult]:
+    """Runs every scenario of a grid; returns the runs that failed after their retries."""
+    _claim(results_dir, grid)
+    planned = [(plan, *plan_runs(plan)) for plan in grid.scenarios]
+    total = sum(len(sources) + len(targets) for _, sources, targets in planned)
+    progress = Progress(total, grid.workers, print_line)
+    print_line(f"grid {grid.name!r}: {total} runs, {grid.workers} at a time, in {results_dir}")
+    failures: list[RunResult] = []
+    for index, (plan, sources, targets) in enumerate(planned):
+        folder = results_dir / plan.name
+        port = base_port + 1000 * index
+        failures += _run_with_retries(sources, folder, grid, port, progress)
+        failures += _run_with_retries(targets, folder, grid, port + 500, progress)
+    (results_dir / "failed.txt").write_text(
+        "".join(f"{r.spec.run_id}\t{r.log_path}\n" for r in failures)
+    )
+    if run_reports:
+        for plan, _, _ in planned:
+            folder = results_dir / plan.name
+            try:
+                paths = report(
+                    folder, folder / "report", plan.report_at, by_episode=plan.scenario.by_episode
+                )
+            except FileNotFoundError as error:
+                print_line(f"{plan.name}: no report ({error})")
+                continue
+            print_line(f"{plan.name}: report in {paths[1]}")
+    return failures
+
+
+def default_results_dir(grid: Grid) -> Path:
+    """Where a grid's runs go unless told: results/grids/<name>."""
+    return Path("results") / "grids" / grid.name
+
+
+def describe(grid: Grid) -> str:
+    """One line per scenario: methods x seeds and budgets."""
+    return "\n".join(
+        f"{p.name}: {', '.join(p.methods)} x seeds {list(p.seeds)}; source {p.source_steps}, "
+        f"target {p.target_steps} steps"
+        for p in grid.scenarios
+    )

@@ -1,0 +1,155 @@
+"""`mlagents-modelreg experiment`: the grid parser, resumption, retries, one folder per grid."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from mlagents_modelreg import experiment
+from mlagents_modelreg.experiment import GridError, load_grid, plan_runs, run_grid
+from mlagents_modelreg.runs import RunResult, RunSpec
+
+GRIDS = Path(__file__).resolve().parents[1] / "trainer_configs" / "grids"
+
+GOOD = """\
+name: small
+workers: 2
+retries: 1
+scenarios:
+  3dball:
+    methods: [transfer, single]
+    seeds: [0, 1]
+    source_steps: 1000
+    target_steps: 2000
+    report_at: [1000, 2000]
+"""
+
+
+def _grid(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "grid.yaml"
+    path.write_text(text)
+    return path
+
+
+def test_every_shipped_grid_parses() -> None:
+    paths = sorted(GRIDS.glob("*.yaml"))
+    assert len(paths) >= 14
+    names = [load_grid(path).name for path in paths]
+    assert len(set(names)) == len(names)
+
+
+def test_a_grid_plans_sources_for_the_methods_that_load_them(tmp_path: Path) -> None:
+    (plan,) = load_grid(_grid(tmp_path, GOOD)).scenarios
+    sources, targets = plan_runs(plan)
+    assert [s.run_id for s in sources] == ["3DBall-source-s0", "3DBall-source-s1"]
+    assert [t.run_id for t in targets] == [
+        "3DBallHard-transfer-s0",
+        "3DBallHard-single-s0",
+        "3DBallHard-transfer-s1",
+        "3DBallHard-single-s1",
+    ]
+    assert {t.max_steps for t in targets} == {2000} and targets[0].transfer_from == sources[
+        0
+    ].run_id
+    single_only = GOOD.replace("[transfer, single]", "[single]")
+    (plan,) = load_grid(_grid(tmp_path, single_only)).scenarios
+    assert plan_runs(plan)[0] == []
+
+
+@pytest.mark.parametrize(
+    ("edit", "line", "message"),
+    [
+        (("3dball:", "3dbal:"), 5, "scenarios: expected one of"),
+        (("[transfer, single]", "[transfer, sinlge]"), 6, "methods: expected a list from"),
+        (("seeds: [0, 1]", "seeds: [zero]"), 7, "seeds: expected a list of integers"),
+        (("retries: 1", "retry: 1"), 3, "expected keys from"),
+        (("    report_at", "    reportat"), 10, "scenarios.3dball: expected keys from"),
+        (
+            ("    report_at: [1000, 2000]", "    overrides: {detach_next: true}"),
+            10,
+            "unknown key 'detach_next'",
+        ),
+    ],
+)
+def test_bad_grids_are_refused_with_their_line(
+    tmp_path: Path, edit, line: int, message: str
+) -> None:
+    with pytest.raises(GridError) as error:
+        load_grid(_grid(tmp_path, GOOD.replace(*edit)))
+    assert f"grid.yaml:{line}: " in str(error.value)
+    assert message in str(error.value)
+
+
+class FakeRuns:
+    """Stands in for run_parallel: records the specs, fails the ones it is told to."""
+
+    def __init__(self, fail: dict[str, int]) -> None:
+        self.fail = dict(fail)  # run id -> how many more times it fails
+        self.calls: list[list[RunSpec]] = []
+
+    def __call__(self, specs, *, results_dir, base_port, workers, on_done) -> list[RunResult]:
+        self.calls.append(list(specs))
+        results = []
+        for spec in specs:
+            run_dir = results_dir / spec.run_id
+            (run_dir / spec.env).mkdir(parents=True, exist_ok=True)
+            (run_dir / spec.env / "checkpoint.pt").write_bytes(b"")
+            failing = self.fail.get(spec.run_id, 0) > 0
+            if failing:
+                self.fail[spec.run_id] -= 1
+            else:
+                (run_dir / f"{spec.env}.onnx").write_bytes(b"")
+            result = RunResult(spec, 1 if failing else 0, 1.0, run_dir, results_dir / "x.log")
+            on_done(result)
+            results.append(result)
+        return results
+
+
+def test_finished_runs_are_skipped_and_interrupted_ones_resumed(tmp_path, monkeypatch) -> None:
+    grid = load_grid(_grid(tmp_path, GOOD))
+    results = tmp_path / "results"
+    folder = results / "3dball"
+    (folder / "3DBall-source-s0").mkdir(parents=True)
+    (folder / "3DBall-source-s0" / "3DBall.onnx").write_bytes(b"")  # finished
+    (folder / "3DBallHard-single-s1" / "3DBallHard").mkdir(parents=True)
+    (folder / "3DBallHard-single-s1" / "3DBallHard" / "checkpoint.pt").write_bytes(b"")
+    fake = FakeRuns({})
+    monkeypatch.setattr(experiment, "run_parallel", fake)
+    lines: list[str] = []
+    assert run_grid(grid, results, print_line=lines.append, run_reports=False) == []
+    ran = [spec for call in fake.calls for spec in call]
+    assert "3DBall-source-s0" not in {s.run_id for s in ran}
+    assert {s.run_id: s.resume for s in ran}["3DBallHard-single-s1"] is True
+    assert {s.run_id: s.resume for s in ran}["3DBallHard-single-s0"] is False
+    assert lines[-1].startswith("[6/6 done, 0 failed]")
+    # Run again: everything is finished, nothing runs.
+    fake.calls.clear()
+    run_grid(grid, results, print_line=lines.append, run_reports=False)
+    assert all(call == [] for call in fake.calls)
+
+
+def test_a_failed_run_is_retried_resumed_then_recorded(tmp_path, monkeypatch) -> None:
+    grid = load_grid(_grid(tmp_path, GOOD))
+    fake = FakeRuns({"3DBallHard-transfer-s0": 1, "3DBallHard-single-s1": 5})
+    monkeypatch.setattr(experiment, "run_parallel", fake)
+    lines: list[str] = []
+    failures = run_grid(grid, tmp_path / "results", print_line=lines.append, run_reports=False)
+    assert [f.spec.run_id for f in failures] == ["3DBallHard-single-s1"]
+    retried = [s for s in fake.calls[-1]]
+    assert {s.run_id for s in retried} == {"3DBallHard-transfer-s0", "3DBallHard-single-s1"}
+    assert all(s.resume for s in retried)  # they left a checkpoint
+    recorded = (tmp_path / "results" / "failed.txt").read_text()
+    assert recorded.startswith("3DBallHard-single-s1\t")
+    assert any("retrying" in line for line in lines)
+
+
+def test_a_results_folder_of_another_grid_is_refused(tmp_path, monkeypatch) -> None:
+    monkeypatch.setattr(experiment, "run_parallel", FakeRuns({}))
+    results = tmp_path / "results"
+    run_grid(
+        load_grid(_grid(tmp_path, GOOD)), results, print_line=lambda _: None, run_reports=False
+    )
+    other = load_grid(_grid(tmp_path, GOOD.replace("name: small", "name: other")))
+    with pytest.raises(GridError, match="holds the runs of grid 'small', not 'other'"):
+        run_grid(other, results, print_line=lambda _: None, run_reports=False)

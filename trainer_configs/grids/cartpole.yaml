@@ -1,0 +1,12 @@
+# CartPole -> CartPole pixels (vec-to-pixel, DQN) as the paper's figure: 200 episodes of
+# CartPole-v0, transfer, single and auxiliary, 10 seeds; sources also 200 episodes (the
+# authors' pixel_cart.sh).
+#   mlagents-modelreg experiment trainer_configs/grids/cartpole.yaml
+name: cartpole
+workers: 2
+retries: 1
+scenarios:
+  cartpole:
+    methods: [transfer, single, auxiliary]
+    seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+    report_at: [50, 100, 200]

@@ -1,0 +1,11 @@
+# CartPole -> CartPole pixels, reduced: transfer and single, 3 seeds, 100 episodes; about an
+# hour on a 2-core CPU machine.
+#   mlagents-modelreg experiment trainer_configs/grids/cartpole_reduced.yaml
+name: cartpole-reduced
+workers: 2
+retries: 1
+scenarios:
+  cartpole:
+    methods: [transfer, single]
+    seeds: [0, 1, 2]
+    report_at: [50, 100]

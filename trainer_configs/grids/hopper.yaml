@@ -1,0 +1,13 @@
+# hopper -> hopper more-sensor at the paper's budget: 1M steps, every method, 10 seeds.
+# Days on a CPU machine.
+#   mlagents-modelreg experiment trainer_configs/grids/hopper.yaml
+name: hopper
+workers: 2
+retries: 1
+scenarios:
+  hopper:
+    methods: [transfer, single, auxiliary, finetune, transfer_p, transfer_r]
+    seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
+    source_steps: 1000000
+    target_steps: 1000000
+    report_at: [200000, 500000, 1000000]

@@ -1,0 +1,13 @@
+# walker2d -> walker2d more-sensor, reduced: transfer and single, 3 seeds, 50k steps each (sources
+# included); a few hours on a 2-core CPU machine (SAC updates at about 25/s).
+#   mlagents-modelreg experiment trainer_configs/grids/walker2d_reduced.yaml
+name: walker2d-reduced
+workers: 2
+retries: 1
+scenarios:
+  walker2d:
+    methods: [transfer, single]
+    seeds: [0, 1, 2]
+    source_steps: 50000
+    target_steps: 50000
+    report_at: [25000, 50000]
