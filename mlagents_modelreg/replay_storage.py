@@ -80,56 +80,85 @@ def _fitting(rows: np.ndarray, start: int = 0) -> tuple[int, np.ndarray]:
     raise AssertionError("float32 holds every float32 row")
 
 
+_CHUNK_BYTES = 16 * 2**20  # rows are allocated in chunks of about this size
+
+
 class _Ring:
-    """Rows with global indices [start, end) in a growing circular array."""
+    """Rows with global indices [start, end), in fixed-size chunks allocated as rows arrive.
+
+    Chunks are never copied to grow, so memory follows the rows kept (no doubling peaks), and
+    a chunk whose rows have all been dropped is freed. Global index g lives in chunk
+    g // chunk_rows at row g % chunk_rows.
+    """
 
     def __init__(self, row_shape: tuple[int, ...], dtype: np.dtype, capacity_limit: int) -> None:
         self.row_shape = row_shape
-        self.capacity_limit = max(1, capacity_limit)
-        self.data = np.empty((min(1024, self.capacity_limit), *row_shape), dtype)
+        self.dtype = np.dtype(dtype)
+        self.chunk_rows = self._rows_per_chunk(capacity_limit)
+        self.chunks: dict[int, np.ndarray] = {}
         self.start = 0
         self.end = 0
+
+    def _rows_per_chunk(self, limit: int) -> int:
+        row_bytes = max(1, int(np.prod(self.row_shape, dtype=np.int64)) * self.dtype.itemsize)
+        return int(max(1, min(max(1, limit), _CHUNK_BYTES // row_bytes)))
+
+    @property
+    def itemsize(self) -> int:
+        """Bytes per stored value."""
+        return self.dtype.itemsize
+
+    @property
+    def allocated_bytes(self) -> int:
+        """Bytes of the chunks held."""
+        return sum(chunk.nbytes for chunk in self.chunks.values())
 
     def __len__(self) -> int:
         return self.end - self.start
 
-    def _slots(self, global_indices: np.ndarray) -> np.ndarray:
-        return global_indices % len(self.data)
-
-    def _kept(self) -> np.ndarray:
-        return np.arange(self.start, self.end)
-
-    def _grow(self, needed: int) -> None:
-        capacity = len(self.data)
-        while capacity < needed:
-            capacity *= 2
-        # A ring may hold a trajectory's worth of rows beyond the buffer size before ML-Agents
-        # truncates it: grow past the limit then, rather than overwrite.
-        if capacity > self.capacity_limit:
-            capacity = max(needed, self.capacity_limit)
-        grown = np.empty((capacity, *self.row_shape), self.data.dtype)
-        kept = self._kept()
-        grown[kept % capacity] = self.data[self._slots(kept)]  # rows keep their global index
-        self.data = grown
-
     def append(self, rows: np.ndarray) -> None:
-        if len(self) + len(rows) > len(self.data):
-            self._grow(len(self) + len(rows))
-        self.data[self._slots(np.arange(self.end, self.end + len(rows)))] = rows
+        position = 0
+        while position < len(rows):
+            g = self.end + position
+            number, offset = divmod(g, self.chunk_rows)
+            chunk = self.chunks.get(number)
+            if chunk is None:
+                chunk = self.chunks[number] = np.empty(
+                    (self.chunk_rows, *self.row_shape), self.dtype
+                )
+            count = min(len(rows) - position, self.chunk_rows - offset)
+            chunk[offset : offset + count] = rows[position : position + count]
+            position += count
         self.end += len(rows)
 
     def take(self, positions: np.ndarray) -> np.ndarray:
         """Rows at positions counted from the oldest row kept."""
-        return self.data[self._slots(self.start + positions)]
+        indices = self.start + np.asarray(positions, dtype=np.int64)
+        numbers, offsets = np.divmod(indices, self.chunk_rows)
+        first = int(numbers.min()) if len(numbers) else 0
+        if len(numbers) and int(numbers.max()) == first:
+            return self.chunks[first][offsets]
+        out = np.empty((len(indices), *self.row_shape), self.dtype)
+        for number in np.unique(numbers).tolist():
+            where = numbers == number
+            out[where] = self.chunks[number][offsets[where]]
+        return out
 
     def drop_oldest(self, count: int) -> None:
         self.start += min(count, len(self))
+        for number in [n for n in self.chunks if (n + 1) * self.chunk_rows <= self.start]:
+            del self.chunks[number]
 
     def astype(self, dtype: np.dtype, convert: Callable[[np.ndarray], np.ndarray]) -> None:
-        converted = np.empty((len(self.data), *self.row_shape), dtype)
-        slots = self._slots(self._kept())
-        converted[slots] = convert(self.data[slots])
-        self.data = converted
+        """Re-stores the kept rows in another dtype, converted by `convert`."""
+        empty = np.empty((0, *self.row_shape), self.dtype)
+        kept = self.take(np.arange(len(self))) if len(self) else empty
+        self.dtype = np.dtype(dtype)
+        self.chunk_rows = self._rows_per_chunk(self.chunk_rows)
+        self.chunks = {}
+        self.end = self.start
+        if len(kept):
+            self.append(convert(kept))
 
 
 class ObservationField(AgentBufferField):
@@ -160,7 +189,7 @@ class ObservationField(AgentBufferField):
         """Bytes per stored row (0 before the first row)."""
         if self._ring is None:
             return 0
-        return int(np.prod(self._ring.row_shape, dtype=np.int64)) * self._ring.data.itemsize
+        return int(np.prod(self._ring.row_shape, dtype=np.int64)) * self._ring.itemsize
 
     @property
     def global_end(self) -> int:

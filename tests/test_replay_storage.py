@@ -10,7 +10,7 @@ from mlagents.trainers.buffer import AgentBuffer, BufferKey
 from mlagents.trainers.exception import TrainerConfigError
 from mlagents.trainers.trajectory import ObsUtil
 
-from mlagents_modelreg import replay
+from mlagents_modelreg import replay, replay_storage
 from mlagents_modelreg.replay import MirroredAgentBuffer
 from mlagents_modelreg.replay_storage import CODECS, NextObservationField, ObservationField
 
@@ -55,7 +55,8 @@ def test_a_row_that_does_not_fit_widens_the_field_and_keeps_the_old_rows() -> No
     assert _bits(field.gather(np.arange(4))) == _bits(np.concatenate([frames, odd]))
 
 
-def test_the_ring_grows_wraps_and_drops_its_oldest_rows() -> None:
+def test_the_ring_grows_wraps_and_drops_its_oldest_rows(monkeypatch) -> None:
+    monkeypatch.setattr(replay_storage, "_CHUNK_BYTES", 64)  # chunks of 32 two-byte rows
     field = ObservationField(capacity=3000)
     rows = _frames(2500, shape=(2,))
     written = 0
@@ -66,7 +67,10 @@ def test_the_ring_grows_wraps_and_drops_its_oldest_rows() -> None:
             field.drop_oldest(len(field) - 1000)
         kept = rows[written - len(field) : written]
         assert _bits(field.gather(np.arange(len(field)))) == _bits(kept)
-    assert len(field._ring.data) <= 3000  # never beyond the capacity it was given
+        ring = field._ring
+        allocated_rows = len(ring.chunks) * ring.chunk_rows
+        assert ring.chunk_rows == 32
+        assert allocated_rows <= len(field) + 2 * ring.chunk_rows  # dropped chunks are freed
 
 
 def _append_trajectory(buffer: AgentBuffer, frames: np.ndarray, terminal: bool) -> None:
@@ -141,8 +145,9 @@ def test_camera_frames_take_about_their_raw_bytes() -> None:
     buffer = MirroredAgentBuffer(capacity=400)
     for piece in range(8):
         _append_trajectory(buffer, _frames(51, shape=shape, seed=piece), terminal=piece % 4 == 3)
+    # Rows written (what becomes resident: np.empty chunks cost nothing until written).
     stored = sum(
-        field._ring.data[: len(field)].nbytes
+        len(field) * field.row_bytes
         for field in buffer.values()
         if isinstance(field, ObservationField) and not isinstance(field, NextObservationField)
     )
