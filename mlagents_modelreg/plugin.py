@@ -21,12 +21,13 @@ def get_trainer_types() -> tuple[dict[str, Any], dict[str, Any]]:
     - the trainer blocks instead of spinning while it waits for its environment workers
       (mlagents_modelreg.env_manager);
     - config and checkpoint errors end with their message, no traceback
-      (mlagents_modelreg.error_report).
+      (mlagents_modelreg.error_report);
+    - large arrays are mmapped and given back when freed (mlagents_modelreg.allocator).
 
     Returns:
         ({trainer name: trainer class}, {trainer name: settings class}).
     """
-    from mlagents_modelreg import env_manager, error_report, grpc_bind, signals
+    from mlagents_modelreg import allocator, env_manager, error_report, grpc_bind, signals
     from mlagents_modelreg.dqn.trainer import TRAINER_NAME as DQN_NAME
     from mlagents_modelreg.dqn.trainer import DQNModelRegTrainer
     from mlagents_modelreg.export import export_stock_policies_with_legacy_exporter
@@ -38,6 +39,7 @@ def get_trainer_types() -> tuple[dict[str, Any], dict[str, Any]]:
     signals.install()
     grpc_bind.install()
     env_manager.install()
+    allocator.fix_mmap_threshold()
     error_report.install()
 
     os.environ.setdefault("MLAGENTS_MODELREG_PYTHON", sys.executable)
