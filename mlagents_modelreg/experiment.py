@@ -14,6 +14,7 @@ budgets::
         target_steps: 150000
         report_at: [60000, 120000]
         overrides: {detach_next_latent: true}   # hyperparameters of every target run
+        source_overrides: {regularizer_weight: 1.0}   # and of every source run
 
 Every run is a real mlagents-learn invocation of the shipped configs
 (trainer_configs/<target>_<method>.yaml). Sources run first; each target that needs one loads
@@ -43,7 +44,15 @@ from mlagents_modelreg.settings import DQNModelRegSettings, SACModelRegSettings
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "trainer_configs"
 GRID_COPY = "grid.yaml"
 _TOP_KEYS = {"name", "workers", "retries", "scenarios"}
-_SCENARIO_KEYS = {"methods", "seeds", "source_steps", "target_steps", "report_at", "overrides"}
+_SCENARIO_KEYS = {
+    "methods",
+    "seeds",
+    "source_steps",
+    "target_steps",
+    "report_at",
+    "overrides",
+    "source_overrides",
+}
 _SETTINGS = {"sac_modelreg": SACModelRegSettings, "dqn_modelreg": DQNModelRegSettings}
 
 
@@ -63,6 +72,7 @@ class ScenarioPlan:
     target_steps: int
     report_at: tuple[int, ...]
     overrides: dict[str, Any]
+    source_overrides: dict[str, Any] = dataclasses.field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -118,17 +128,19 @@ def _trainer_type(config: str) -> str:
     return str(settings["trainer_type"])
 
 
-def _check_overrides(path: Path, node: yaml.Node, name: str, plan_configs: list[str]) -> dict:
+def _check_overrides(
+    path: Path, node: yaml.Node, name: str, plan_configs: list[str], field: str = "overrides"
+) -> dict:
     overrides = _value(node)
     if not isinstance(overrides, dict):
-        raise GridError(f"{_where(path, node)}: scenarios.{name}.overrides: expected a mapping")
+        raise GridError(f"{_where(path, node)}: scenarios.{name}.{field}: expected a mapping")
     for config in plan_configs:
         settings = _SETTINGS.get(_trainer_type(config))
         known = {f.name for f in attr.fields(settings)} if settings else set()
         for key in overrides:
             if key not in known:
                 raise GridError(
-                    f"{_where(path, node)}: scenarios.{name}.overrides: expected hyperparameters "
+                    f"{_where(path, node)}: scenarios.{name}.{field}: expected hyperparameters "
                     f"of {config}, got unknown key {key!r}"
                 )
     return dict(overrides)
@@ -189,6 +201,17 @@ def _scenario(path: Path, key: yaml.Node, node: yaml.Node) -> ScenarioPlan:
             lambda n: _int_list(path, n, f"scenarios.{name}.report_at"),
         ),
         overrides=optional("overrides", {}, lambda n: _check_overrides(path, n, name, configs)),
+        source_overrides=optional(
+            "source_overrides",
+            {},
+            lambda n: _check_overrides(
+                path,
+                n,
+                name,
+                [f"{scenario.source_config or scenario.source}.yaml"],
+                "source_overrides",
+            ),
+        ),
     )
 
 
@@ -244,6 +267,7 @@ def plan_runs(plan: ScenarioPlan) -> tuple[list[RunSpec], list[RunSpec]]:
             plan.source_steps,
             seed,
             stop_after_episodes=stop_after,
+            overrides=plan.source_overrides or None,
         )
         for seed in plan.seeds
         if needs_source

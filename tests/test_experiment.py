@@ -153,3 +153,13 @@ def test_a_results_folder_of_another_grid_is_refused(tmp_path, monkeypatch) -> N
     other = load_grid(_grid(tmp_path, GOOD.replace("name: small", "name: other")))
     with pytest.raises(GridError, match="holds the runs of grid 'small', not 'other'"):
         run_grid(other, results, print_line=lambda _: None, run_reports=False)
+
+
+def test_source_overrides_reach_the_sources_only(tmp_path: Path) -> None:
+    text = GOOD + "    source_overrides: {regularizer_weight: 1.0}\n"
+    (plan,) = load_grid(_grid(tmp_path, text)).scenarios
+    sources, targets = plan_runs(plan)
+    assert all(s.overrides == {"regularizer_weight": 1.0} for s in sources)
+    assert all(t.overrides is None for t in targets)
+    with pytest.raises(GridError, match="source_overrides: expected hyperparameters of 3DBall"):
+        load_grid(_grid(tmp_path, GOOD + "    source_overrides: {lambda: 1.0}\n"))
