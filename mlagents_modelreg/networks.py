@@ -85,6 +85,14 @@ class PaperPixelEncoder(nn.Module):
         return self.dense(self.convolutions(images.contiguous(memory_format=torch.channels_last)))
 
 
+def paper_head(input_size: int, num_layers: int, hidden_size: int) -> nn.Sequential:
+    """The authors' build_mlp hidden layers: Linear (torch's default init) then ReLU, repeated."""
+    layers: list[nn.Module] = []
+    for index in range(num_layers):
+        layers += [nn.Linear(input_size if index == 0 else hidden_size, hidden_size), nn.ReLU()]
+    return nn.Sequential(*layers)
+
+
 def _conv_out(size: int) -> int:
     """Side length after three 5x5 convolutions of stride 2 without padding."""
     for _ in range(3):
@@ -145,6 +153,7 @@ class LatentNetworkBody(NetworkBody):
         policy_head_layers: Hidden layers of the head; 0 makes the head the identity.
         pixel_encoder: "mlagents" (network_settings.vis_encode_type) or "paper"
             (PaperPixelEncoder) for visual observations.
+        policy_head: "mlagents" (LinearEncoder) or "paper" (paper_head).
     """
 
     def __init__(
@@ -154,6 +163,7 @@ class LatentNetworkBody(NetworkBody):
         latent_size: int,
         policy_head_layers: int,
         pixel_encoder: str = "mlagents",
+        policy_head: str = "mlagents",
     ) -> None:
         if pixel_encoder == "paper":
             # Build ML-Agents' cheapest visual encoder (any resolution), replaced below.
@@ -178,7 +188,10 @@ class LatentNetworkBody(NetworkBody):
         self.latent_size = latent_size
         self.last_latent: Optional[torch.Tensor] = None
         self.policy_head: nn.Module
-        if policy_head_layers > 0:
+        if policy_head_layers > 0 and policy_head == "paper":
+            self.policy_head = paper_head(latent_size, policy_head_layers, self.h_size)
+            self.output_size = self.h_size
+        elif policy_head_layers > 0:
             self.policy_head = LinearEncoder(latent_size, policy_head_layers, self.h_size)
             self.output_size = self.h_size
         else:
@@ -255,6 +268,7 @@ def latent_value_network(
     latent_size: int,
     policy_head_layers: int,
     pixel_encoder: str = "mlagents",
+    policy_head: str = "mlagents",
 ) -> ValueNetwork:
     """ML-Agents' ValueNetwork whose body is a LatentNetworkBody (encoder -> latent -> head).
 
@@ -268,6 +282,7 @@ def latent_value_network(
         latent_size: Size d of the latent.
         policy_head_layers: Hidden layers between latent and value heads.
         pixel_encoder: "mlagents" or "paper", see LatentNetworkBody.
+        policy_head: "mlagents" or "paper", see LatentNetworkBody.
 
     Returns:
         The value network.
@@ -276,7 +291,12 @@ def latent_value_network(
         stream_names, observation_specs, _throwaway_body_settings(network_settings)
     )
     network.network_body = LatentNetworkBody(
-        observation_specs, network_settings, latent_size, policy_head_layers, pixel_encoder
+        observation_specs,
+        network_settings,
+        latent_size,
+        policy_head_layers,
+        pixel_encoder,
+        policy_head,
     )
     network.value_heads = ValueHeads(stream_names, network.network_body.output_size, 1)
     return network
@@ -294,6 +314,7 @@ class ModelRegActor(SimpleActor):
         latent_size: Size d of the latent.
         policy_head_layers: Hidden layers between latent and action distribution.
         pixel_encoder: "mlagents" or "paper", see LatentNetworkBody.
+        policy_head: "mlagents" or "paper", see LatentNetworkBody.
     """
 
     def __init__(
@@ -307,6 +328,7 @@ class ModelRegActor(SimpleActor):
         latent_size: int,
         policy_head_layers: int,
         pixel_encoder: str = "mlagents",
+        policy_head: str = "mlagents",
     ) -> None:
         super().__init__(
             observation_specs,
@@ -316,7 +338,12 @@ class ModelRegActor(SimpleActor):
             tanh_squash=tanh_squash,
         )
         self.network_body = LatentNetworkBody(
-            observation_specs, network_settings, latent_size, policy_head_layers, pixel_encoder
+            observation_specs,
+            network_settings,
+            latent_size,
+            policy_head_layers,
+            pixel_encoder,
+            policy_head,
         )
         self.encoding_size = self.network_body.output_size
         if self.encoding_size != network_settings.hidden_units:
@@ -353,6 +380,8 @@ class ModelRegQNetwork(SimpleActor):
         latent_size: Size d of the latent.
         policy_head_layers: Hidden layers between latent and Q-values.
         pixel_encoder: "mlagents" or "paper", see LatentNetworkBody.
+        policy_head: "mlagents" (ML-Agents' layers and Q layer) or "paper" (paper_head and
+            a Q layer with torch's default initialisation, the authors' build_mlp).
         act_with_batch_statistics: With BatchNorm, choose actions in the network's own mode
             (train mode while training, the authors' code) instead of eval mode.
     """
@@ -366,16 +395,26 @@ class ModelRegQNetwork(SimpleActor):
         latent_size: int,
         policy_head_layers: int,
         pixel_encoder: str = "mlagents",
+        policy_head: str = "mlagents",
         act_with_batch_statistics: bool = False,
     ) -> None:
         super().__init__(observation_specs, _throwaway_body_settings(network_settings), action_spec)
         self.network_body = LatentNetworkBody(
-            observation_specs, network_settings, latent_size, policy_head_layers, pixel_encoder
+            observation_specs,
+            network_settings,
+            latent_size,
+            policy_head_layers,
+            pixel_encoder,
+            policy_head,
         )
         self.encoding_size = self.network_body.output_size
         del self.action_model
         self.num_actions = action_spec.discrete_branches[0]
-        self.q_head = linear_layer(self.encoding_size, self.num_actions)
+        self.q_head = (
+            nn.Linear(self.encoding_size, self.num_actions)
+            if policy_head == "paper"
+            else linear_layer(self.encoding_size, self.num_actions)
+        )
         self.exploration_epsilon = 0.0
         #: With BatchNorm: act with the statistics of the frames acted on (train mode, the
         #: authors' code) instead of the running statistics (eval mode, as the export).

@@ -139,6 +139,10 @@ class ModelRegFields:
         pixel_encoder: Encoder of visual observations: "mlagents" uses
             `network_settings.vis_encode_type`; "paper" the paper's three 5x5 convolutions
             (16, 32, 32 channels, stride 2) and a linear layer (images of 29x29 or more).
+        policy_head: Layers of the head: "mlagents" (ML-Agents' LinearEncoder: Swish,
+            Kaiming-normal weights, zero biases; for DQN also ML-Agents' Q layer) or "paper"
+            (the authors' build_mlp: torch's default Linear initialisation and ReLU; for DQN
+            also a default-initialised Q layer).
         model_learning_rate: Adam learning rate of P, R and the action encoder; defaults to
             `learning_rate`.
     """
@@ -176,6 +180,10 @@ class ModelRegFields:
         default="mlagents",
         validator=_expect(lambda v: v in ("mlagents", "paper"), "one of ('mlagents', 'paper')"),
     )
+    policy_head: Text = attr.ib(
+        default="mlagents",
+        validator=_expect(lambda v: v in ("mlagents", "paper"), "one of ('mlagents', 'paper')"),
+    )
     model_learning_rate: Optional[Number] = attr.ib(
         default=None,
         validator=_expect(
@@ -203,6 +211,7 @@ class ModelRegFields:
             "latent_size": self.latent_size,
             "policy_head_layers": self.policy_head_layers,
             "pixel_encoder": self.pixel_encoder,
+            "policy_head": self.policy_head,
         }
 
     def regularizer_weight_at(self, step: int, max_steps: int) -> float:

@@ -126,6 +126,27 @@ def test_the_online_network_sees_next_observations_only_where_they_are_used(
     assert first_norm.num_batches_tracked.item() == online_passes
 
 
+def test_paper_head_is_the_authors_build_mlp() -> None:
+    """Linear + ReLU hidden layers and a Q layer, all with torch's default initialisation."""
+    torch.manual_seed(7)
+    network = _pixel_optimizer(policy_head="paper", policy_head_layers=1).q_network
+    head = network.network_body.policy_head
+    assert [type(m) for m in head] == [torch.nn.Linear, torch.nn.ReLU]
+    assert type(network.q_head) is torch.nn.Linear
+    assert network.q_head.bias.abs().sum() > 0  # torch's default, not ML-Agents' zero bias
+    reference = torch.nn.Linear(head[0].in_features, head[0].out_features)
+    bound = 1 / math.sqrt(head[0].in_features)  # kaiming_uniform(a=sqrt(5)) of nn.Linear
+    assert head[0].weight.abs().max() <= bound and reference.weight.abs().max() <= bound
+    stats = _pixel_optimizer(policy_head="paper").update(make_batch(PIXELS), 16)
+    assert math.isfinite(stats["Losses/Q Loss"])
+
+
+def test_mlagents_head_keeps_mlagents_layers() -> None:
+    network = _pixel_optimizer().q_network
+    assert not isinstance(network.network_body.policy_head, torch.nn.Sequential)
+    assert network.q_head.bias.abs().sum() == 0
+
+
 def test_batchnorm_groups_are_encoded_in_separate_passes() -> None:
     network = _pixel_optimizer().q_network
     first, second = [_frame_differences(8, seed=1)], [_frame_differences(8, seed=2) * 3.0]

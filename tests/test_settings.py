@@ -47,6 +47,10 @@ def test_defaults_parse() -> None:
         ({"latent_size": 0}, r"latent_size: expected an integer >= 1, got 0"),
         ({"mode": "transfr"}, r"mode: expected one of .*'transfer'.*, got 'transfr'"),
         ({"policy_head_layers": -1}, r"policy_head_layers: expected an integer >= 0, got -1"),
+        (
+            {"policy_head": "relu"},
+            r"policy_head: expected one of \('mlagents', 'paper'\), got 'relu'",
+        ),
         ({"stable_encoder_interval": 0}, r"stable_encoder_interval: expected an integer >= 1"),
         ({"model_learning_rate": 0.0}, r"model_learning_rate: expected a number > 0"),
         (

@@ -10,11 +10,12 @@
 # (also the latent model's), Huber (SmoothL1, mean) TD and model losses, transitions into
 # terminal states left out of the model losses, latent 16, hidden width 32 with one head
 # layer, 200-step episodes (CartPole-v0 through envs/CartPolePixelsV0).
-# Cannot follow it: ML-Agents' LinearEncoder layers (the head) use Swish, not ReLU, and ML-
-# Agents' weight initialisation (the pixel encoder's convolutions and its Linear to the
-# latent keep torch's defaults, as the authors'); the authors stop an episode at 202 steps
-# (t > 200), CartPole-v0 here at 200; they count epsilon's t per action, here per trainer
-# step; runs stop by max_steps or by episode count (scripts/reproduce.py), the authors'
+# Not followed: the head is ML-Agents' (LinearEncoder: Swish, not ReLU, and ML-Agents'
+# weight initialisation; the pixel encoder's convolutions and its Linear to the latent keep
+# torch's defaults, as the authors'). `policy_head: paper` gives the authors' ReLU head with
+# torch's initialisation; it is kept off here until its 10-seed runs are in docs/results.
+# Also not followed: the authors stop an episode at 202 steps (t > 200), CartPole-v0 here at
+# 200; they count epsilon's t per action, here per trainer step; runs stop by max_steps or by episode count (scripts/reproduce.py), the authors'
 # after exactly 200 episodes.
 # The pixel encoder is the authors' (pixel_dqn.py): conv(5x5, stride 2) -> BatchNorm -> ReLU
 # three times (16, 32, 32 channels), one Linear to the latent, L2 normalisation; the online
