@@ -15,8 +15,8 @@
 # torch's defaults, as the authors'). `policy_head: paper` gives the authors' ReLU head with
 # torch's initialisation; it is kept off here until its 10-seed runs are in docs/results.
 # Also not followed: the authors stop an episode at 202 steps (t > 200), CartPole-v0 here at
-# 200; they count epsilon's t per action, here per trainer step; runs stop by max_steps or by episode count (scripts/reproduce.py), the authors'
-# after exactly 200 episodes.
+# 200; they count epsilon's t per action, here per trainer step; runs stop by max_steps or
+# by episode count (scripts/reproduce.py), the authors' after exactly 200 episodes.
 # The pixel encoder is the authors' (pixel_dqn.py): conv(5x5, stride 2) -> BatchNorm -> ReLU
 # three times (16, 32, 32 channels), one Linear to the latent, L2 normalisation; the online
 # network trains in train mode, the target network runs in eval mode, and actions are chosen
