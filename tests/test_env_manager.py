@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import threading
 import time
-from multiprocessing import Queue
+from queue import Queue
 from types import SimpleNamespace
 
 import pytest
@@ -19,7 +19,11 @@ from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE
 
 
 class FakeManager:
-    """What _step touches of a SubprocessEnvManager."""
+    """What _step touches of a SubprocessEnvManager.
+
+    Its step queue is a thread queue: the same get(timeout) and get_nowait as ML-Agents'
+    multiprocessing queue, without a feeder thread that would make the tests racy.
+    """
 
     def __init__(self, workers: int) -> None:
         self.step_queue: Queue = Queue()
@@ -41,18 +45,10 @@ def _response(worker: int, payload: str) -> EnvironmentResponse:
     return EnvironmentResponse(EnvironmentCommand.STEP, worker, payload)
 
 
-def _settle(manager: FakeManager, count: int) -> None:
-    """Waits until the multiprocessing queue's feeder thread has delivered count items."""
-    deadline = time.monotonic() + 5
-    while manager.step_queue.qsize() < count and time.monotonic() < deadline:
-        time.sleep(0.01)
-
-
 def test_returns_every_waiting_worker_step_once() -> None:
     manager = FakeManager(workers=3)
     for item in (_response(0, "a"), _response(2, "b"), _response(0, "late")):
         manager.step_queue.put(item)
-    _settle(manager, 3)
     steps = env_manager._step(manager)
     assert [(s.worker_id, s.payload) for s in steps] == [(0, "a"), (2, "b")]
     assert [w.waiting for w in manager.env_workers] == [False, True, False]
@@ -75,7 +71,6 @@ def test_an_exited_worker_is_restarted_and_its_stale_steps_dropped() -> None:
     exited = EnvironmentResponse(EnvironmentCommand.ENV_EXITED, 1, RuntimeError("gone"))
     for item in (_response(0, "stale"), exited):
         manager.step_queue.put(item)
-    _settle(manager, 2)
     threading.Timer(0.3, manager.step_queue.put, args=(_response(1, "fresh"),)).start()
     steps = env_manager._step(manager)
     assert [(r.cmd, r.worker_id) for r in manager.restarted] == [(exited.cmd, 1)]
