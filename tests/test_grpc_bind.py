@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import socket
 import threading
 import time
 
@@ -10,6 +9,7 @@ import grpc
 import pytest
 from mlagents_envs.communicator_objects.unity_message_pb2 import UnityMessageProto
 from mlagents_envs.rpc_communicator import RpcCommunicator, UnityToExternalServicerImplementation
+from mlagents_learn_helpers import free_port
 
 from mlagents_modelreg import grpc_bind
 from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE
@@ -58,19 +58,13 @@ def test_closing_one_end_releases_a_reader_of_the_other_with_eof() -> None:
         right.recv()
 
 
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("localhost", 0))
-        return int(sock.getsockname()[1])
-
-
 @pytest.mark.parametrize("fast", ["1", "0"])
 def test_a_build_message_reaches_the_communicator_parsed(
     fast: str, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setenv(FAST_TRANSPORT_VARIABLE, fast)
     monkeypatch.setattr(RpcCommunicator, "create_server", grpc_bind._create_server)
-    port = _free_port()
+    port = free_port()
     communicator = RpcCommunicator(worker_id=0, base_port=port)
     servicer = communicator.unity_to_external
     expected_class = ThreadChannelServicer if fast == "1" else UnityToExternalServicerImplementation
