@@ -163,10 +163,25 @@ def _smoothed(values: list[float], weight: float = SMOOTHING_WEIGHT) -> list[flo
 
 
 def _plot_episode_bins(
-    axes: plt.Axes, series: dict[str, list[tuple[list[int], list[float]]]], smooth: bool
+    axes: plt.Axes,
+    series: dict[str, list[tuple[list[int], list[float]]]],
+    smooth: bool,
+    last: int | None = None,
 ) -> None:
+    """Mean and 95% interval over seeds of 10-episode bins, up to episode `last`.
+
+    Runs that went on past `last` (stopped a little late) would leave bins with fewer seeds
+    than the rest; they are cut there.
+    """
     for method, runs in series.items():
-        binned = [_binned(xs, ys) for xs, ys in runs]
+        clipped = [
+            (
+                [x for x in xs if last is None or x <= last],
+                ys[: len([x for x in xs if last is None or x <= last])],
+            )
+            for xs, ys in runs
+        ]
+        binned = [_binned(xs, ys) for xs, ys in clipped]
         if smooth:
             binned = [(ends, _smoothed(means)) for ends, means in binned]
         grid = sorted({x for ends, _ in binned for x in ends})
@@ -419,9 +434,17 @@ def main() -> None:
     source_series = [(xs, ys) for xs, ys in source_series if ys]
     if scenario.by_episode:
         figure, (source_axes, target_axes, smooth_axes) = plt.subplots(1, 3, figsize=(18, 4.5))
-        _plot_episode_bins(source_axes, {"source (learn)": source_series}, smooth=False)
-        _plot_episode_bins(target_axes, series, smooth=False)
-        _plot_episode_bins(smooth_axes, series, smooth=True)
+        last = max(report_at)
+        if source_series:
+            _plot_episode_bins(
+                source_axes, {"source (learn)": source_series}, smooth=False, last=last
+            )
+        else:
+            source_axes.text(
+                0.5, 0.5, "no source runs", ha="center", transform=source_axes.transAxes
+            )
+        _plot_episode_bins(target_axes, series, smooth=False, last=last)
+        _plot_episode_bins(smooth_axes, series, smooth=True, last=last)
         target_axes.set_title(f"{scenario.target} (target): {EPISODE_BIN}-episode bins")
         smooth_axes.set_title(
             f"{scenario.target}: bins smoothed exponentially (weight {SMOOTHING_WEIGHT})"
@@ -437,7 +460,8 @@ def main() -> None:
     for axes in panels:
         axes.set_xlabel(unit)
         axes.set_ylabel("return")
-        axes.legend()
+        if axes.get_legend_handles_labels()[0]:
+            axes.legend()
     figure.tight_layout()
     figure.savefig(results_dir / "curves.png", dpi=120)
     print(f"\nwrote {results_dir / 'summary.md'} and {results_dir / 'curves.png'}")
