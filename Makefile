@@ -27,6 +27,14 @@ test: install
 test-slow: install
 	$(BIN)/python -m pytest -q -m slow
 
+# Speed and memory figures (minutes; results go in benchmarks/RESULTS.md by hand, with the
+# machine and date). Not part of `make test`.
+bench: install
+	$(BIN)/python benchmarks/parse.py
+	$(BIN)/python benchmarks/transport.py CartPolePixelsV0 CheetahRunPixels 3DBallHard --markdown
+	$(BIN)/python benchmarks/replay_memory.py CheetahRunPixels
+	$(BIN)/python benchmarks/sac_speed.py 3dball
+
 lint: install
 	$(BIN)/ruff check . && $(BIN)/ruff format --check .
 
