@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import signal
 import socket
 import stat
 import subprocess
@@ -90,6 +91,9 @@ def start_mlagents_learn(args: list[str], log: Path) -> subprocess.Popen:
         stdout=open(log, "w"),  # noqa: SIM115 - closed with the process
         stderr=subprocess.STDOUT,
         env=dict(os.environ, MLAGENTS_MODELREG_PYTHON=sys.executable),
+        # As from a terminal: a test run started from a background shell would otherwise
+        # pass SIGINT on ignored, and Ctrl-C tests would wait for nothing.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
 
 
