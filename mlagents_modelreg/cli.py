@@ -1,11 +1,14 @@
 """The `mlagents-modelreg` command: tools around mlagents-learn runs of this package.
 
     mlagents-modelreg inspect SOURCE [--env envs/3DBall] [--steps 2000] [--results-dir results]
+    mlagents-modelreg align SOURCE --source-env envs/3DBall --target-env envs/3DBallHard --out F
     mlagents-modelreg report RESULTS_DIR [--out DIR] [--at 120000 240000] [--threshold 50]
     mlagents-modelreg experiment GRID.yaml [--results-dir DIR] [--base-port 5600]
 
 `inspect` says what a source run is and, given its environment, how well its dynamics model
-predicts fresh rollouts of its own policy (see mlagents_modelreg.inspect_source). `report`
+predicts fresh rollouts of its own policy (see mlagents_modelreg.inspect_source). `align`
+writes the time-aligned baseline's pairs: the source's episodes replayed with the same actions
+and seeds in the target environment (see mlagents_modelreg.alignment_rollouts). `report`
 compares the learning curves of a results folder over seeds (see mlagents_modelreg.report).
 `experiment` runs a grid of scenarios x methods x seeds, resumably, and reports it (see
 mlagents_modelreg.experiment).
@@ -35,6 +38,22 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("--env", help="the source's launcher (envs/NAME) or Unity build")
     check.add_argument("--steps", type=int, default=2000, help="environment steps to roll out")
     check.add_argument("--results-dir", default="results", help="where run ids are looked up")
+    pair = commands.add_parser(
+        "align",
+        help="pairs of target observations and source latents for mode time_aligned",
+    )
+    pair.add_argument("source", help="run id, run or behaviour folder, or checkpoint.pt")
+    pair.add_argument("--source-env", required=True, help="the source's launcher or build")
+    pair.add_argument("--target-env", required=True, help="the target's launcher or build")
+    pair.add_argument("--out", type=Path, required=True, help="the .npz file to write")
+    pair.add_argument(
+        "--pairs", type=int, help="source decisions to record (default: 10%% of its steps)"
+    )
+    pair.add_argument("--seed", type=int, default=0, help="seed of both environments")
+    pair.add_argument(
+        "--target-seed", type=int, help="start the target from another seed (unaligned)"
+    )
+    pair.add_argument("--results-dir", default="results", help="where run ids are looked up")
     compare = commands.add_parser(
         "report",
         help="curves, a table with intervals and rank tests, and a plot of a results folder",
@@ -99,6 +118,31 @@ def main(argv: Sequence[str] | None = None) -> int:
             )
         except InspectError as error:
             print(f"mlagents-modelreg inspect: {error}", file=sys.stderr)
+            return 1
+    elif args.command == "align":
+        from mlagents_modelreg.alignment_rollouts import write_alignment
+
+        if args.pairs is not None and args.pairs < 1:
+            print(
+                f"mlagents-modelreg align: --pairs: expected >= 1, got {args.pairs}",
+                file=sys.stderr,
+            )
+            return 1
+        try:
+            print(
+                write_alignment(
+                    args.source,
+                    source_env=args.source_env,
+                    target_env=args.target_env,
+                    out=args.out,
+                    pairs=args.pairs,
+                    seed=args.seed,
+                    target_seed=args.target_seed,
+                    results_dir=args.results_dir,
+                )
+            )
+        except InspectError as error:
+            print(f"mlagents-modelreg align: {error}", file=sys.stderr)
             return 1
     elif args.command == "experiment":
         return _experiment(args)

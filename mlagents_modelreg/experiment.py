@@ -37,7 +37,7 @@ import attr
 import yaml
 
 from mlagents_modelreg.report import report
-from mlagents_modelreg.runs import RunResult, RunSpec, run_parallel
+from mlagents_modelreg.runs import ENV_DIR, RunResult, RunSpec, run_parallel
 from mlagents_modelreg.scenarios import METHOD_MODES, METHODS_WITH_SOURCE, SCENARIOS, Scenario
 from mlagents_modelreg.settings import DQNModelRegSettings, SACModelRegSettings
 
@@ -289,6 +289,62 @@ def plan_runs(plan: ScenarioPlan) -> tuple[list[RunSpec], list[RunSpec]]:
     return sources, targets
 
 
+def _is_time_aligned(spec: RunSpec) -> bool:
+    return spec.config.endswith("_time_aligned.yaml")
+
+
+def alignment_file(folder: Path, spec: RunSpec) -> Path:
+    """Where a time_aligned target's pairs are kept: in its source run's folder."""
+    return folder / (spec.transfer_from or "") / f"alignment-{spec.env}.npz"
+
+
+def _with_alignment_files(folder: Path, targets: list[RunSpec]) -> list[RunSpec]:
+    """The targets, each time_aligned one pointed at its alignment file (an absolute path)."""
+    return [
+        dataclasses.replace(
+            spec,
+            overrides={
+                **(spec.overrides or {}),
+                "alignment_data": str(alignment_file(folder, spec).resolve()),
+            },
+        )
+        if _is_time_aligned(spec)
+        else spec
+        for spec in targets
+    ]
+
+
+def _prepare_alignments(
+    plan: ScenarioPlan, folder: Path, targets: list[RunSpec], print_line: Callable[[str], None]
+) -> None:
+    """Writes the alignment file of each unfinished time_aligned target whose source ended.
+
+    A source that did not finish gets no file; its target then fails naming the missing file,
+    and is listed with the other failures.
+    """
+    from mlagents_modelreg.alignment_rollouts import write_alignment
+    from mlagents_modelreg.inspect_source import InspectError
+
+    for spec in targets:
+        path = alignment_file(folder, spec)
+        if not _is_time_aligned(spec) or path.is_file():
+            continue
+        if finished(folder, spec) or not (folder / (spec.transfer_from or "")).is_dir():
+            continue
+        try:
+            lines = write_alignment(
+                str(folder / (spec.transfer_from or "")),
+                source_env=str(ENV_DIR / plan.scenario.source),
+                target_env=str(ENV_DIR / plan.scenario.target),
+                out=path,
+                seed=spec.seed,
+            )
+        except InspectError as error:
+            print_line(f"{spec.run_id}: no alignment file ({error})")
+            continue
+        print_line(f"{spec.run_id}: " + lines.replace("\n", "; "))
+
+
 def finished(results_dir: Path, spec: RunSpec) -> bool:
     """Whether a run ended (mlagents-learn writes the final .onnx beside its folder at the end)."""
     return (results_dir / spec.run_id / f"{spec.env}.onnx").is_file()
@@ -383,6 +439,8 @@ def run_grid(
         folder = results_dir / plan.name
         port = base_port + 1000 * index
         failures += _run_with_retries(sources, folder, grid, port, progress)
+        targets = _with_alignment_files(folder, targets)
+        _prepare_alignments(plan, folder, targets, print_line)
         failures += _run_with_retries(targets, folder, grid, port + 500, progress)
     (results_dir / "failed.txt").write_text(
         "".join(f"{r.spec.run_id}\t{r.log_path}\n" for r in failures)

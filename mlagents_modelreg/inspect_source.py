@@ -34,6 +34,7 @@ from mlagents_modelreg.checkpoint import (
     resolve_source,
 )
 from mlagents_modelreg.regularizer import LatentDynamicsModel
+from mlagents_modelreg.rollouts import behavior_named, rebuild_policy, step_through
 
 GOOD_RATIO = 0.1  # at most a tenth of a random model's transition error ...
 POOR_RATIO = 0.5  # ... and at most half of predicting no change: a good source
@@ -243,28 +244,6 @@ def verdict(
     )
 
 
-def _policy(run: SourceRun, behavior_spec: Any) -> Any:
-    """The source's TorchPolicy, rebuilt from its configuration and checkpoint."""
-    from mlagents.plugins.trainer_type import register_trainer_plugins
-    from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
-    from mlagents.trainers.settings import RunOptions
-
-    trainers, _ = register_trainer_plugins()
-    options = RunOptions.from_dict(run.config)
-    settings = options.behaviors[run.behavior]
-    trainer = trainers[settings.trainer_type](
-        run.behavior, 0, settings, False, False, 0, tempfile.mkdtemp(prefix="inspect-")
-    )
-
-    policy = trainer.create_policy(
-        BehaviorIdentifiers.from_name_behavior_id(f"{run.behavior}?team=0"), behavior_spec
-    )
-    saved = torch.load(run.checkpoint.path, map_location="cpu", weights_only=True)
-    policy.actor.load_state_dict(saved[POLICY_MODULE])
-    policy.actor.eval()
-    return policy
-
-
 def rollout_errors(
     run: SourceRun, launcher: Path, steps: int, seed: int = 0
 ) -> tuple[ModelErrors, ModelErrors]:
@@ -290,12 +269,21 @@ def rollout_errors(
     records: list[tuple[np.ndarray, np.ndarray, float, np.ndarray, bool]] = []
     with tempfile.TemporaryDirectory() as logs, started_via_host(launcher, logs, seed=seed) as env:
         env.reset()
-        name = next(n for n in env.behavior_specs if n.split("?")[0] == run.behavior)
+        name = behavior_named(env, run.behavior)
         spec = env.behavior_specs[name]
-        policy = _policy(run, spec)
+        policy = rebuild_policy(run.checkpoint.path, run.config, run.behavior, spec)
         pending: dict[int, tuple[list[np.ndarray], np.ndarray]] = {}
-        for _ in range(steps):
-            decisions, terminals = env.get_steps(name)
+
+        def choose(_index: int, decisions: Any) -> Any:
+            action = policy.get_action(decisions).env_action
+            actions = (
+                action.continuous if spec.action_spec.continuous_size else action.discrete[:, 0]
+            )
+            for index, agent_id in enumerate(decisions.agent_id):
+                pending[agent_id] = ([o[index] for o in decisions.obs], actions[index])
+            return action
+
+        for _, decisions, terminals in step_through(env, name, steps, choose):
             for group, done in ((terminals, True), (decisions, False)):
                 for agent_id in group.agent_id:
                     if agent_id in pending:
@@ -312,17 +300,6 @@ def rollout_errors(
                                 terminal,
                             )
                         )
-            if len(decisions) > 0:
-                info = policy.get_action(decisions)
-                env.set_actions(name, info.env_action)
-                actions = (
-                    info.env_action.continuous
-                    if spec.action_spec.continuous_size
-                    else info.env_action.discrete[:, 0]
-                )
-                for index, agent_id in enumerate(decisions.agent_id):
-                    pending[agent_id] = ([o[index] for o in decisions.obs], actions[index])
-            env.step()
     if not records:
         raise InspectError(f"{launcher}: no transitions in {steps} steps")
     count = len(spec.observation_specs)

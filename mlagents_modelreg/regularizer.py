@@ -331,3 +331,26 @@ def regularized_loss(
     if dynamics_losses is None or weight == 0.0:
         return base_loss
     return base_loss + weight * dynamics_losses.total
+
+
+def alignment_loss(latent: torch.Tensor, source_latent: torch.Tensor) -> torch.Tensor:
+    """L_align = mean((phi_target(o_t) - phi_source(s_t))^2) of the time-aligned baseline.
+
+    The paper's appendix (after Gupta et al. 2017): the target encoder is pre-trained to map
+    each target observation to the source latent of the same time step of the same episode.
+    Averaged over every element (pairs x latent dims), as the model losses.
+
+    Args:
+        latent: The target encoder's latents of the target observations (pairs, d).
+        source_latent: The source encoder's latents at the same steps (pairs, d); a fixed
+            target (no gradient reaches it).
+
+    Returns:
+        The scalar loss.
+    """
+    if latent.shape != source_latent.shape:
+        raise ValueError(
+            f"source_latent: expected the shape of latent {tuple(latent.shape)}, "
+            f"got {tuple(source_latent.shape)}"
+        )
+    return (latent - source_latent.detach()).pow(2).mean()

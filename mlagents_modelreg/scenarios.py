@@ -7,9 +7,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-METHOD_MODES = ("transfer", "single", "auxiliary", "finetune", "transfer_p", "transfer_r")
-#: The methods whose target runs load the source run.
-METHODS_WITH_SOURCE = ("transfer", "finetune", "transfer_p", "transfer_r")
+METHOD_MODES = (
+    "transfer",
+    "single",
+    "auxiliary",
+    "finetune",
+    "transfer_p",
+    "transfer_r",
+    "time_aligned",
+)
+#: The methods whose target runs load the source run (time_aligned: through the pairs that
+#: `mlagents-modelreg align` makes of it).
+METHODS_WITH_SOURCE = ("transfer", "finetune", "transfer_p", "transfer_r", "time_aligned")
 
 
 @dataclass(frozen=True)

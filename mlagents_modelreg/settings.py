@@ -35,6 +35,10 @@ class Mode(str, enum.Enum):
         FINETUNE: Load the source policy head, freeze it, train a new encoder without a
             regulariser ("Fine-tune" baseline).
         RANDOM: Ablation: a randomly initialised, frozen model regularises the encoder.
+        TIME_ALIGNED: Baseline ("Time-aligned", after Gupta et al. 2017; the paper's
+            appendix): before training, fit the encoder to the source's latents at the same
+            time steps of episodes replayed with the same actions (`alignment_data`, made by
+            `mlagents-modelreg align`), then train without a regulariser.
     """
 
     LEARN = "learn"
@@ -44,6 +48,7 @@ class Mode(str, enum.Enum):
     SINGLE = "single"
     FINETUNE = "finetune"
     RANDOM = "random"
+    TIME_ALIGNED = "time_aligned"
 
     @property
     def needs_source(self) -> bool:
@@ -53,7 +58,7 @@ class Mode(str, enum.Enum):
     @property
     def uses_regularizer(self) -> bool:
         """Whether the encoder is trained with lambda * (L_P + L_R)."""
-        return self not in (Mode.SINGLE, Mode.FINETUNE)
+        return self not in (Mode.SINGLE, Mode.FINETUNE, Mode.TIME_ALIGNED)
 
     @property
     def frozen_components(self) -> tuple[str, ...]:
@@ -75,6 +80,7 @@ _FROZEN_COMPONENTS: dict[Mode, tuple[str, ...]] = {
     Mode.SINGLE: (),
     Mode.FINETUNE: (),
     Mode.RANDOM: ("action_encoder", "transition", "reward"),
+    Mode.TIME_ALIGNED: (),
 }
 MODE_NAMES = tuple(mode.value for mode in Mode)
 #: How lambda changes over a run: fixed, or linear from `regularizer_weight` to 0 at max_steps.
@@ -145,6 +151,13 @@ class ModelRegFields:
             also a default-initialised Q layer).
         model_learning_rate: Adam learning rate of P, R and the action encoder; defaults to
             `learning_rate`.
+        alignment_data: Mode time_aligned: the `.npz` file of paired target observations and
+            source latents that `mlagents-modelreg align` writes. Required by that mode,
+            refused otherwise.
+        alignment_epochs: Mode time_aligned: Adam steps of the alignment pre-training, each
+            on one batch (paper: 1000).
+        alignment_batch_size: Mode time_aligned: pairs per pre-training batch, drawn at
+            random (paper: 256).
     """
 
     mode: Text = attr.ib(
@@ -191,8 +204,32 @@ class ModelRegFields:
         ),
     )
 
+    alignment_data: Optional[Text] = attr.ib(
+        default=None,
+        validator=_expect(
+            lambda v: v is None or (isinstance(v, str) and v.strip() != ""),
+            "the path of an alignment file (a non-empty string)",
+        ),
+    )
+    alignment_epochs: Integer = attr.ib(
+        default=1000, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
+    )
+    alignment_batch_size: Integer = attr.ib(
+        default=256, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
+    )
+
     def __attrs_post_init__(self) -> None:
         mode = Mode(self.mode)
+        if mode is Mode.TIME_ALIGNED and self.alignment_data is None:
+            raise TrainerConfigError(
+                "hyperparameters.alignment_data: expected the alignment file that "
+                "`mlagents-modelreg align` writes for mode 'time_aligned', got none"
+            )
+        if mode is not Mode.TIME_ALIGNED and self.alignment_data is not None:
+            raise TrainerConfigError(
+                "hyperparameters.alignment_data: expected no alignment file for mode "
+                f"'{mode.value}' (only 'time_aligned' reads one), got {self.alignment_data!r}"
+            )
         if mode.needs_source and self.transfer_from is None:
             raise TrainerConfigError(
                 f"hyperparameters.transfer_from: expected a source checkpoint or run id for "

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import json
 import os
 from typing import Any, TextIO
 
@@ -15,6 +16,8 @@ from mlagents_envs.logging_util import get_logger
 
 from mlagents_modelreg.export import ModelRegModelSaver
 from mlagents_modelreg.replay import MirroredAgentBuffer
+from mlagents_modelreg.settings import Mode
+from mlagents_modelreg.time_aligned import AlignmentData, AlignmentDataError, pretrain_encoders
 
 logger = get_logger(__name__)
 
@@ -99,7 +102,9 @@ class ModelRegTrainerMixin:
     ML-Agents keeps a policy in `self.policies` before the optimizer exists and saves every
     trainer in a `finally:` even when set-up failed, so a failed transfer source or resume
     would save an empty checkpoint over the trained one. Here the policy is only kept once
-    the optimizer is built and the saver has registered and loaded it.
+    the optimizer is built and the saver has registered and loaded it. In mode time_aligned
+    the encoders are pre-trained on the alignment file once that is done, in a new run only
+    (a resumed run loads the pre-trained weights from its checkpoint).
     """
 
     artifact_path: str
@@ -109,6 +114,8 @@ class ModelRegTrainerMixin:
     policies: dict[str, Policy]
     hyperparameters: Any
     trainer_settings: Any
+    optimizer: Any
+    seed: int
     _step: int
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -137,9 +144,47 @@ class ModelRegTrainerMixin:
         """
         try:
             super().add_policy(parsed_behavior_id, policy)  # type: ignore[misc]
+            if self.hyperparameters.parsed_mode is Mode.TIME_ALIGNED and not self.load:
+                self._pretrain_time_aligned(policy)
         except BaseException:
             self.policies.clear()
             raise
+
+    def _pretrain_time_aligned(self, policy: Policy) -> None:
+        """Fits the encoders to the alignment file's source latents (mode time_aligned).
+
+        Raises:
+            UnityTrainerException: The file is missing, unreadable, or made for other
+                observations or another latent size.
+        """
+        path = self.hyperparameters.alignment_data
+        try:
+            data = AlignmentData.load(path)
+            data.check_fits(
+                path,
+                [spec.shape for spec in policy.behavior_spec.observation_specs],
+                self.hyperparameters.latent_size,
+            )
+        except AlignmentDataError as error:
+            raise UnityTrainerException(f"hyperparameters.alignment_data: {error}") from error
+        result = pretrain_encoders(
+            self.optimizer.time_aligned_encoders(),
+            data,
+            epochs=self.hyperparameters.alignment_epochs,
+            batch_size=self.hyperparameters.alignment_batch_size,
+            learning_rate=self.hyperparameters.learning_rate,
+            seed=self.seed,
+        )
+        self.optimizer.after_encoder_pretraining()
+        summary = {"alignment_data": os.path.abspath(path), **result.summary()}
+        os.makedirs(self.artifact_path, exist_ok=True)
+        with open(os.path.join(self.artifact_path, "alignment.json"), "w") as file:
+            json.dump(summary, file, indent=2)
+        logger.info(
+            f"{self.brain_name}: time-aligned pre-training, {result.pairs} pairs, "
+            f"{len(result.losses)} batches: L_align {result.losses[0]:.5f} -> "
+            f"{result.losses[-1]:.5f}"
+        )
 
     def save_model(self) -> None:
         """Saves model and replay buffer, unless set-up failed (then the run is left alone)."""

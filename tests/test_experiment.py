@@ -163,3 +163,36 @@ def test_source_overrides_reach_the_sources_only(tmp_path: Path) -> None:
     assert all(t.overrides is None for t in targets)
     with pytest.raises(GridError, match="source_overrides: expected hyperparameters of 3DBall"):
         load_grid(_grid(tmp_path, GOOD + "    source_overrides: {lambda: 1.0}\n"))
+
+
+def test_time_aligned_targets_get_their_sources_pairs_before_they_run(
+    tmp_path, monkeypatch
+) -> None:
+    from mlagents_modelreg import alignment_rollouts
+
+    grid = load_grid(_grid(tmp_path, GOOD.replace("[transfer, single]", "[time_aligned]")))
+    fake = FakeRuns({})
+    monkeypatch.setattr(experiment, "run_parallel", fake)
+    written: list[tuple[str, int]] = []
+
+    def write_alignment(source: str, *, source_env, target_env, out: Path, seed: int) -> str:
+        assert Path(source).name == f"3DBall-source-s{seed}" and Path(source).is_dir()
+        assert Path(source_env).name == "3DBall" and Path(target_env).name == "3DBallHard"
+        out.write_bytes(b"pairs")
+        written.append((out.name, seed))
+        return "wrote it"
+
+    monkeypatch.setattr(alignment_rollouts, "write_alignment", write_alignment)
+    results = tmp_path / "results"
+    assert run_grid(grid, results, print_line=lambda _: None, run_reports=False) == []
+    sources, targets = fake.calls
+    assert [s.run_id for s in sources] == ["3DBall-source-s0", "3DBall-source-s1"]
+    assert written == [("alignment-3DBallHard.npz", 0), ("alignment-3DBallHard.npz", 1)]
+    for target in targets:
+        pairs = Path(target.overrides["alignment_data"])
+        assert pairs.is_absolute() and pairs.read_bytes() == b"pairs"
+        assert pairs.parent.name == target.transfer_from
+    # A second invocation finds the files and makes none.
+    written.clear()
+    run_grid(grid, results, print_line=lambda _: None, run_reports=False)
+    assert written == []

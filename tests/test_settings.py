@@ -58,6 +58,16 @@ def test_defaults_parse() -> None:
             r"transfer_from: expected a source .* for mode 'transfer', got none",
         ),
         ({"mode": "learn", "transfer_from": "src"}, r"transfer_from: expected no source"),
+        (
+            {"mode": "time_aligned"},
+            r"alignment_data: expected the alignment file .* for mode 'time_aligned', got none",
+        ),
+        (
+            {"mode": "single", "alignment_data": "pairs.npz"},
+            r"alignment_data: expected no alignment file for mode 'single' .* got 'pairs.npz'",
+        ),
+        ({"alignment_epochs": 0}, r"alignment_epochs: expected an integer >= 1, got 0"),
+        ({"alignment_batch_size": 2.5}, r"alignment_batch_size: expected an integer >= 1"),
         ({"latent_sise": 8}, r"latent_sise .* is invalid"),
     ],
 )
@@ -69,6 +79,8 @@ def test_bad_hyperparameters_are_refused(hyperparameters: dict, message: str) ->
 def test_every_mode_is_accepted() -> None:
     for mode in MODE_NAMES:
         source = {"transfer_from": "src"} if Mode(mode).needs_source else {}
+        if Mode(mode) is Mode.TIME_ALIGNED:
+            source = {"alignment_data": "pairs.npz"}
         assert _run_options(mode=mode, **source).behaviors["3DBall"].hyperparameters.mode == mode
 
 

@@ -17,7 +17,7 @@ from torch.nn import functional
 
 from mlagents_modelreg import multistep
 from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
-from mlagents_modelreg.networks import ModelRegQNetwork
+from mlagents_modelreg.networks import LatentNetworkBody, ModelRegQNetwork
 from mlagents_modelreg.regularizer import regularized_loss
 from mlagents_modelreg.replay import PrioritizedMiniBatch
 from mlagents_modelreg.settings import DQNModelRegSettings
@@ -250,6 +250,14 @@ class DQNModelRegOptimizer(TorchOptimizer):
             )
         )
         return stats
+
+    def time_aligned_encoders(self) -> list[LatentNetworkBody]:
+        """The encoders that mode time_aligned pre-trains: the Q-network's."""
+        return [self.q_network.network_body]
+
+    def after_encoder_pretraining(self) -> None:
+        """The target network starts from the pre-trained Q-network."""
+        self.copy_to_target()
 
     def copy_to_target(self) -> None:
         """Copies the Q-network's weights and BatchNorm statistics into the target network."""

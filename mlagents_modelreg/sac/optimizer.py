@@ -139,6 +139,19 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         body = self._critic.network_body
         return body if isinstance(body, LatentNetworkBody) else None
 
+    def time_aligned_encoders(self) -> list[LatentNetworkBody]:
+        """The encoders that mode time_aligned pre-trains: the actor's, and V's with a latent.
+
+        The same encoders the regulariser shapes in the other modes (V's with
+        `regularize_critic`); SAC's Q networks keep their own encoders, as there.
+        """
+        critic = self._critic_body
+        return [self.actor.network_body] + ([critic] if critic is not None else [])
+
+    def after_encoder_pretraining(self) -> None:
+        """The target V network starts from the pre-trained V."""
+        ModelUtils.soft_update(self._critic, self.target_network, 1.0)
+
     def _fit_dynamics_model(self, transitions: TransitionBatch) -> Optional[DynamicsLosses]:
         """Algorithm 1, line 5: one step of P and R on the stable encoders' latents."""
         if self.stable_encoder is None:

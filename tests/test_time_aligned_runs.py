@@ -1,0 +1,119 @@
+"""The time-aligned baseline end to end: align a trained 3DBall source, then train on it."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from mlagents_envs.base_env import (
+    ActionSpec,
+    BehaviorSpec,
+    DimensionProperty,
+    ObservationSpec,
+    ObservationType,
+)
+from mlagents_learn_helpers import REPO, mlagents_learn, tiny_config
+
+from mlagents_modelreg import cli
+from mlagents_modelreg.alignment_rollouts import collect_alignment
+from mlagents_modelreg.inspect_source import load_source_run
+from mlagents_modelreg.networks import eval_mode
+from mlagents_modelreg.rollouts import rebuild_policy
+from mlagents_modelreg.time_aligned import AlignmentData
+
+BALL = REPO / "envs" / "3DBall"
+BALL_HARD = REPO / "envs" / "3DBallHard"
+
+
+@pytest.fixture(scope="module")
+def source(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A 3DBall source trained for 1200 steps (its results folder)."""
+    results = tmp_path_factory.mktemp("results")
+    config = tiny_config("3DBall.yaml", results / "source.yaml", max_steps=1200)
+    run = mlagents_learn(config, BALL, "src", results)
+    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    return results
+
+
+def test_replaying_in_the_same_environment_pairs_each_observation_with_its_own_latent(
+    source: Path,
+) -> None:
+    run = load_source_run("src", str(source))
+    data = collect_alignment(run, BALL, BALL, pairs=300, seed=4)
+    assert data.meta["mismatched_steps"] == 0
+    assert data.pairs >= 300 and data.meta["source_decisions"] == data.pairs
+    with torch.no_grad():
+        spec = _spec_of(data)
+        policy = rebuild_policy(run.checkpoint.path, run.config, run.behavior, spec)
+        with eval_mode(policy.actor.network_body):
+            own = policy.actor.network_body.encode([torch.as_tensor(data.observations[0])])
+    np.testing.assert_allclose(own.numpy(), data.source_latents, atol=1e-6)
+
+
+def _spec_of(data: AlignmentData) -> BehaviorSpec:
+    observation = ObservationSpec(
+        data.observations[0].shape[1:],
+        (DimensionProperty.NONE,),
+        ObservationType.DEFAULT,
+        "VectorSensor",
+    )
+    return BehaviorSpec([observation], ActionSpec.create_continuous(2))
+
+
+def test_align_then_train_a_time_aligned_target(source: Path, tmp_path: Path, capsys) -> None:
+    pairs = tmp_path / "pairs" / "alignment-3DBallHard.npz"
+    status = cli.main(
+        [
+            "align",
+            "src",
+            "--results-dir",
+            str(source),
+            "--source-env",
+            str(BALL),
+            "--target-env",
+            str(BALL_HARD),
+            "--pairs",
+            "400",
+            "--out",
+            str(pairs),
+        ]
+    )
+    printed = capsys.readouterr().out
+    assert status == 0, printed
+    assert "0 steps whose agents differed" in printed and pairs.is_file()
+    data = AlignmentData.load(pairs)
+    assert [o.shape[1:] for o in data.observations] == [(27,), (18,)]
+    assert data.latent_size == 8
+
+    config = tiny_config(
+        "3DBallHard_time_aligned.yaml",
+        tmp_path / "target.yaml",
+        max_steps=300,
+        alignment_data=str(pairs),
+        alignment_epochs=60,
+    )
+    run = mlagents_learn(config, BALL_HARD, "aligned", tmp_path)
+    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    summary = json.loads((tmp_path / "aligned" / "3DBallHard" / "alignment.json").read_text())
+    assert summary["epochs"] == 60 and summary["pairs"] == data.pairs
+    assert summary["last_loss"] < summary["first_loss"]
+    assert "time-aligned pre-training" in run.stdout + run.stderr
+
+
+def test_a_target_with_pairs_for_other_observations_stops_before_training(
+    source: Path, tmp_path: Path
+) -> None:
+    wrong = tmp_path / "wrong.npz"
+    AlignmentData([np.zeros((4, 8), np.float32)], np.zeros((4, 8), np.float32)).save(wrong)
+    config = tiny_config(
+        "3DBallHard_time_aligned.yaml", tmp_path / "target.yaml", alignment_data=str(wrong)
+    )
+    run = mlagents_learn(config, BALL_HARD, "aligned", tmp_path)
+    assert run.returncode != 0
+    output = run.stdout + run.stderr
+    assert "hyperparameters.alignment_data" in output
+    assert "expected target observations of shapes [(27,), (18,)]" in output
+    assert not (tmp_path / "aligned" / "3DBallHard" / "checkpoint.pt").exists()

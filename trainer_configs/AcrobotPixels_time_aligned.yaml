@@ -1,0 +1,42 @@
+# Target task: Acrobot from pixels (150x150 frame down-sampled to 40x40, difference of two frames).
+# Baseline "Time-aligned" (the paper's appendix, after Gupta et al. 2017): before training,
+# the encoder is fitted to the source's latents at the same time steps of the source's
+# episodes replayed with the same actions and seeds (alignment_data, written by
+# `mlagents-modelreg align Acrobot-source --source-env envs/Acrobot --target-env envs/AcrobotPixels --out ...`),
+# 1000 batches of 256 pairs as the paper; then the same networks train as Single.
+#   mlagents-learn trainer_configs/AcrobotPixels_time_aligned.yaml --env=envs/AcrobotPixels --run-id=AcrobotPixels-time_aligned --no-graphics
+behaviors:
+  AcrobotPixels:
+    trainer_type: dqn_modelreg
+    hyperparameters:
+      learning_rate: 0.001
+      batch_size: 128
+      buffer_size: 100000
+      prioritized_replay: true
+      buffer_init_steps: 500
+      steps_per_update: 1.0
+      target_update_interval: 10
+      double_dqn: true
+      exploration_initial_eps: 1.0
+      exploration_final_eps: 0.05
+      exploration_steps: 10000
+      mode: time_aligned
+      alignment_data: results/Acrobot-source/alignment-AcrobotPixels.npz
+      alignment_epochs: 1000
+      alignment_batch_size: 256
+      latent_size: 32
+      policy_head_layers: 2
+      pixel_encoder: paper
+    network_settings:
+      normalize: false
+      hidden_units: 64
+      num_layers: 1
+    reward_signals:
+      extrinsic:
+        gamma: 0.99
+        strength: 1.0
+    keep_checkpoints: 5
+    checkpoint_interval: 100000
+    time_horizon: 64
+    summary_freq: 10000
+    max_steps: 1250000

@@ -1,0 +1,42 @@
+# Target task: HopperMoreSensor (Hopper-v5 plus MuJoCo's cinert and cvel of every body,
+# 91 observations instead of 11).
+# Baseline "Time-aligned" (the paper's appendix, after Gupta et al. 2017): before training,
+# the encoder is fitted to the source's latents at the same time steps of the source's
+# episodes replayed with the same actions and seeds (alignment_data, written by
+# `mlagents-modelreg align Hopper-source --source-env envs/Hopper --target-env envs/HopperMoreSensor --out ...`),
+# 1000 batches of 256 pairs as the paper; then the same networks train as Single.
+#   mlagents-learn trainer_configs/HopperMoreSensor_time_aligned.yaml --env=envs/HopperMoreSensor --run-id=HopperMoreSensor-time_aligned --no-graphics
+# SAC settings are those of the source config Hopper.yaml (the paper's).
+behaviors:
+  HopperMoreSensor:
+    trainer_type: sac_modelreg
+    hyperparameters:
+      learning_rate: 0.0003
+      learning_rate_schedule: constant
+      batch_size: 256
+      buffer_size: 1000000
+      buffer_init_steps: 10000
+      tau: 0.005
+      steps_per_update: 1.0
+      save_replay_buffer: false
+      init_entcoef: 0.2
+      reward_signal_steps_per_update: 1.0
+      mode: time_aligned
+      alignment_data: results/Hopper-source/alignment-HopperMoreSensor.npz
+      alignment_epochs: 1000
+      alignment_batch_size: 256
+      latent_size: 256
+      policy_head_layers: 2
+    network_settings:
+      normalize: true
+      hidden_units: 256
+      num_layers: 2
+    reward_signals:
+      extrinsic:
+        gamma: 0.99
+        strength: 1.0
+    keep_checkpoints: 5
+    checkpoint_interval: 100000
+    time_horizon: 1000
+    summary_freq: 10000
+    max_steps: 1000000

@@ -1,0 +1,42 @@
+# Target task: Walker2dMoreSensor (Walker2d-v5 plus MuJoCo's cinert and cvel of every body,
+# 145 observations instead of 17).
+# Baseline "Time-aligned" (the paper's appendix, after Gupta et al. 2017): before training,
+# the encoder is fitted to the source's latents at the same time steps of the source's
+# episodes replayed with the same actions and seeds (alignment_data, written by
+# `mlagents-modelreg align Walker2d-source --source-env envs/Walker2d --target-env envs/Walker2dMoreSensor --out ...`),
+# 1000 batches of 256 pairs as the paper; then the same networks train as Single.
+#   mlagents-learn trainer_configs/Walker2dMoreSensor_time_aligned.yaml --env=envs/Walker2dMoreSensor --run-id=Walker2dMoreSensor-time_aligned --no-graphics
+# SAC settings are those of the source config Walker2d.yaml (the paper's).
+behaviors:
+  Walker2dMoreSensor:
+    trainer_type: sac_modelreg
+    hyperparameters:
+      learning_rate: 0.0003
+      learning_rate_schedule: constant
+      batch_size: 256
+      buffer_size: 1000000
+      buffer_init_steps: 10000
+      tau: 0.005
+      steps_per_update: 1.0
+      save_replay_buffer: false
+      init_entcoef: 0.2
+      reward_signal_steps_per_update: 1.0
+      mode: time_aligned
+      alignment_data: results/Walker2d-source/alignment-Walker2dMoreSensor.npz
+      alignment_epochs: 1000
+      alignment_batch_size: 256
+      latent_size: 256
+      policy_head_layers: 2
+    network_settings:
+      normalize: true
+      hidden_units: 256
+      num_layers: 2
+    reward_signals:
+      extrinsic:
+        gamma: 0.99
+        strength: 1.0
+    keep_checkpoints: 5
+    checkpoint_interval: 100000
+    time_horizon: 1000
+    summary_freq: 10000
+    max_steps: 1000000
