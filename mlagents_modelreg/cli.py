@@ -3,7 +3,7 @@
     mlagents-modelreg inspect SOURCE [--env envs/3DBall] [--steps 2000] [--results-dir results]
     mlagents-modelreg align SOURCE --source-env envs/3DBall --target-env envs/3DBallHard --out F
     mlagents-modelreg report RESULTS_DIR [--out DIR] [--at 120000 240000] [--threshold 50]
-    mlagents-modelreg experiment GRID.yaml [--results-dir DIR] [--base-port 5600]
+    mlagents-modelreg experiment GRID.yaml [--results-dir DIR] [--base-port 5600] [--ray ADDR]
 
 `inspect` says what a source run is and, given its environment, how well its dynamics model
 predicts fresh rollouts of its own policy (see mlagents_modelreg.inspect_source). `align`
@@ -70,6 +70,12 @@ def _parser() -> argparse.ArgumentParser:
     grid.add_argument("grid", type=Path, help="a grid file, e.g. trainer_configs/grids/*.yaml")
     grid.add_argument("--results-dir", type=Path, help="default: results/grids/<grid name>")
     grid.add_argument("--base-port", type=int, default=5600)
+    grid.add_argument(
+        "--ray",
+        metavar="ADDRESS",
+        help="run each run as a Ray task on this cluster, or 'local' for a Ray instance here "
+        "(needs pip install 'mlagents-modelreg[ray]')",
+    )
     return parser
 
 
@@ -81,6 +87,7 @@ def _experiment(args: argparse.Namespace) -> int:
         load_grid,
         run_grid,
     )
+    from mlagents_modelreg.ray_runs import RayUnavailableError
 
     try:
         grid = load_grid(args.grid)
@@ -90,8 +97,9 @@ def _experiment(args: argparse.Namespace) -> int:
             args.results_dir or default_results_dir(grid),
             base_port=args.base_port,
             print_line=lambda line: print(line, flush=True),
+            ray_address=args.ray,
         )
-    except GridError as error:
+    except (GridError, RayUnavailableError) as error:
         print(f"mlagents-modelreg experiment: {error}", file=sys.stderr)
         return 1
     if failures:

@@ -28,10 +28,11 @@ grid (``RESULTS/grid.yaml``) and refuses another.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
 import attr
 import yaml
@@ -380,7 +381,12 @@ class Progress:
 
 
 def _run_with_retries(
-    specs: list[RunSpec], results_dir: Path, grid: Grid, port: int, progress: Progress
+    specs: list[RunSpec],
+    results_dir: Path,
+    grid: Grid,
+    port: int,
+    progress: Progress,
+    ray_address: Optional[str] = None,
 ) -> list[RunResult]:
     todo = [s for s in specs if not finished(results_dir, s)]
     progress.skipped(len(specs) - len(todo))
@@ -393,7 +399,12 @@ def _run_with_retries(
             )
             for s in todo
         ]
-        results = run_parallel(
+        runner: Callable[..., list[RunResult]] = run_parallel
+        if ray_address is not None:
+            from mlagents_modelreg.ray_runs import run_parallel_on_ray
+
+            runner = functools.partial(run_parallel_on_ray, address=ray_address)
+        results = runner(
             todo,
             results_dir=results_dir,
             base_port=port,
@@ -427,9 +438,40 @@ def run_grid(
     base_port: int = 5600,
     print_line: Callable[[str], None] = print,
     run_reports: bool = True,
+    ray_address: Optional[str] = None,
 ) -> list[RunResult]:
-    """Runs every scenario of a grid; returns the runs that failed after their retries."""
+    """Runs every scenario of a grid; returns the runs that failed after their retries.
+
+    Args:
+        grid: The parsed grid.
+        results_dir: Where its runs go.
+        base_port: --base-port of the first run (scenarios 1000 apart).
+        print_line: Where progress goes.
+        run_reports: Report each scenario at the end.
+        ray_address: Run each run as a Ray task on this cluster ("local": a Ray instance
+            started on this machine); None runs them here (mlagents_modelreg.runs).
+    """
     _claim(results_dir, grid)
+    disconnect: Optional[Callable[[], None]] = None
+    if ray_address is not None:
+        from mlagents_modelreg.ray_runs import connect
+
+        disconnect = connect(ray_address)
+    try:
+        return _run_scenarios(grid, results_dir, base_port, print_line, run_reports, ray_address)
+    finally:
+        if disconnect is not None:
+            disconnect()
+
+
+def _run_scenarios(
+    grid: Grid,
+    results_dir: Path,
+    base_port: int,
+    print_line: Callable[[str], None],
+    run_reports: bool,
+    ray_address: Optional[str],
+) -> list[RunResult]:
     planned = [(plan, *plan_runs(plan)) for plan in grid.scenarios]
     total = sum(len(sources) + len(targets) for _, sources, targets in planned)
     progress = Progress(total, grid.workers, print_line)
@@ -438,10 +480,10 @@ def run_grid(
     for index, (plan, sources, targets) in enumerate(planned):
         folder = results_dir / plan.name
         port = base_port + 1000 * index
-        failures += _run_with_retries(sources, folder, grid, port, progress)
+        failures += _run_with_retries(sources, folder, grid, port, progress, ray_address)
         targets = _with_alignment_files(folder, targets)
         _prepare_alignments(plan, folder, targets, print_line)
-        failures += _run_with_retries(targets, folder, grid, port + 500, progress)
+        failures += _run_with_retries(targets, folder, grid, port + 500, progress, ray_address)
     (results_dir / "failed.txt").write_text(
         "".join(f"{r.spec.run_id}\t{r.log_path}\n" for r in failures)
     )
