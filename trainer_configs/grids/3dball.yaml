@@ -7,7 +7,7 @@ workers: 2
 retries: 1
 scenarios:
   3dball:
-    methods: [transfer, single, auxiliary, finetune, transfer_p, transfer_r]
+    methods: [transfer, single, auxiliary, finetune, transfer_p, transfer_r, time_aligned]
     seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
     source_steps: 120000
     target_steps: 300000

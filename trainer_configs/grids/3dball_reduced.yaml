@@ -1,12 +1,12 @@
-# 3DBall -> 3DBallHard, reduced: transfer and single, 3 seeds, sources 60k and targets 150k
-# steps; about 40 minutes on a 2-core CPU machine.
+# 3DBall -> 3DBallHard, reduced: transfer, single and time-aligned, 3 seeds, sources 60k
+# and targets 150k steps; about an hour on a 2-core CPU machine (two runs at a time).
 #   mlagents-modelreg experiment trainer_configs/grids/3dball_reduced.yaml
 name: 3dball-reduced
 workers: 2
 retries: 1
 scenarios:
   3dball:
-    methods: [transfer, single]
+    methods: [transfer, single, time_aligned]
     seeds: [0, 1, 2]
     source_steps: 60000
     target_steps: 150000

@@ -6,5 +6,5 @@ workers: 2
 retries: 1
 scenarios:
   acrobot:
-    methods: [transfer, single, auxiliary]
+    methods: [transfer, single, auxiliary, time_aligned]
     seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]

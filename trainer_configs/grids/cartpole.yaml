@@ -7,6 +7,6 @@ workers: 2
 retries: 1
 scenarios:
   cartpole:
-    methods: [transfer, single, auxiliary]
+    methods: [transfer, single, auxiliary, time_aligned]
     seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
     report_at: [50, 100, 200]
