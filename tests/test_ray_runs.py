@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from mlagents_modelreg import ray_runs
+from mlagents_modelreg import ray_runs, runs
 from mlagents_modelreg.runs import RunSpec
 
 
@@ -104,3 +104,8 @@ def test_runs_through_a_local_ray_instance_come_back_into_the_results_folder(tmp
     assert second.returncode == 0, second.log_path.read_text()[-2000:]
     assert (results / "tgt" / "3DBallHard.onnx").is_file()
     assert (results / "configs" / "tgt.yaml").is_file()
+    # The same run here, outside Ray: the same episodes (runs are deterministic per seed).
+    local = runs.run(source, results_dir=tmp_path / "local", base_port=7600)
+    assert local.returncode == 0
+    episodes = Path("src") / "3DBall" / "episodes.csv"
+    assert (tmp_path / "local" / episodes).read_text() == (results / episodes).read_text()
