@@ -93,9 +93,7 @@ def test_runs_through_a_local_ray_instance_come_back_into_the_results_folder(tmp
             base_port=7400,
             on_done=lambda r: ended.append(r.spec.run_id),
         )
-        (second,) = ray_runs.run_parallel_on_ray(
-            [target], results_dir=results, base_port=7500
-        )
+        (second,) = ray_runs.run_parallel_on_ray([target], results_dir=results, base_port=7500)
     finally:
         disconnect()
     assert [r.returncode for r in first] == [0, 1] and sorted(ended) == ["broken", "src"]

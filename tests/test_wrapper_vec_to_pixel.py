@@ -85,6 +85,20 @@ def test_grey_has_one_luminance_channel() -> None:
     np.testing.assert_allclose(obs[..., 0], expected, atol=0.51)
 
 
+def test_bicubic_resize_is_pils_bicubic() -> None:
+    from PIL import Image
+
+    area = VecToPixel(PaintEnv(), resize=(10, 20))
+    bicubic = VecToPixel(PaintEnv(), resize=(10, 20), resample="bicubic")
+    area_frame, _ = area.reset(seed=SEED)
+    bicubic_frame, _ = bicubic.reset(seed=SEED)
+    source = area.env.render()
+    expected = np.asarray(Image.fromarray(source).resize((20, 10), Image.Resampling.BICUBIC))
+    np.testing.assert_array_equal(bicubic_frame, expected)
+    assert bicubic_frame.shape == area_frame.shape == (10, 20, 3)
+    assert not np.array_equal(bicubic_frame, area_frame)
+
+
 def test_difference_is_zero_first_then_current_minus_previous() -> None:
     env = VecToPixel(PaintEnv(), difference=True)
     assert env.observation_space == spaces.Box(-1.0, 1.0, (HEIGHT, WIDTH, 3), np.float32)
@@ -127,6 +141,7 @@ def test_same_seed_same_frames() -> None:
         ({"crop": (15, 0, 10, 10)}, r"inside the 20 x 40 frame, actual value: \[15, 0, 10, 10\]"),
         ({"resize": (0, 4)}, r"positive sizes, actual value: \(0, 4\)"),
         ({"resize": "84"}, "resize needs 2 integers, actual value: '84'"),
+        ({"resample": "cubic"}, r"resample must be one of \['area', 'bicubic'\]"),
         ({"center_on": "ball", "crop": (0, 0, 4, 4)}, "center_on must be one of .*'ball'"),
         ({"center_on": "cartpole"}, "needs crop="),
         ({"grey": 1}, "grey must be true or false, actual value: 1"),

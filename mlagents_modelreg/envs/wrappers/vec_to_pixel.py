@@ -32,6 +32,11 @@ from PIL import Image
 
 from mlagents_modelreg.envs.rendering import disable_shadows_and_reflections
 
+#: How `resize` interpolates: "area" averages the pixels each output pixel covers (PIL's
+#: BOX; BILINEAR when enlarging); "bicubic" is PIL's antialiased BICUBIC, what torchvision's
+#: T.Resize(interpolation=Image.CUBIC) in the PyTorch DQN tutorial (and the authors' CartPole
+#: code) does to a PIL image.
+RESAMPLING = {"area": None, "bicubic": Image.Resampling.BICUBIC}
 _GREY_WEIGHTS = np.array([0.299, 0.587, 0.114], dtype=np.float32)  # ITU-R BT.601 luma
 
 
@@ -75,6 +80,7 @@ class VecToPixel(gym.Wrapper[np.ndarray, Any, Any, Any], gym.utils.RecordConstru
         crop: Sequence[int] | None = None,
         center_on: str | None = None,
         resize: Sequence[int] | None = None,
+        resample: str = "area",
         grey: bool = False,
         difference: bool = False,
         mujoco_shadows: bool = False,
@@ -90,6 +96,7 @@ class VecToPixel(gym.Wrapper[np.ndarray, Any, Any, Any], gym.utils.RecordConstru
             center_on: Name in TRACKERS: the crop window's left edge follows this position
                 (centred on it, kept inside the frame); needs ``crop``, whose left is ignored.
             resize: ``(height, width)`` after cropping (area-averaged when shrinking).
+            resample: How `resize` interpolates: "area" or "bicubic" (see RESAMPLING).
             grey: One luminance channel instead of three colour channels.
             difference: Observe the current frame minus the previous one.
             mujoco_shadows: Keep MuJoCo's shadows and reflections (off by default: they cost
@@ -103,6 +110,7 @@ class VecToPixel(gym.Wrapper[np.ndarray, Any, Any, Any], gym.utils.RecordConstru
             crop=crop,
             center_on=center_on,
             resize=resize,
+            resample=resample,
             grey=grey,
             difference=difference,
             mujoco_shadows=mujoco_shadows,
@@ -121,6 +129,11 @@ class VecToPixel(gym.Wrapper[np.ndarray, Any, Any, Any], gym.utils.RecordConstru
         self._resize = None if resize is None else _int_tuple("resize", resize, 2)
         if self._resize is not None and min(self._resize) < 1:
             raise ValueError(f"resize needs positive sizes, actual value: {resize!r}")
+        if resample not in RESAMPLING:
+            raise ValueError(
+                f"resample must be one of {sorted(RESAMPLING)}, actual value: {resample!r}"
+            )
+        self._resample = RESAMPLING[resample]
         self._tracker = self._check_tracker(center_on)
         self._grey = grey
         self._difference = difference
@@ -182,7 +195,9 @@ class VecToPixel(gym.Wrapper[np.ndarray, Any, Any, Any], gym.utils.RecordConstru
         if self._resize is not None and frame.shape[:2] != self._resize:
             height, width = self._resize
             shrinking = height <= frame.shape[0] and width <= frame.shape[1]
-            method = Image.Resampling.BOX if shrinking else Image.Resampling.BILINEAR
+            method = self._resample or (
+                Image.Resampling.BOX if shrinking else Image.Resampling.BILINEAR
+            )
             frame = np.asarray(Image.fromarray(frame).resize((width, height), method))
         if self._grey:
             frame = (frame.astype(np.float32) @ _GREY_WEIGHTS).round().astype(np.uint8)[..., None]
