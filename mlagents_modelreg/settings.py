@@ -118,6 +118,10 @@ def _is_int(value: Any) -> bool:
     return isinstance(value, int) and not isinstance(value, bool)
 
 
+def _is_optional_text(value: Any) -> bool:
+    return value is None or (isinstance(value, str) and value.strip() != "")
+
+
 def _is_finite_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
 
@@ -166,10 +170,7 @@ class ModelRegFields:
     )
     transfer_from: Optional[Text] = attr.ib(
         default=None,
-        validator=_expect(
-            lambda v: v is None or (isinstance(v, str) and v.strip() != ""),
-            "a checkpoint path or run id (a non-empty string)",
-        ),
+        validator=_expect(_is_optional_text, "a checkpoint path or run id (a non-empty string)"),
     )
     regularizer_weight: Number = attr.ib(
         default=1.0,
@@ -203,13 +204,9 @@ class ModelRegFields:
             lambda v: v is None or (_is_finite_number(v) and v > 0), "a number > 0 or null"
         ),
     )
-
     alignment_data: Optional[Text] = attr.ib(
         default=None,
-        validator=_expect(
-            lambda v: v is None or (isinstance(v, str) and v.strip() != ""),
-            "the path of an alignment file (a non-empty string)",
-        ),
+        validator=_expect(_is_optional_text, "the path of an alignment file (a non-empty string)"),
     )
     alignment_epochs: Integer = attr.ib(
         default=1000, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
