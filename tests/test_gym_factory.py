@@ -29,10 +29,7 @@ from mlagents_modelreg.host.spaces import BehaviorAdapter
 SEED = 13
 
 
-@pytest.fixture(autouse=True)
-def _run_in_tmp(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    # HalfCheetah-v5's model makes MuJoCo append a deprecation warning to ./MUJOCO_LOG.TXT.
-    monkeypatch.chdir(tmp_path)
+pytestmark = pytest.mark.usefixtures("run_in_tmp_path")
 
 
 class TinyEnv(gym.Env[np.ndarray, Any]):

@@ -44,9 +44,7 @@ EXPECTED = {
 
 
 @pytest.fixture(autouse=True)
-def _run_in_tmp(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    # HalfCheetah-v5's model makes MuJoCo append a deprecation warning to ./MUJOCO_LOG.TXT.
-    monkeypatch.chdir(tmp_path)
+def _in_tmp_path_with_this_python(run_in_tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("MLAGENTS_MODELREG_PYTHON", sys.executable)
     monkeypatch.setenv("PYTHONPATH", str(TESTS))
 

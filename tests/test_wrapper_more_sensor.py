@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -32,10 +31,7 @@ _XML = """
 """
 
 
-@pytest.fixture(autouse=True)
-def _run_in_tmp(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    # HalfCheetah-v5's model makes MuJoCo append a deprecation warning to ./MUJOCO_LOG.TXT.
-    monkeypatch.chdir(tmp_path)
+pytestmark = pytest.mark.usefixtures("run_in_tmp_path")
 
 
 class TinyMujocoEnv(gym.Env[np.ndarray, np.ndarray]):
