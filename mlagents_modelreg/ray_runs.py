@@ -18,8 +18,10 @@ from __future__ import annotations
 import dataclasses
 import io
 import shutil
+import signal
 import tarfile
 import tempfile
+import threading
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Optional
@@ -100,11 +102,21 @@ def connect(address: str) -> Callable[[], None]:
     ray = _require_ray()
     if ray.is_initialized():
         return lambda: None
+    # ray.init installs its own SIGTERM (and SIGINT) handlers in the driver and leaves them
+    # after shutdown; the caller's come back with the disconnect.
+    handlers = {number: signal.getsignal(number) for number in (signal.SIGTERM, signal.SIGINT)}
     if address == LOCAL:
         ray.init(include_dashboard=False, log_to_driver=False)
     else:
         ray.init(address=address, log_to_driver=False)
-    return ray.shutdown
+
+    def disconnect() -> None:
+        ray.shutdown()
+        if threading.current_thread() is threading.main_thread():
+            for number, handler in handlers.items():
+                signal.signal(number, handler)
+
+    return disconnect
 
 
 def run_task(

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 from pathlib import Path
 
 import pytest
@@ -85,6 +86,7 @@ def test_runs_through_a_local_ray_instance_come_back_into_the_results_folder(tmp
     )
     broken = RunSpec("3DBall.yaml", "3DBall", "broken", 240, overrides={"latent_size": 0})
     ended: list[str] = []
+    sigterm = signal.getsignal(signal.SIGTERM)
     disconnect = ray_runs.connect(ray_runs.LOCAL)
     try:
         first = ray_runs.run_parallel_on_ray(
@@ -96,6 +98,7 @@ def test_runs_through_a_local_ray_instance_come_back_into_the_results_folder(tmp
         (second,) = ray_runs.run_parallel_on_ray([target], results_dir=results, base_port=7500)
     finally:
         disconnect()
+    assert signal.getsignal(signal.SIGTERM) is sigterm  # Ray's handler is gone again
     assert [r.returncode for r in first] == [0, 1] and sorted(ended) == ["broken", "src"]
     assert (results / "src" / "3DBall.onnx").is_file()
     assert "latent_size: expected an integer >= 1, got 0" in first[1].log_path.read_text()
