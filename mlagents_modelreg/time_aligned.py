@@ -252,7 +252,7 @@ def pretrain_encoders(
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
-            losses.append(float(loss))
+            losses.append(loss.item())
     finally:
         for encoder, mode in zip(encoders, modes, strict=True):
             encoder.train(mode)
