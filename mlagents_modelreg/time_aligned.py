@@ -180,10 +180,14 @@ class AlignmentResult:
     Attributes:
         losses: L_align of each pre-training batch, in order.
         pairs: Pairs it drew from.
+        mean_latent_loss: L_align of an encoder that gives every observation the mean source
+            latent: the scale to read the losses against (a loss well below it means the
+            encoder tells the observations apart as the source does).
     """
 
     losses: list[float]
     pairs: int
+    mean_latent_loss: float = float("nan")
 
     def summary(self) -> dict[str, Any]:
         """First, last and every hundredth loss (what a run writes to alignment.json)."""
@@ -191,6 +195,7 @@ class AlignmentResult:
         return {
             "pairs": self.pairs,
             "epochs": len(self.losses),
+            "mean_latent_loss": self.mean_latent_loss,
             "first_loss": self.losses[0] if self.losses else None,
             "last_loss": self.losses[-1] if self.losses else None,
             "loss_every_100": every,
@@ -256,4 +261,5 @@ def pretrain_encoders(
     finally:
         for encoder, mode in zip(encoders, modes, strict=True):
             encoder.train(mode)
-    return AlignmentResult(losses, data.pairs)
+    centred = data.source_latents - data.source_latents.mean(axis=0, keepdims=True)
+    return AlignmentResult(losses, data.pairs, float(np.mean(centred**2)))

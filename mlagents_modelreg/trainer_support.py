@@ -183,7 +183,8 @@ class ModelRegTrainerMixin:
         logger.info(
             f"{self.brain_name}: time-aligned pre-training, {result.pairs} pairs, "
             f"{len(result.losses)} batches: L_align {result.losses[0]:.5f} -> "
-            f"{result.losses[-1]:.5f}"
+            f"{result.losses[-1]:.5f} (the mean source latent would give "
+            f"{result.mean_latent_loss:.5f})"
         )
 
     def save_model(self) -> None:

@@ -111,6 +111,8 @@ def test_pretraining_fits_the_encoder_to_reachable_source_latents_and_leaves_the
         assert torch.equal(before, after)
     summary = result.summary()
     assert summary["epochs"] == 400 and summary["last_loss"] == result.losses[-1]
+    spread = ((latents - latents.mean(dim=0)) ** 2).mean().item()
+    assert summary["mean_latent_loss"] == pytest.approx(spread, rel=1e-5)
     assert sorted(map(int, summary["loss_every_100"])) == [0, 100, 200, 300]
 
 
