@@ -71,6 +71,11 @@ def _parser() -> argparse.ArgumentParser:
     grid.add_argument("--results-dir", type=Path, help="default: results/grids/<grid name>")
     grid.add_argument("--base-port", type=int, default=5600)
     grid.add_argument(
+        "--curves-dir",
+        type=Path,
+        help="also write each finished run's curve here as <run id>.csv (to commit)",
+    )
+    grid.add_argument(
         "--ray",
         metavar="ADDRESS",
         help="run each run as a Ray task on this cluster, or 'local' for a Ray instance here "
@@ -98,6 +103,7 @@ def _experiment(args: argparse.Namespace) -> int:
             base_port=args.base_port,
             print_line=lambda line: print(line, flush=True),
             ray_address=args.ray,
+            curves_dir=args.curves_dir,
         )
     except (GridError, RayUnavailableError) as error:
         print(f"mlagents-modelreg experiment: {error}", file=sys.stderr)

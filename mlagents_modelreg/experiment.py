@@ -37,7 +37,7 @@ from typing import Any, Optional
 import attr
 import yaml
 
-from mlagents_modelreg.report import report
+from mlagents_modelreg.report import read_run, report, write_curve_file
 from mlagents_modelreg.runs import ENV_DIR, RunResult, RunSpec, run_parallel
 from mlagents_modelreg.scenarios import METHOD_MODES, METHODS_WITH_SOURCE, SCENARIOS, Scenario
 from mlagents_modelreg.settings import DQNModelRegSettings, SACModelRegSettings
@@ -418,6 +418,15 @@ def _run_with_retries(
     return failed
 
 
+def _export_curves(folder: Path, specs: list[RunSpec], curves_dir: Path, by_episode: bool) -> None:
+    """Writes the curve of every finished run of `specs` to `curves_dir/<run id>.csv`."""
+    for spec in specs:
+        if finished(folder, spec):
+            for curve in read_run(folder / spec.run_id, by_episode=by_episode):
+                name = curve.run_id.replace("/", "-")
+                write_curve_file(curves_dir / f"{name}.csv", curve, by_episode=by_episode)
+
+
 def _claim(results_dir: Path, grid: Grid) -> None:
     copy = results_dir / GRID_COPY
     if copy.is_file():
@@ -439,6 +448,7 @@ def run_grid(
     print_line: Callable[[str], None] = print,
     run_reports: bool = True,
     ray_address: Optional[str] = None,
+    curves_dir: Optional[Path] = None,
 ) -> list[RunResult]:
     """Runs every scenario of a grid; returns the runs that failed after their retries.
 
@@ -450,6 +460,8 @@ def run_grid(
         run_reports: Report each scenario at the end.
         ray_address: Run each run as a Ray task on this cluster ("local": a Ray instance
             started on this machine); None runs them here (mlagents_modelreg.runs).
+        curves_dir: Also write each finished run's curve here as `<run id>.csv` (small
+            enough to commit; `mlagents-modelreg report` reads such files).
     """
     _claim(results_dir, grid)
     disconnect: Optional[Callable[[], None]] = None
@@ -458,7 +470,9 @@ def run_grid(
 
         disconnect = connect(ray_address)
     try:
-        return _run_scenarios(grid, results_dir, base_port, print_line, run_reports, ray_address)
+        return _run_scenarios(
+            grid, results_dir, base_port, print_line, run_reports, ray_address, curves_dir
+        )
     finally:
         if disconnect is not None:
             disconnect()
@@ -471,6 +485,7 @@ def _run_scenarios(
     print_line: Callable[[str], None],
     run_reports: bool,
     ray_address: Optional[str],
+    curves_dir: Optional[Path],
 ) -> list[RunResult]:
     planned = [(plan, *plan_runs(plan)) for plan in grid.scenarios]
     total = sum(len(sources) + len(targets) for _, sources, targets in planned)
@@ -484,6 +499,8 @@ def _run_scenarios(
         targets = _with_alignment_files(folder, targets)
         _prepare_alignments(plan, folder, targets, print_line)
         failures += _run_with_retries(targets, folder, grid, port + 500, progress, ray_address)
+        if curves_dir is not None:
+            _export_curves(folder, sources + targets, curves_dir, plan.scenario.by_episode)
     (results_dir / "failed.txt").write_text(
         "".join(f"{r.spec.run_id}\t{r.log_path}\n" for r in failures)
     )

@@ -69,25 +69,69 @@ def _behavior_dirs(run_dir: Path) -> list[Path]:
     )
 
 
-def discover(results_dir: Path, *, by_episode: bool = False) -> list[RunCurve]:
-    """Every run's curve under a results folder (runs with no data yet are left out)."""
+#: The header of a curve file (`<run id>.csv`), by_episode first.
+CURVE_FILE_HEADERS = {True: ["episodes", "return"], False: ["steps", "return"]}
+
+
+def write_curve_file(path: Path, curve: RunCurve, *, by_episode: bool) -> None:
+    """Writes one run's curve as `<unit>,return` rows (small enough to commit)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with path.open("w", newline="") as handle:
+        writer = csv.writer(handle)
+        writer.writerow(CURVE_FILE_HEADERS[by_episode])
+        writer.writerows(zip(curve.xs, curve.ys, strict=True))
+
+
+def _curve_files(folder: Path, *, by_episode: bool) -> list[RunCurve]:
+    """The curves of `<run id>.csv` files with the unit asked for (others are left alone)."""
     curves = []
-    for run_dir in sorted(p for p in results_dir.iterdir() if p.is_dir()):
-        behaviors = _behavior_dirs(run_dir)
-        for behavior in behaviors:
-            run_id = run_dir.name if len(behaviors) == 1 else f"{run_dir.name}/{behavior.name}"
-            if by_episode:
-                ys = read_episode_returns(str(behavior))
-                xs = list(range(1, len(ys) + 1))
-            else:
-                curve = read_curve(str(behavior))
-                xs, ys = list(curve.steps), list(curve.values)
-            if ys:
-                group, seed = split_run_id(run_dir.name)
-                if len(behaviors) > 1:
-                    group = f"{group}/{behavior.name}"
-                curves.append(RunCurve(run_id, group, seed, tuple(xs), tuple(ys)))
+    for path in sorted(folder.glob("*.csv")):
+        with path.open(newline="") as handle:
+            rows = list(csv.reader(handle))
+        if not rows or rows[0] != CURVE_FILE_HEADERS[by_episode] or len(rows) < 2:
+            continue
+        group, seed = split_run_id(path.stem)
+        xs = tuple(int(row[0]) for row in rows[1:])
+        ys = tuple(float(row[1]) for row in rows[1:])
+        curves.append(RunCurve(path.stem, group, seed, xs, ys))
     return curves
+
+
+def read_run(run_dir: Path, *, by_episode: bool = False) -> list[RunCurve]:
+    """The curves of one run folder, one per behaviour with data (none yet: empty)."""
+    curves = []
+    behaviors = _behavior_dirs(run_dir)
+    for behavior in behaviors:
+        run_id = run_dir.name if len(behaviors) == 1 else f"{run_dir.name}/{behavior.name}"
+        if by_episode:
+            ys = read_episode_returns(str(behavior))
+            xs = list(range(1, len(ys) + 1))
+        else:
+            curve = read_curve(str(behavior))
+            xs, ys = list(curve.steps), list(curve.values)
+        if ys:
+            group, seed = split_run_id(run_dir.name)
+            if len(behaviors) > 1:
+                group = f"{group}/{behavior.name}"
+            curves.append(RunCurve(run_id, group, seed, tuple(xs), tuple(ys)))
+    return curves
+
+
+def discover(results_dir: Path, *, by_episode: bool = False) -> list[RunCurve]:
+    """Every run's curve under a results folder (runs with no data yet are left out).
+
+    Besides run folders, `<run id>.csv` curve files in the folder itself are read (as
+    write_curve_file writes them, e.g. the committed curves under docs/results/); a run found
+    both ways is read from its folder.
+    """
+    curves = [
+        curve
+        for run_dir in sorted(p for p in results_dir.iterdir() if p.is_dir())
+        for curve in read_run(run_dir, by_episode=by_episode)
+    ]
+    found = {curve.run_id for curve in curves}
+    curves += [c for c in _curve_files(results_dir, by_episode=by_episode) if c.run_id not in found]
+    return sorted(curves, key=lambda c: (c.group, c.seed if c.seed is not None else -1))
 
 
 def value_at(curve: RunCurve, x: int, by_episode: bool) -> float:
@@ -246,7 +290,9 @@ def report(
     if not curves:
         raise FileNotFoundError(
             f"{results_dir}: no run with a curve (expected <run-id>/<behaviour>/ folders with "
-            "TensorBoard event files" + (" or episodes.csv)" if by_episode else ")")
+            "TensorBoard event files"
+            + (" or episodes.csv" if by_episode else "")
+            + f", or <run-id>.csv files headed {','.join(CURVE_FILE_HEADERS[by_episode])})"
         )
     out_dir.mkdir(parents=True, exist_ok=True)
     if not at:

@@ -196,3 +196,30 @@ def test_time_aligned_targets_get_their_sources_pairs_before_they_run(
     written.clear()
     run_grid(grid, results, print_line=lambda _: None, run_reports=False)
     assert written == []
+
+
+def test_finished_runs_curves_are_written_for_committing(tmp_path, monkeypatch) -> None:
+    class RunsWithEpisodes(FakeRuns):
+        def __call__(self, specs, **kwargs) -> list[RunResult]:
+            results = super().__call__(specs, **kwargs)
+            for spec in specs:
+                log = kwargs["results_dir"] / spec.run_id / spec.env / "episodes.csv"
+                log.write_text("step,return\n10,1.0\n20,3.0\n")
+            return results
+
+    text = GOOD.replace("3dball:", "cartpole:").replace("[1000, 2000]", "[2]")
+    grid = load_grid(_grid(tmp_path, text.replace("[transfer, single]", "[single]")))
+    monkeypatch.setattr(experiment, "run_parallel", RunsWithEpisodes({}))
+    curves = tmp_path / "curves"
+    run_grid(grid, tmp_path / "results", print_line=lambda _: None, curves_dir=curves)
+    assert sorted(p.name for p in curves.iterdir()) == [
+        "CartPolePixelsV0-single-s0.csv",
+        "CartPolePixelsV0-single-s1.csv",
+    ]
+    assert (curves / "CartPolePixelsV0-single-s0.csv").read_text().split() == [
+        "episodes,return",
+        "1,1.0",
+        "2,3.0",
+    ]
+    summary = (tmp_path / "results" / "cartpole" / "report" / "summary.md").read_text()
+    assert "| CartPolePixelsV0-single | 2 |" in summary

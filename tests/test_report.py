@@ -95,3 +95,26 @@ def test_an_empty_or_missing_folder_is_reported(tmp_path: Path, capsys) -> None:
     assert "no such results folder" in capsys.readouterr().err
     assert cli.main(["report", str(tmp_path)]) == 1
     assert "no run with a curve" in capsys.readouterr().err
+
+
+def test_committed_curve_files_are_read_beside_run_folders(tmp_path: Path) -> None:
+    from mlagents_modelreg.report import write_curve_file
+
+    _episodes(tmp_path, "Env-single-s0", [1.0] * 10)
+    write_curve_file(
+        tmp_path / "Env-single-s1.csv",
+        RunCurve("Env-single-s1", "Env-single", 1, tuple(range(1, 11)), (3.0,) * 10),
+        by_episode=True,
+    )
+    # A run found both as a folder and as a file is read once, from its folder.
+    write_curve_file(
+        tmp_path / "Env-single-s0.csv",
+        RunCurve("Env-single-s0", "Env-single", 0, (1,), (99.0,)),
+        by_episode=True,
+    )
+    (tmp_path / "Env-other-s0.csv").write_text("steps,return\n100,5.0\n")  # other unit
+    curves = discover(tmp_path, by_episode=True)
+    assert [(c.run_id, c.ys[0]) for c in curves] == [("Env-single-s0", 1.0), ("Env-single-s1", 3.0)]
+    assert "| Env-single | 2 | 2.0 [" in summarize(curves, [10], by_episode=True)
+    (steps,) = discover(tmp_path, by_episode=False)
+    assert steps.run_id == "Env-other-s0" and steps.xs == (100,)
