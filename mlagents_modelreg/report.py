@@ -23,7 +23,7 @@ import statistics
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
+from typing import Any, Optional
 
 from mlagents_modelreg.curves import read_curve
 from mlagents_modelreg.seed_stats import mean_interval, rank_test_greater
@@ -241,30 +241,86 @@ def write_csv(curves: Sequence[RunCurve], path: Path, *, by_episode: bool = Fals
                 writer.writerow([curve.group, curve.seed, curve.run_id, x, y])
 
 
-def plot(curves: Sequence[RunCurve], path: Path, *, by_episode: bool = False) -> None:
-    """Mean and 95% interval per group against steps (or 10-episode bins), sources dashed."""
+#: Weight of the exponential smoothing in the second panel of per-episode plots; the paper
+#: smooths its CartPole figure but gives no weight, so this one is ours.
+SMOOTHING_WEIGHT = 0.6
+
+
+def smoothed(values: Sequence[float], weight: float = SMOOTHING_WEIGHT) -> list[float]:
+    """Exponential smoothing as TensorBoard's: s_0 = v_0, s_t = w s_(t-1) + (1 - w) v_t."""
+    out: list[float] = []
+    for value in values:
+        out.append(value if not out else weight * out[-1] + (1 - weight) * value)
+    return out
+
+
+def episode_bins(curve: RunCurve, last: Optional[int] = None) -> tuple[list[int], list[float]]:
+    """Means of consecutive 10-episode bins, at each bin's last episode, up to `last`."""
+    end = max(curve.xs) if last is None else min(max(curve.xs), last)
+    ends = list(range(EPISODE_WINDOW, end + 1, EPISODE_WINDOW))
+    return ends, [value_at(curve, x, True) for x in ends]
+
+
+def _band(axes: Any, label: str, points: list[tuple[int, list[float]]], style: str) -> None:
+    """Mean and 95% interval over the values at each x."""
+    kept = [(x, mean_interval(values)) for x, values in points]
+    kept = [(x, i) for x, i in kept if i.count > 0]
+    xs = [x for x, _ in kept]
+    axes.plot(xs, [i.mean for _, i in kept], style, label=label)
+    axes.fill_between(xs, [i.low for _, i in kept], [i.high for _, i in kept], alpha=0.2)
+
+
+def plot(
+    curves: Sequence[RunCurve],
+    path: Path,
+    *,
+    by_episode: bool = False,
+    last: Optional[int] = None,
+) -> None:
+    """Mean and 95% interval per group, sources dashed, as the paper's figures.
+
+    Against steps; or, per episode, in 10-episode bins (left) and the same bins smoothed
+    exponentially (right, weight SMOOTHING_WEIGHT), cut at episode `last` so that runs
+    stopped a little late leave no bins with fewer seeds.
+    """
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    figure, axes = plt.subplots(figsize=(7, 4.5))
+    panels = 2 if by_episode else 1
+    figure, axes_list = plt.subplots(1, panels, figsize=(7 * panels, 4.5), squeeze=False)
     for group, runs in _groups(curves).items():
+        style = "--" if "source" in group else "-"
+        label = f"{group} ({len(runs)} seeds)"
         if by_episode:
-            last = max(max(r.xs) for r in runs)
-            grid = list(range(EPISODE_WINDOW, last + 1, EPISODE_WINDOW))
+            bins = [episode_bins(run, last) for run in runs]
+            for axes, smooth in zip(axes_list[0], (False, True), strict=True):
+                series = [(ends, smoothed(means) if smooth else means) for ends, means in bins]
+                grid = sorted({x for ends, _ in series for x in ends})
+                points = [
+                    (x, [means[ends.index(x)] for ends, means in series if x in ends]) for x in grid
+                ]
+                _band(axes, label, points, style)
         else:
             grid = sorted({x for r in runs for x in r.xs})
-        intervals = [(x, mean_interval([value_at(r, x, by_episode) for r in runs])) for x in grid]
-        kept = [(x, i) for x, i in intervals if i.count > 0]
-        xs = [x for x, _ in kept]
-        style = "--" if "source" in group else "-"
-        axes.plot(xs, [i.mean for _, i in kept], style, label=f"{group} ({len(runs)} seeds)")
-        axes.fill_between(xs, [i.low for _, i in kept], [i.high for _, i in kept], alpha=0.2)
-    axes.set_xlabel("episodes" if by_episode else "steps")
-    axes.set_ylabel("return")
-    axes.grid(alpha=0.3)
-    axes.legend()
+            _band(
+                axes_list[0][0],
+                label,
+                [(x, [value_at(r, x, False) for r in runs]) for x in grid],
+                style,
+            )
+    titles = (
+        ["10-episode bins", f"bins smoothed exponentially (weight {SMOOTHING_WEIGHT})"]
+        if by_episode
+        else [""]
+    )
+    for axes, title in zip(axes_list[0], titles, strict=True):
+        axes.set_title(title)
+        axes.set_xlabel("episodes" if by_episode else "steps")
+        axes.set_ylabel("return")
+        axes.grid(alpha=0.3)
+        axes.legend()
     figure.tight_layout()
     figure.savefig(path, dpi=120)
     plt.close(figure)
@@ -302,5 +358,5 @@ def report(
     write_csv(curves, paths[0], by_episode=by_episode)
     summary = summarize(curves, at, by_episode=by_episode, threshold=threshold, baseline=baseline)
     paths[1].write_text(f"# {results_dir.name}\n\n" + summary)
-    plot(curves, paths[2], by_episode=by_episode)
+    plot(curves, paths[2], by_episode=by_episode, last=max(at) if by_episode else None)
     return paths
