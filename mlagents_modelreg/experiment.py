@@ -15,6 +15,9 @@ budgets::
         report_at: [60000, 120000]
         overrides: {detach_next_latent: true}   # hyperparameters of every target run
         source_overrides: {regularizer_weight: 1.0}   # and of every source run
+        tag: detached            # appended to the method in the target run ids
+        summary_freq: 12000      # default: the configs'
+        stop_after_episodes: 200 # default: the last report_at for the per-episode scenarios
 
 Every run is a real mlagents-learn invocation of the shipped configs
 (trainer_configs/<target>_<method>.yaml). Sources run first; each target that needs one loads
@@ -53,6 +56,9 @@ _SCENARIO_KEYS = {
     "report_at",
     "overrides",
     "source_overrides",
+    "tag",
+    "summary_freq",
+    "stop_after_episodes",
 }
 _SETTINGS = {"sac_modelreg": SACModelRegSettings, "dqn_modelreg": DQNModelRegSettings}
 
@@ -74,6 +80,16 @@ class ScenarioPlan:
     report_at: tuple[int, ...]
     overrides: dict[str, Any]
     source_overrides: dict[str, Any] = dataclasses.field(default_factory=dict)
+    tag: str = ""
+    summary_freq: Optional[int] = None
+    stop_after_episodes: Optional[int] = None
+
+    @property
+    def episodes_to_stop_after(self) -> Optional[int]:
+        """Episodes after which runs stop: as set, else the last report point when by episode."""
+        if self.stop_after_episodes is not None:
+            return self.stop_after_episodes or None
+        return max(self.report_at) if self.scenario.by_episode else None
 
 
 @dataclass(frozen=True)
@@ -119,6 +135,16 @@ def _positive(path: Path, node: yaml.Node, what: str, minimum: int = 1) -> int:
     if not isinstance(value, int) or isinstance(value, bool) or value < minimum:
         raise GridError(
             f"{_where(path, node)}: {what}: expected an integer >= {minimum}, got {value!r}"
+        )
+    return value
+
+
+def _tag(path: Path, node: yaml.Node, what: str) -> str:
+    value = _value(node)
+    if not isinstance(value, str) or not value.isalnum():
+        raise GridError(
+            f"{_where(path, node)}: {what}: expected letters and digits (appended to the "
+            f"method in the target run ids, e.g. 'detached'), got {value!r}"
         )
     return value
 
@@ -202,6 +228,15 @@ def _scenario(path: Path, key: yaml.Node, node: yaml.Node) -> ScenarioPlan:
             lambda n: _int_list(path, n, f"scenarios.{name}.report_at"),
         ),
         overrides=optional("overrides", {}, lambda n: _check_overrides(path, n, name, configs)),
+        tag=optional("tag", "", lambda n: _tag(path, n, f"scenarios.{name}.tag")),
+        summary_freq=optional(
+            "summary_freq", None, lambda n: _positive(path, n, f"scenarios.{name}.summary_freq")
+        ),
+        stop_after_episodes=optional(
+            "stop_after_episodes",
+            None,
+            lambda n: _positive(path, n, f"scenarios.{name}.stop_after_episodes", 0),
+        ),
         source_overrides=optional(
             "source_overrides",
             {},
@@ -258,7 +293,7 @@ def load_grid(path: Path) -> Grid:
 def plan_runs(plan: ScenarioPlan) -> tuple[list[RunSpec], list[RunSpec]]:
     """The source runs and the target runs of one scenario."""
     scenario = plan.scenario
-    stop_after = max(plan.report_at) if scenario.by_episode else None
+    stop_after = plan.episodes_to_stop_after
     needs_source = {m for m in plan.methods if m.startswith(METHODS_WITH_SOURCE)}
     sources = [
         RunSpec(
@@ -267,6 +302,7 @@ def plan_runs(plan: ScenarioPlan) -> tuple[list[RunSpec], list[RunSpec]]:
             f"{scenario.source}-source-s{seed}",
             plan.source_steps,
             seed,
+            summary_freq=plan.summary_freq,
             stop_after_episodes=stop_after,
             overrides=plan.source_overrides or None,
         )
@@ -277,10 +313,11 @@ def plan_runs(plan: ScenarioPlan) -> tuple[list[RunSpec], list[RunSpec]]:
         RunSpec(
             f"{scenario.target_config or scenario.target}_{method}.yaml",
             scenario.target,
-            f"{scenario.target}-{method}-s{seed}",
+            f"{scenario.target}-{method}{plan.tag}-s{seed}",
             plan.target_steps,
             seed,
             transfer_from=f"{scenario.source}-source-s{seed}",
+            summary_freq=plan.summary_freq,
             stop_after_episodes=stop_after,
             overrides=plan.overrides or None,
         )
@@ -418,7 +455,7 @@ def _run_with_retries(
     return failed
 
 
-def _export_curves(folder: Path, specs: list[RunSpec], curves_dir: Path, by_episode: bool) -> None:
+def export_curves(folder: Path, specs: list[RunSpec], curves_dir: Path, by_episode: bool) -> None:
     """Writes the curve of every finished run of `specs` to `curves_dir/<run id>.csv`."""
     for spec in specs:
         if finished(folder, spec):
@@ -500,7 +537,7 @@ def _run_scenarios(
         _prepare_alignments(plan, folder, targets, print_line)
         failures += _run_with_retries(targets, folder, grid, port + 500, progress, ray_address)
         if curves_dir is not None:
-            _export_curves(folder, sources + targets, curves_dir, plan.scenario.by_episode)
+            export_curves(folder, sources + targets, curves_dir, plan.scenario.by_episode)
     (results_dir / "failed.txt").write_text(
         "".join(f"{r.spec.run_id}\t{r.log_path}\n" for r in failures)
     )

@@ -20,7 +20,7 @@ import csv
 import math
 import re
 import statistics
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional
@@ -334,8 +334,13 @@ def report(
     by_episode: bool = False,
     threshold: Optional[float] = None,
     baseline: Optional[str] = None,
+    run_ids: Optional[Collection[str]] = None,
+    title: Optional[str] = None,
 ) -> list[Path]:
     """Writes curves.csv, summary.md and curves.png for a results folder.
+
+    `run_ids` keeps only those runs (the others in the folder are left out); `title` heads
+    summary.md (default: the folder's name).
 
     Raises:
         FileNotFoundError: The folder does not exist or holds no run with a curve.
@@ -343,6 +348,8 @@ def report(
     if not results_dir.is_dir():
         raise FileNotFoundError(f"{results_dir}: no such results folder")
     curves = discover(results_dir, by_episode=by_episode)
+    if run_ids is not None:
+        curves = [c for c in curves if c.run_id.split("/")[0] in run_ids]
     if not curves:
         raise FileNotFoundError(
             f"{results_dir}: no run with a curve (expected <run-id>/<behaviour>/ folders with "
@@ -357,6 +364,6 @@ def report(
     paths = [out_dir / "curves.csv", out_dir / "summary.md", out_dir / "curves.png"]
     write_csv(curves, paths[0], by_episode=by_episode)
     summary = summarize(curves, at, by_episode=by_episode, threshold=threshold, baseline=baseline)
-    paths[1].write_text(f"# {results_dir.name}\n\n" + summary)
+    paths[1].write_text(f"# {title or results_dir.name}\n\n" + summary)
     plot(curves, paths[2], by_episode=by_episode, last=max(at) if by_episode else None)
     return paths

@@ -1,6 +1,6 @@
 """The paper's transfer scenarios: which launchers and configs, and their default budgets.
 
-Shared by scripts/reproduce.py and `mlagents-modelreg experiment` (mlagents_modelreg.experiment).
+Read by `mlagents-modelreg experiment` (mlagents_modelreg.experiment) and scripts/reproduce.py.
 """
 
 from __future__ import annotations

@@ -223,3 +223,17 @@ def test_finished_runs_curves_are_written_for_committing(tmp_path, monkeypatch) 
     ]
     summary = (tmp_path / "results" / "cartpole" / "report" / "summary.md").read_text()
     assert "| CartPolePixelsV0-single | 2 |" in summary
+
+
+def test_a_tag_names_a_variants_targets_and_bad_tags_are_refused(tmp_path: Path) -> None:
+    text = GOOD + "    tag: detached\n    summary_freq: 500\n"
+    (plan,) = load_grid(_grid(tmp_path, text)).scenarios
+    sources, targets = plan_runs(plan)
+    assert [t.run_id for t in targets][:2] == [
+        "3DBallHard-transferdetached-s0",
+        "3DBallHard-singledetached-s0",
+    ]
+    assert {s.summary_freq for s in sources + targets} == {500}
+    assert sources[0].run_id == "3DBall-source-s0"
+    with pytest.raises(GridError, match=r"grid.yaml:11: scenarios.3dball.tag: expected letters"):
+        load_grid(_grid(tmp_path, GOOD + "    tag: my-variant\n"))

@@ -1,4 +1,4 @@
-"""scripts/reproduce.py: what counts as a finished run, and the committed curve files."""
+"""scripts/reproduce.py: flags become a one-scenario grid; summaries from committed curves."""
 
 from __future__ import annotations
 
@@ -8,56 +8,71 @@ from pathlib import Path
 
 import pytest
 
-from mlagents_modelreg.runs import REPO_ROOT, RunSpec
+from mlagents_modelreg.experiment import load_grid, plan_runs
 
+REPO_ROOT = Path(__file__).resolve().parents[1]
 _SPEC = importlib.util.spec_from_file_location("reproduce", REPO_ROOT / "scripts" / "reproduce.py")
 assert _SPEC is not None and _SPEC.loader is not None
 reproduce = importlib.util.module_from_spec(_SPEC)
-sys.modules["reproduce"] = reproduce  # its dataclasses look their module up
+sys.modules["reproduce"] = reproduce
 _SPEC.loader.exec_module(reproduce)
 
-RUN = RunSpec("3DBallHard_single.yaml", "3DBallHard", "3DBallHard-single-s0", 300000)
+
+def test_the_flags_become_a_grid_with_the_variants_run_ids(tmp_path: Path) -> None:
+    args = reproduce._parser().parse_args(
+        ["3dball", "--seeds", "0", "1", "--methods", "transfer", "--tag", "detached"]
+        + ["--target-steps", "5000", "--summary-freq", "1000"]
+    )
+    path = tmp_path / "grid.yaml"
+    path.write_text(reproduce.grid_text(args, {"detach_next_latent": True}))
+    (plan,) = load_grid(path).scenarios
+    sources, targets = plan_runs(plan)
+    assert [s.run_id for s in sources] == ["3DBall-source-s0", "3DBall-source-s1"]
+    assert [t.run_id for t in targets] == [
+        "3DBallHard-transferdetached-s0",
+        "3DBallHard-transferdetached-s1",
+    ]
+    assert targets[0].overrides == {"detach_next_latent": True}
+    assert {t.max_steps for t in targets} == {5000}
+    assert {s.summary_freq for s in sources + targets} == {1000}
 
 
-def test_a_run_is_finished_once_its_final_onnx_exists(tmp_path: Path) -> None:
-    behaviour = tmp_path / RUN.run_id / RUN.env
-    behaviour.mkdir(parents=True)
-    (behaviour / "checkpoint.pt").write_bytes(b"interrupted runs have only checkpoints")
-    assert not reproduce._finished(tmp_path, RUN)
-    (tmp_path / RUN.run_id / "3DBallHard.onnx").write_bytes(b"onnx")
-    assert reproduce._finished(tmp_path, RUN)
+def _curve(folder: Path, run_id: str, value: float) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    rows = ["episodes,return"] + [f"{i},{value}" for i in range(1, 101)]
+    (folder / f"{run_id}.csv").write_text("\n".join(rows) + "\n")
 
 
-def test_a_committed_curve_counts_as_recorded_and_reads_back(tmp_path: Path) -> None:
+def test_a_summary_is_remade_from_committed_curves_of_the_runs_asked_for(
+    tmp_path: Path, capsys
+) -> None:
     curves = tmp_path / "curves"
-    assert not reproduce._recorded(tmp_path, curves, RUN)
-    path = reproduce._curve_path(curves, RUN)
-    reproduce._write_curve(path, [12000, 24000], [0.5, 99.75], "steps")
-    assert reproduce._recorded(tmp_path, curves, RUN)
-    assert path.read_text().splitlines()[0] == "steps,return"
-    assert reproduce._read_curve_file(path) == ([12000, 24000], [0.5, 99.75])
-    assert reproduce._curve_path(None, RUN) is None
+    for seed, (transfer, single) in enumerate([(40.0, 20.0), (50.0, 10.0), (60.0, 30.0)]):
+        _curve(curves, f"CartPolePixelsV0-transfer-s{seed}", transfer)
+        _curve(curves, f"CartPolePixelsV0-single-s{seed}", single)
+        _curve(curves, f"CartPolePixelsV0-singlepaperhead-s{seed}", 99.0)  # not asked for
+    status = reproduce.main(
+        ["cartpole", "--seeds", "0", "1", "2", "--report-at", "50", "100"]
+        + ["--summarize-only", "--curves-dir", str(curves), "--results-dir", str(tmp_path / "r")]
+    )
+    assert status == 0
+    summary = (tmp_path / "r" / "summary.md").read_text()
+    assert summary.startswith("# CartPoleV0 -> CartPolePixelsV0")
+    assert "| CartPolePixelsV0-transfer | 3 | 50.0 [" in summary
+    assert "| CartPolePixelsV0-single | 3 | 20.0 [" in summary
+    assert "singlepaperhead" not in summary
+    assert (tmp_path / "r" / "curves.png").is_file()
+    assert "wrote" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize(
-    ("xs", "ys", "x", "by_episode", "expected"),
-    [
-        ([10, 20, 30], [1.0, 2.0, 3.0], 25, False, 2.0),  # last summary at or before x
-        (list(range(1, 21)), [float(i) for i in range(1, 21)], 20, True, 15.5),  # 10 episodes
-    ],
-)
-def test_value_at(xs: list, ys: list, x: int, by_episode: bool, expected: float) -> None:
-    assert reproduce._value_at(xs, ys, x, by_episode) == pytest.approx(expected)
+def test_a_folder_with_runs_is_continued_only_with_resume(tmp_path: Path) -> None:
+    (tmp_path / "cartpole" / "CartPoleV0-source-s0").mkdir(parents=True)
+    with pytest.raises(SystemExit):
+        reproduce.main(["cartpole", "--seeds", "0", "--results-dir", str(tmp_path)])
 
 
-def test_episode_bins_are_means_of_ten_consecutive_episodes() -> None:
-    episodes = list(range(1, 26))
-    returns = [float(e) for e in episodes]
-    ends, means = reproduce._binned(episodes, returns)
-    assert ends == [10, 20]  # episodes 21-25 make no full bin
-    assert means == [5.5, 15.5]
-
-
-def test_exponential_smoothing_starts_at_the_first_value() -> None:
-    assert reproduce._smoothed([10.0, 0.0, 0.0], weight=0.5) == [10.0, 5.0, 2.5]
-    assert reproduce._smoothed([]) == []
+def test_bad_flags_are_refused_before_anything_runs(tmp_path: Path, capsys) -> None:
+    with pytest.raises(SystemExit):
+        reproduce.main(["3dball", "--tag", "my-variant", "--results-dir", str(tmp_path)])
+    assert "tag: expected letters and digits" in capsys.readouterr().err
+    assert not (tmp_path / "3dball").exists()
