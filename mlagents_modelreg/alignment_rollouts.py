@@ -39,11 +39,24 @@ _ENCODE_CHUNK = 512
 
 @dataclass
 class _SourceStep:
-    """What the source did at one environment step."""
+    """What the source saw and did at one environment step (no agents: no decision asked)."""
 
     agent_ids: np.ndarray
     observations: list[np.ndarray]
     action: ActionTuple
+    rewards: np.ndarray
+
+
+_NO_DECISION = _SourceStep(np.zeros(0, np.int32), [], ActionTuple(), np.zeros(0, np.float32))
+#: Rewards of the same agent at the same step that differ by more than this: not aligned.
+_REWARD_TOLERANCE = 1e-5
+
+
+def _named_behavior(env: Any, behavior: Optional[str], launcher: Path) -> str:
+    try:
+        return behavior_named(env, behavior)
+    except ValueError as error:
+        raise InspectError(f"{launcher}: {error}") from error
 
 
 def default_pairs(run: SourceRun) -> int:
@@ -57,7 +70,7 @@ def _encode(policy: Any, observations: list[np.ndarray]) -> np.ndarray:
     with torch.no_grad(), eval_mode(body):
         for start in range(0, len(observations[0]), _ENCODE_CHUNK):
             chunk = [torch.as_tensor(o[start : start + _ENCODE_CHUNK]) for o in observations]
-            latents.append(body.encode(chunk).numpy())
+            latents.append(body.encode(chunk).cpu().numpy())
     return np.concatenate(latents).astype(np.float32)
 
 
@@ -69,9 +82,10 @@ def _record_source(
 
     recorded: list[_SourceStep] = []
     acted = 0
+    torch.manual_seed(seed)  # the policy's own sampling, so that a seed gives one file
     with tempfile.TemporaryDirectory() as logs, started_via_host(launcher, logs, seed=seed) as env:
         env.reset()
-        name = behavior_named(env, run.behavior)
+        name = _named_behavior(env, run.behavior, launcher)
         spec = env.behavior_specs[name]
         policy = rebuild_policy(run.checkpoint.path, run.config, run.behavior, spec)
         if spec.action_spec.discrete_size:
@@ -82,7 +96,12 @@ def _record_source(
         def choose(_index: int, decisions: DecisionSteps) -> ActionTuple:
             action = policy.get_action(decisions).env_action
             recorded.append(
-                _SourceStep(decisions.agent_id.copy(), [o.copy() for o in decisions.obs], action)
+                _SourceStep(
+                    decisions.agent_id.copy(),
+                    [o.copy() for o in decisions.obs],
+                    action,
+                    decisions.reward.copy(),
+                )
             )
             return action
 
@@ -91,7 +110,7 @@ def _record_source(
                 break
             acted += len(decisions)
             while len(recorded) < index:  # steps without decisions keep their place
-                recorded.append(_SourceStep(np.zeros(0, np.int32), [], ActionTuple()))
+                recorded.append(_NO_DECISION)
         observations = [
             np.concatenate([step.observations[i] for step in recorded if step.observations])
             for i in range(len(spec.observation_specs))
@@ -101,22 +120,21 @@ def _record_source(
 
 
 def _actions_for(
-    decisions: DecisionSteps, step: Optional[_SourceStep], action_spec: Any
+    decisions: DecisionSteps, step: _SourceStep, action_spec: Any
 ) -> tuple[ActionTuple, np.ndarray, np.ndarray]:
-    """The recorded actions of the decision agents; rows of the recording (or -1) per agent."""
+    """The recorded actions of the decision agents (zero for an agent the source did not have
+    at that step), the row of each agent in the recording (-1 if none), and rows >= 0."""
     count = len(decisions)
     continuous = np.zeros((count, action_spec.continuous_size), np.float32)
     discrete = np.zeros((count, action_spec.discrete_size), np.int32)
-    rows = np.full(count, -1)
-    if step is not None:
-        position = {int(agent): row for row, agent in enumerate(step.agent_ids)}
-        rows = np.array([position.get(int(agent), -1) for agent in decisions.agent_id])
-        found = rows >= 0
-        if action_spec.continuous_size:
-            continuous[found] = step.action.continuous[rows[found]]
-        if action_spec.discrete_size:
-            discrete[found] = step.action.discrete[rows[found]]
-    return ActionTuple(continuous=continuous, discrete=discrete), rows, rows >= 0
+    position = {int(agent): row for row, agent in enumerate(step.agent_ids)}
+    rows = np.array([position.get(int(agent), -1) for agent in decisions.agent_id], dtype=int)
+    found = rows >= 0
+    if action_spec.continuous_size and found.any():
+        continuous[found] = step.action.continuous[rows[found]]
+    if action_spec.discrete_size and found.any():
+        discrete[found] = step.action.discrete[rows[found]]
+    return ActionTuple(continuous=continuous, discrete=discrete), rows, found
 
 
 def collect_alignment(
@@ -161,12 +179,13 @@ def collect_alignment(
     kept_observations: list[list[np.ndarray]] = []
     kept_latents: list[np.ndarray] = []
     mismatched_steps = 0
+    reward_mismatched_steps = 0
     with (
         tempfile.TemporaryDirectory() as logs,
         started_via_host(target_launcher, logs, seed=target_seed) as env,
     ):
         env.reset()
-        name = behavior_named(env, target_behavior)
+        name = _named_behavior(env, target_behavior, target_launcher)
         spec = env.behavior_specs[name]
         if spec.action_spec != source_spec.action_spec:
             raise InspectError(
@@ -175,18 +194,19 @@ def collect_alignment(
             )
 
         def replay(index: int, decisions: DecisionSteps) -> ActionTuple:
-            nonlocal mismatched_steps
-            step = recorded[index] if index < len(recorded) else None
-            action, rows, found = _actions_for(decisions, step, spec.action_spec)
-            if step is None or not found.all() or len(step.agent_ids) != len(decisions):
+            return _actions_for(decisions, recorded[index], spec.action_spec)[0]
+
+        for index, decisions, _ in step_through(env, name, len(recorded), replay):
+            step = recorded[index]
+            _, rows, found = _actions_for(decisions, step, spec.action_spec)
+            if not found.all() or len(step.agent_ids) != len(decisions):
                 mismatched_steps += 1
             if found.any():
+                rewards = decisions.reward[found]
+                if np.any(np.abs(rewards - step.rewards[rows[found]]) > _REWARD_TOLERANCE):
+                    reward_mismatched_steps += 1
                 kept_observations.append([o[found] for o in decisions.obs])
                 kept_latents.append(latents[offsets[index] + rows[found]])
-            return action
-
-        for _ in step_through(env, name, len(recorded), replay):
-            pass
     if not kept_latents:
         raise InspectError(
             f"{target_launcher}: no target step matched the source's agents; "
@@ -206,6 +226,8 @@ def collect_alignment(
         "source_decisions": int(offsets[-1]),
         "environment_steps": len(recorded),
         "mismatched_steps": mismatched_steps,
+        "reward_mismatched_steps": reward_mismatched_steps,
+        "requested_pairs": wanted,
     }
     return AlignmentData(observations, np.concatenate(kept_latents), meta)
 
@@ -258,8 +280,10 @@ def write_alignment(
             f"source: {run.checkpoint.path} ({run.behavior}, {run.steps} steps trained)",
             f"recorded {meta['source_decisions']} source decisions in "
             f"{meta['environment_steps']} steps of {source_env} (seed {seed})",
-            f"replayed in {target_env} (seed {meta['target_seed']}): {data.pairs} pairs, "
-            f"{meta['mismatched_steps']} steps whose agents differed from the source's",
+            f"replayed in {target_env} (seed {meta['target_seed']}): {data.pairs} pairs "
+            f"(asked for {meta['requested_pairs']}); {meta['mismatched_steps']} steps whose "
+            f"agents differed from the source's, {meta['reward_mismatched_steps']} whose "
+            "rewards did (both 0 when the two environments went through the same states)",
             f"wrote {out} ({out.stat().st_size / 2**20:.1f} MiB)",
         ]
     )

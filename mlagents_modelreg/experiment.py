@@ -337,13 +337,16 @@ def alignment_file(folder: Path, spec: RunSpec) -> Path:
 
 
 def _with_alignment_files(folder: Path, targets: list[RunSpec]) -> list[RunSpec]:
-    """The targets, each time_aligned one pointed at its alignment file (an absolute path)."""
+    """The targets, each time_aligned one pointed at its alignment file (an absolute path).
+
+    An `alignment_data` given in the grid's overrides is kept as it is.
+    """
     return [
         dataclasses.replace(
             spec,
             overrides={
-                **(spec.overrides or {}),
                 "alignment_data": str(alignment_file(folder, spec).resolve()),
+                **(spec.overrides or {}),
             },
         )
         if _is_time_aligned(spec)
@@ -355,30 +358,39 @@ def _with_alignment_files(folder: Path, targets: list[RunSpec]) -> list[RunSpec]
 def _prepare_alignments(
     plan: ScenarioPlan, folder: Path, targets: list[RunSpec], print_line: Callable[[str], None]
 ) -> None:
-    """Writes the alignment file of each unfinished time_aligned target whose source ended.
+    """Writes the alignment file of each time_aligned target still to start, from its source.
 
-    A source that did not finish gets no file; its target then fails naming the missing file,
-    and is listed with the other failures.
+    Only a finished source (its final .onnx) is used: a source that failed gets no file, and
+    its target then fails naming the missing file and is listed with the other failures. A
+    target that already started (it has a checkpoint) pre-trained already and needs none. A
+    failed collection is reported and leaves the other targets alone.
     """
     from mlagents_modelreg.alignment_rollouts import write_alignment
-    from mlagents_modelreg.inspect_source import InspectError
 
+    source_onnx = f"{plan.scenario.source}.onnx"
     for spec in targets:
-        path = alignment_file(folder, spec)
-        if not _is_time_aligned(spec) or path.is_file():
+        if not _is_time_aligned(spec):
             continue
-        if finished(folder, spec) or not (folder / (spec.transfer_from or "")).is_dir():
+        path = Path(str((spec.overrides or {})["alignment_data"]))
+        source = folder / (spec.transfer_from or "")
+        started = (folder / spec.run_id / spec.env / "checkpoint.pt").is_file()
+        if path.is_file() or started or finished(folder, spec):
+            continue
+        if not (source / source_onnx).is_file():
+            print_line(
+                f"{spec.run_id}: no alignment file (its source {source.name} did not finish)"
+            )
             continue
         try:
             lines = write_alignment(
-                str(folder / (spec.transfer_from or "")),
+                str(source),
                 source_env=str(ENV_DIR / plan.scenario.source),
                 target_env=str(ENV_DIR / plan.scenario.target),
                 out=path,
                 seed=spec.seed,
             )
-        except InspectError as error:
-            print_line(f"{spec.run_id}: no alignment file ({error})")
+        except Exception as error:  # one failed collection must not stop the grid
+            print_line(f"{spec.run_id}: no alignment file ({type(error).__name__}: {error})")
             continue
         print_line(f"{spec.run_id}: " + lines.replace("\n", "; "))
 

@@ -269,7 +269,10 @@ def rollout_errors(
     records: list[tuple[np.ndarray, np.ndarray, float, np.ndarray, bool]] = []
     with tempfile.TemporaryDirectory() as logs, started_via_host(launcher, logs, seed=seed) as env:
         env.reset()
-        name = behavior_named(env, run.behavior)
+        try:
+            name = behavior_named(env, run.behavior)
+        except ValueError as error:
+            raise InspectError(f"{launcher}: {error}") from error
         spec = env.behavior_specs[name]
         policy = rebuild_policy(run.checkpoint.path, run.config, run.behavior, spec)
         pending: dict[int, tuple[list[np.ndarray], np.ndarray]] = {}

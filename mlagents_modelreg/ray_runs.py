@@ -79,8 +79,8 @@ def _inputs(spec: RunSpec, root: Path) -> list[Path]:
         inputs.append(source / "configuration.yaml")
         inputs += sorted(source.glob("*/checkpoint.pt"))
     pairs = _alignment_path(spec)
-    if pairs is not None and pairs.is_relative_to(root):
-        inputs.append(pairs)
+    if pairs is not None and pairs.is_relative_to(root) and not spec.resume:
+        inputs.append(pairs)  # a resumed run pre-trained already
     return inputs
 
 

@@ -8,10 +8,12 @@ import os
 from typing import Any, TextIO
 
 from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
+from mlagents.trainers.buffer import AgentBuffer
 from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.model_saver.model_saver import BaseModelSaver
 from mlagents.trainers.policy.policy import Policy
 from mlagents.trainers.settings import NetworkSettings, TrainerSettings
+from mlagents.trainers.trajectory import ObsUtil
 from mlagents_envs.logging_util import get_logger
 
 from mlagents_modelreg.export import ModelRegModelSaver
@@ -167,8 +169,17 @@ class ModelRegTrainerMixin:
             )
         except AlignmentDataError as error:
             raise UnityTrainerException(f"hyperparameters.alignment_data: {error}") from error
+        encoders = self.optimizer.time_aligned_encoders()
+        if self.trainer_settings.network_settings.normalize:
+            # The normalisers would otherwise still be at mean 0, variance 1 when the encoder
+            # is fitted, and move to the observations' statistics as training starts.
+            pairs = AgentBuffer()
+            for index, observations in enumerate(data.observations):
+                pairs[ObsUtil.get_name_at(index)].extend(list(observations))
+            for encoder in encoders:
+                encoder.update_normalization(pairs)
         result = pretrain_encoders(
-            self.optimizer.time_aligned_encoders(),
+            encoders,
             data,
             epochs=self.hyperparameters.alignment_epochs,
             batch_size=self.hyperparameters.alignment_batch_size,

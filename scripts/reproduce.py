@@ -36,6 +36,7 @@ from mlagents_modelreg.experiment import (
     plan_runs,
     run_grid,
 )
+from mlagents_modelreg.ray_runs import RayUnavailableError
 from mlagents_modelreg.report import report
 from mlagents_modelreg.scenarios import METHOD_MODES, SCENARIOS
 
@@ -145,15 +146,19 @@ def main(argv: list[str] | None = None) -> int:
                 f"--results-dir: {folder} already holds runs; add --resume to continue them, "
                 "or give another folder"
             )
-        failures = run_grid(
-            grid,
-            results_dir,
-            base_port=args.base_port,
-            print_line=lambda line: print(line, flush=True),
-            run_reports=False,
-            ray_address=args.ray,
-            curves_dir=curves_dir,
-        )
+        try:
+            failures = run_grid(
+                grid,
+                results_dir,
+                base_port=args.base_port,
+                print_line=lambda line: print(line, flush=True),
+                run_reports=False,
+                ray_address=args.ray,
+                curves_dir=curves_dir,
+            )
+        except (GridError, RayUnavailableError) as error:
+            print(f"reproduce: {error}", file=sys.stderr)
+            return 1
     elif curves_dir is not None and folder.is_dir():
         export_curves(folder, sources + targets, curves_dir, plan.scenario.by_episode)
     scenario = plan.scenario

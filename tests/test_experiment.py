@@ -237,3 +237,29 @@ def test_a_tag_names_a_variants_targets_and_bad_tags_are_refused(tmp_path: Path)
     assert sources[0].run_id == "3DBall-source-s0"
     with pytest.raises(GridError, match=r"grid.yaml:11: scenarios.3dball.tag: expected letters"):
         load_grid(_grid(tmp_path, GOOD + "    tag: my-variant\n"))
+
+
+def test_pairs_come_only_from_finished_sources_and_a_failed_collection_stops_nothing(
+    tmp_path, monkeypatch
+) -> None:
+    from mlagents_modelreg import alignment_rollouts
+
+    grid = load_grid(_grid(tmp_path, GOOD.replace("[transfer, single]", "[time_aligned]")))
+    fake = FakeRuns({"3DBall-source-s0": 5})  # seed 0's source never finishes
+    monkeypatch.setattr(experiment, "run_parallel", fake)
+    asked: list[str] = []
+
+    def write_alignment(source: str, **_: object) -> str:
+        asked.append(Path(source).name)
+        raise RuntimeError("the environment did not start")
+
+    monkeypatch.setattr(alignment_rollouts, "write_alignment", write_alignment)
+    lines: list[str] = []
+    failures = run_grid(grid, tmp_path / "results", print_line=lines.append, run_reports=False)
+    assert asked == ["3DBall-source-s1"]
+    assert any("did not finish" in line and "s0" in line for line in lines)
+    assert any("RuntimeError: the environment did not start" in line for line in lines)
+    # Both targets still ran (and would fail on their missing files in a real run).
+    ran = {spec.run_id for call in fake.calls for spec in call}
+    assert {"3DBallHard-time_aligned-s0", "3DBallHard-time_aligned-s1"} <= ran
+    assert "3DBall-source-s0" in {f.spec.run_id for f in failures}

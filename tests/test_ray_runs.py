@@ -50,6 +50,16 @@ def test_a_resumed_run_takes_its_whole_folder(tmp_path: Path):
     _source_run(root)
     spec = RunSpec("3DBall.yaml", "3DBall", "src", 100, resume=True)
     assert ray_runs._inputs(spec, root) == [root / "src"]
+    pairs = str(root / "src" / "alignment-3DBallHard.npz")
+    target = RunSpec(
+        "3DBallHard_time_aligned.yaml",
+        "3DBallHard",
+        "tgt",
+        100,
+        resume=True,
+        overrides={"alignment_data": pairs},
+    )
+    assert root / "src" / "alignment-3DBallHard.npz" not in ray_runs._inputs(target, root)
 
 
 def test_without_ray_the_command_says_how_to_install_it(monkeypatch, tmp_path, capsys):

@@ -3,11 +3,23 @@
 from __future__ import annotations
 
 import json
+from contextlib import contextmanager
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
 import torch
+from mlagents_envs.base_env import (
+    ActionSpec,
+    ActionTuple,
+    BehaviorSpec,
+    DecisionSteps,
+    DimensionProperty,
+    ObservationSpec,
+    ObservationType,
+    TerminalSteps,
+)
 from torch import nn
 
 from mlagents_modelreg.regularizer import alignment_loss, normalize_latent
@@ -117,6 +129,125 @@ def test_pretraining_fits_the_encoder_to_reachable_source_latents_and_leaves_the
 
 
 def test_pretraining_draws_full_batches_from_fewer_pairs():
+    class CountingEncoder(_Encoder):
+        def __init__(self) -> None:
+            super().__init__()
+            self.batch_sizes: list[int] = []
+
+        def encode(self, inputs: list[torch.Tensor]) -> torch.Tensor:
+            self.batch_sizes.append(len(inputs[0]))
+            return super().encode(inputs)
+
     data = AlignmentData([np.ones((3, 6), np.float32)], np.full((3, 4), 0.5, np.float32))
-    result = pretrain_encoders([_Encoder()], data, epochs=2, batch_size=256, learning_rate=1e-3)
+    encoder = CountingEncoder()
+    result = pretrain_encoders([encoder], data, epochs=2, batch_size=256, learning_rate=1e-3)
     assert len(result.losses) == 2 and result.pairs == 3
+    assert encoder.batch_sizes == [256, 256]
+
+
+# --- collect_alignment on fake environments: which agents decide at which step --------------
+
+#: Agents asking for a decision at each step: a step with none, a reordered one, one missing.
+SCHEDULE = [[0, 1], [], [1, 0], [0], [1], [0, 1]]
+
+
+class _FakeEnv:
+    """Agents whose state x moves by their action; the target observes (2x, t), the source
+    (x, t); the reward is x. Seeded start: x = seed + agent id."""
+
+    def __init__(self, *, target: bool, seed: int, schedule: list[list[int]]) -> None:
+        self.target, self.schedule, self.t = target, schedule, 0
+        self.x = {0: float(seed), 1: float(seed) + 1.0}
+        observation = ObservationSpec((2,), (DimensionProperty.NONE,), ObservationType.DEFAULT, "o")
+        self.spec = BehaviorSpec([observation], ActionSpec.create_continuous(1))
+        self.behavior_specs = {"Agent?team=0": self.spec}
+        self.actions: list[tuple[int, list[int], np.ndarray]] = []
+
+    def reset(self) -> None:
+        pass
+
+    def get_steps(self, _name: str) -> tuple[DecisionSteps, TerminalSteps]:
+        agents = self.schedule[self.t] if self.t < len(self.schedule) else []
+        if not agents:
+            return DecisionSteps.empty(self.spec), TerminalSteps.empty(self.spec)
+        scale = 2.0 if self.target else 1.0
+        obs = np.array([[scale * self.x[a], float(self.t)] for a in agents], np.float32)
+        rewards = np.array([self.x[a] for a in agents], np.float32)
+        ids = np.array(agents, np.int32)
+        zeros = np.zeros(len(agents), np.int32)
+        return (
+            DecisionSteps([obs], rewards, ids, None, zeros, np.zeros(len(agents), np.float32)),
+            TerminalSteps.empty(self.spec),
+        )
+
+    def set_actions(self, _name: str, action: ActionTuple) -> None:
+        agents = self.schedule[self.t]
+        self.actions.append((self.t, list(agents), action.continuous.copy()))
+        for agent, value in zip(agents, action.continuous[:, 0], strict=True):
+            self.x[agent] += float(value)
+
+    def step(self) -> None:
+        self.t += 1
+
+
+class _SourceBody(nn.Module):
+    def encode(self, inputs: list[torch.Tensor]) -> torch.Tensor:
+        return normalize_latent(inputs[0])
+
+
+class _SourcePolicy:
+    actor = SimpleNamespace(network_body=_SourceBody())
+
+    def get_action(self, decisions: DecisionSteps) -> SimpleNamespace:
+        # Agent 0 moves by +0.5, agent 1 by -0.25: a replay with the wrong agent shows.
+        moves = np.array([[0.5] if a == 0 else [-0.25] for a in decisions.agent_id], np.float32)
+        return SimpleNamespace(env_action=ActionTuple(continuous=moves))
+
+
+def _collect(monkeypatch, target_schedule: list[list[int]], pairs: int = 6):
+    from mlagents_modelreg import alignment_rollouts
+    from mlagents_modelreg.envs import describe
+    from mlagents_modelreg.inspect_source import SourceRun
+
+    envs: list[_FakeEnv] = []
+
+    @contextmanager
+    def started(launcher: Path, _logs: str, *, seed: int):
+        env = _FakeEnv(
+            target=launcher.name == "target",
+            seed=seed,
+            schedule=target_schedule if launcher.name == "target" else SCHEDULE,
+        )
+        envs.append(env)
+        yield env
+
+    monkeypatch.setattr(describe, "started_via_host", started)
+    monkeypatch.setattr(alignment_rollouts, "rebuild_policy", lambda *_: _SourcePolicy())
+    run = SourceRun(SimpleNamespace(path="src.pt"), "Agent", "sac_modelreg", "learn", 60, {"x": 1})
+    data = alignment_rollouts.collect_alignment(
+        run, Path("source"), Path("target"), pairs=pairs, seed=3
+    )
+    return data, envs
+
+
+def test_replayed_actions_follow_each_agent_across_empty_and_reordered_steps(monkeypatch):
+    data, (source, target) = _collect(monkeypatch, SCHEDULE)
+    assert data.meta["source_decisions"] == 6 and data.pairs == 6
+    assert data.meta["mismatched_steps"] == 0 and data.meta["reward_mismatched_steps"] == 0
+    # Each target agent got the action its source twin took at that step.
+    assert [(t, a) for t, a, _ in target.actions] == [(t, a) for t, a, _ in source.actions]
+    for (_, _, theirs), (_, _, ours) in zip(source.actions, target.actions, strict=True):
+        np.testing.assert_array_equal(theirs, ours)
+    # Each pair: the target sees (2x, t), the source latent is normalise(x, t) of that state.
+    observed = data.observations[0]
+    expected = normalize_latent(torch.as_tensor(observed * np.array([0.5, 1.0], np.float32)))
+    np.testing.assert_allclose(data.source_latents, expected.numpy(), atol=1e-6)
+
+
+def test_steps_whose_agents_differ_are_counted_and_left_out(monkeypatch):
+    other = [[0, 1], [], [1], [0], [1], [0, 1]]  # at step 2 agent 0 asks for no decision
+    data, _ = _collect(monkeypatch, other)
+    assert data.meta["mismatched_steps"] == 1
+    assert data.pairs == 5
+    # Agent 0 missed its step-2 action, so from then on its state and rewards differ.
+    assert data.meta["reward_mismatched_steps"] >= 1

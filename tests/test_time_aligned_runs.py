@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+import yaml
 from mlagents_envs.base_env import (
     ActionSpec,
     BehaviorSpec,
@@ -95,8 +96,19 @@ def test_align_then_train_a_time_aligned_target(source: Path, tmp_path: Path, ca
         alignment_data=str(pairs),
         alignment_epochs=60,
     )
+    with_normalisation = yaml.safe_load(config.read_text())
+    with_normalisation["behaviors"]["3DBallHard"]["network_settings"]["normalize"] = True
+    config.write_text(yaml.safe_dump(with_normalisation))
     run = mlagents_learn(config, BALL_HARD, "aligned", tmp_path)
     assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    # The normalisers saw the pairs before the encoder was fitted, then the run's steps.
+    saved = torch.load(tmp_path / "aligned" / "3DBallHard" / "checkpoint.pt", weights_only=True)
+    steps = [
+        value.item()
+        for key, value in saved["Policy"].items()
+        if key.endswith("normalizer.normalization_steps")
+    ]
+    assert steps and min(steps) > data.pairs
     summary = json.loads((tmp_path / "aligned" / "3DBallHard" / "alignment.json").read_text())
     assert summary["epochs"] == 60 and summary["pairs"] == data.pairs
     assert summary["last_loss"] < summary["first_loss"]
