@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import json
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -44,6 +45,7 @@ from mlagents_modelreg.report import read_run, report, write_curve_file
 from mlagents_modelreg.runs import ENV_DIR, RunResult, RunSpec, run_parallel
 from mlagents_modelreg.scenarios import METHOD_MODES, METHODS_WITH_SOURCE, SCENARIOS, Scenario
 from mlagents_modelreg.settings import DQNModelRegSettings, SACModelRegSettings
+from mlagents_modelreg.trainer_support import read_episode_returns
 
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "trainer_configs"
 GRID_COPY = "grid.yaml"
@@ -396,8 +398,26 @@ def _prepare_alignments(
 
 
 def finished(results_dir: Path, spec: RunSpec) -> bool:
-    """Whether a run ended (mlagents-learn writes the final .onnx beside its folder at the end)."""
-    return (results_dir / spec.run_id / f"{spec.env}.onnx").is_file()
+    """Whether a run ended at its budget, not by an interruption.
+
+    mlagents-learn writes the final .onnx beside the behaviour folder when a run ends, also
+    when it is interrupted (Ctrl-C, SIGTERM), so the .onnx alone does not say the run is
+    done: its final step must have reached max_steps (run_logs/training_status.json), or its
+    episode log the episodes it stops after. An interrupted run is resumed instead.
+    """
+    run_dir = results_dir / spec.run_id
+    if not (run_dir / f"{spec.env}.onnx").is_file():
+        return False
+    if spec.stop_after_episodes is not None:
+        episodes = len(read_episode_returns(str(run_dir / spec.env)))
+        if episodes >= spec.stop_after_episodes:
+            return True
+    try:
+        status = json.loads((run_dir / "run_logs" / "training_status.json").read_text())
+        steps = int(status[spec.env]["final_checkpoint"]["steps"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return True  # no status to check (a run from elsewhere): trust the .onnx
+    return steps >= spec.max_steps
 
 
 class Progress:

@@ -263,3 +263,25 @@ def test_pairs_come_only_from_finished_sources_and_a_failed_collection_stops_not
     ran = {spec.run_id for call in fake.calls for spec in call}
     assert {"3DBallHard-time_aligned-s0", "3DBallHard-time_aligned-s1"} <= ran
     assert "3DBall-source-s0" in {f.spec.run_id for f in failures}
+
+
+def test_a_run_interrupted_after_writing_its_onnx_is_resumed_not_skipped(
+    tmp_path, monkeypatch
+) -> None:
+    import json
+
+    grid = load_grid(_grid(tmp_path, GOOD.replace("[transfer, single]", "[single]")))
+    folder = tmp_path / "results" / "3dball"
+    for seed, steps in ((0, 700), (1, 2003)):  # s0 stopped by Ctrl-C, s1 reached max_steps
+        run = folder / f"3DBallHard-single-s{seed}"
+        (run / "3DBallHard").mkdir(parents=True)
+        (run / "3DBallHard" / "checkpoint.pt").write_bytes(b"")
+        (run / "3DBallHard.onnx").write_bytes(b"")
+        (run / "run_logs").mkdir()
+        status = {"3DBallHard": {"final_checkpoint": {"steps": steps}}}
+        (run / "run_logs" / "training_status.json").write_text(json.dumps(status))
+    fake = FakeRuns({})
+    monkeypatch.setattr(experiment, "run_parallel", fake)
+    run_grid(grid, tmp_path / "results", print_line=lambda _: None, run_reports=False)
+    (call,) = [c for c in fake.calls if c]
+    assert [(s.run_id, s.resume) for s in call] == [("3DBallHard-single-s0", True)]
