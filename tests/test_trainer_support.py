@@ -26,3 +26,56 @@ def test_recurrent_network_settings_are_refused() -> None:
 def test_episode_returns_of_the_last_run_in_an_old_file(tmp_path) -> None:
     (tmp_path / "episodes.csv").write_text("step,return\n10,1\n20,2\n5,7\n9,8\n")
     assert read_episode_returns(str(tmp_path)) == [7.0, 8.0]
+
+
+class _Trainer:
+    """Stands in for ML-Agents' trainer under the mixin: add_policy keeps the policy."""
+
+    def add_policy(self, parsed_behavior_id: str, policy: object) -> None:
+        self.policies[parsed_behavior_id] = policy
+
+
+@pytest.mark.parametrize(
+    ("mode", "resumed", "pretrains"),
+    [
+        ("time_aligned", False, True),
+        ("time_aligned", True, False),  # the checkpoint holds the pre-trained encoder
+        ("single", False, False),
+    ],
+)
+def test_the_time_aligned_pretraining_runs_in_new_runs_only(
+    mode: str, resumed: bool, pretrains: bool
+) -> None:
+    from types import SimpleNamespace
+
+    from mlagents_modelreg.settings import Mode
+    from mlagents_modelreg.trainer_support import ModelRegTrainerMixin
+
+    class Trainer(ModelRegTrainerMixin, _Trainer):
+        def _pretrain_time_aligned(self, policy: object) -> None:
+            self.pretrained.append(policy)
+
+    trainer = object.__new__(Trainer)  # no ML-Agents set-up: only add_policy is exercised
+    trainer.policies, trainer.pretrained, trainer.load = {}, [], resumed
+    trainer.hyperparameters = SimpleNamespace(parsed_mode=Mode(mode))
+    trainer.add_policy("3DBallHard", "policy")
+    assert trainer.pretrained == (["policy"] if pretrains else [])
+    assert trainer.policies == {"3DBallHard": "policy"}
+
+
+def test_a_failed_pretraining_leaves_no_policy_to_save() -> None:
+    from types import SimpleNamespace
+
+    from mlagents_modelreg.settings import Mode
+    from mlagents_modelreg.trainer_support import ModelRegTrainerMixin
+
+    class Trainer(ModelRegTrainerMixin, _Trainer):
+        def _pretrain_time_aligned(self, policy: object) -> None:
+            raise UnityTrainerException("hyperparameters.alignment_data: bad file")
+
+    trainer = object.__new__(Trainer)
+    trainer.policies, trainer.load = {}, False
+    trainer.hyperparameters = SimpleNamespace(parsed_mode=Mode.TIME_ALIGNED)
+    with pytest.raises(UnityTrainerException, match="bad file"):
+        trainer.add_policy("3DBallHard", "policy")
+    assert trainer.policies == {}
