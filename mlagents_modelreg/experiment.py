@@ -358,18 +358,22 @@ def _with_alignment_files(folder: Path, targets: list[RunSpec]) -> list[RunSpec]
 
 
 def _prepare_alignments(
-    plan: ScenarioPlan, folder: Path, targets: list[RunSpec], print_line: Callable[[str], None]
+    plan: ScenarioPlan,
+    folder: Path,
+    sources: list[RunSpec],
+    targets: list[RunSpec],
+    print_line: Callable[[str], None],
 ) -> None:
     """Writes the alignment file of each time_aligned target still to start, from its source.
 
-    Only a finished source (its final .onnx) is used: a source that failed gets no file, and
+    Only a finished source (see :func:`finished`) is used: a source that failed gets no file, and
     its target then fails naming the missing file and is listed with the other failures. A
     target that already started (it has a checkpoint) pre-trained already and needs none. A
     failed collection is reported and leaves the other targets alone.
     """
     from mlagents_modelreg.alignment_rollouts import write_alignment
 
-    source_onnx = f"{plan.scenario.source}.onnx"
+    source_specs = {source.run_id: source for source in sources}
     for spec in targets:
         if not _is_time_aligned(spec):
             continue
@@ -378,7 +382,8 @@ def _prepare_alignments(
         started = (folder / spec.run_id / spec.env / "checkpoint.pt").is_file()
         if path.is_file() or started or finished(folder, spec):
             continue
-        if not (source / source_onnx).is_file():
+        source_spec = source_specs.get(spec.transfer_from or "")
+        if source_spec is None or not finished(folder, source_spec):
             print_line(
                 f"{spec.run_id}: no alignment file (its source {source.name} did not finish)"
             )
@@ -566,7 +571,7 @@ def _run_scenarios(
         port = base_port + 1000 * index
         failures += _run_with_retries(sources, folder, grid, port, progress, ray_address)
         targets = _with_alignment_files(folder, targets)
-        _prepare_alignments(plan, folder, targets, print_line)
+        _prepare_alignments(plan, folder, sources, targets, print_line)
         failures += _run_with_retries(targets, folder, grid, port + 500, progress, ray_address)
         if curves_dir is not None:
             export_curves(folder, sources + targets, curves_dir, plan.scenario.by_episode)
