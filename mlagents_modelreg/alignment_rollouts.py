@@ -27,9 +27,16 @@ import numpy as np
 import torch
 from mlagents_envs.base_env import ActionTuple, DecisionSteps
 
-from mlagents_modelreg.inspect_source import InspectError, SourceRun, load_source_run
+from mlagents_modelreg.inspect_source import (
+    InspectError,
+    SourceRun,
+    checked_launcher,
+    find_behavior,
+    load_source_run,
+    require_config,
+)
 from mlagents_modelreg.networks import eval_mode
-from mlagents_modelreg.rollouts import behavior_named, rebuild_policy, step_through
+from mlagents_modelreg.rollouts import rebuild_policy, step_through
 from mlagents_modelreg.time_aligned import AlignmentData
 
 #: Share of the source's training steps that the paper records as trajectories (N = 10%).
@@ -50,13 +57,6 @@ class _SourceStep:
 _NO_DECISION = _SourceStep(np.zeros(0, np.int32), [], ActionTuple(), np.zeros(0, np.float32))
 #: Rewards of the same agent at the same step that differ by more than this: not aligned.
 _REWARD_TOLERANCE = 1e-5
-
-
-def _named_behavior(env: Any, behavior: Optional[str], launcher: Path) -> str:
-    try:
-        return behavior_named(env, behavior)
-    except ValueError as error:
-        raise InspectError(f"{launcher}: {error}") from error
 
 
 def default_pairs(run: SourceRun) -> int:
@@ -85,7 +85,7 @@ def _record_source(
     torch.manual_seed(seed)  # the policy's own sampling, so that a seed gives one file
     with tempfile.TemporaryDirectory() as logs, started_via_host(launcher, logs, seed=seed) as env:
         env.reset()
-        name = _named_behavior(env, run.behavior, launcher)
+        name = find_behavior(env, run.behavior, launcher)
         spec = env.behavior_specs[name]
         policy = rebuild_policy(run.checkpoint.path, run.config, run.behavior, spec)
         if spec.action_spec.discrete_size:
@@ -166,11 +166,7 @@ def collect_alignment(
     """
     from mlagents_modelreg.envs.describe import started_via_host
 
-    if not run.config:
-        raise InspectError(
-            f"{run.checkpoint.path}: no configuration.yaml beside the run's behaviour folder, "
-            "so the source policy cannot be rebuilt"
-        )
+    require_config(run)
     wanted = pairs if pairs is not None else default_pairs(run)
     max_steps = 100 * wanted + 1000
     recorded, source_spec, latents = _record_source(run, source_launcher, wanted, seed, max_steps)
@@ -185,7 +181,7 @@ def collect_alignment(
         started_via_host(target_launcher, logs, seed=target_seed) as env,
     ):
         env.reset()
-        name = _named_behavior(env, target_behavior, target_launcher)
+        name = find_behavior(env, target_behavior, target_launcher)
         spec = env.behavior_specs[name]
         if spec.action_spec != source_spec.action_spec:
             raise InspectError(
@@ -232,13 +228,6 @@ def collect_alignment(
     return AlignmentData(observations, np.concatenate(kept_latents), meta)
 
 
-def _launcher(flag: str, env: str) -> Path:
-    launcher = Path(env)
-    if not launcher.exists() or not os.access(launcher, os.X_OK):
-        raise InspectError(f"{flag} {env}: expected an executable launcher or build, got none")
-    return launcher
-
-
 def write_alignment(
     source: str,
     *,
@@ -264,8 +253,8 @@ def write_alignment(
     run = load_source_run(source, results_dir)
     data = collect_alignment(
         run,
-        _launcher("--source-env", source_env),
-        _launcher("--target-env", target_env),
+        checked_launcher("--source-env", source_env),
+        checked_launcher("--target-env", target_env),
         pairs=pairs,
         seed=seed,
         target_seed=target_seed,

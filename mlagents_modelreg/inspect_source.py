@@ -244,6 +244,32 @@ def verdict(
     )
 
 
+def require_config(run: SourceRun) -> None:
+    """Raises InspectError when the run's configuration.yaml, needed to rebuild it, is missing."""
+    if not run.config:
+        raise InspectError(
+            f"{run.checkpoint.path}: no configuration.yaml beside the run's behaviour folder, "
+            "so the source network cannot be rebuilt; give a run folder as mlagents-learn "
+            "wrote it"
+        )
+
+
+def checked_launcher(flag: str, env: str) -> Path:
+    """The launcher or build `env` named by option `flag`; InspectError if not executable."""
+    launcher = Path(env)
+    if not launcher.exists() or not os.access(launcher, os.X_OK):
+        raise InspectError(f"{flag} {env}: expected an executable launcher or build, got none")
+    return launcher
+
+
+def find_behavior(env: Any, behavior: Optional[str], launcher: Path) -> str:
+    """rollouts.behavior_named, its error as an InspectError naming the launcher."""
+    try:
+        return behavior_named(env, behavior)
+    except ValueError as error:
+        raise InspectError(f"{launcher}: {error}") from error
+
+
 def rollout_errors(
     run: SourceRun, launcher: Path, steps: int, seed: int = 0
 ) -> tuple[ModelErrors, ModelErrors]:
@@ -260,19 +286,11 @@ def rollout_errors(
     """
     from mlagents_modelreg.envs.describe import started_via_host
 
-    if not run.config:
-        raise InspectError(
-            f"{run.checkpoint.path}: no configuration.yaml beside the run's behaviour folder, "
-            "so the source network cannot be rebuilt; inspect a run folder as mlagents-learn "
-            "wrote it"
-        )
+    require_config(run)
     records: list[tuple[np.ndarray, np.ndarray, float, np.ndarray, bool]] = []
     with tempfile.TemporaryDirectory() as logs, started_via_host(launcher, logs, seed=seed) as env:
         env.reset()
-        try:
-            name = behavior_named(env, run.behavior)
-        except ValueError as error:
-            raise InspectError(f"{launcher}: {error}") from error
+        name = find_behavior(env, run.behavior, launcher)
         spec = env.behavior_specs[name]
         policy = rebuild_policy(run.checkpoint.path, run.config, run.behavior, spec)
         pending: dict[int, tuple[list[np.ndarray], np.ndarray]] = {}
@@ -332,9 +350,7 @@ def inspect(source: str, *, env: Optional[str], steps: int, results_dir: str) ->
     if env is None:
         lines.append("(give --env to measure the model on fresh rollouts)")
         return "\n".join(lines)
-    launcher = Path(env)
-    if not launcher.exists() or not os.access(launcher, os.X_OK):
-        raise InspectError(f"--env {env}: expected an executable launcher or build, got none")
+    launcher = checked_launcher("--env", env)
     trained, random = rollout_errors(run, launcher, steps)
     lines += [
         f"held-out transitions: {trained.transitions} ({steps} steps of the source policy "
