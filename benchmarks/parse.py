@@ -23,23 +23,23 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from mlagents_envs.base_env import (  # noqa: E402
+from mlagents_envs.base_env import (
     ActionSpec,
     BehaviorSpec,
     DimensionProperty,
     ObservationSpec,
     ObservationType,
 )
-from mlagents_envs.communicator_objects.unity_message_pb2 import UnityMessageProto  # noqa: E402
-from mlagents_envs.rpc_utils import steps_from_proto  # noqa: E402
+from mlagents_envs.communicator_objects.unity_message_pb2 import UnityMessageProto
+from mlagents_envs.rpc_utils import steps_from_proto
 
-from mlagents_modelreg.host.protocol import (  # noqa: E402
+from mlagents_modelreg.host.protocol import (
     ObservationHeader,
     StepEncoder,
     brain_parameters,
     output_message,
 )
-from mlagents_modelreg.message_parsing import parse_unity_message  # noqa: E402
+from mlagents_modelreg.message_parsing import parse_unity_message
 
 # name: (agents, observation shape as the trainer sees it)
 MESSAGES = {

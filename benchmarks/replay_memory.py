@@ -23,7 +23,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import as_stock_sac, run_mlagents_learn, write_config  # noqa: E402
+from common import as_stock_sac, run_mlagents_learn, write_config
 
 CONFIGS = {  # SAC pixel launchers: (config, observation shape)
     "CheetahRunPixels": ("CheetahRunPixels_single.yaml", (9, 84, 84)),

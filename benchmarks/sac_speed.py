@@ -22,9 +22,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import RunFigures, as_stock_sac, run_mlagents_learn, write_config  # noqa: E402
+from common import RunFigures, as_stock_sac, run_mlagents_learn, write_config
 
-from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE  # noqa: E402
+from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE
 
 # scenario: (source config, source launcher, target config prefix, target launcher)
 SCENARIOS = {

@@ -31,11 +31,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import ROOT, run_mlagents_learn, write_config  # noqa: E402
+from common import ROOT, run_mlagents_learn, write_config
 
-from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE  # noqa: E402
-from mlagents_modelreg.host import registry  # noqa: E402
-from mlagents_modelreg.host.behaviors import MultiBehaviorEnv  # noqa: E402
+from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE
+from mlagents_modelreg.host import registry
+from mlagents_modelreg.host.behaviors import MultiBehaviorEnv
 
 # launcher: (config, agent steps per run by default)
 CONFIGS = {

@@ -107,7 +107,7 @@ class ThreadChannel:
 class ThreadChannelServicer(UnityToExternalServicerImplementation):
     """ML-Agents' servicer with a ThreadChannel instead of a multiprocessing Pipe."""
 
-    def __init__(self) -> None:  # noqa: D107 (the class docstring says it)
+    def __init__(self) -> None:
         self.parent_conn, self.child_conn = ThreadChannel.pair()
 
 

@@ -203,7 +203,7 @@ def model_errors(
         transition = ((predicted_next - next_latent) ** 2)[keep].mean()
         reward_error = ((predicted_reward - reward) ** 2).mean()
         no_change = ((latent - next_latent) ** 2)[keep].mean()
-    return ModelErrors(float(transition), float(reward_error), int(len(latent)), float(no_change))
+    return ModelErrors(float(transition), float(reward_error), len(latent), float(no_change))
 
 
 def verdict(

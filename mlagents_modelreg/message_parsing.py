@@ -127,14 +127,12 @@ class _Stripper:
         data = self.data
         parts: list[bytes] = []
         copied_from = start
-        agent_index = 0
-        for number, wire_type, a, b in _fields(data, start, end):
+        for agent_index, (number, wire_type, a, b) in enumerate(_fields(data, start, end)):
             if number != _AGENT_INFO or wire_type != LENGTH_DELIMITED:
                 raise _FallBackError
             parts.append(data[copied_from : _field_start(data, number, a, b)])
             parts.append(_wrap(_AGENT_INFO, self._agent(key, agent_index, a, b)))
             copied_from = b
-            agent_index += 1
         parts.append(data[copied_from:end])
         return b"".join(parts)
 
@@ -216,8 +214,8 @@ def _fill(message: UnityMessageProto, found: list[_FloatObservation]) -> None:
             .observations[item.observation_index]
         )
         container = observation.float_data.data
-        container._values = item.values.tolist()  # noqa: SLF001 (see the module docstring)
-        container._message_listener.Modified()  # noqa: SLF001
+        container._values = item.values.tolist()
+        container._message_listener.Modified()
 
 
 def parse_unity_message(data: bytes) -> UnityMessageProto:

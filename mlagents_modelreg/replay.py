@@ -179,7 +179,7 @@ class MirroredAgentBuffer(AgentBuffer):
     def load_from_file(self, file_object: BinaryIO) -> None:
         """AgentBuffer.load_from_file, into compact observation fields."""
         with h5py.File(file_object, "r") as read_file:
-            keys = {encoded: self._decode_key(encoded) for encoded in read_file.keys()}
+            keys = {encoded: self._decode_key(encoded) for encoded in read_file}
             for key in keys.values():  # replaced, as ML-Agents replaces them
                 self._fields.pop(key, None)
             for encoded, key in keys.items():

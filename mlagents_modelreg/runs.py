@@ -139,14 +139,17 @@ def _wait(
                 on_progress(step, value)
         if finished:
             return process.returncode
-        if spec.stop_after_episodes is not None and not interrupted:
-            if len(read_episode_returns(str(behavior_dir))) >= spec.stop_after_episodes:
-                # Not SIGINT: a process started from a background shell (nohup, `&` in a
-                # script) inherits SIGINT ignored, and Python then never raises
-                # KeyboardInterrupt for it. This package's plugin turns SIGTERM into the same
-                # save-and-exit (mlagents_modelreg.signals).
-                process.send_signal(signal.SIGTERM)
-                interrupted = True
+        if (
+            spec.stop_after_episodes is not None
+            and not interrupted
+            and len(read_episode_returns(str(behavior_dir))) >= spec.stop_after_episodes
+        ):
+            # Not SIGINT: a process started from a background shell (nohup, `&` in a
+            # script) inherits SIGINT ignored, and Python then never raises
+            # KeyboardInterrupt for it. This package's plugin turns SIGTERM into the same
+            # save-and-exit (mlagents_modelreg.signals).
+            process.send_signal(signal.SIGTERM)
+            interrupted = True
         time.sleep(1.0)
 
 
@@ -176,7 +179,8 @@ def run(
     log_path.parent.mkdir(parents=True, exist_ok=True)
     if on_progress is not None and not quiet:
         raise ValueError("on_progress: expected quiet=True (progress is read from the log)")
-    command = mlagents_learn_command() + [
+    command = [
+        *mlagents_learn_command(),
         str(config_path),
         f"--env={ENV_DIR / spec.env}",
         f"--run-id={spec.run_id}",

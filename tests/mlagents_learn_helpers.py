@@ -88,7 +88,7 @@ def start_mlagents_learn(args: list[str], log: Path) -> subprocess.Popen:
     """Starts mlagents-learn with `args` in the background, its output going to `log`."""
     return subprocess.Popen(
         args,
-        stdout=open(log, "w"),  # noqa: SIM115 - closed with the process
+        stdout=open(log, "w"),
         stderr=subprocess.STDOUT,
         env=dict(os.environ, MLAGENTS_MODELREG_PYTHON=sys.executable),
         # As from a terminal: a test run started from a background shell would otherwise

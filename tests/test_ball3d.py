@@ -303,6 +303,7 @@ def test_hard_stacking_matches_easy() -> None:
         (pos, rot), r_h, term_h, trunc_h, _ = hard.step(act)
         np.testing.assert_array_equal(r_e, r_h)
         np.testing.assert_array_equal(term_e, term_h)
+        np.testing.assert_array_equal(trunc_e, trunc_h)
         history.append(obs_e)
         frames_p = pos.reshape(3, NUM_STACKED, 3)
         frames_r = rot.reshape(3, NUM_STACKED, 2)

@@ -9,12 +9,12 @@ import pytest
 
 pytest.importorskip("dm_control")
 
-import dm_env  # noqa: E402
-import gymnasium as gym  # noqa: E402
+import dm_env
+import gymnasium as gym
 
-from mlagents_modelreg.envs import dm_control_env  # noqa: E402
-from mlagents_modelreg.envs.dm_control_env import DMControlEnv  # noqa: E402
-from mlagents_modelreg.envs.gym_factory import EnvSpec, WrapperSpec, make_env  # noqa: E402
+from mlagents_modelreg.envs import dm_control_env
+from mlagents_modelreg.envs.dm_control_env import DMControlEnv
+from mlagents_modelreg.envs.gym_factory import EnvSpec, WrapperSpec, make_env
 
 SEED = 11
 SHORT = {"time_limit": 0.05}  # task_kwargs: cheetah steps 0.01 s, so 5 steps

@@ -98,7 +98,7 @@ def test_transfer_from_another_number_of_actions_is_refused(tmp_path: Path) -> N
         make_dqn_optimizer(CARTPOLE, dqn_settings()), tmp_path / "src" / "CartPole"
     )
     three = behavior_spec((4,), discrete_branches=(3,))
-    with pytest.raises(SourceCheckpointError, match="2 discrete actions.*3 discrete actions"):
+    with pytest.raises(SourceCheckpointError, match=r"2 discrete actions.*3 discrete actions"):
         make_dqn_optimizer(three, dqn_settings(mode="transfer", transfer_from=str(path)))
 
 

@@ -7,7 +7,7 @@ host (``id: "test_gym_factory:Tiny-v0"`` imports it, which registers them).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -61,7 +61,7 @@ class TinyEnv(gym.Env[np.ndarray, Any]):
 class NoRendererEnv(TinyEnv):
     """Renders like a classic-control env whose drawing package is missing."""
 
-    metadata: dict[str, Any] = {"render_modes": ["rgb_array"]}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"]}
 
     def __init__(self, render_mode: str | None = None) -> None:
         super().__init__()
@@ -198,7 +198,7 @@ def test_unreadable_or_invalid_spec_files_are_refused(tmp_path: Path) -> None:
         load_spec(tmp_path / "missing.env.yaml")
     bad = tmp_path / "bad.env.yaml"
     bad.write_text("id: [unclosed\n")
-    with pytest.raises(EnvSpecError, match="bad.env.yaml: not valid YAML"):
+    with pytest.raises(EnvSpecError, match=r"bad\.env\.yaml: not valid YAML"):
         load_spec(bad)
 
 

@@ -15,7 +15,7 @@ import time
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import pytest
@@ -39,7 +39,7 @@ class EchoVectorEnv(VectorEnv):
     reward is 1 + 0.01 * i per decision.
     """
 
-    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata: ClassVar[dict[str, Any]] = {"autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(
         self,
@@ -111,7 +111,7 @@ class EchoVectorEnv(VectorEnv):
 class ImageTupleEnv(VectorEnv):
     """Observations Tuple(Box(3,), uint8 image (4, 5, 3)); the image is filled with 255."""
 
-    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata: ClassVar[dict[str, Any]] = {"autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(self, num_envs: int) -> None:
         self.num_envs = num_envs
@@ -381,9 +381,11 @@ def test_unsupported_space_is_reported_at_launch(tmp_path: Path) -> None:
     from mlagents_envs.exception import UnityEnvironmentException
 
     launcher = _launcher(tmp_path, "Odd", "make_unsupported_env")
-    with _unity_env(launcher, tmp_path) as env:
-        with pytest.raises(UnityEnvironmentException, match="return code 1"):
-            env.reset()
+    with (
+        _unity_env(launcher, tmp_path) as env,
+        pytest.raises(UnityEnvironmentException, match="return code 1"),
+    ):
+        env.reset()
     assert "behaviour 'Odd': unsupported action space Dict" in _log(tmp_path)
 
 

@@ -40,7 +40,7 @@ def test_a_stock_ml_agents_checkpoint_is_told_what_it_lacks(tmp_path: Path) -> N
 
 
 def test_a_missing_source_says_where_it_looked(tmp_path: Path) -> None:
-    with pytest.raises(InspectError, match="no checkpoint.pt found"):
+    with pytest.raises(InspectError, match=r"no checkpoint\.pt found"):
         load_source_run("no-such-run", str(tmp_path))
 
 
@@ -98,5 +98,5 @@ def test_a_trained_source_is_measured_on_fresh_rollouts(tmp_path: Path) -> None:
     assert int(lines["held-out transitions"].split()[0]) > 12 * 20
     trained = float(lines["transition error"].split()[0])
     random = float(lines["transition error"].rsplit(" ", 1)[1].rstrip(")"))
-    assert 0 < trained and 0 < random
+    assert trained > 0 and random > 0
     assert lines["verdict"].split()[0] in ("good", "weak", "poor")

@@ -158,9 +158,11 @@ def test_launch_errors_are_reported_by_the_host(tmp_path: Path, env_id: str, mes
     from mlagents_envs.exception import UnityEnvironmentException
 
     launcher = _write(tmp_path, "Broken", EnvSpec(env_id))
-    with describe.started_via_host(launcher, str(tmp_path), timeout_wait=10) as env:
-        with pytest.raises(UnityEnvironmentException, match="return code 1"):
-            env.reset()
+    with (
+        describe.started_via_host(launcher, str(tmp_path), timeout_wait=10) as env,
+        pytest.raises(UnityEnvironmentException, match="return code 1"),
+    ):
+        env.reset()
     assert message in (tmp_path / "Player-0.log").read_text()
 
 

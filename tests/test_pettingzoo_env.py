@@ -141,7 +141,7 @@ def test_spec_of_kind_pettingzoo_builds_copies_with_kwargs() -> None:
 
 def test_missing_pettingzoo_module_is_reported() -> None:
     spec = EnvSpec("pettingzoo.nowhere.ghost_v0", kind="pettingzoo")
-    with pytest.raises(HostError, match="behaviour 'Ghost' .*needs the Python package"):
+    with pytest.raises(HostError, match=r"behaviour 'Ghost' .*needs the Python package"):
         make_vector_env(spec, copies=1, behavior="Ghost")
 
 

@@ -30,7 +30,7 @@ def _assert_same_batches(stock: AgentBuffer, mirrored: MirroredAgentBuffer, seed
     np.random.seed(seed)
     actual = mirrored.sample_mini_batch(32)
     assert set(expected.keys()) == set(actual.keys())
-    for key in expected.keys():
+    for key in expected:
         np.testing.assert_array_equal(np.asarray(expected[key]), np.asarray(actual[key]))
 
 
@@ -61,7 +61,7 @@ def test_sequences_fall_back_to_agent_buffer() -> None:
     expected = stock.sample_mini_batch(16, sequence_length=4)
     np.random.seed(0)
     actual = mirrored.sample_mini_batch(16, sequence_length=4)
-    for key in expected.keys():
+    for key in expected:
         np.testing.assert_array_equal(np.asarray(expected[key]), np.asarray(actual[key]))
 
 

@@ -20,8 +20,20 @@ _SPEC.loader.exec_module(reproduce)
 
 def test_the_flags_become_a_grid_with_the_variants_run_ids(tmp_path: Path) -> None:
     args = reproduce._parser().parse_args(
-        ["3dball", "--seeds", "0", "1", "--methods", "transfer", "--tag", "detached"]
-        + ["--target-steps", "5000", "--summary-freq", "1000"]
+        [
+            "3dball",
+            "--seeds",
+            "0",
+            "1",
+            "--methods",
+            "transfer",
+            "--tag",
+            "detached",
+            "--target-steps",
+            "5000",
+            "--summary-freq",
+            "1000",
+        ]
     )
     path = tmp_path / "grid.yaml"
     path.write_text(reproduce.grid_text(args, {"detach_next_latent": True}))
@@ -52,8 +64,21 @@ def test_a_summary_is_remade_from_committed_curves_of_the_runs_asked_for(
         _curve(curves, f"CartPolePixelsV0-single-s{seed}", single)
         _curve(curves, f"CartPolePixelsV0-singlepaperhead-s{seed}", 99.0)  # not asked for
     status = reproduce.main(
-        ["cartpole", "--seeds", "0", "1", "2", "--report-at", "50", "100"]
-        + ["--summarize-only", "--curves-dir", str(curves), "--results-dir", str(tmp_path / "r")]
+        [
+            "cartpole",
+            "--seeds",
+            "0",
+            "1",
+            "2",
+            "--report-at",
+            "50",
+            "100",
+            "--summarize-only",
+            "--curves-dir",
+            str(curves),
+            "--results-dir",
+            str(tmp_path / "r"),
+        ]
     )
     assert status == 0
     summary = (tmp_path / "r" / "summary.md").read_text()

@@ -58,7 +58,7 @@ def test_other_policy_head_layers_names_both(tmp_path: Path) -> None:
         make_optimizer(spec, trainer_settings(policy_head_layers=2)), tmp_path / "R"
     )
     resumed = make_optimizer(spec, trainer_settings(policy_head_layers=1))
-    with pytest.raises(ResumeCheckpointError, match="policy_head_layers 2.*policy_head_layers 1"):
+    with pytest.raises(ResumeCheckpointError, match=r"policy_head_layers 2.*policy_head_layers 1"):
         _resume(resumed, path.parent)
 
 
@@ -85,7 +85,7 @@ def test_dqn_resume_with_other_action_count_is_refused(tmp_path: Path) -> None:
         tmp_path / "R",
     )
     resumed = make_dqn_optimizer(behavior_spec((4,), discrete_branches=(3,)), dqn_settings())
-    with pytest.raises(ResumeCheckpointError, match="2 discrete actions.*3 discrete actions"):
+    with pytest.raises(ResumeCheckpointError, match=r"2 discrete actions.*3 discrete actions"):
         _resume(resumed, path.parent)
 
 

@@ -238,7 +238,7 @@ def test_transfer_from_run_id_is_found_in_results_dir(tmp_path: Path) -> None:
 def test_missing_source_is_refused(tmp_path: Path) -> None:
     spec = behavior_spec((45,))
     settings = trainer_settings(mode="transfer", transfer_from="no-such-run")
-    with pytest.raises(SourceCheckpointError, match="no-such-run.*not found"):
+    with pytest.raises(SourceCheckpointError, match=r"no-such-run.*not found"):
         make_optimizer(spec, settings, results_dir=str(tmp_path))
 
 
@@ -277,14 +277,14 @@ def test_loading_a_source_never_runs_code_from_it(tmp_path: Path) -> None:
 def test_latent_size_mismatch_names_both_sides(tmp_path: Path) -> None:
     _, path = _trained_source(tmp_path)
     settings = trainer_settings(mode="transfer", transfer_from=str(path), latent_size=16)
-    with pytest.raises(SourceCheckpointError, match="latent_size 8.*latent_size 16"):
+    with pytest.raises(SourceCheckpointError, match=r"latent_size 8.*latent_size 16"):
         make_optimizer(behavior_spec((45,)), settings)
 
 
 def test_action_space_mismatch_names_both_sides(tmp_path: Path) -> None:
     _, path = _trained_source(tmp_path)
     settings = trainer_settings(mode="transfer", transfer_from=str(path))
-    with pytest.raises(SourceCheckpointError, match="2 continuous actions.*3 continuous actions"):
+    with pytest.raises(SourceCheckpointError, match=r"2 continuous actions.*3 continuous actions"):
         make_optimizer(behavior_spec((45,), action_size=3), settings)
 
 

@@ -70,7 +70,7 @@ def test_rows_that_do_not_match_the_latents_are_refused():
 
 
 def test_bad_files_are_named_with_what_is_wrong(tmp_path: Path):
-    with pytest.raises(AlignmentDataError, match="missing.npz: alignment file not found"):
+    with pytest.raises(AlignmentDataError, match=r"missing\.npz: alignment file not found"):
         AlignmentData.load(tmp_path / "missing.npz")
     (tmp_path / "text.npz").write_text("not numpy")
     with pytest.raises(AlignmentDataError, match=r"text.npz: expected an alignment file"):

@@ -19,7 +19,7 @@ def test_episode_log_starts_anew_unless_resumed(tmp_path) -> None:
 
 def test_recurrent_network_settings_are_refused() -> None:
     settings = NetworkSettings(memory=NetworkSettings.MemorySettings())
-    with pytest.raises(UnityTrainerException, match="sets network_settings.memory"):
+    with pytest.raises(UnityTrainerException, match=r"sets network_settings\.memory"):
         refuse_memory("sac_modelreg", "3DBall", settings)
 
 

@@ -103,7 +103,7 @@ def test_paper_dimensions_of_the_mujoco_tasks(env_id: str, size: int) -> None:
 
 
 def test_refuses_an_env_without_mujoco_data() -> None:
-    with pytest.raises(TypeError, match="MoreSensor needs a MuJoCo env .*NotMujocoEnv"):
+    with pytest.raises(TypeError, match=r"MoreSensor needs a MuJoCo env .*NotMujocoEnv"):
         MoreSensor(NotMujocoEnv())
 
 

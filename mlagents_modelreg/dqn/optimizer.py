@@ -178,7 +178,7 @@ class DQNModelRegOptimizer(TorchOptimizer):
         )
         with torch.no_grad():
             stable = [observations, next_observations] if self.dynamics.learns_model else []
-            target_outputs = _forward_groups(self.target_network, stable + [bootstrap_observations])
+            target_outputs = _forward_groups(self.target_network, [*stable, bootstrap_observations])
             next_target_q = target_outputs[-1][1]
             # The online network sees o' only where it is used: in train mode every pass also
             # moves BatchNorm's running statistics (the authors' single run never shows it o').

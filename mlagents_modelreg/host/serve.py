@@ -16,6 +16,7 @@ with all of them.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import time
 from collections.abc import Callable
@@ -357,10 +358,8 @@ class Host:
         return result
 
     def _send_quietly(self, payload: bytes) -> None:
-        try:
+        with contextlib.suppress(TrainerGoneError, HostError):
             self._connection.exchange(payload, timeout_s=2.0)
-        except (TrainerGoneError, HostError):
-            pass
 
     def _close_env(self) -> None:
         if self._env is None:
