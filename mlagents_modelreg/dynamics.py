@@ -15,7 +15,6 @@ from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.torch_entities.agent_action import AgentAction
 from mlagents.trainers.torch_entities.utils import ModelUtils
 from mlagents.trainers.trajectory import ObsUtil
-from torch import nn
 
 from mlagents_modelreg.checkpoint import (
     DYNAMICS_MODULE,
@@ -25,6 +24,7 @@ from mlagents_modelreg.checkpoint import (
     check_compatible,
     find_and_load_source,
 )
+from mlagents_modelreg.networks import PolicyNetwork
 from mlagents_modelreg.regularizer import (
     DynamicsLosses,
     LatentDynamicsModel,
@@ -73,7 +73,7 @@ class TransitionBatch:
         )
 
 
-def _check_same_head(source: SourceCheckpoint, actor: nn.Module) -> dict[str, torch.Tensor]:
+def _check_same_head(source: SourceCheckpoint, actor: PolicyNetwork) -> dict[str, torch.Tensor]:
     head_state = source.policy_head_state()
     own_head = {
         key: value
@@ -112,7 +112,7 @@ class DynamicsRegularizer:
     def __init__(
         self,
         hyperparameters: ModelRegFields,
-        actor: nn.Module,
+        actor: PolicyNetwork,
         *,
         behavior_name: str,
         results_dir: str,
@@ -147,7 +147,7 @@ class DynamicsRegularizer:
                 trainable, lr=hyperparameters.effective_model_learning_rate
             )
 
-    def _load(self, source: SourceCheckpoint, actor: nn.Module) -> None:
+    def _load(self, source: SourceCheckpoint, actor: PolicyNetwork) -> None:
         if self.mode is Mode.FINETUNE:
             actor.load_state_dict(_check_same_head(source, actor), strict=False)
             for parameter in actor.head_parameters():

@@ -88,6 +88,8 @@ class ModelRegModelSaver(TorchModelSaver):
     (mlagents_modelreg.resume) and stops the run otherwise.
     """
 
+    exporter: Optional[ModelSerializer]
+
     def __init__(self, trainer_settings: TrainerSettings, model_path: str, load: bool = False):
         super().__init__(trainer_settings, model_path, load)
         self.trainer_settings = trainer_settings

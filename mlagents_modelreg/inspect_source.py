@@ -287,7 +287,7 @@ def rollout_errors(
     from mlagents_modelreg.envs.describe import started_via_host
 
     require_config(run)
-    records: list[tuple[np.ndarray, np.ndarray, float, np.ndarray, bool]] = []
+    records: list[tuple[list[np.ndarray], np.ndarray, float, list[np.ndarray], bool]] = []
     with tempfile.TemporaryDirectory() as logs, started_via_host(launcher, logs, seed=seed) as env:
         env.reset()
         name = find_behavior(env, run.behavior, launcher)
@@ -331,14 +331,14 @@ def rollout_errors(
     with torch.no_grad():
         latent = policy.actor.network_body.encode(observations)
         next_latent = policy.actor.network_body.encode(next_observations)
-    action = torch.as_tensor(np.stack([r[1] for r in records]))
+    taken = torch.as_tensor(np.stack([r[1] for r in records]))
     if not spec.action_spec.continuous_size:
-        action = action.long()
-    reward = torch.as_tensor([r[2] for r in records], dtype=torch.float32)
-    done = torch.as_tensor([float(r[4]) for r in records])
-    trained = model_errors(_model(run.checkpoint), latent, action, next_latent, reward, done)
+        taken = taken.long()
+    rewards = torch.as_tensor([r[2] for r in records], dtype=torch.float32)
+    dones = torch.as_tensor([float(r[4]) for r in records])
+    trained = model_errors(_model(run.checkpoint), latent, taken, next_latent, rewards, dones)
     random = model_errors(
-        _model(run.checkpoint, random_seed=seed), latent, action, next_latent, reward, done
+        _model(run.checkpoint, random_seed=seed), latent, taken, next_latent, rewards, dones
     )
     return trained, random
 

@@ -71,7 +71,7 @@ class PaperPixelEncoder(nn.Module):
         # channels-last convolutions: the same results (up to float rounding) about a quarter
         # faster on the CPU (measured: one update's passes, batch 128 of 3x40x90).
         self.convolutions = nn.Sequential(*layers, nn.Flatten()).to(
-            memory_format=torch.channels_last
+            memory_format=torch.channels_last  # type: ignore[call-overload]  # torch's stubs lack it
         )
         self.flat_size = 32 * _conv_out(height) * _conv_out(width)
         self.dense: nn.Module = nn.Identity()
@@ -487,3 +487,7 @@ class ModelRegQNetwork(SimpleActor):
             self.discrete_act_size_vector,
             greedy,
         )
+
+
+#: The networks the regulariser works on: the SAC actor and the DQN Q-network.
+PolicyNetwork = Union[ModelRegActor, ModelRegQNetwork]

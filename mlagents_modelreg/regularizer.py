@@ -26,6 +26,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import cast
 
 import torch
 from torch import nn
@@ -79,7 +80,8 @@ class PerActionLinear(nn.Module):
         Returns:
             Tensor of shape (batch, out_features).
         """
-        weight, bias = self.weight, self.bias
+        weight: torch.Tensor = self.weight
+        bias: torch.Tensor = self.bias
         if detach_parameters:
             weight, bias = weight.detach(), bias.detach()
         actions = actions.long()
@@ -152,8 +154,12 @@ class LatentDynamicsModel(nn.Module):
             features = latent * _linear(
                 self.action_encoder, action, detach_parameters=detach_parameters
             )
-            next_latent = _linear(self.transition, features, detach_parameters=detach_parameters)
-            reward = _linear(self.reward, features, detach_parameters=detach_parameters)
+            transition, reward_model = (
+                cast(nn.Linear, self.transition),
+                cast(nn.Linear, self.reward),
+            )
+            next_latent = _linear(transition, features, detach_parameters=detach_parameters)
+            reward = _linear(reward_model, features, detach_parameters=detach_parameters)
         else:
             action = action.reshape(-1)
             next_latent = self.transition(latent, action, detach_parameters=detach_parameters)

@@ -72,7 +72,8 @@ CODECS = (Codec(np.dtype(np.uint8)), Codec(np.dtype(np.int16)), Codec(np.dtype(n
 """Narrowest first: a field starts with the first that holds its rows and widens when needed."""
 
 
-def _fitting(rows: np.ndarray, start: int = 0) -> tuple[int, np.ndarray]:
+def smallest_exact_encoding(rows: np.ndarray, start: int = 0) -> tuple[int, np.ndarray]:
+    """The first codec from CODECS[start] on that holds the rows exactly: its index, the rows."""
     for index in range(start, len(CODECS)):
         encoded = CODECS[index].encode(rows)
         if encoded is not None:
@@ -184,6 +185,12 @@ class ObservationField(AgentBufferField):
         """The codec rows are stored with now."""
         return CODECS[self._codec_index]
 
+    def _widened(self, previous: Codec, stored: np.ndarray) -> np.ndarray:
+        rows = self.codec.encode(previous.decode(stored))
+        if rows is None:  # CODECS run from narrow to wide: a later one holds every value
+            raise AssertionError(f"{self.codec.dtype} cannot hold rows stored as {previous.dtype}")
+        return rows
+
     @property
     def row_bytes(self) -> int:
         """Bytes per stored row (0 before the first row)."""
@@ -224,7 +231,7 @@ class ObservationField(AgentBufferField):
         """Appends float32 rows (n, *shape), each stored exactly."""
         if len(rows) == 0:
             return
-        index, encoded = _fitting(rows, self._codec_index)
+        index, encoded = smallest_exact_encoding(rows, self._codec_index)
         if self._ring is None:
             self._ring = _Ring(rows.shape[1:], encoded.dtype, self._capacity)
         elif rows.shape[1:] != self._ring.row_shape:
@@ -234,7 +241,7 @@ class ObservationField(AgentBufferField):
         if index != self._codec_index:
             previous = self.codec
             self._codec_index = index
-            self._ring.astype(encoded.dtype, lambda old: self.codec.encode(previous.decode(old)))
+            self._ring.astype(encoded.dtype, lambda old: self._widened(previous, old))
         first = self._ring.end
         self._ring.append(encoded)
         for listener in self._listeners:

@@ -74,8 +74,11 @@ def _tensor_mismatches(name: str, saved: Any, module: torch.nn.Module) -> list[s
         problems.append(f"{name}: not in this run {unexpected[:_MAX_LISTED]}")
     for key, value in current.items():
         stored = saved.get(key)
-        both_tensors = isinstance(stored, torch.Tensor) and isinstance(value, torch.Tensor)
-        if both_tensors and tuple(stored.shape) != tuple(value.shape):
+        if (
+            isinstance(stored, torch.Tensor)
+            and isinstance(value, torch.Tensor)
+            and tuple(stored.shape) != tuple(value.shape)
+        ):
             problems.append(
                 f"{name}.{key}: checkpoint {tuple(stored.shape)}, this run {tuple(value.shape)}"
             )

@@ -10,7 +10,7 @@ rejects unknown keys; the validators here reject bad values with
 import enum
 import math
 from collections.abc import Callable
-from typing import Any, NewType, Optional
+from typing import TYPE_CHECKING, Any, NewType, Optional
 
 import attr
 import cattr
@@ -96,10 +96,17 @@ TARGET_UPDATE_UNITS = ("updates", "episodes")
 #: runs: `int` makes "abc" a bare "invalid literal for int()" and cuts 8.5 to 8, `bool` makes
 #: "no" True, `str` makes 5 "5". Declared with these types, the value reaches our validators
 #: unconverted, and they refuse it naming the key.
-Integer = NewType("Integer", int)
-Number = NewType("Number", float)
-Flag = NewType("Flag", bool)
-Text = NewType("Text", str)
+#: A type checker sees them as the plain types they hold.
+if TYPE_CHECKING:
+    Integer = int
+    Number = float
+    Flag = bool
+    Text = str
+else:
+    Integer = NewType("Integer", int)
+    Number = NewType("Number", float)
+    Flag = NewType("Flag", bool)
+    Text = NewType("Text", str)
 _UNCONVERTED = (Integer, Number, Flag, Text, Optional[Number], Optional[Text])
 cattr.register_structure_hook_func(lambda t: t in _UNCONVERTED, lambda value, _t: value)
 

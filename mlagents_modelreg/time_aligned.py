@@ -20,17 +20,17 @@ from __future__ import annotations
 
 import json
 import zipfile
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import torch
 from torch import nn
 
 from mlagents_modelreg.regularizer import alignment_loss
-from mlagents_modelreg.replay_storage import CODECS
+from mlagents_modelreg.replay_storage import CODECS, smallest_exact_encoding
 
 FORMAT_VERSION = 1
 _LATENT_KEY = "source_latent"
@@ -90,11 +90,7 @@ class AlignmentData:
             _LATENT_KEY: np.asarray(self.source_latents, dtype=np.float32)
         }
         for index, observation in enumerate(self.observations):
-            for codec in CODECS:
-                encoded = codec.encode(observation)
-                if encoded is not None:
-                    break
-            arrays[_observation_key(index)] = encoded
+            _, arrays[_observation_key(index)] = smallest_exact_encoding(observation)
         meta = {**self.meta, "format_version": FORMAT_VERSION, "pairs": self.pairs}
         arrays[_META_KEY] = np.array(json.dumps(meta))
         with open(path, "wb") as file:
@@ -173,6 +169,18 @@ class AlignmentData:
             raise AlignmentDataError(f"{path}: expected at least one pair, got none")
 
 
+class AlignedEncoder(Protocol):
+    """What `pretrain_encoders` needs of an encoder (LatentNetworkBody has it)."""
+
+    training: bool
+
+    def encode(self, inputs: list[torch.Tensor]) -> torch.Tensor: ...
+
+    def train(self, mode: bool = True) -> Any: ...
+
+    def parameters(self, recurse: bool = True) -> Iterator[nn.Parameter]: ...
+
+
 @dataclass(frozen=True)
 class AlignmentResult:
     """How the alignment pre-training went.
@@ -203,7 +211,7 @@ class AlignmentResult:
 
 
 def pretrain_encoders(
-    encoders: Sequence[nn.Module],
+    encoders: Sequence[AlignedEncoder],
     data: AlignmentData,
     *,
     epochs: int,

@@ -7,7 +7,7 @@ host (``id: "test_gym_factory:Tiny-v0"`` imports it, which registers them).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -61,7 +61,7 @@ class TinyEnv(gym.Env[np.ndarray, Any]):
 class NoRendererEnv(TinyEnv):
     """Renders like a classic-control env whose drawing package is missing."""
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"]}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"]}
 
     def __init__(self, render_mode: str | None = None) -> None:
         super().__init__()

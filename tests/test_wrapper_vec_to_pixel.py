@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -26,7 +26,7 @@ class PaintEnv(gym.Env[np.ndarray, int]):
     Pixel (r, c) of the green channel is r, of the blue channel c, so crops can be located.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"]}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"]}
     observation_space = spaces.Box(0.0, WIDTH, (1,), np.float32)
     action_space = spaces.Discrete(2)
 

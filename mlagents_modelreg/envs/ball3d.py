@@ -44,7 +44,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any, ClassVar
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -234,7 +234,7 @@ class Ball3DVectorEnv(VectorEnv):
     ``Tuple((Box((27,)), Box((18,))))`` for 3DBallHard (position-delta stack, rotation stack).
     """
 
-    metadata: ClassVar[dict[str, Any]] = {
+    metadata: dict[str, Any] = {
         "autoreset_mode": AutoresetMode.NEXT_STEP,
         "render_modes": [],
     }

@@ -44,6 +44,7 @@ def _served_space(space: spaces.Space) -> spaces.Space:
 def _zeros(space: spaces.Space) -> Any:
     if isinstance(space, spaces.Tuple):
         return tuple(_zeros(member) for member in space.spaces)
+    assert space.shape is not None and space.dtype is not None, f"a space without shape: {space}"
     return np.zeros(space.shape, dtype=space.dtype)
 
 

@@ -157,7 +157,7 @@ def per_agent(behavior: str, what: str, values: object, dtype: type, n: int) -> 
         HostError: The values are not numeric or not n of them.
     """
     try:
-        array = np.asarray(values, dtype=dtype)
+        array: np.ndarray = np.asarray(values, dtype=dtype)
     except (TypeError, ValueError) as error:
         raise HostError(
             f"behaviour {behavior!r}: env.step returned a non-numeric {what}"

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 from mlagents_envs.communicator_objects.brain_parameters_pb2 import (
@@ -472,9 +473,10 @@ class StepEncoder:
             obs_bytes = self._float_obs_bytes
             for (prefix, row_bytes), rows in obs_parts:
                 if row_bytes:
-                    agent_parts += (prefix, rows[i * row_bytes : (i + 1) * row_bytes])
+                    values = cast(bytes, rows)
+                    agent_parts += (prefix, values[i * row_bytes : (i + 1) * row_bytes])
                     continue
-                image = rows[i]
+                image = cast(Sequence[bytes], rows)[i]
                 data_field = _COMPRESSED_DATA_KEY + encode_varint(len(image))
                 observation_len = len(prefix) + len(data_field) + len(image)
                 observation_key = _OBSERVATION_KEY + encode_varint(observation_len)

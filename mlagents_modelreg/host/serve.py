@@ -21,6 +21,7 @@ import logging
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 from mlagents_envs.communicator_objects.command_pb2 import QUIT, RESET
@@ -56,6 +57,8 @@ EnvMaker = Callable[[int, int], object]
 """Builds the env (a VectorEnv or a MultiBehaviorEnv) from the trainer's (num_areas, seed)."""
 
 logger = logging.getLogger(__name__)
+
+_Result = TypeVar("_Result")
 
 
 @dataclass
@@ -341,7 +344,7 @@ class Host:
             )
             self._warned_parameters = True
 
-    def _call_env(self, method: str, call: Callable[[], object]) -> object:
+    def _call_env(self, method: str, call: Callable[[], _Result]) -> _Result:
         try:
             result = call()
         except HostError:

@@ -48,7 +48,7 @@ class MoreSensor(
             )
         gym.utils.RecordConstructorArgs.__init__(self, include_world_body=include_world_body)
         gym.ObservationWrapper.__init__(self, env)
-        data = getattr(env.unwrapped, "data", None)
+        data: Any = getattr(env.unwrapped, "data", None)
         if not (hasattr(data, "cinert") and hasattr(data, "cvel")):
             raise TypeError(
                 f"MoreSensor needs a MuJoCo env (unwrapped.data with cinert and cvel), actual "
@@ -70,7 +70,8 @@ class MoreSensor(
 
     def observation(self, observation: np.ndarray) -> np.ndarray:
         """The env's observation followed by the inertia and velocity of every body."""
-        data = self.env.unwrapped.data
+        mujoco_env: Any = self.env.unwrapped
+        data = mujoco_env.data
         first = self._first_body
         return np.concatenate(
             [
