@@ -6,7 +6,7 @@
 # Env spec of the launcher CartPolePixelsV0 beside this file. Behaviour name: 'CartPolePixelsV0'
 # (a PettingZoo env whose agents form several groups: one name per group).
 # Keys: kind (gymnasium | pettingzoo), id, kwargs, wrappers, copies, and for pettingzoo
-# behaviours and teams; see mlagents_modelreg/envs/gym_factory.py and
+# behaviors and teams; see mlagents_modelreg/envs/gym_factory.py and
 # mlagents_modelreg/envs/pettingzoo_groups.py.
 # `python -m mlagents_modelreg.envs.describe` prints the shapes the trainer sees.
 kind: gymnasium

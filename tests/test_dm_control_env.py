@@ -83,13 +83,13 @@ def test_every_suite_task_is_a_gymnasium_id() -> None:
     [
         (
             {"domain": "cheetah", "task": "fly"},
-            "unknown dm_control suite task, actual value: cheetah-fly",
+            "domain-task: expected a task of dm_control.suite.ALL_TASKS, got cheetah-fly",
         ),
         (
             {"render_mode": "human"},
-            "render_mode must be None or 'rgb_array', actual value: 'human'",
+            "render_mode: expected None or 'rgb_array', got 'human'",
         ),
-        ({"action_repeat": 0}, "action_repeat needs to be an integer >= 1, actual value: 0"),
+        ({"action_repeat": 0}, "action_repeat: expected an integer >= 1, got 0"),
     ],
 )
 def test_bad_arguments_are_refused_quoting_them(kwargs: dict, message: str) -> None:

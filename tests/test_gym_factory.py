@@ -6,6 +6,7 @@ host (``id: "test_gym_factory:Tiny-v0"`` imports it, which registers them).
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -178,19 +179,77 @@ def test_make_from_spec_needs_its_variable(monkeypatch: pytest.MonkeyPatch) -> N
 @pytest.mark.parametrize(
     ("data", "message"),
     [
-        ({"id": "Tiny-v0", "copies": 0}, "copies must be an integer >= 1, actual value: 0"),
-        ({"id": ""}, "id must be a non-empty string, actual value: ''"),
-        ({"id": "Tiny-v0", "kind": "unity"}, "kind must be one of .*actual value: 'unity'"),
-        ({"id": "Tiny-v0", "seed": 1}, r"unknown keys \['seed'\]"),
-        ({"id": "Tiny-v0", "kwargs": [1]}, r"kwargs must be a mapping, actual value: \[1\]"),
-        ({"id": "Tiny-v0", "wrappers": "more_sensor"}, "wrappers must be a list"),
-        ({"id": "Tiny-v0", "wrappers": [{"kwargs": {}}]}, r"wrappers\[0\]: expected a wrapper"),
-        ({"id": "m", "kind": "pettingzoo", "wrappers": ["x"]}, "wrappers apply to kind gymnasium"),
+        ({"id": "Tiny-v0", "copies": 0}, "copies: expected an integer >= 1, got 0$"),
+        ({"id": ""}, "id: expected a non-empty string, got ''$"),
+        (
+            {"id": "Tiny-v0", "kind": "unity"},
+            r"kind: expected one of \['gymnasium', 'pettingzoo'\], got 'unity'$",
+        ),
+        (
+            {"id": "Tiny-v0", "seed": 1},
+            r"expected the keys \['kind', 'id', 'kwargs', 'wrappers', 'copies', 'behaviors', "
+            r"'teams'\], got unknown keys \['seed'\]$",
+        ),
+        (
+            {"id": "Tiny-v0", "kwargs": [1]},
+            r"kwargs: expected a mapping with string keys, got \[1\]$",
+        ),
+        (
+            {"id": "Tiny-v0", "wrappers": "more_sensor"},
+            "wrappers: expected a list, got 'more_sensor'$",
+        ),
+        (
+            {"id": "Tiny-v0", "wrappers": [{"kwargs": {}}]},
+            r"wrappers\[0\]: expected a wrapper name or \{name: \.\.\., kwargs: \{\.\.\.\}\}, "
+            r"got \{'kwargs': \{\}\}$",
+        ),
+        (
+            {"id": "m", "kind": "pettingzoo", "wrappers": ["x"]},
+            "wrappers: expected only with kind gymnasium, got kind 'pettingzoo'$",
+        ),
     ],
 )
 def test_malformed_specs_are_refused_quoting_the_value(data: dict, message: str) -> None:
-    with pytest.raises(EnvSpecError, match=message):
+    with pytest.raises(EnvSpecError, match=r"^my\.env\.yaml: " + message):
         EnvSpec.from_dict(data, source="my.env.yaml")
+
+
+_AGENTS = "{Pack: [hunter_0, hunter_1], Prey: [prey_0]}"
+
+
+def test_the_old_behaviours_key_loads_the_same_with_a_deprecation_warning(
+    tmp_path: Path,
+) -> None:
+    new = tmp_path / "New.env.yaml"
+    new.write_text(f"kind: pettingzoo\nid: fixtures.parallel_envs\nbehaviors: {_AGENTS}\n")
+    old = tmp_path / "Old.env.yaml"
+    old.write_text(f"kind: pettingzoo\nid: fixtures.parallel_envs\nbehaviours: {_AGENTS}\n")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        spec = load_spec(new)
+    assert not [w for w in caught if issubclass(w.category, FutureWarning)]
+    assert spec.behaviours == {"Pack": ("hunter_0", "hunter_1"), "Prey": ("prey_0",)}
+    with pytest.warns(FutureWarning) as record:
+        assert load_spec(old) == spec
+    assert [str(w.message) for w in record] == [
+        f"{old}: the key 'behaviours:' is deprecated; rename it to 'behaviors:' "
+        "(as ML-Agents spells it)"
+    ]
+    assert "behaviors" in spec.to_dict() and "behaviours" not in spec.to_dict()
+
+
+def test_a_spec_with_both_spellings_of_behaviors_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "Both.env.yaml"
+    path.write_text(
+        f"kind: pettingzoo\nid: fixtures.parallel_envs\nbehaviors: {_AGENTS}\n"
+        f"behaviours: {_AGENTS}\n"
+    )
+    with pytest.raises(EnvSpecError) as raised:
+        load_spec(path)
+    assert str(raised.value) == (
+        f"{path}: behaviors: expected either 'behaviors:' or its old spelling 'behaviours:', "
+        "got both keys"
+    )
 
 
 def test_unreadable_or_invalid_spec_files_are_refused(tmp_path: Path) -> None:
@@ -198,7 +257,9 @@ def test_unreadable_or_invalid_spec_files_are_refused(tmp_path: Path) -> None:
         load_spec(tmp_path / "missing.env.yaml")
     bad = tmp_path / "bad.env.yaml"
     bad.write_text("id: [unclosed\n")
-    with pytest.raises(EnvSpecError, match=r"bad\.env\.yaml: not valid YAML"):
+    with pytest.raises(
+        EnvSpecError, match=r"bad\.env\.yaml: expected valid YAML, got a parse error"
+    ):
         load_spec(bad)
 
 
@@ -207,7 +268,8 @@ def test_unreadable_or_invalid_spec_files_are_refused(tmp_path: Path) -> None:
     [
         (
             _spec("HalfCheeta-v5"),
-            "behaviour 'B' .*unknown gymnasium id 'HalfCheeta-v5'; close matches: HalfCheetah-v5",
+            r"behaviour 'B' .*: id: expected a registered gymnasium id, got 'HalfCheeta-v5' "
+            r"\(close matches: HalfCheetah-v5, ",
         ),
         (
             _spec("TinyMissingDependency-v0"),
@@ -215,16 +277,22 @@ def test_unreadable_or_invalid_spec_files_are_refused(tmp_path: Path) -> None:
         ),
         (
             _spec("TinyDict-v0"),
-            "behaviour 'B': unsupported observation space Dict.*FlattenObservation",
+            "behaviour 'B': observation space: expected a Box or a Tuple of Boxes, got Dict.*"
+            "FlattenObservation",
         ),
         (
             _spec("TinyNoRenderer-v0", wrappers=["vec_to_pixel"]),
             "behaviour 'B' .*: a dependency is not installed: pygame is not installed",
         ),
-        (_spec("Tiny-v0", wrappers=["more_sensr"]), "unknown wrapper 'more_sensr'; known"),
+        (
+            _spec("Tiny-v0", wrappers=["more_sensr"]),
+            r"wrappers: expected one of \['broken_sensor', .*\] or an import path "
+            r"'package\.module:Class', got 'more_sensr'",
+        ),
         (
             _spec("Tiny-v0", wrappers=["more_sensor"]),
-            "wrapper 'more_sensor': MoreSensor needs a MuJoCo env",
+            r"wrapper 'more_sensor': MoreSensor: expected a MuJoCo env \(unwrapped\.data with "
+            r"cinert and cvel\), got .*TinyEnv",
         ),
         (_spec("Tiny-v0", wrappers=["pkg_xyz.mod:Wrap"]), "needs the Python package 'pkg_xyz'"),
     ],

@@ -358,7 +358,7 @@ def test_close_ends_the_host_with_exit_code_zero(echo: Path, tmp_path: Path) -> 
     ("factory", "message"),
     [
         ("make_failing_env", "behaviour 'Broken': env.step raised RuntimeError: boom"),
-        ("make_bad_obs_env", "wrong shape. Expected: (4, 7), actual: (4, 6)"),
+        ("make_bad_obs_env", "observation 0: expected shape (4, 7), got (4, 6)"),
     ],
 )
 def test_env_failure_stops_unity_environment_and_is_logged(
@@ -386,7 +386,10 @@ def test_unsupported_space_is_reported_at_launch(tmp_path: Path) -> None:
         pytest.raises(UnityEnvironmentException, match="return code 1"),
     ):
         env.reset()
-    assert "behaviour 'Odd': unsupported action space Dict" in _log(tmp_path)
+    assert "behaviour 'Odd': action space: expected a rank-1 Box, a Discrete or a rank-1 " in (
+        _log(tmp_path)
+    )
+    assert "MultiDiscrete, got Dict" in _log(tmp_path)
 
 
 def test_host_gives_up_when_no_trainer_answers(tmp_path: Path) -> None:

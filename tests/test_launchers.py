@@ -141,8 +141,9 @@ def test_truncation_reaches_the_trainer_as_an_interruption(tmp_path: Path) -> No
     [
         (
             "test_gym_factory:HalfCheeta-v5",
-            "behaviour 'Broken' (gymnasium test_gym_factory:HalfCheeta-v5): unknown gymnasium "
-            "id 'test_gym_factory:HalfCheeta-v5'; close matches: HalfCheetah-v5",
+            "behaviour 'Broken' (gymnasium test_gym_factory:HalfCheeta-v5): id: expected a "
+            "registered gymnasium id, got 'test_gym_factory:HalfCheeta-v5' (close matches: "
+            "HalfCheetah-v5, ",
         ),
         (
             "test_gym_factory:TinyMissingDependency-v0",
@@ -150,7 +151,7 @@ def test_truncation_reaches_the_trainer_as_an_interruption(tmp_path: Path) -> No
         ),
         (
             "test_gym_factory:TinyDict-v0",
-            "behaviour 'Broken': unsupported observation space Dict",
+            "behaviour 'Broken': observation space: expected a Box or a Tuple of Boxes, got Dict",
         ),
     ],
 )
@@ -188,11 +189,26 @@ def test_make_launcher_checks_then_writes(
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["Bad", "--gym-id", "NoSuchEnv-v0"], "unknown gymnasium id 'NoSuchEnv-v0'"),
-        (["Bad", "--gym-id", "CartPole-v1", "--kwargs", "[1]"], "expected a JSON object"),
-        (["Bad", "--gym-id", "CartPole-v1", "--wrapper", "x:{oops"], "not valid JSON"),
-        (["Bad", "--gym-id", "CartPole-v1", "--copies", "0"], "copies must be an integer >= 1"),
-        (["Bad?x", "--gym-id", "CartPole-v1"], "letters, digits, '_' and '-', actual value"),
+        (
+            ["Bad", "--gym-id", "NoSuchEnv-v0"],
+            "id: expected a registered gymnasium id, got 'NoSuchEnv-v0'",
+        ),
+        (
+            ["Bad", "--gym-id", "CartPole-v1", "--kwargs", "[1]"],
+            "--kwargs: expected a JSON object, got [1]",
+        ),
+        (
+            ["Bad", "--gym-id", "CartPole-v1", "--wrapper", "x:{oops"],
+            "--wrapper 'x:{oops': expected a JSON object, got invalid JSON (",
+        ),
+        (
+            ["Bad", "--gym-id", "CartPole-v1", "--copies", "0"],
+            "command line: copies: expected an integer >= 1, got 0",
+        ),
+        (
+            ["Bad?x", "--gym-id", "CartPole-v1"],
+            "launcher name: expected letters, digits, '_' and '-', got 'Bad?x'",
+        ),
     ],
 )
 def test_make_launcher_refuses_before_writing(
@@ -201,6 +217,16 @@ def test_make_launcher_refuses_before_writing(
     assert make_launcher.main([*args, "--dir", str(tmp_path)]) == 2
     assert message in capsys.readouterr().err
     assert not any(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("option", ["--behaviors", "--behaviours"])
+def test_make_launcher_writes_the_behaviors_key(tmp_path: Path, option: str) -> None:
+    mapping = '{"Pack": ["hunter_0", "hunter_1"], "Prey": ["prey_0"]}'
+    args = ["Hunt", "--pettingzoo", "fixtures.parallel_envs", option, mapping, "--no-check"]
+    assert make_launcher.main([*args, "--dir", str(tmp_path)]) == 0
+    written = yaml.safe_load((tmp_path / f"Hunt{SPEC_SUFFIX}").read_text())
+    assert written["behaviors"] == {"Pack": ["hunter_0", "hunter_1"], "Prey": ["prey_0"]}
+    assert "behaviours" not in written
 
 
 def test_wrapper_option_takes_an_import_path_and_json() -> None:

@@ -47,22 +47,22 @@ def test_a_prefix_with_two_kinds_of_spaces_names_groups_by_first_agent() -> None
 @pytest.mark.parametrize(
     ("keys", "message"),
     [
-        ({"behaviours": ["hunter_0"]}, r"behaviours: expected a mapping of names to lists"),
+        ({"behaviors": ["hunter_0"]}, r"behaviors: expected a mapping of names to lists"),
         (
-            {"behaviours": {"Pack": "hunter_0"}},
-            r"behaviours\.Pack: expected a non-empty list of agent names, got 'hunter_0'",
+            {"behaviors": {"Pack": "hunter_0"}},
+            r"behaviors\.Pack: expected a non-empty list of agent names, got 'hunter_0'",
         ),
-        ({"behaviours": {"Pack": []}}, r"behaviours\.Pack: expected a non-empty list"),
+        ({"behaviors": {"Pack": []}}, r"behaviors\.Pack: expected a non-empty list"),
         (
-            {"behaviours": {"A": ["hunter_0"], "B": ["hunter_0"]}},
-            r"behaviours\.B: expected each agent in one entry only, got 'hunter_0', which is "
-            r"already in behaviours\.A",
+            {"behaviors": {"A": ["hunter_0"], "B": ["hunter_0"]}},
+            r"behaviors\.B: expected each agent in one entry only, got 'hunter_0', which is "
+            r"already in behaviors\.A",
         ),
-        ({"behaviours": {"A b?": ["hunter_0"]}}, r"behaviours: expected names of letters.*'A b\?'"),
+        ({"behaviors": {"A b?": ["hunter_0"]}}, r"behaviors: expected names of letters.*'A b\?'"),
         ({"teams": {"red": [3]}}, r"teams\.red: expected a non-empty list of agent names"),
         (
-            {"kind": "gymnasium", "id": "CartPole-v1", "behaviours": {"A": ["x"]}},
-            r"behaviours: applies to kind pettingzoo only, actual kind: 'gymnasium'",
+            {"kind": "gymnasium", "id": "CartPole-v1", "behaviors": {"A": ["x"]}},
+            r"behaviors: expected only with kind pettingzoo, got kind 'gymnasium'$",
         ),
     ],
 )
@@ -75,18 +75,18 @@ def test_malformed_mappings_are_refused_when_the_spec_is_read(keys: dict, messag
     ("keys", "message"),
     [
         (
-            {"behaviours": {"Pack": ["hunter_0", "hunter_9"], "Prey": ["prey_0"]}},
-            "behaviours.Pack: expected agents of possible_agents ['hunter_0', 'hunter_1', "
+            {"behaviors": {"Pack": ["hunter_0", "hunter_9"], "Prey": ["prey_0"]}},
+            "behaviors.Pack: expected agents of possible_agents ['hunter_0', 'hunter_1', "
             "'prey_0'], got 'hunter_9'",
         ),
         (
-            {"behaviours": {"Pack": ["hunter_0"], "Prey": ["prey_0"]}},
-            "behaviours: expected every agent of possible_agents in a behaviour, got none for "
+            {"behaviors": {"Pack": ["hunter_0"], "Prey": ["prey_0"]}},
+            "behaviors: expected every agent of possible_agents in a behaviour, got none for "
             "'hunter_1'",
         ),
         (
-            {"behaviours": {"All": ["hunter_0", "hunter_1", "prey_0"]}},
-            "behaviours.All: expected the spaces of 'hunter_0' (observation Box(-100.0, 100.0, "
+            {"behaviors": {"All": ["hunter_0", "hunter_1", "prey_0"]}},
+            "behaviors.All: expected the spaces of 'hunter_0' (observation Box(-100.0, 100.0, "
             "(5,), float32), action Box(-1.0, 1.0, (2,), float32)) for every agent, got "
             "observation Box(-100.0, 100.0, (3,), float32), action Discrete(3) for 'prey_0'",
         ),
@@ -107,9 +107,10 @@ def test_mappings_that_do_not_fit_the_agents_are_refused_at_launch(
 
 
 def test_mappings_survive_a_round_trip_through_the_spec_file() -> None:
-    keys = {"behaviours": {"Pack": ["hunter_0", "hunter_1"], "Prey": ["prey_0"]}, "teams": {}}
+    keys = {"behaviors": {"Pack": ["hunter_0", "hunter_1"], "Prey": ["prey_0"]}, "teams": {}}
     spec = EnvSpec.from_dict(_spec(**keys))
     assert spec.behaviours == {"Pack": ("hunter_0", "hunter_1"), "Prey": ("prey_0",)}
     assert spec.teams == {}
     assert EnvSpec.from_dict(spec.to_dict()) == spec
-    assert "behaviours" not in EnvSpec.from_dict(_spec()).to_dict()
+    assert list(spec.to_dict())[-2:] == ["behaviors", "teams"]
+    assert "behaviors" not in EnvSpec.from_dict(_spec()).to_dict()

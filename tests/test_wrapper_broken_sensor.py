@@ -92,12 +92,18 @@ def test_same_seed_same_observations() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"num_stack": 0}, "num_stack needs to be an integer >= 1, actual value: 0"),
-        ({"num_stack": 1.5}, "actual value: 1.5"),
-        ({"drop": [4]}, r"drop indices must lie in \[-4, 4\) .* actual value: \[4\]"),
-        ({"drop": [1, -3]}, r"distinct, actual value: \[1, -3\]"),
-        ({"drop": [0, 1, 2, 3]}, "keep at least one entry"),
-        ({"drop": ["a"]}, r"integer indices, actual value: \['a'\]"),
+        ({"num_stack": 0}, "^num_stack: expected an integer >= 1, got 0$"),
+        ({"num_stack": 1.5}, "^num_stack: expected an integer >= 1, got 1.5$"),
+        (
+            {"drop": [4]},
+            r"^drop: expected indices in \[-4, 4\) for an observation of 4 entries, got \[4\]$",
+        ),
+        ({"drop": [1, -3]}, r"^drop: expected distinct indices, got \[1, -3\]$"),
+        (
+            {"drop": [0, 1, 2, 3]},
+            r"^drop: expected to keep at least one of the 4 entries, got \[0, 1, 2, 3\]$",
+        ),
+        ({"drop": ["a"]}, r"^drop: expected integer indices, got \['a'\]$"),
     ],
 )
 def test_bad_arguments_are_refused_quoting_them(kwargs: dict[str, Any], message: str) -> None:
@@ -106,5 +112,5 @@ def test_bad_arguments_are_refused_quoting_them(kwargs: dict[str, Any], message:
 
 
 def test_dropping_needs_a_vector_observation() -> None:
-    with pytest.raises(ValueError, match=r"drop needs a rank-1 Box .*\(2, 3, 1\)"):
+    with pytest.raises(ValueError, match=r"drop: expected a rank-1 Box .*, got Box.*\(2, 3, 1\)"):
         BrokenSensor(ImageEnv(), drop=[0])

@@ -103,10 +103,12 @@ def test_paper_dimensions_of_the_mujoco_tasks(env_id: str, size: int) -> None:
 
 
 def test_refuses_an_env_without_mujoco_data() -> None:
-    with pytest.raises(TypeError, match=r"MoreSensor needs a MuJoCo env .*NotMujocoEnv"):
+    with pytest.raises(
+        TypeError, match=r"MoreSensor: expected a MuJoCo env .*, got .*NotMujocoEnv"
+    ):
         MoreSensor(NotMujocoEnv())
 
 
 def test_refuses_a_non_bool_option_quoting_it() -> None:
-    with pytest.raises(TypeError, match="actual value: 'yes'"):
+    with pytest.raises(TypeError, match=r"^include_world_body: expected true or false, got 'yes'$"):
         MoreSensor(TinyMujocoEnv(), include_world_body="yes")

@@ -133,14 +133,24 @@ def test_same_seed_same_frames() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"crop": (0, 0, 10)}, r"crop needs 4 integers, actual value: \(0, 0, 10\)"),
-        ({"crop": (15, 0, 10, 10)}, r"inside the 20 x 40 frame, actual value: \[15, 0, 10, 10\]"),
-        ({"resize": (0, 4)}, r"positive sizes, actual value: \(0, 4\)"),
-        ({"resize": "84"}, "resize needs 2 integers, actual value: '84'"),
-        ({"resample": "cubic"}, r"resample must be one of \['area', 'bicubic'\]"),
-        ({"center_on": "ball", "crop": (0, 0, 4, 4)}, "center_on must be one of .*'ball'"),
-        ({"center_on": "cartpole"}, "needs crop="),
-        ({"grey": 1}, "grey must be true or false, actual value: 1"),
+        ({"crop": (0, 0, 10)}, r"^crop: expected 4 integers, got \(0, 0, 10\)$"),
+        (
+            {"crop": (15, 0, 10, 10)},
+            r"^crop: expected \(top, left, height, width\) inside the 20 x 40 frame, "
+            r"got \[15, 0, 10, 10\]$",
+        ),
+        ({"resize": (0, 4)}, r"^resize: expected positive sizes, got \(0, 4\)$"),
+        ({"resize": "84"}, "^resize: expected 2 integers, got '84'$"),
+        ({"resample": "cubic"}, r"^resample: expected one of \['area', 'bicubic'\], got 'cubic'$"),
+        (
+            {"center_on": "ball", "crop": (0, 0, 4, 4)},
+            r"^center_on: expected one of \['cartpole'\], got 'ball'$",
+        ),
+        (
+            {"center_on": "cartpole"},
+            r"^crop: expected \(top, left, height, width\) with center_on='cartpole', got None$",
+        ),
+        ({"grey": 1}, "^grey: expected true or false, got 1$"),
     ],
 )
 def test_bad_arguments_are_refused_quoting_them(kwargs: dict[str, Any], message: str) -> None:
@@ -149,7 +159,11 @@ def test_bad_arguments_are_refused_quoting_them(kwargs: dict[str, Any], message:
 
 
 def test_needs_rgb_array_rendering() -> None:
-    with pytest.raises(ValueError, match="render_mode='rgb_array', actual value: None"):
+    with pytest.raises(
+        ValueError,
+        match=r"^VecToPixel: expected an env made with render_mode='rgb_array', "
+        r"got render_mode=None$",
+    ):
         VecToPixel(PaintEnv(render_mode=None))
 
 

@@ -77,15 +77,13 @@ class DMControlEnv(gym.Env[np.ndarray, np.ndarray]):
             ValueError: The task is unknown or an argument is out of range.
         """
         if (domain, task) not in suite.ALL_TASKS:
-            raise ValueError(f"unknown dm_control suite task, actual value: {domain}-{task}")
+            raise ValueError(
+                f"domain-task: expected a task of dm_control.suite.ALL_TASKS, got {domain}-{task}"
+            )
         if render_mode not in (None, "rgb_array"):
-            raise ValueError(
-                f"render_mode must be None or 'rgb_array', actual value: {render_mode!r}"
-            )
+            raise ValueError(f"render_mode: expected None or 'rgb_array', got {render_mode!r}")
         if not isinstance(action_repeat, int) or action_repeat < 1:
-            raise ValueError(
-                f"action_repeat needs to be an integer >= 1, actual value: {action_repeat!r}"
-            )
+            raise ValueError(f"action_repeat: expected an integer >= 1, got {action_repeat!r}")
         self._env = suite.load(
             domain,
             task,

@@ -11,7 +11,7 @@ An env spec says which environment a launcher serves, in YAML (or JSON) that nee
     wrappers:                  # applied in order; a name, or {name: ..., kwargs: {...}}
       - more_sensor
     copies: 1                  # copies per build, multiplied by mlagents-learn's --num-areas
-    behaviours:                # pettingzoo only, optional: behaviour name -> its agents
+    behaviors:                 # pettingzoo only, optional: behaviour name -> its agents
       Adversary: [adversary_0]
       Good: [agent_0, agent_1]
     teams: {}                  # pettingzoo only, optional: team name -> agents ({}: no teams)
@@ -22,8 +22,10 @@ pointing at ``envs/NAME.env.yaml``. The host gets a ``SyncVectorEnv`` (autoreset
 of ``copies * num_areas`` copies, one agent each; for PettingZoo a
 :class:`~mlagents_modelreg.envs.pettingzoo_env.PettingZooBehaviors` of as many copies, with one
 behaviour per group of agents (see :mod:`mlagents_modelreg.envs.pettingzoo_groups` for the
-default grouping, ``behaviours:`` and ``teams:``). Its first reset passes the trainer's seed,
+default grouping, ``behaviors:`` and ``teams:``). Its first reset passes the trainer's seed,
 which seeds copy i with ``seed + i``.
+The key ``behaviors:`` is spelled as in ML-Agents' trainer configs; the old spelling
+``behaviours:`` still loads, with a FutureWarning naming the file.
 gymnasium's truncation (e.g. the TimeLimit that gymnasium.make adds) reaches the trainer as a
 max-step interruption, termination as the end of the episode.
 
@@ -41,6 +43,7 @@ import importlib.machinery
 import importlib.util
 import os
 import pkgutil
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -70,8 +73,11 @@ SPEC_SUFFIX = ".env.yaml"
 KINDS = ("gymnasium", "pettingzoo")
 DM_CONTROL_PREFIX = "dm_control/"
 
-_SPEC_KEYS = ("kind", "id", "kwargs", "wrappers", "copies", "behaviours", "teams")
-_PETTINGZOO_KEYS = ("behaviours", "teams")
+_SPEC_KEYS = ("kind", "id", "kwargs", "wrappers", "copies", "behaviors", "teams")
+_PETTINGZOO_FIELDS = {"behaviors": "behaviours", "teams": "teams"}
+"""Spec key -> EnvSpec attribute."""
+_RENAMED_KEYS = {"behaviours": "behaviors"}
+"""Old spelling -> spec key; the old spelling loads the same, with a FutureWarning."""
 _INSTALL_HINTS = {
     "pygame": "pip install pygame",
     "dm_control": "pip install dm_control",
@@ -116,8 +122,7 @@ class WrapperSpec:
             if isinstance(name, str) and name and isinstance(kwargs, Mapping):
                 return cls(name, dict(kwargs))
         raise EnvSpecError(
-            f"{where}: expected a wrapper name or {{name: ..., kwargs: {{...}}}}, "
-            f"actual value: {value!r}"
+            f"{where}: expected a wrapper name or {{name: ..., kwargs: {{...}}}}, got {value!r}"
         )
 
     def to_value(self) -> str | dict[str, Any]:
@@ -164,49 +169,48 @@ class EnvSpec:
             EnvSpecError: A key is unknown or missing, or a value is malformed.
         """
         if not isinstance(data, Mapping):
-            raise EnvSpecError(
-                f"{source}: expected a mapping of {_SPEC_KEYS}, actual value: {data!r}"
-            )
+            raise EnvSpecError(f"{source}: expected a mapping of {list(_SPEC_KEYS)}, got {data!r}")
+        data = _renamed_keys(data, source)
         unknown = sorted(set(data) - set(_SPEC_KEYS))
         if unknown:
-            raise EnvSpecError(f"{source}: unknown keys {unknown}; the keys are {list(_SPEC_KEYS)}")
+            raise EnvSpecError(
+                f"{source}: expected the keys {list(_SPEC_KEYS)}, got unknown keys {unknown}"
+            )
         kind = data.get("kind", "gymnasium")
         if kind not in KINDS:
-            raise EnvSpecError(
-                f"{source}: kind must be one of {list(KINDS)}, actual value: {kind!r}"
-            )
+            raise EnvSpecError(f"{source}: kind: expected one of {list(KINDS)}, got {kind!r}")
         env_id = data.get("id")
         if not isinstance(env_id, str) or not env_id.strip():
-            raise EnvSpecError(f"{source}: id must be a non-empty string, actual value: {env_id!r}")
+            raise EnvSpecError(f"{source}: id: expected a non-empty string, got {env_id!r}")
         kwargs = data.get("kwargs") or {}
         if not isinstance(kwargs, Mapping) or not all(isinstance(k, str) for k in kwargs):
-            raise EnvSpecError(f"{source}: kwargs must be a mapping, actual value: {kwargs!r}")
+            raise EnvSpecError(
+                f"{source}: kwargs: expected a mapping with string keys, got {kwargs!r}"
+            )
         entries = data.get("wrappers") or []
         if not isinstance(entries, Sequence) or isinstance(entries, str):
-            raise EnvSpecError(f"{source}: wrappers must be a list, actual value: {entries!r}")
+            raise EnvSpecError(f"{source}: wrappers: expected a list, got {entries!r}")
         wrappers = tuple(
             WrapperSpec.from_value(entry, where=f"{source}: wrappers[{i}]")
             for i, entry in enumerate(entries)
         )
         if wrappers and kind != "gymnasium":
             raise EnvSpecError(
-                f"{source}: wrappers apply to kind gymnasium only, actual kind: {kind!r}"
+                f"{source}: wrappers: expected only with kind gymnasium, got kind {kind!r}"
             )
         copies = data.get("copies", 1)
         if not isinstance(copies, int) or isinstance(copies, bool) or copies < 1:
-            raise EnvSpecError(
-                f"{source}: copies must be an integer >= 1, actual value: {copies!r}"
-            )
+            raise EnvSpecError(f"{source}: copies: expected an integer >= 1, got {copies!r}")
         mappings: dict[str, AgentMapping | None] = {}
-        for key in _PETTINGZOO_KEYS:
+        for key, attribute in _PETTINGZOO_FIELDS.items():
             if data.get(key) is None:
-                mappings[key] = None
+                mappings[attribute] = None
             elif kind != "pettingzoo":
                 raise EnvSpecError(
-                    f"{source}: {key}: applies to kind pettingzoo only, actual kind: {kind!r}"
+                    f"{source}: {key}: expected only with kind pettingzoo, got kind {kind!r}"
                 )
             else:
-                mappings[key] = parse_agent_mapping(data[key], key=key, source=source)
+                mappings[attribute] = parse_agent_mapping(data[key], key=key, source=source)
         return cls(env_id, kind, dict(kwargs), wrappers, copies, **mappings)
 
     def to_dict(self) -> dict[str, Any]:
@@ -218,8 +222,8 @@ class EnvSpec:
             "wrappers": [w.to_value() for w in self.wrappers],
             "copies": self.copies,
         }
-        for key in _PETTINGZOO_KEYS:
-            mapping = getattr(self, key)
+        for key, attribute in _PETTINGZOO_FIELDS.items():
+            mapping = getattr(self, attribute)
             if mapping is not None:
                 data[key] = {name: list(agents) for name, agents in mapping.items()}
         return data
@@ -233,6 +237,33 @@ class EnvSpec:
     def renders(self) -> bool:
         """Whether a wrapper observes rendered frames."""
         return any(w.name in RENDERING_WRAPPERS for w in self.wrappers)
+
+
+def _renamed_keys(data: Mapping[Any, Any], source: str) -> Mapping[Any, Any]:
+    """The spec with old key spellings (``behaviours:``) renamed, warning once per file.
+
+    Raises:
+        EnvSpecError: The spec has both a key and its old spelling.
+    """
+    renamed = [old for old in _RENAMED_KEYS if old in data]
+    if not renamed:
+        return data
+    data = dict(data)
+    for old in renamed:
+        new = _RENAMED_KEYS[old]
+        if new in data:
+            raise EnvSpecError(
+                f"{source}: {new}: expected either '{new}:' or its old spelling '{old}:', "
+                f"got both keys"
+            )
+        warnings.warn(
+            f"{source}: the key '{old}:' is deprecated; rename it to '{new}:' "
+            "(as ML-Agents spells it)",
+            FutureWarning,
+            stacklevel=3,
+        )
+        data[new] = data.pop(old)
+    return data
 
 
 def load_spec(path: str | os.PathLike[str]) -> EnvSpec:
@@ -254,7 +285,7 @@ def load_spec(path: str | os.PathLike[str]) -> EnvSpec:
     try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as error:
-        raise EnvSpecError(f"{path}: not valid YAML: {error}") from error
+        raise EnvSpecError(f"{path}: expected valid YAML, got a parse error: {error}") from error
     return EnvSpec.from_dict(data, source=str(path))
 
 
@@ -278,8 +309,8 @@ def _resolve_wrapper(name: str) -> Callable[..., gym.Env]:
         return WRAPPERS[name]
     if ":" not in name:
         raise EnvSpecError(
-            f"unknown wrapper {name!r}; known wrappers: {sorted(WRAPPERS)}, or give an import "
-            "path 'package.module:Class'"
+            f"wrappers: expected one of {sorted(WRAPPERS)} or an import path "
+            f"'package.module:Class', got {name!r}"
         )
     return _import_target(name, "wrapper")
 
@@ -287,8 +318,8 @@ def _resolve_wrapper(name: str) -> Callable[..., gym.Env]:
 def _unknown_id_message(env_id: str, error: Exception) -> str:
     registered_id = env_id.rpartition(":")[2]  # "module:Id" imports module, then makes Id
     matches = difflib.get_close_matches(registered_id, list(gym.registry), n=5, cutoff=0.6)
-    close = f"; close matches: {', '.join(matches)}" if matches else ""
-    return f"unknown gymnasium id {env_id!r}{close} ({error})"
+    close = f"close matches: {', '.join(matches)}; " if matches else ""
+    return f"id: expected a registered gymnasium id, got {env_id!r} ({close}{error})"
 
 
 def make_env(spec: EnvSpec) -> gym.Env:
@@ -306,7 +337,7 @@ def make_env(spec: EnvSpec) -> gym.Env:
             them (:func:`make_vector_env` words them for the user).
     """
     if spec.kind != "gymnasium":
-        raise EnvSpecError(f"make_env needs a spec of kind gymnasium, actual kind: {spec.kind!r}")
+        raise EnvSpecError(f"make_env: expected a spec of kind gymnasium, got kind {spec.kind!r}")
     wrappers = [(w, _resolve_wrapper(w.name)) for w in spec.wrappers]
     kwargs = dict(spec.kwargs)
     if spec.renders:
@@ -334,7 +365,9 @@ def _make_pettingzoo(spec: EnvSpec, copies: int, launcher: str) -> MultiBehavior
     path = spec.id if ":" in spec.id else f"{spec.id}:parallel_env"
     make_parallel = _import_target(path, "pettingzoo env")
     if not callable(make_parallel):
-        raise EnvSpecError(f"pettingzoo env {path!r} is not callable")
+        raise EnvSpecError(
+            f"pettingzoo env {path!r}: expected a callable, got a {type(make_parallel).__name__}"
+        )
     use_headless_pygame()
     kwargs = dict(spec.kwargs)
     return PettingZooBehaviors(

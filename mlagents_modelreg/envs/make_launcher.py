@@ -16,7 +16,7 @@ Examples::
         --pettingzoo pettingzoo.sisl.pursuit_v5 --kwargs '{"max_cycles": 500}'
     python -m mlagents_modelreg.envs.make_launcher KnightsArchersZombies \\
         --pettingzoo pettingzoo.butterfly.knights_archers_zombies_v11 \\
-        --behaviours '{"Archer": ["archer_0", "archer_1"], "Knight": ["knight_0", "knight_1"]}'
+        --behaviors '{"Archer": ["archer_0", "archer_1"], "Knight": ["knight_0", "knight_1"]}'
 
 By default the environment is built once first, so a spec that cannot launch is refused
 before anything is written; the observation and action shapes are printed.
@@ -114,7 +114,7 @@ def spec_text(name: str, spec: EnvSpec, comment: str = "") -> str:
         f"# Env spec of the launcher {name} beside this file. Behaviour name: {name!r}\n"
         "# (a PettingZoo env whose agents form several groups: one name per group).\n"
         "# Keys: kind (gymnasium | pettingzoo), id, kwargs, wrappers, copies, and for pettingzoo\n"
-        "# behaviours and teams; see mlagents_modelreg/envs/gym_factory.py and\n"
+        "# behaviors and teams; see mlagents_modelreg/envs/gym_factory.py and\n"
         "# mlagents_modelreg/envs/pettingzoo_groups.py.\n"
         "# `python -m mlagents_modelreg.envs.describe` prints the shapes the trainer sees.\n"
     )
@@ -141,9 +141,7 @@ def write_launcher(
         FileExistsError: A file exists and force is False.
     """
     if not _NAME.fullmatch(name):
-        raise ValueError(
-            f"launcher name must consist of letters, digits, '_' and '-', actual value: {name!r}"
-        )
+        raise ValueError(f"launcher name: expected letters, digits, '_' and '-', got {name!r}")
     directory.mkdir(parents=True, exist_ok=True)
     launcher, spec_file = directory / name, directory / (name + SPEC_SUFFIX)
     for path in (launcher, spec_file):
@@ -179,9 +177,9 @@ def _json_object(what: str, text: str) -> dict[str, Any]:
     try:
         value = json.loads(text)
     except json.JSONDecodeError as error:
-        raise ValueError(f"{what}: not valid JSON ({error})") from error
+        raise ValueError(f"{what}: expected a JSON object, got invalid JSON ({error})") from error
     if not isinstance(value, dict):
-        raise ValueError(f"{what}: expected a JSON object, actual value: {value!r}")
+        raise ValueError(f"{what}: expected a JSON object, got {value!r}")
     return value
 
 
@@ -214,7 +212,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--copies", type=int, default=1, help="environment copies per build (default 1)"
     )
     parser.add_argument(
+        "--behaviors",
         "--behaviours",
+        dest="behaviors",
         default=None,
         metavar="JSON",
         help="pettingzoo: JSON object behaviour name -> agents (default: grouped by spaces "
@@ -250,7 +250,7 @@ def _spec_from_options(options: argparse.Namespace) -> EnvSpec:
         "wrappers": wrappers,
         "copies": options.copies,
     }
-    for key in ("behaviours", "teams"):
+    for key in ("behaviors", "teams"):
         value = getattr(options, key)
         if value is not None:
             data[key] = _json_object(f"--{key}", value)

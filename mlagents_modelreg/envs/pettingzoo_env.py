@@ -125,7 +125,7 @@ class PettingZooBehaviors(MultiBehaviorEnv):
             launcher: The launcher's name: the behaviour name when all agents form one group,
                 the prefix of the default behaviour names otherwise.
             env_fns: One callable per copy, each returning a fresh ParallelEnv.
-            behaviours: Behaviour name -> agents (a spec's ``behaviours:``); None for the
+            behaviours: Behaviour name -> agents (a spec's ``behaviors:``); None for the
                 default grouping.
             teams: Team name -> agents (a spec's ``teams:``); None for one team per behaviour.
 
@@ -134,12 +134,14 @@ class PettingZooBehaviors(MultiBehaviorEnv):
             EnvSpecError: ``behaviours`` or ``teams`` do not fit the env's agents.
         """
         if not env_fns:
-            raise ValueError("PettingZooBehaviors needs at least one copy, actual value: 0")
+            raise ValueError("PettingZooBehaviors: env_fns: expected at least one copy, got 0")
         self.envs = [make() for make in env_fns]
         first = self.envs[0]
         self.agent_names = list(first.possible_agents)
         if not self.agent_names:
-            raise ValueError(f"the PettingZoo env {first!r} has no possible_agents")
+            raise ValueError(
+                f"PettingZoo env {first!r}: possible_agents: expected at least one agent, got none"
+            )
         self._spaces = {
             agent: (_served_space(first.observation_space(agent)), first.action_space(agent))
             for agent in self.agent_names

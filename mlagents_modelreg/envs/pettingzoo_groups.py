@@ -4,7 +4,7 @@ Behaviours: by default, agents whose observation and action spaces are equal and
 have the same prefix (the text before a trailing ``_<number>``: ``adversary_0`` ->
 ``adversary``) share one behaviour. With one such group it is named after the launcher; with
 several, ``<launcher>_<prefix>`` (``<launcher>_<first agent>`` where two groups share a prefix).
-An env spec's ``behaviours:`` mapping (behaviour name -> agents) replaces that grouping; its
+An env spec's ``behaviors:`` mapping (behaviour name -> agents) replaces that grouping; its
 names are used as they are.
 
 Teams: by default the agents of one behaviour in one environment copy form a team. An env
@@ -36,7 +36,7 @@ def agent_prefix(agent: str) -> str:
 
 
 def parse_agent_mapping(value: object, *, key: str, source: str) -> AgentMapping:
-    """Checks the shape of a spec's ``behaviours:`` or ``teams:`` value.
+    """Checks the shape of a spec's ``behaviors:`` or ``teams:`` value.
 
     Args:
         value: The parsed YAML value.
@@ -124,7 +124,7 @@ def group_behaviours(
         launcher: The launcher's name.
         agents: The env's possible_agents.
         spaces_of: An agent's (observation space, action space).
-        behaviours: The spec's ``behaviours:`` mapping, or None for the default grouping.
+        behaviours: The spec's ``behaviors:`` mapping, or None for the default grouping.
 
     Returns:
         Behaviour name -> its agents, in possible_agents order within each behaviour.
@@ -135,12 +135,12 @@ def group_behaviours(
     """
     if behaviours is None:
         return _default_behaviours(launcher, agents, spaces_of)
-    _check_known(behaviours, agents, "behaviours")
+    _check_known(behaviours, agents, "behaviors")
     listed = {agent for members in behaviours.values() for agent in members}
     missing = [agent for agent in agents if agent not in listed]
     if missing:
         raise EnvSpecError(
-            f"behaviours: expected every agent of possible_agents in a behaviour, got none for "
+            f"behaviors: expected every agent of possible_agents in a behaviour, got none for "
             f"{missing[0]!r}" + (f" (and {missing[1:]})" if len(missing) > 1 else "")
         )
     mapping: AgentMapping = {}
@@ -150,7 +150,7 @@ def group_behaviours(
         for agent in ordered[1:]:
             if spaces_of(agent) != first:
                 raise EnvSpecError(
-                    f"behaviours.{name}: expected the spaces of {ordered[0]!r} "
+                    f"behaviors.{name}: expected the spaces of {ordered[0]!r} "
                     f"(observation {first[0]}, action {first[1]}) for every agent, got "
                     f"observation {spaces_of(agent)[0]}, action {spaces_of(agent)[1]} for "
                     f"{agent!r}"

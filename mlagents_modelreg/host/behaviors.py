@@ -160,11 +160,11 @@ def per_agent(behavior: str, what: str, values: object, dtype: type, n: int) -> 
         array: np.ndarray = np.asarray(values, dtype=dtype)
     except (TypeError, ValueError) as error:
         raise HostError(
-            f"behaviour {behavior!r}: env.step returned a non-numeric {what}"
+            f"behaviour {behavior!r}: env.step's {what}: expected numbers, got a non-numeric "
+            f"{type(values).__name__}"
         ) from error
     if array.shape != (n,):
         raise HostError(
-            f"behaviour {behavior!r}: env.step returned {what} of the wrong shape. "
-            f"Expected: ({n},), actual: {array.shape}"
+            f"behaviour {behavior!r}: env.step's {what}: expected shape ({n},), got {array.shape}"
         )
     return array

@@ -46,7 +46,7 @@ def register_env(name: str, factory: EnvFactory | str, *, areas_per_build: int =
         ValueError: areas_per_build is below 1.
     """
     if areas_per_build < 1:
-        raise ValueError(f"areas_per_build must be at least 1, actual value: {areas_per_build}")
+        raise ValueError(f"areas_per_build: expected at least 1, got {areas_per_build!r}")
     _REGISTRY[name] = _Entry(factory, areas_per_build)
 
 
@@ -71,7 +71,7 @@ def resolve_factory(spec: EnvFactory | str) -> EnvFactory:
         return spec
     module_name, _, attribute = spec.partition(":")
     if not module_name or not attribute:
-        raise HostError(f"env factory {spec!r}: expected 'package.module:function'")
+        raise HostError(f"env factory: expected 'package.module:function', got {spec!r}")
     try:
         target: object = importlib.import_module(module_name)
         for part in attribute.split("."):
@@ -79,7 +79,7 @@ def resolve_factory(spec: EnvFactory | str) -> EnvFactory:
     except (ImportError, AttributeError) as error:
         raise HostError(f"env factory {spec!r} cannot be imported: {error}") from error
     if not callable(target):
-        raise HostError(f"env factory {spec!r} is not callable")
+        raise HostError(f"env factory {spec!r}: expected a callable, got a {type(target).__name__}")
     return target
 
 
@@ -100,7 +100,9 @@ def make_env(name: str, *, num_areas: int, seed: int | None) -> VectorEnv | Mult
     entry = _REGISTRY.get(name)
     if entry is None:
         known = ", ".join(registered_names()) or "none"
-        raise HostError(f"no environment registered as {name!r} (registered: {known})")
+        raise HostError(
+            f"environment name: expected a registered one (registered: {known}), got {name!r}"
+        )
     factory = resolve_factory(entry.factory)
     return factory(name, num_areas=entry.areas_per_build * max(1, num_areas), seed=seed)
 

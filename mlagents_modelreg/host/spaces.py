@@ -91,19 +91,19 @@ class ObservationAdapter:
         """
         if not isinstance(batch, np.ndarray):
             raise HostError(
-                f"behaviour {behavior!r}: observation {self.index} is a "
-                f"{type(batch).__name__}, expected a numpy array"
+                f"behaviour {behavior!r}: observation {self.index}: expected a numpy array, "
+                f"got a {type(batch).__name__}"
             )
         expected = (num_envs, *self.shape)
         if batch.shape != expected:
             raise HostError(
-                f"behaviour {behavior!r}: observation {self.index} has the wrong shape. "
-                f"Expected: {expected}, actual: {batch.shape}"
+                f"behaviour {behavior!r}: observation {self.index}: expected shape {expected}, "
+                f"got {batch.shape}"
             )
         if batch.dtype.kind not in _NUMERIC_KINDS:
             raise HostError(
-                f"behaviour {behavior!r}: observation {self.index} has the wrong dtype. "
-                f"Expected: a numeric dtype, actual: {batch.dtype}"
+                f"behaviour {behavior!r}: observation {self.index}: expected a numeric dtype, "
+                f"got {batch.dtype}"
             )
         if batch.dtype.kind == "f" and not np.isfinite(batch).all():
             slots = np.flatnonzero(~np.isfinite(batch.reshape(num_envs, -1)).all(axis=1))
@@ -126,7 +126,7 @@ class ObservationAdapter:
         exact = batch.astype(np.uint8)
         if not np.array_equal(exact, batch):
             raise HostError(
-                f"behaviour {behavior!r}: observation {self.index} is a uint8 image, expected "
+                f"behaviour {behavior!r}: observation {self.index} (a uint8 image): expected "
                 f"integers from 0 to 255, got values from {batch.min()} to {batch.max()} "
                 f"({batch.dtype})"
             )
@@ -138,8 +138,8 @@ def _observation_adapter(
 ) -> ObservationAdapter:
     if not isinstance(space, spaces.Box):
         raise HostError(
-            f"behaviour {behavior!r}: unsupported observation space {_describe(space)}; "
-            "expected a Box or a Tuple of Boxes"
+            f"behaviour {behavior!r}: observation space: expected a Box or a Tuple of Boxes, "
+            f"got {_describe(space)}"
         )
     shape = tuple(int(d) for d in space.shape)
     if len(shape) == 1 and shape[0] > 0:
@@ -159,8 +159,8 @@ def _observation_adapter(
         divisor = _UINT8_DIVISOR if uint8 else 1.0
         return ObservationAdapter(index, shape, header, visual=True, divisor=divisor)
     raise HostError(
-        f"behaviour {behavior!r}: unsupported observation space {_describe(space)}; a Box must "
-        "have rank 1 (vector) or rank 3 (H, W, C image) and no empty dimension"
+        f"behaviour {behavior!r}: observation space: expected a Box of rank 1 (vector) or "
+        f"rank 3 (H, W, C image) and no empty dimension, got {_describe(space)}"
     )
 
 
@@ -215,8 +215,8 @@ class ActionAdapter:
             return self.placeholder(count)
         if len(actions) != count:
             raise HostError(
-                f"behaviour {behavior!r}: the trainer sent {len(actions)} actions for "
-                f"{count} agents that requested a decision"
+                f"behaviour {behavior!r}: trainer actions: expected one for each of the "
+                f"{count} agents that requested a decision, got {len(actions)}"
             )
         if self.continuous_size:
             return self._continuous(behavior, actions).astype(self.dtype, copy=False)
@@ -237,14 +237,17 @@ class ActionAdapter:
     def _discrete(self, behavior: str, actions: AgentActions) -> np.ndarray:
         branches = len(self.discrete_branches)
         if any(len(a) != branches for a in actions.discrete):
+            sizes = sorted({len(a) for a in actions.discrete})
             raise HostError(
-                f"behaviour {behavior!r}: expected {branches} discrete actions per agent"
+                f"behaviour {behavior!r}: expected {branches} discrete actions per agent, "
+                f"got {sizes}"
             )
         values = np.array(actions.discrete, dtype=np.int64).reshape(len(actions), branches)
         if (values < 0).any() or (values >= np.array(self.discrete_branches)).any():
             raise HostError(
-                f"behaviour {behavior!r}: discrete action out of range for branches "
-                f"{self.discrete_branches}"
+                f"behaviour {behavior!r}: expected discrete actions from 0 to branch size - 1 "
+                f"for branches {self.discrete_branches}, got values from {values.min()} to "
+                f"{values.max()}"
             )
         return values
 
@@ -260,8 +263,8 @@ def _action_adapter(behavior: str, space: object) -> ActionAdapter:
         start = np.asarray(space.start, dtype=np.int64)
         return ActionAdapter(0, branches, np.dtype(np.int64), start, False)
     raise HostError(
-        f"behaviour {behavior!r}: unsupported action space {_describe(space)}; expected a rank-1 "
-        "Box, a Discrete or a rank-1 MultiDiscrete"
+        f"behaviour {behavior!r}: action space: expected a rank-1 Box, a Discrete or a rank-1 "
+        f"MultiDiscrete, got {_describe(space)}"
     )
 
 
@@ -280,14 +283,14 @@ def check_vector_env(behavior: str, env: object) -> VectorEnv:
     """
     if not isinstance(env, VectorEnv):
         raise HostError(
-            f"behaviour {behavior!r}: the factory returned a {type(env).__name__}, expected "
-            "a gymnasium.vector.VectorEnv"
+            f"behaviour {behavior!r}: factory: expected a gymnasium.vector.VectorEnv, got a "
+            f"{type(env).__name__}"
         )
     mode = (env.metadata or {}).get("autoreset_mode", AutoresetMode.NEXT_STEP)
     if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.NEXT_STEP.value):
         raise HostError(
-            f"behaviour {behavior!r}: the env's autoreset_mode is {mode}, only "
-            "AutoresetMode.NEXT_STEP is supported"
+            f"behaviour {behavior!r}: autoreset_mode: expected AutoresetMode.NEXT_STEP (the only "
+            f"one supported), got {mode}"
         )
     return env
 
@@ -361,7 +364,10 @@ class BehaviorAdapter:
             members = (space,)
             is_tuple = False
         if not members:
-            raise HostError(f"behaviour {behavior!r}: the observation space is an empty Tuple")
+            raise HostError(
+                f"behaviour {behavior!r}: observation space: expected a Tuple of one or more "
+                "Boxes, got an empty Tuple"
+            )
         observations = tuple(
             _observation_adapter(
                 behavior, i, member, names[i] if i < len(names) else "", png_images

@@ -47,10 +47,10 @@ class BrokenSensor(gym.Wrapper[np.ndarray, Any, np.ndarray, Any], gym.utils.Reco
         gym.utils.RecordConstructorArgs.__init__(self, drop=drop, num_stack=num_stack)
         gym.Wrapper.__init__(self, env)
         if not isinstance(num_stack, int) or isinstance(num_stack, bool) or num_stack < 1:
-            raise ValueError(f"num_stack needs to be an integer >= 1, actual value: {num_stack!r}")
+            raise ValueError(f"num_stack: expected an integer >= 1, got {num_stack!r}")
         space = env.observation_space
         if not isinstance(space, spaces.Box) or not space.shape:
-            raise ValueError(f"BrokenSensor needs a Box observation space, actual value: {space}")
+            raise ValueError(f"BrokenSensor: expected a Box observation space, got {space}")
         self._keep = self._kept_entries(space, drop)
         low = space.low if self._keep is None else space.low[self._keep]
         high = space.high if self._keep is None else space.high[self._keep]
@@ -69,21 +69,23 @@ class BrokenSensor(gym.Wrapper[np.ndarray, Any, np.ndarray, Any], gym.utils.Reco
         if not drop:
             return None
         if len(space.shape) != 1:
-            raise ValueError(f"drop needs a rank-1 Box observation space, actual value: {space}")
+            raise ValueError(f"drop: expected a rank-1 Box observation space, got {space}")
         size = space.shape[0]
         if any(not isinstance(i, int) or isinstance(i, bool) for i in drop):
-            raise ValueError(f"drop needs integer indices, actual value: {drop!r}")
+            raise ValueError(f"drop: expected integer indices, got {drop!r}")
         bad = [i for i in drop if not -size <= i < size]
         if bad:
             raise ValueError(
-                f"drop indices must lie in [{-size}, {size}) for an observation of {size} "
-                f"entries, actual value: {drop!r}"
+                f"drop: expected indices in [{-size}, {size}) for an observation of {size} "
+                f"entries, got {drop!r}"
             )
         dropped = {i % size for i in drop}
         if len(dropped) != len(drop):
-            raise ValueError(f"drop indices must be distinct, actual value: {drop!r}")
+            raise ValueError(f"drop: expected distinct indices, got {drop!r}")
         if len(dropped) == size:
-            raise ValueError(f"drop must keep at least one entry, actual value: {drop!r}")
+            raise ValueError(
+                f"drop: expected to keep at least one of the {size} entries, got {drop!r}"
+            )
         return np.array([i for i in range(size) if i not in dropped], dtype=np.int64)
 
     def _push(self, observation: np.ndarray) -> np.ndarray:

@@ -44,21 +44,19 @@ class MoreSensor(
         """
         if not isinstance(include_world_body, bool):
             raise TypeError(
-                f"include_world_body must be true or false, actual value: {include_world_body!r}"
+                f"include_world_body: expected true or false, got {include_world_body!r}"
             )
         gym.utils.RecordConstructorArgs.__init__(self, include_world_body=include_world_body)
         gym.ObservationWrapper.__init__(self, env)
         data: Any = getattr(env.unwrapped, "data", None)
         if not (hasattr(data, "cinert") and hasattr(data, "cvel")):
             raise TypeError(
-                f"MoreSensor needs a MuJoCo env (unwrapped.data with cinert and cvel), actual "
-                f"env: {env.unwrapped!r}"
+                f"MoreSensor: expected a MuJoCo env (unwrapped.data with cinert and cvel), "
+                f"got {env.unwrapped!r}"
             )
         space = env.observation_space
         if not isinstance(space, spaces.Box) or len(space.shape) != 1:
-            raise ValueError(
-                f"MoreSensor needs a rank-1 Box observation space, actual value: {space}"
-            )
+            raise ValueError(f"MoreSensor: expected a rank-1 Box observation space, got {space}")
         self._first_body = 0 if include_world_body else 1
         bodies = data.cinert.shape[0] - self._first_body
         extra = bodies * (_CINERT_SIZE + _CVEL_SIZE)

@@ -58,7 +58,7 @@ def _int_tuple(name: str, value: object, length: int) -> tuple[int, ...]:
         or len(value) != length
         or any(not isinstance(v, int) or isinstance(v, bool) for v in value)
     ):
-        raise ValueError(f"{name} needs {length} integers, actual value: {value!r}")
+        raise ValueError(f"{name}: expected {length} integers, got {value!r}")
     return tuple(int(v) for v in value)
 
 
@@ -119,20 +119,18 @@ class VecToPixel(gym.Wrapper[np.ndarray, Any, Any, Any], gym.utils.RecordConstru
         flags = (("grey", grey), ("difference", difference), ("mujoco_shadows", mujoco_shadows))
         for flag, value in flags:
             if not isinstance(value, bool):
-                raise ValueError(f"{flag} must be true or false, actual value: {value!r}")
+                raise ValueError(f"{flag}: expected true or false, got {value!r}")
         if env.render_mode != "rgb_array":
             raise ValueError(
-                f"VecToPixel needs an env made with render_mode='rgb_array', actual value: "
-                f"{env.render_mode!r}"
+                f"VecToPixel: expected an env made with render_mode='rgb_array', got "
+                f"render_mode={env.render_mode!r}"
             )
         self._crop = None if crop is None else _int_tuple("crop", crop, 4)
         self._resize = None if resize is None else _int_tuple("resize", resize, 2)
         if self._resize is not None and min(self._resize) < 1:
-            raise ValueError(f"resize needs positive sizes, actual value: {resize!r}")
+            raise ValueError(f"resize: expected positive sizes, got {resize!r}")
         if resample not in RESAMPLING:
-            raise ValueError(
-                f"resample must be one of {sorted(RESAMPLING)}, actual value: {resample!r}"
-            )
+            raise ValueError(f"resample: expected one of {sorted(RESAMPLING)}, got {resample!r}")
         self._resample = RESAMPLING[resample]
         self._tracker = self._check_tracker(center_on)
         self._grey = grey
@@ -155,11 +153,11 @@ class VecToPixel(gym.Wrapper[np.ndarray, Any, Any, Any], gym.utils.RecordConstru
         if center_on is None:
             return None
         if center_on not in TRACKERS:
-            raise ValueError(
-                f"center_on must be one of {sorted(TRACKERS)}, actual value: {center_on!r}"
-            )
+            raise ValueError(f"center_on: expected one of {sorted(TRACKERS)}, got {center_on!r}")
         if self._crop is None:
-            raise ValueError(f"center_on={center_on!r} needs crop=(top, left, height, width)")
+            raise ValueError(
+                f"crop: expected (top, left, height, width) with center_on={center_on!r}, got None"
+            )
         return TRACKERS[center_on]
 
     def _check_crop(self, frame_shape: tuple[int, ...]) -> None:
@@ -172,15 +170,15 @@ class VecToPixel(gym.Wrapper[np.ndarray, Any, Any, Any], gym.utils.RecordConstru
         inside = top >= 0 and left >= 0 and top + height <= frame_height
         if not (inside and left + width <= frame_width and height > 0 and width > 0):
             raise ValueError(
-                f"crop (top, left, height, width) must lie inside the {frame_height} x "
-                f"{frame_width} frame, actual value: {list(self._crop)}"
+                f"crop: expected (top, left, height, width) inside the {frame_height} x "
+                f"{frame_width} frame, got {list(self._crop)}"
             )
 
     def _render(self) -> np.ndarray:
         frame = self.env.render()
         if not isinstance(frame, np.ndarray) or frame.ndim != 3 or frame.shape[2] != 3:
             raise ValueError(
-                f"VecToPixel needs render() to return (H, W, 3) frames, actual value: "
+                f"VecToPixel: expected render() to return (H, W, 3) frames, got "
                 f"{getattr(frame, 'shape', frame)!r}"
             )
         return frame
