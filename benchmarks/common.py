@@ -13,7 +13,7 @@ from typing import Any
 
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
+from mlagents_modelreg.paths import CONFIG_DIR, ENV_DIR
 
 # ML-Agents' own SAC keys: everything else under hyperparameters in our configs is ours.
 STOCK_SAC_KEYS = {
@@ -34,7 +34,7 @@ def write_config(
     base: str, path: Path, edit: Callable[[dict[str, Any], dict[str, Any]], None]
 ) -> Path:
     """A shipped config, edited per behaviour as edit(behaviour settings, hyperparameters)."""
-    config = yaml.safe_load((ROOT / "trainer_configs" / base).read_text())
+    config = yaml.safe_load((CONFIG_DIR / base).read_text())
     for settings in config["behaviors"].values():
         edit(settings, settings["hyperparameters"])
     path.write_text(yaml.safe_dump(config))
@@ -92,7 +92,7 @@ def run_mlagents_learn(
     command = [
         str(Path(sys.executable).with_name("mlagents-learn")),
         str(config),
-        f"--env={ROOT / 'envs' / launcher}",
+        f"--env={ENV_DIR / launcher}",
         f"--run-id={run_id}",
         f"--results-dir={results_dir}",
         f"--base-port={port}",

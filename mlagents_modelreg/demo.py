@@ -19,7 +19,8 @@ import time
 from pathlib import Path
 
 from mlagents_modelreg.curves import Curve, read_curve
-from mlagents_modelreg.runs import REPO_ROOT, RunResult, RunSpec, run, run_parallel
+from mlagents_modelreg.paths import RESULTS_DIR
+from mlagents_modelreg.runs import RunResult, RunSpec, run, run_parallel
 
 SOURCE_ID = "demo-3DBall-source"
 TARGET_METHODS = ("transfer", "single")
@@ -118,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--target-steps", type=int, default=120000)
     parser.add_argument("--threshold", type=float, default=50.0)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--results-dir", type=Path, default=REPO_ROOT / "results")
+    parser.add_argument("--results-dir", type=Path, default=RESULTS_DIR)
     parser.add_argument("--base-port", type=int, default=5105)
     args = parser.parse_args(argv)
     if args.source_steps < 1 or args.target_steps < 1:

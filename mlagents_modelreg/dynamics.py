@@ -24,6 +24,7 @@ from mlagents_modelreg.checkpoint import (
     check_compatible,
     find_and_load_source,
 )
+from mlagents_modelreg.modes import Mode
 from mlagents_modelreg.networks import PolicyNetwork
 from mlagents_modelreg.regularizer import (
     DynamicsLosses,
@@ -31,7 +32,7 @@ from mlagents_modelreg.regularizer import (
     latent_dynamics_losses,
     latent_spread,
 )
-from mlagents_modelreg.settings import Mode, ModelRegFields
+from mlagents_modelreg.settings import ModelRegFields
 
 
 @dataclass(frozen=True)
@@ -148,7 +149,7 @@ class DynamicsRegularizer:
             )
 
     def _load(self, source: SourceCheckpoint, actor: PolicyNetwork) -> None:
-        if self.mode is Mode.FINETUNE:
+        if self.mode.spec.loads_policy_head:
             actor.load_state_dict(_check_same_head(source, actor), strict=False)
             for parameter in actor.head_parameters():
                 parameter.requires_grad_(False)
@@ -167,7 +168,7 @@ class DynamicsRegularizer:
                 keys.
         """
         own = self.model.state_dict()
-        loaded = sorted(key for key in own if key.split(".", 1)[0] in self.mode.frozen_components)
+        loaded = sorted(key for key in own if key.split(".", 1)[0] in self.mode.loaded_components)
         state = source.dynamics_state
         missing = [key for key in loaded if key not in state]
         unexpected = sorted(key for key in state if key not in own)

@@ -41,13 +41,13 @@ from typing import Any, Optional
 import attr
 import yaml
 
+from mlagents_modelreg.episode_log import read_episode_returns
+from mlagents_modelreg.paths import CONFIG_DIR, ENV_DIR
 from mlagents_modelreg.report import read_run, report, write_curve_file
-from mlagents_modelreg.runs import ENV_DIR, RunResult, RunSpec, run_parallel
+from mlagents_modelreg.runs import RunResult, RunSpec, run_parallel
 from mlagents_modelreg.scenarios import METHOD_MODES, METHODS_WITH_SOURCE, SCENARIOS, Scenario
 from mlagents_modelreg.settings import DQNModelRegSettings, SACModelRegSettings
-from mlagents_modelreg.trainer_support import read_episode_returns
 
-CONFIG_DIR = Path(__file__).resolve().parents[1] / "trainer_configs"
 GRID_COPY = "grid.yaml"
 _TOP_KEYS = {"name", "workers", "retries", "scenarios"}
 _SCENARIO_KEYS = {

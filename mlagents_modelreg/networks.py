@@ -186,7 +186,7 @@ class LatentNetworkBody(NetworkBody):
                 _use_paper_pixel_encoder(self, observation_specs, network_settings.hidden_units)
             self.latent_layer = linear_layer(self.h_size, latent_size)
         self.latent_size = latent_size
-        self.last_latent: Optional[torch.Tensor] = None
+        self._kept_latents: Optional[list[torch.Tensor]] = None
         self.policy_head: nn.Module
         if policy_head_layers > 0 and policy_head == "paper":
             self.policy_head = paper_head(latent_size, policy_head_layers, self.h_size)
@@ -241,13 +241,26 @@ class LatentNetworkBody(NetworkBody):
     ) -> tuple[torch.Tensor, Optional[torch.Tensor]]:
         """The policy head's features, as NetworkBody.forward returns its encoding.
 
-        The latent is kept in `last_latent` (with its graph, until the next call): SAC's
-        update runs the actor once on the mini-batch, and the regulariser reuses that
-        encoding of o instead of encoding o again.
+        Inside `keeping_latents`, the latent is also appended to that block's list.
         """
         latent = self.encode(inputs)
-        self.last_latent = latent
+        if self._kept_latents is not None:
+            self._kept_latents.append(latent)
         return self.policy_head(latent), memories
+
+    @contextlib.contextmanager
+    def keeping_latents(self) -> Iterator[list[torch.Tensor]]:
+        """Collects the latent of every forward pass inside the block (with its graph).
+
+        SAC's update runs the actor once on the mini-batch; the regulariser reuses that
+        encoding of o instead of encoding o again. Outside the block nothing is kept.
+        """
+        kept: list[torch.Tensor] = []
+        self._kept_latents = kept
+        try:
+            yield kept
+        finally:
+            self._kept_latents = None
 
     def encoder_parameters(self) -> list[nn.Parameter]:
         """Parameters of phi: everything up to and including the latent layer."""

@@ -32,8 +32,8 @@ import torch
 from torch import nn
 from torch.nn import functional
 
-#: Names of the parts of a LatentDynamicsModel, as used in its state_dict keys.
-COMPONENTS = ("action_encoder", "transition", "reward")
+from mlagents_modelreg.modes import COMPONENTS
+
 #: Element-wise losses of L_P and L_R.
 MODEL_LOSSES = ("mse", "huber")
 

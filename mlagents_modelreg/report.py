@@ -26,8 +26,8 @@ from pathlib import Path
 from typing import Any, Optional
 
 from mlagents_modelreg.curves import read_curve
+from mlagents_modelreg.episode_log import EPISODES_FILE, read_episode_returns
 from mlagents_modelreg.seed_stats import mean_interval, rank_test_greater
-from mlagents_modelreg.trainer_support import EpisodeLog, read_episode_returns
 
 _SEED_SUFFIX = re.compile(r"^(?P<group>.+?)[-_](?:s|seed)(?P<seed>\d+)$")
 EPISODE_WINDOW = 10  # per-episode returns are read as the mean of the last 10 episodes
@@ -64,8 +64,7 @@ def _behavior_dirs(run_dir: Path) -> list[Path]:
     return sorted(
         d
         for d in run_dir.iterdir()
-        if d.is_dir()
-        and (any(d.glob("events.out.tfevents.*")) or (d / EpisodeLog.FILE_NAME).is_file())
+        if d.is_dir() and (any(d.glob("events.out.tfevents.*")) or (d / EPISODES_FILE).is_file())
     )
 
 

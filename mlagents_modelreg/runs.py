@@ -16,11 +16,8 @@ from typing import Any, Optional
 
 import yaml
 
-from mlagents_modelreg.trainer_support import read_episode_returns
-
-REPO_ROOT = Path(__file__).resolve().parents[1]
-CONFIG_DIR = REPO_ROOT / "trainer_configs"
-ENV_DIR = REPO_ROOT / "envs"
+from mlagents_modelreg.episode_log import read_episode_returns
+from mlagents_modelreg.paths import CONFIG_DIR, ENV_DIR
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,6 @@ rejects unknown keys; the validators here reject bad values with
 
 # No `from __future__ import annotations`: cattrs 1.5 needs real types on attrs fields.
 
-import enum
 import math
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any, NewType, Optional
@@ -18,71 +17,9 @@ from mlagents.trainers.exception import TrainerConfigError
 from mlagents.trainers.sac.optimizer_torch import SACSettings
 from mlagents.trainers.settings import OffPolicyHyperparamSettings
 
+from mlagents_modelreg.modes import MODE_NAMES, Mode
 from mlagents_modelreg.regularizer import MODEL_LOSSES
 
-
-class Mode(str, enum.Enum):
-    """What the trainer does with the latent dynamics model.
-
-    Attributes:
-        LEARN: Learn P and R while training and regularise the encoder with them (the source
-            task; in a target task this is the paper's "Auxiliary" baseline).
-        TRANSFER: Load P, R and the action encoder from `transfer_from`, freeze them, and
-            regularise a fresh encoder with them (the paper's method, Algorithm 2).
-        TRANSFER_TRANSITION: Ablation: load and freeze P (and the action encoder); learn R.
-        TRANSFER_REWARD: Ablation: load and freeze R (and the action encoder); learn P.
-        SINGLE: No regulariser: the base learner on the same network ("Single" baseline).
-        FINETUNE: Load the source policy head, freeze it, train a new encoder without a
-            regulariser ("Fine-tune" baseline).
-        RANDOM: Ablation: a randomly initialised, frozen model regularises the encoder.
-        TIME_ALIGNED: Baseline ("Time-aligned", after Gupta et al. 2017; the paper's
-            appendix): before training, fit the encoder to the source's latents at the same
-            time steps of episodes replayed with the same actions (`alignment_data`, made by
-            `mlagents-modelreg align`), then train without a regulariser.
-    """
-
-    LEARN = "learn"
-    TRANSFER = "transfer"
-    TRANSFER_TRANSITION = "transfer_transition"
-    TRANSFER_REWARD = "transfer_reward"
-    SINGLE = "single"
-    FINETUNE = "finetune"
-    RANDOM = "random"
-    TIME_ALIGNED = "time_aligned"
-
-    @property
-    def needs_source(self) -> bool:
-        """Whether this mode loads weights from `transfer_from`."""
-        return self in _MODES_WITH_SOURCE
-
-    @property
-    def uses_regularizer(self) -> bool:
-        """Whether the encoder is trained with lambda * (L_P + L_R)."""
-        return self not in (Mode.SINGLE, Mode.FINETUNE, Mode.TIME_ALIGNED)
-
-    @property
-    def frozen_components(self) -> tuple[str, ...]:
-        """The parts of the dynamics model that stay fixed during training."""
-        return _FROZEN_COMPONENTS[self]
-
-
-_MODES_WITH_SOURCE = (
-    Mode.TRANSFER,
-    Mode.TRANSFER_TRANSITION,
-    Mode.TRANSFER_REWARD,
-    Mode.FINETUNE,
-)
-_FROZEN_COMPONENTS: dict[Mode, tuple[str, ...]] = {
-    Mode.LEARN: (),
-    Mode.TRANSFER: ("action_encoder", "transition", "reward"),
-    Mode.TRANSFER_TRANSITION: ("action_encoder", "transition"),
-    Mode.TRANSFER_REWARD: ("action_encoder", "reward"),
-    Mode.SINGLE: (),
-    Mode.FINETUNE: (),
-    Mode.RANDOM: ("action_encoder", "transition", "reward"),
-    Mode.TIME_ALIGNED: (),
-}
-MODE_NAMES = tuple(mode.value for mode in Mode)
 #: How lambda changes over a run: fixed, or linear from `regularizer_weight` to 0 at max_steps.
 WEIGHT_SCHEDULES = ("constant", "linear")
 #: How DQN's epsilon falls from `exploration_initial_eps` to `exploration_final_eps`.
@@ -138,7 +75,7 @@ class ModelRegFields:
     """The hyperparameters that both model-regularised trainers add.
 
     Attributes:
-        mode: One of MODE_NAMES; see Mode.
+        mode: One of MODE_NAMES; see mlagents_modelreg.modes.MODE_TABLE.
         transfer_from: Source of the transferred weights: the path of a source run's
             `checkpoint.pt` (or of its behaviour folder), or a source run id looked up in the
             results folder. Required by the transfer and finetune modes, refused otherwise.
@@ -224,12 +161,12 @@ class ModelRegFields:
 
     def __attrs_post_init__(self) -> None:
         mode = Mode(self.mode)
-        if mode is Mode.TIME_ALIGNED and self.alignment_data is None:
+        if mode.spec.pretrains_on_pairs and self.alignment_data is None:
             raise TrainerConfigError(
                 "hyperparameters.alignment_data: expected the alignment file that "
                 "`mlagents-modelreg align` writes for mode 'time_aligned', got none"
             )
-        if mode is not Mode.TIME_ALIGNED and self.alignment_data is not None:
+        if not mode.spec.pretrains_on_pairs and self.alignment_data is not None:
             raise TrainerConfigError(
                 "hyperparameters.alignment_data: expected no alignment file for mode "
                 f"'{mode.value}' (only 'time_aligned' reads one), got {self.alignment_data!r}"
@@ -242,7 +179,7 @@ class ModelRegFields:
         if not mode.needs_source and self.transfer_from is not None:
             raise TrainerConfigError(
                 f"hyperparameters.transfer_from: expected no source for mode '{mode.value}' "
-                f"(only {[m.value for m in _MODES_WITH_SOURCE]} load one), "
+                f"(only {[m.value for m in Mode if m.needs_source]} load one), "
                 f"got {self.transfer_from!r}"
             )
 

@@ -40,8 +40,8 @@ from mlagents_envs.base_env import (
 
 from mlagents_modelreg.dqn.optimizer import DQNModelRegOptimizer
 from mlagents_modelreg.networks import ModelRegActor, ModelRegQNetwork
+from mlagents_modelreg.paths import CONFIG_DIR
 from mlagents_modelreg.replay import MirroredAgentBuffer
-from mlagents_modelreg.runs import CONFIG_DIR
 from mlagents_modelreg.sac.optimizer import SACModelRegOptimizer
 
 #: Observation shapes (channels first for images) and actions of the shipped behaviours.

@@ -29,9 +29,10 @@ from mlagents_envs.base_env import ActionSpec, DimensionProperty, ObservationSpe
 from mlagents_modelreg.envs.gym_factory import load_spec
 from mlagents_modelreg.envs.wrappers import WRAPPERS
 from mlagents_modelreg.networks import ModelRegQNetwork
+from mlagents_modelreg.paths import ENV_DIR
 from mlagents_modelreg.regularizer import latent_spread
 
-SPEC = Path(__file__).resolve().parents[1] / "envs" / "CartPolePixelsV0.env.yaml"
+SPEC = ENV_DIR / "CartPolePixelsV0.env.yaml"
 
 
 def frames(count: int, seed: int) -> np.ndarray:

@@ -11,7 +11,7 @@ import yaml
 from mlagents_learn_helpers import REPO, launcher, mlagents_learn
 
 from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
-from mlagents_modelreg.trainer_support import read_episode_returns
+from mlagents_modelreg.episode_log import read_episode_returns
 
 
 def _config(path: Path, behavior: str, **hyperparameters) -> Path:

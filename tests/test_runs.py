@@ -8,8 +8,8 @@ from pathlib import Path
 import torch
 from mlagents_learn_helpers import free_port
 
+from mlagents_modelreg.episode_log import read_episode_returns
 from mlagents_modelreg.runs import RunResult, RunSpec, run_parallel
-from mlagents_modelreg.trainer_support import read_episode_returns
 
 
 def test_parallel_runs_are_interrupted_after_the_requested_episodes(tmp_path: Path) -> None:

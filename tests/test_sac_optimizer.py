@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import os
 import pickle
@@ -11,7 +12,6 @@ import pytest
 import torch
 from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.sac.optimizer_torch import TorchSACOptimizer
-from mlagents.trainers.torch_entities.networks import SimpleActor
 from trainer_helpers import (
     behavior_spec,
     make_batch,
@@ -23,7 +23,6 @@ from trainer_helpers import (
 
 from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, SourceCheckpointError
 from mlagents_modelreg.export import ModelRegModelSaver
-from mlagents_modelreg.regularizer import COMPONENTS
 
 
 def _trained_source(tmp_path: Path, updates: int = 3, **hyperparameters) -> tuple:
@@ -89,20 +88,28 @@ def test_reusing_the_actors_latent_gives_the_same_update(mode: str, tmp_path: Pa
     settings = trainer_settings(regularizer_weight=10.0, mode=mode, **extra)
     reusing = make_optimizer(spec, settings, seed=4)
     encoding_again = make_optimizer(spec, settings, seed=4)
-    body = encoding_again.actor.network_body
-    keeping_forward = body.forward
 
-    def forward_keeping_nothing(*args, **kwargs):
-        output = keeping_forward(*args, **kwargs)
-        body.last_latent = None  # forces the regulariser to encode o itself
-        return output
+    @contextlib.contextmanager
+    def keeping_nothing():
+        yield []  # forces the regulariser to encode o itself
 
-    body.forward = forward_keeping_nothing
+    encoding_again.actor.network_body.keeping_latents = keeping_nothing
+    passes = {}
+    for name, optimizer in (("reusing", reusing), ("encoding_again", encoding_again)):
+        body = optimizer.actor.network_body
+        encode = body.encode
+
+        def counted(inputs, _encode=encode, _name=name):
+            passes[_name] = passes.get(_name, 0) + 1
+            return _encode(inputs)
+
+        body.encode = counted
     batch = make_batch(spec)
     stats = []
     for optimizer in (reusing, encoding_again):
         torch.manual_seed(0)
         stats.append(optimizer.update(batch, 16))
+    assert passes["reusing"] == passes["encoding_again"] - 1  # phi(o) computed once, not twice
     assert stats[0]["Losses/Transition Loss"] == pytest.approx(stats[1]["Losses/Transition Loss"])
     for mine, theirs in zip(
         reusing.actor.parameters(), encoding_again.actor.parameters(), strict=True
@@ -302,13 +309,13 @@ def test_linear_head_ablation_builds_and_updates() -> None:
     optimizer.update(make_batch(spec), 16)
 
 
-def test_all_components_are_named() -> None:
-    assert set(COMPONENTS) == {"action_encoder", "transition", "reward"}
-
-
-def test_stock_actor_is_not_used() -> None:
-    policy = make_policy(behavior_spec(), trainer_settings())
-    assert type(policy.actor).__mro__[1] is SimpleActor
+def test_the_policy_acts_from_unit_norm_latents() -> None:
+    spec = behavior_spec((8,))
+    policy = make_policy(spec, trainer_settings(latent_size=6))
+    observations = [torch.randn(5, 8)]
+    latent = policy.actor.network_body.encode(observations)
+    assert latent.shape == (5, 6)
+    torch.testing.assert_close(latent.norm(dim=1), torch.ones(5))
 
 
 def test_linear_weight_schedule_reaches_zero_at_max_steps() -> None:

@@ -8,7 +8,6 @@ import numpy as np
 from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
 from mlagents.trainers.buffer import BufferKey
 from mlagents.trainers.exception import UnityTrainerException
-from mlagents.trainers.optimizer.torch_optimizer import TorchOptimizer
 from mlagents.trainers.policy.policy import Policy
 from mlagents.trainers.policy.torch_policy import TorchPolicy
 from mlagents.trainers.trainer.off_policy_trainer import OffPolicyTrainer
@@ -20,7 +19,7 @@ from mlagents_modelreg.multistep import add_multi_step_fields
 from mlagents_modelreg.networks import ModelRegQNetwork
 from mlagents_modelreg.replay import PrioritizedAgentBuffer
 from mlagents_modelreg.settings import DQNModelRegSettings
-from mlagents_modelreg.trainer_support import ModelRegTrainerMixin, refuse_memory, results_dir_of
+from mlagents_modelreg.trainer_mixin import ModelRegTrainerMixin
 
 TRAINER_NAME = "dqn_modelreg"
 
@@ -52,6 +51,9 @@ class DQNModelRegTrainer(ModelRegTrainerMixin, OffPolicyTrainer):
     DQNModelRegSettings.
     """
 
+    trainer_name = TRAINER_NAME
+    actor_class = ModelRegQNetwork
+    optimizer_class = DQNModelRegOptimizer
     policy: TorchPolicy
     optimizer: DQNModelRegOptimizer
     hyperparameters: DQNModelRegSettings
@@ -105,35 +107,20 @@ class DQNModelRegTrainer(ModelRegTrainerMixin, OffPolicyTrainer):
             if self.is_training:
                 self.optimizer.end_episode()
 
+    def check_behavior(self, behavior_name: str, behavior_spec: BehaviorSpec) -> None:
+        """Also refuses continuous actions and several discrete branches."""
+        super().check_behavior(behavior_name, behavior_spec)
+        check_action_spec(behavior_name, behavior_spec)
+
     def create_policy(
         self, parsed_behavior_id: BehaviorIdentifiers, behavior_spec: BehaviorSpec
     ) -> TorchPolicy:
         """A TorchPolicy whose actor is the epsilon-greedy ModelRegQNetwork."""
-        refuse_memory(
-            TRAINER_NAME, parsed_behavior_id.brain_name, self.trainer_settings.network_settings
-        )
-        check_action_spec(parsed_behavior_id.brain_name, behavior_spec)
-        policy = TorchPolicy(
-            self.seed,
-            behavior_spec,
-            self.trainer_settings.network_settings,
-            ModelRegQNetwork,
-            self.hyperparameters.network_kwargs(),
-        )
+        policy = super().create_policy(parsed_behavior_id, behavior_spec)
         policy.actor.exploration_epsilon = (
             self.hyperparameters.exploration_initial_eps if self.is_training else 0.0
         )
-        self.maybe_load_replay_buffer()
         return policy
-
-    def create_optimizer(self) -> TorchOptimizer:
-        """The DQN optimizer with the latent dynamics regulariser."""
-        return DQNModelRegOptimizer(
-            self.policy,
-            self.trainer_settings,
-            behavior_name=self.brain_name,
-            results_dir=results_dir_of(self.artifact_path),
-        )
 
     def get_policy(self, name_behavior_id: str) -> Policy:
         """The trainer's only policy."""

@@ -6,8 +6,10 @@ is regularised too, as in the authors' ML-Agents fork (`encode_critic`).
 
 from __future__ import annotations
 
+import contextlib
 import copy
-from dataclasses import dataclass
+from collections.abc import Iterator
+from dataclasses import dataclass, field
 from typing import Optional, cast
 
 import torch
@@ -32,8 +34,10 @@ class _UpdateState:
     """What one update hands from `update` to the loss hooks SAC's update calls.
 
     Attributes:
-        transitions: The mini-batch's (o, a, r, o') tensors.
+        transitions: The mini-batch's (o, a, r, o') tensors; None where nothing regularises.
         weight: lambda for this update.
+        forward_latents: Per encoder (by id), the latents of the forward passes SAC's update
+            ran through it, as `LatentNetworkBody.keeping_latents` collects them.
         actor_losses: L_P, L_R of the actor's encoder, once computed.
         critic_losses: L_P, L_R of V's encoder, once computed (regularize_critic).
         actor_latent: The actor's phi(o), for the spread diagnostics.
@@ -43,6 +47,7 @@ class _UpdateState:
 
     transitions: Optional[TransitionBatch]
     weight: float
+    forward_latents: dict[int, list[torch.Tensor]] = field(default_factory=dict)
     actor_losses: Optional[DynamicsLosses] = None
     critic_losses: Optional[DynamicsLosses] = None
     actor_latent: Optional[torch.Tensor] = None
@@ -183,9 +188,16 @@ class SACModelRegOptimizer(TorchSACOptimizer):
     ) -> tuple[DynamicsLosses, torch.Tensor]:
         """L_P, L_R of one encoder; phi(o) comes from the forward pass SAC has just run."""
         transitions = cast(TransitionBatch, state.transitions)
-        latent = body.last_latent
         batch_size = transitions.observations[0].shape[0]
-        if latent is None or not latent.requires_grad or latent.shape[0] != batch_size:
+        latent = next(
+            (
+                kept
+                for kept in state.forward_latents.get(id(body), [])
+                if kept.requires_grad and kept.shape[0] == batch_size
+            ),
+            None,
+        )
+        if latent is None:
             latent = body.encode(transitions.observations)
         detach_next = self.hyperparameters.detach_next_latent
         with torch.set_grad_enabled(not detach_next):
@@ -239,33 +251,57 @@ class SACModelRegOptimizer(TorchSACOptimizer):
     def update(self, batch: AgentBuffer, num_sequences: int) -> dict[str, float]:
         """One SAC update with the regulariser, in Algorithm 1's order.
 
-        1. Fit P and R on the stable encoder (learn mode only).
+        1. Fit P and R on the stable encoder's latents (learn mode only; line 5).
         2. SAC's update, whose policy (and, with regularize_critic, value) loss carries
-           lambda * (L_P + L_R) of the encoder being trained.
-        3. Refresh the stable encoder every `stable_encoder_interval` updates.
+           lambda * (L_P + L_R) of the encoder being trained (line 6).
+        3. Refresh the stable encoder every `stable_encoder_interval` updates (line 7).
         """
-        fit_losses = None
         transitions = None
         if self.dynamics.mode.uses_regularizer:
             transitions = TransitionBatch.from_buffer(
                 batch, len(self.policy.behavior_spec.observation_specs), discrete=False
             )
-            fit_losses = self._fit_dynamics_model(transitions)
+        fit_losses = self._fit_dynamics_model(transitions) if transitions is not None else None
         state = _UpdateState(
             transitions=transitions,
             weight=self.dynamics.weight_at(self.policy.get_current_step()),
         )
-        self._state = state
-        try:
+        with self._handing_to_losses(state):
             stats = super().update(batch, num_sequences)
-        finally:
-            self._state = None
         self._num_updates += 1
-        if (
-            self.stable_encoder is not None
-            and self._num_updates % self.stable_encoder_interval == 0
+        if self.stable_encoder is not None and (
+            self._num_updates % self.stable_encoder_interval == 0
         ):
             self.stable_encoder.load_state_dict(self.actor.network_body.state_dict())
+        return self._with_regularizer_stats(stats, state, fit_losses)
+
+    @contextlib.contextmanager
+    def _handing_to_losses(self, state: _UpdateState) -> Iterator[None]:
+        """Gives `state` to sac_policy_loss and sac_value_loss for one SAC update.
+
+        SAC's update calls those hooks itself, so the state cannot travel as an argument; it
+        is readable only inside this block, together with the latents of the forward passes
+        that the update runs through the regularised encoders.
+        """
+        bodies = [self.actor.network_body]
+        if self._critic_body is not None:
+            bodies.append(self._critic_body)
+        with contextlib.ExitStack() as stack:
+            for body in bodies:
+                state.forward_latents[id(body)] = stack.enter_context(body.keeping_latents())
+            self._state = state
+            try:
+                yield
+            finally:
+                self._state = None
+
+    def _with_regularizer_stats(
+        self,
+        stats: dict[str, float],
+        state: _UpdateState,
+        fit_losses: Optional[DynamicsLosses],
+    ) -> dict[str, float]:
+        """SAC's stats with its losses before the regulariser, and the regulariser's own."""
         stats["Losses/Policy Loss"] = state.base_policy_loss
         if state.critic_losses is not None:
             stats["Losses/Value Loss"] = state.base_value_loss

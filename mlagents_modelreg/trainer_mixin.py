@@ -1,0 +1,218 @@
+"""What both model-regularised trainers add to ML-Agents' trainer classes, in one mixin."""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+from typing import Any, ClassVar
+
+from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
+from mlagents.trainers.buffer import AgentBuffer
+from mlagents.trainers.exception import UnityTrainerException
+from mlagents.trainers.model_saver.model_saver import BaseModelSaver
+from mlagents.trainers.optimizer.torch_optimizer import TorchOptimizer
+from mlagents.trainers.policy.policy import Policy
+from mlagents.trainers.policy.torch_policy import TorchPolicy
+from mlagents.trainers.settings import NetworkSettings, TrainerSettings
+from mlagents.trainers.torch_entities.networks import SimpleActor
+from mlagents.trainers.trajectory import ObsUtil
+from mlagents_envs.base_env import BehaviorSpec
+from mlagents_envs.logging_util import get_logger
+
+from mlagents_modelreg.episode_log import EpisodeLog
+from mlagents_modelreg.export import ModelRegModelSaver
+from mlagents_modelreg.replay import MirroredAgentBuffer
+from mlagents_modelreg.time_aligned import AlignmentData, AlignmentDataError, pretrain_encoders
+
+logger = get_logger(__name__)
+
+
+def refuse_memory(trainer_name: str, behavior_name: str, network_settings: NetworkSettings) -> None:
+    """Stops a behaviour that asks for a recurrent network, which the latent model cannot use.
+
+    Raises:
+        UnityTrainerException: If `network_settings.memory` is set.
+    """
+    if network_settings.memory is not None:
+        raise UnityTrainerException(
+            f"{trainer_name}: behaviour {behavior_name!r} sets network_settings.memory; "
+            "expected no memory (recurrent encoders are not supported)"
+        )
+
+
+def results_dir_of(artifact_path: str) -> str:
+    """The results folder (`--results-dir`) of a trainer's `results/<run-id>/<behaviour>`."""
+    return os.path.dirname(os.path.dirname(os.path.abspath(artifact_path)))
+
+
+class ModelRegTrainerMixin:
+    """What both trainers add to ML-Agents' trainer classes; list it before their base.
+
+    A replay buffer that samples with numpy (MirroredAgentBuffer), the ONNX exporter that
+    works on current torch, the per-episode log, and a set-up that cannot write over a run:
+    ML-Agents keeps a policy in `self.policies` before the optimizer exists and saves every
+    trainer in a `finally:` even when set-up failed, so a failed transfer source or resume
+    would save an empty checkpoint over the trained one. Here the policy is only kept once
+    the optimizer is built and the saver has registered and loaded it. In mode time_aligned
+    the encoders are pre-trained on the alignment file once that is done, in a new run only
+    (a resumed run loads the pre-trained weights from its checkpoint).
+
+    A trainer names its actor and optimizer classes (and its name); the policy and the
+    optimizer are built here the same way for both.
+    """
+
+    #: The trainer type's name in YAML (`trainer_type:`).
+    trainer_name: ClassVar[str]
+    #: The policy's network: encoder -> unit-norm latent -> head.
+    actor_class: ClassVar[type[SimpleActor]]
+    #: The optimizer with the latent dynamics regulariser; takes the policy, the trainer
+    #: settings, and the keywords behavior_name and results_dir.
+    optimizer_class: ClassVar[type[TorchOptimizer]]
+
+    artifact_path: str
+    brain_name: str
+    collected_rewards: dict[str, dict[str, float]]
+    load: bool
+    policies: dict[str, Policy]
+    hyperparameters: Any
+    trainer_settings: Any
+    optimizer: Any
+    policy: Any
+    seed: int
+    _step: int
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.update_buffer = MirroredAgentBuffer(self.replay_capacity)
+
+    @property
+    def replay_capacity(self) -> int:
+        """Transitions the replay buffer can come to hold.
+
+        buffer_size, or max_steps if fewer: a run never stores more transitions than it takes
+        steps.
+        """
+        return min(self.hyperparameters.buffer_size, self.trainer_settings.max_steps)
+
+    def actor_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of `actor_class` besides ML-Agents' own four."""
+        return self.hyperparameters.network_kwargs()
+
+    def check_behavior(self, behavior_name: str, behavior_spec: BehaviorSpec) -> None:
+        """Refuses, before anything is built, a behaviour this trainer cannot learn.
+
+        Raises:
+            UnityTrainerException: Naming the behaviour and what it asks for.
+        """
+        refuse_memory(self.trainer_name, behavior_name, self.trainer_settings.network_settings)
+
+    def create_policy(
+        self, parsed_behavior_id: BehaviorIdentifiers, behavior_spec: BehaviorSpec
+    ) -> TorchPolicy:
+        """A TorchPolicy with `actor_class` (what the ONNX exporter traces)."""
+        self.check_behavior(parsed_behavior_id.brain_name, behavior_spec)
+        policy = TorchPolicy(
+            self.seed,
+            behavior_spec,
+            self.trainer_settings.network_settings,
+            self.actor_class,
+            self.actor_kwargs(),
+        )
+        self.maybe_load_replay_buffer()  # type: ignore[attr-defined]
+        return policy
+
+    def create_optimizer(self) -> TorchOptimizer:
+        """`optimizer_class` for the trainer's policy, told where its run's results are."""
+        return self.optimizer_class(  # type: ignore[call-arg]
+            self.policy,
+            self.trainer_settings,
+            behavior_name=self.brain_name,
+            results_dir=results_dir_of(self.artifact_path),
+        )
+
+    @functools.cached_property
+    def episode_log(self) -> EpisodeLog:
+        """The per-episode returns of this run (episodes.csv)."""
+        return EpisodeLog(self.artifact_path, resume=self.load)
+
+    def add_policy(self, parsed_behavior_id: BehaviorIdentifiers, policy: Policy) -> None:
+        """ML-Agents' add_policy; on any failure the trainer is left with no policy to save.
+
+        Raises:
+            Whatever building the optimizer or loading the checkpoint raised.
+        """
+        try:
+            super().add_policy(parsed_behavior_id, policy)  # type: ignore[misc]
+            if self.hyperparameters.parsed_mode.spec.pretrains_on_pairs and not self.load:
+                self._pretrain_time_aligned(policy)
+        except BaseException:
+            self.policies.clear()
+            raise
+
+    def _pretrain_time_aligned(self, policy: Policy) -> None:
+        """Fits the encoders to the alignment file's source latents (mode time_aligned).
+
+        Raises:
+            UnityTrainerException: The file is missing, unreadable, or made for other
+                observations or another latent size.
+        """
+        path = self.hyperparameters.alignment_data
+        try:
+            data = AlignmentData.load(path)
+            data.check_fits(
+                path,
+                [spec.shape for spec in policy.behavior_spec.observation_specs],
+                self.hyperparameters.latent_size,
+            )
+        except AlignmentDataError as error:
+            raise UnityTrainerException(f"hyperparameters.alignment_data: {error}") from error
+        encoders = self.optimizer.time_aligned_encoders()
+        if self.trainer_settings.network_settings.normalize:
+            # The normalisers would otherwise still be at mean 0, variance 1 when the encoder
+            # is fitted, and move to the observations' statistics as training starts.
+            pairs = AgentBuffer()
+            for index, observations in enumerate(data.observations):
+                pairs[ObsUtil.get_name_at(index)].extend(list(observations))
+            for encoder in encoders:
+                encoder.update_normalization(pairs)
+        result = pretrain_encoders(
+            encoders,
+            data,
+            epochs=self.hyperparameters.alignment_epochs,
+            batch_size=self.hyperparameters.alignment_batch_size,
+            learning_rate=self.hyperparameters.learning_rate,
+            seed=self.seed,
+        )
+        self.optimizer.after_encoder_pretraining()
+        summary = {"alignment_data": os.path.abspath(path), **result.summary()}
+        os.makedirs(self.artifact_path, exist_ok=True)
+        with open(os.path.join(self.artifact_path, "alignment.json"), "w") as file:
+            json.dump(summary, file, indent=2)
+        logger.info(
+            f"{self.brain_name}: time-aligned pre-training, {result.pairs} pairs, "
+            f"{len(result.losses)} batches: L_align {result.losses[0]:.5f} -> "
+            f"{result.losses[-1]:.5f} (the mean source latent would give "
+            f"{result.mean_latent_loss:.5f})"
+        )
+
+    def save_model(self) -> None:
+        """Saves model and replay buffer, unless set-up failed (then the run is left alone)."""
+        if not self.policies:
+            logger.warning(
+                f"{self.brain_name}: set-up did not finish; nothing saved, the run's files are "
+                "as they were"
+            )
+            return
+        super().save_model()  # type: ignore[misc]
+
+    def _update_end_episode_stats(self, agent_id: str, optimizer: Any) -> None:
+        self.episode_log.record(self._step, self.collected_rewards["environment"].get(agent_id, 0))
+        super()._update_end_episode_stats(agent_id, optimizer)  # type: ignore[misc]
+
+    @staticmethod
+    def create_model_saver(
+        trainer_settings: TrainerSettings, model_path: str, load: bool
+    ) -> BaseModelSaver:
+        """ML-Agents' saver with an ONNX exporter that works on current torch."""
+        return ModelRegModelSaver(trainer_settings, model_path, load)

@@ -1,0 +1,45 @@
+"""The mode table: consistent with the model, the settings and the README."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from mlagents_modelreg.modes import COMPONENTS, MODE_TABLE, Mode, ModeSpec, markdown_table
+from mlagents_modelreg.regularizer import LatentDynamicsModel
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def test_every_mode_has_a_row() -> None:
+    assert set(MODE_TABLE) == set(Mode)
+
+
+def test_the_component_names_are_the_models_modules() -> None:
+    model = LatentDynamicsModel(4, continuous_action_size=2)
+    assert {key.split(".", 1)[0] for key in model.state_dict()} == set(COMPONENTS)
+
+
+@pytest.mark.parametrize("mode", list(Mode))
+def test_a_regularising_mode_fits_what_it_does_not_freeze(mode: Mode) -> None:
+    spec = mode.spec
+    expected = {c for c in COMPONENTS if c not in spec.frozen} if spec.regularizes else set()
+    assert set(spec.fitted) == expected
+    assert mode.needs_source == bool(spec.loads or spec.loads_policy_head)
+
+
+def test_the_paper_modes_read_as_the_paper_says() -> None:
+    assert Mode.TRANSFER.loaded_components == COMPONENTS and Mode.TRANSFER.spec.fitted == ()
+    assert Mode.LEARN.spec.fitted == COMPONENTS and not Mode.LEARN.needs_source
+    assert not Mode.SINGLE.uses_regularizer and not Mode.SINGLE.needs_source
+    assert Mode.RANDOM.frozen_components == COMPONENTS and not Mode.RANDOM.needs_source
+
+
+def test_a_row_cannot_load_what_it_does_not_freeze() -> None:
+    with pytest.raises(ValueError, match="expected loads within frozen"):
+        ModeSpec("x", "x", loads=("transition",), frozen=())
+
+
+def test_the_readme_shows_the_table() -> None:
+    assert markdown_table() in README.read_text(encoding="utf-8")

@@ -1,0 +1,68 @@
+"""The trainer mixin: set-up that cannot write over a run, time-aligned pre-training."""
+
+from __future__ import annotations
+
+import pytest
+from mlagents.trainers.exception import UnityTrainerException
+from mlagents.trainers.settings import NetworkSettings
+
+from mlagents_modelreg.trainer_mixin import refuse_memory
+
+
+def test_recurrent_network_settings_are_refused() -> None:
+    settings = NetworkSettings(memory=NetworkSettings.MemorySettings())
+    with pytest.raises(UnityTrainerException, match=r"sets network_settings\.memory"):
+        refuse_memory("sac_modelreg", "3DBall", settings)
+
+
+class _Trainer:
+    """Stands in for ML-Agents' trainer under the mixin: add_policy keeps the policy."""
+
+    def add_policy(self, parsed_behavior_id: str, policy: object) -> None:
+        self.policies[parsed_behavior_id] = policy
+
+
+@pytest.mark.parametrize(
+    ("mode", "resumed", "pretrains"),
+    [
+        ("time_aligned", False, True),
+        ("time_aligned", True, False),  # the checkpoint holds the pre-trained encoder
+        ("single", False, False),
+    ],
+)
+def test_the_time_aligned_pretraining_runs_in_new_runs_only(
+    mode: str, resumed: bool, pretrains: bool
+) -> None:
+    from types import SimpleNamespace
+
+    from mlagents_modelreg.modes import Mode
+    from mlagents_modelreg.trainer_mixin import ModelRegTrainerMixin
+
+    class Trainer(ModelRegTrainerMixin, _Trainer):
+        def _pretrain_time_aligned(self, policy: object) -> None:
+            self.pretrained.append(policy)
+
+    trainer = object.__new__(Trainer)  # no ML-Agents set-up: only add_policy is exercised
+    trainer.policies, trainer.pretrained, trainer.load = {}, [], resumed
+    trainer.hyperparameters = SimpleNamespace(parsed_mode=Mode(mode))
+    trainer.add_policy("3DBallHard", "policy")
+    assert trainer.pretrained == (["policy"] if pretrains else [])
+    assert trainer.policies == {"3DBallHard": "policy"}
+
+
+def test_a_failed_pretraining_leaves_no_policy_to_save() -> None:
+    from types import SimpleNamespace
+
+    from mlagents_modelreg.modes import Mode
+    from mlagents_modelreg.trainer_mixin import ModelRegTrainerMixin
+
+    class Trainer(ModelRegTrainerMixin, _Trainer):
+        def _pretrain_time_aligned(self, policy: object) -> None:
+            raise UnityTrainerException("hyperparameters.alignment_data: bad file")
+
+    trainer = object.__new__(Trainer)
+    trainer.policies, trainer.load = {}, False
+    trainer.hyperparameters = SimpleNamespace(parsed_mode=Mode.TIME_ALIGNED)
+    with pytest.raises(UnityTrainerException, match="bad file"):
+        trainer.add_policy("3DBallHard", "policy")
+    assert trainer.policies == {}
