@@ -52,12 +52,37 @@ def as_stock_sac(settings: dict[str, Any], hyperparameters: dict[str, Any]) -> N
 
 @dataclass(frozen=True)
 class RunFigures:
-    """What one mlagents-learn run measured."""
+    """What one mlagents-learn run measured.
+
+    Attributes:
+        steps: Agent steps of the run.
+        advance_s: Seconds in TrainerController.advance (start-up left out).
+        updates: Optimizer updates.
+        peak_rss_bytes: Peak resident memory of the trainer process.
+        shares: Seconds per part of advance (see PROFILE_PARTS).
+    """
 
     steps: int
     advance_s: float
     updates: int
     peak_rss_bytes: int
+    shares: dict[str, float]
+
+
+#: The parts of TrainerController.advance a profile shows: each timers.json node's total.
+#: "sampling + rewards" is OffPolicyTrainer._update_policy minus the optimizer's update.
+PROFILE_PARTS = (
+    "env_step",
+    "communicator.exchange",
+    "process_trajectory",
+    "sampling + rewards",
+    "update",
+)
+_UPDATES = (
+    "SACModelRegOptimizer.update",
+    "DQNModelRegOptimizer.update",
+    "TorchSACOptimizer.update",
+)
 
 
 _PROBE = (
@@ -111,16 +136,25 @@ def run_mlagents_learn(
     timers = json.loads((logs / "timers.json").read_text())
     (advance,) = _find(timers, "TrainerController.advance")
     # sac_modelreg's update calls ML-Agents' inside it: count the outermost one.
-    updates = 0
-    for name in (
-        "SACModelRegOptimizer.update",
-        "DQNModelRegOptimizer.update",
-        "TorchSACOptimizer.update",
-    ):
-        updates = sum(node.get("count", 0) for node in _find(timers, name))
+    updates, update_s = 0, 0.0
+    for name in _UPDATES:
+        nodes = _find(timers, name)
+        updates = sum(node.get("count", 0) for node in nodes)
         if updates:
+            update_s = sum(node.get("total", 0.0) for node in nodes)
             break
+
+    def total(name: str) -> float:
+        return sum(node.get("total", 0.0) for node in _find(timers, name))
+
+    shares = {
+        "env_step": total("env_step"),
+        "communicator.exchange": total("communicator.exchange"),
+        "process_trajectory": total("process_trajectory"),
+        "sampling + rewards": total("OffPolicyTrainer._update_policy") - update_s,
+        "update": update_s,
+    }
     status = json.loads((logs / "training_status.json").read_text())
     (behavior,) = [key for key in status if key != "metadata"]
     steps = int(status[behavior]["checkpoints"][-1]["steps"])
-    return RunFigures(steps, float(advance["total"]), int(updates), int(rss_kib) * 1024)
+    return RunFigures(steps, float(advance["total"]), int(updates), int(rss_kib) * 1024, shares)

@@ -6,7 +6,8 @@ change the cost of a step), then, on the target launcher and the target's shippe
   (ML-Agents' request parser, Pipe and busy wait), ML-Agents' replay buffer;
 - ``sac_modelreg single`` and ``sac_modelreg transfer`` with this package's transport.
 Figures from each run's timers.json (``TrainerController.advance``, so start-up is left out),
-the optimizer's update count, and the trainer process's peak RSS.
+the optimizer's update count, the trainer process's peak RSS, and where advance's time went
+(stepping the environment, processing trajectories, sampling, the update).
 
     python benchmarks/sac_speed.py 3dball --steps 12000
     python benchmarks/sac_speed.py halfcheetah --steps 3000
@@ -22,7 +23,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import RunFigures, as_stock_sac, run_mlagents_learn, write_config
+from common import PROFILE_PARTS, RunFigures, as_stock_sac, run_mlagents_learn, write_config
 
 from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE
 
@@ -103,6 +104,15 @@ def main(argv: list[str] | None = None) -> int:
             f"{figures.peak_rss_bytes / 2**20:.0f} MiB | {stock_s / per_step:.2f} |"
         )
     transfer_s = rows[2][1].advance_s / rows[2][1].steps
+    print(f"\n| share of advance, {target_env} | " + " | ".join(PROFILE_PARTS) + " |")
+    print("|---|" + "---|" * len(PROFILE_PARTS))
+    for name, figures in rows:
+        cells = [f"{100 * figures.shares[part] / figures.advance_s:.0f}%" for part in PROFILE_PARTS]
+        print(f"| {name} | " + " | ".join(cells) + " |")
+    print(
+        "(communicator.exchange is inside env_step: the wait for the environment's reply; "
+        "update is the optimizer's, sampling the replay draws and reward evaluation around it)"
+    )
     print(
         f"\nregulariser's share of wall time (transfer vs single): "
         f"{100 * (transfer_s / single_s - 1):+.0f}%"
