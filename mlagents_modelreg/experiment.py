@@ -461,7 +461,15 @@ def _run_with_retries(
     port: int,
     progress: Progress,
     ray_address: Optional[str] = None,
+    on_finished: Optional[Callable[[RunSpec], None]] = None,
 ) -> list[RunResult]:
+    """Runs the unfinished specs, retrying failures; calls on_finished as each one succeeds."""
+
+    def ended(result: RunResult, final: bool) -> None:
+        progress.ended(result, final)
+        if on_finished is not None and result.returncode == 0:
+            on_finished(result.spec)
+
     todo = [s for s in specs if not finished(results_dir, s)]
     progress.skipped(len(specs) - len(todo))
     failed: list[RunResult] = []
@@ -483,7 +491,7 @@ def _run_with_retries(
             results_dir=results_dir,
             base_port=port,
             workers=grid.workers,
-            on_done=lambda result, final=final: progress.ended(result, final),
+            on_done=lambda result, final=final: ended(result, final),
         )
         failed = [r for r in results if r.returncode != 0]
         todo = [r.spec for r in failed]
@@ -495,10 +503,14 @@ def _run_with_retries(
 def export_curves(folder: Path, specs: list[RunSpec], curves_dir: Path, by_episode: bool) -> None:
     """Writes the curve of every finished run of `specs` to `curves_dir/<run id>.csv`."""
     for spec in specs:
-        if finished(folder, spec):
-            for curve in read_run(folder / spec.run_id, by_episode=by_episode):
-                name = curve.run_id.replace("/", "-")
-                write_curve_file(curves_dir / f"{name}.csv", curve, by_episode=by_episode)
+        _export_one(folder, curves_dir, by_episode, spec)
+
+
+def _export_one(folder: Path, curves_dir: Path, by_episode: bool, spec: RunSpec) -> None:
+    if finished(folder, spec):
+        for curve in read_run(folder / spec.run_id, by_episode=by_episode):
+            name = curve.run_id.replace("/", "-")
+            write_curve_file(curves_dir / f"{name}.csv", curve, by_episode=by_episode)
 
 
 def _claim(results_dir: Path, grid: Grid) -> None:
@@ -569,10 +581,20 @@ def _run_scenarios(
     for index, (plan, sources, targets) in enumerate(planned):
         folder = results_dir / plan.name
         port = base_port + 1000 * index
-        failures += _run_with_retries(sources, folder, grid, port, progress, ray_address)
+        on_finished = None
+        if curves_dir is not None:
+            # Each run's curve as soon as it finishes: a grid stopped half-way keeps them.
+            on_finished = functools.partial(
+                _export_one, folder, curves_dir, plan.scenario.by_episode
+            )
+        failures += _run_with_retries(
+            sources, folder, grid, port, progress, ray_address, on_finished
+        )
         targets = _with_alignment_files(folder, targets)
         _prepare_alignments(plan, folder, sources, targets, print_line)
-        failures += _run_with_retries(targets, folder, grid, port + 500, progress, ray_address)
+        failures += _run_with_retries(
+            targets, folder, grid, port + 500, progress, ray_address, on_finished
+        )
         if curves_dir is not None:
             export_curves(folder, sources + targets, curves_dir, plan.scenario.by_episode)
     (results_dir / "failed.txt").write_text(

@@ -225,6 +225,31 @@ def test_finished_runs_curves_are_written_for_committing(tmp_path, monkeypatch) 
     assert "| CartPolePixelsV0-single | 2 |" in summary
 
 
+def test_a_grid_stopped_half_way_keeps_the_curves_of_its_finished_runs(
+    tmp_path, monkeypatch
+) -> None:
+    class StoppedAfterOneRun(FakeRuns):
+        def __call__(self, specs, **kwargs) -> list[RunResult]:
+            if not specs:
+                return []
+            first, *rest = specs
+            log = kwargs["results_dir"] / first.run_id / first.env / "episodes.csv"
+            log.parent.mkdir(parents=True)
+            log.write_text("step,return\n10,1.0\n")
+            super().__call__([first], **kwargs)
+            if rest:
+                raise KeyboardInterrupt  # the grid is stopped while the second run trains
+            return []
+
+    text = GOOD.replace("3dball:", "cartpole:").replace("[1000, 2000]", "[1]")
+    grid = load_grid(_grid(tmp_path, text.replace("[transfer, single]", "[single]")))
+    monkeypatch.setattr(experiment, "run_parallel", StoppedAfterOneRun({}))
+    curves = tmp_path / "curves"
+    with pytest.raises(KeyboardInterrupt):
+        run_grid(grid, tmp_path / "results", print_line=lambda _: None, curves_dir=curves)
+    assert [p.name for p in curves.iterdir()] == ["CartPolePixelsV0-single-s0.csv"]
+
+
 def test_a_tag_names_a_variants_targets_and_bad_tags_are_refused(tmp_path: Path) -> None:
     text = GOOD + "    tag: detached\n    summary_freq: 500\n"
     (plan,) = load_grid(_grid(tmp_path, text)).scenarios
