@@ -31,11 +31,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import ROOT, run_mlagents_learn, write_config
+from common import run_mlagents_learn, write_config
 
 from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE
-from mlagents_modelreg.host import registry
 from mlagents_modelreg.host.behaviors import MultiBehaviorEnv
+from mlagents_modelreg.launchers.factory import make_for_launcher
+from mlagents_modelreg.paths import ENV_DIR
 
 # launcher: (config, agent steps per run by default)
 CONFIGS = {
@@ -48,13 +49,7 @@ CONFIGS = {
 
 
 def _make_env(launcher: str):
-    spec = ROOT / "envs" / f"{launcher}.env.yaml"
-    if spec.is_file():
-        os.environ["MLAGENTS_MODELREG_ENV_SPEC"] = str(spec)
-        from mlagents_modelreg.envs.gym_factory import make_from_spec
-
-        return make_from_spec(launcher, num_areas=1, seed=0)
-    return registry.make_env(launcher, num_areas=1, seed=0)
+    return make_for_launcher(ENV_DIR / launcher, num_areas=1, seed=0)
 
 
 def direct_rate(launcher: str, steps: int) -> float:

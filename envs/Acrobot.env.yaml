@@ -1,9 +1,8 @@
 # Vec-to-pixel source task: gymnasium's Acrobot-v1 from its state.
 #
-# Env spec of the launcher Acrobot beside this file (behaviour name 'Acrobot').
-# Keys: kind (gymnasium | pettingzoo), id, kwargs, wrappers, copies; see
-# mlagents_modelreg/envs/gym_factory.py. `python -m mlagents_modelreg.envs.describe`
-# prints the shapes the trainer sees.
+# Env spec of the launcher Acrobot beside this file. Keys of kind gymnasium: kind, id, kwargs,
+# wrappers, copies; see mlagents_modelreg/launchers/spec.py. Behaviour name: 'Acrobot'.
+# What the trainer sees: `python -m mlagents_modelreg.launchers.describe Acrobot`.
 kind: gymnasium
 id: Acrobot-v1
 kwargs: {}

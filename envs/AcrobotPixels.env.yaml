@@ -2,10 +2,9 @@
 # current frame minus the previous one. gymnasium renders 500x500 (the paper's gym: 150x150).
 # Rendering needs pygame.
 #
-# Env spec of the launcher AcrobotPixels beside this file (behaviour name 'AcrobotPixels').
-# Keys: kind (gymnasium | pettingzoo), id, kwargs, wrappers, copies; see
-# mlagents_modelreg/envs/gym_factory.py. `python -m mlagents_modelreg.envs.describe`
-# prints the shapes the trainer sees.
+# Env spec of the launcher AcrobotPixels beside this file. Keys of kind gymnasium: kind, id, kwargs,
+# wrappers, copies; see mlagents_modelreg/launchers/spec.py. Behaviour name: 'AcrobotPixels'.
+# What the trainer sees: `python -m mlagents_modelreg.launchers.describe AcrobotPixels`.
 kind: gymnasium
 id: Acrobot-v1
 kwargs: {}

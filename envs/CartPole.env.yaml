@@ -1,9 +1,8 @@
 # Vec-to-pixel source task: gymnasium's CartPole-v1 from its state.
 #
-# Env spec of the launcher CartPole beside this file (behaviour name 'CartPole').
-# Keys: kind (gymnasium | pettingzoo), id, kwargs, wrappers, copies; see
-# mlagents_modelreg/envs/gym_factory.py. `python -m mlagents_modelreg.envs.describe`
-# prints the shapes the trainer sees.
+# Env spec of the launcher CartPole beside this file. Keys of kind gymnasium: kind, id, kwargs,
+# wrappers, copies; see mlagents_modelreg/launchers/spec.py. Behaviour name: 'CartPole'.
+# What the trainer sees: `python -m mlagents_modelreg.launchers.describe CartPole`.
 kind: gymnasium
 id: CartPole-v1
 kwargs: {}

@@ -2,10 +2,10 @@
 # 160-320 and a 360 pixel window centred on the cart, resized to 40x90, current frame minus the
 # previous one (the PyTorch DQN tutorial's preprocessing). Rendering needs pygame.
 #
-# Env spec of the launcher CartPolePixels beside this file (behaviour name 'CartPolePixels').
-# Keys: kind (gymnasium | pettingzoo), id, kwargs, wrappers, copies; see
-# mlagents_modelreg/envs/gym_factory.py. `python -m mlagents_modelreg.envs.describe`
-# prints the shapes the trainer sees.
+# Env spec of the launcher CartPolePixels beside this file. Keys of kind gymnasium: kind, id,
+# kwargs, wrappers, copies; see mlagents_modelreg/launchers/spec.py. Behaviour name:
+# 'CartPolePixels'.
+# What the trainer sees: `python -m mlagents_modelreg.launchers.describe CartPolePixels`.
 kind: gymnasium
 id: CartPole-v1
 kwargs: {}

@@ -3,12 +3,10 @@
 # cropped to rows 160-320 and a 360 pixel window centred on the cart, resized to 40x90, current
 # frame minus the previous one (the PyTorch DQN tutorial's preprocessing). Needs pygame.
 #
-# Env spec of the launcher CartPolePixelsV0 beside this file. Behaviour name: 'CartPolePixelsV0'
-# (a PettingZoo env whose agents form several groups: one name per group).
-# Keys: kind (gymnasium | pettingzoo), id, kwargs, wrappers, copies, and for pettingzoo
-# behaviors and teams; see mlagents_modelreg/envs/gym_factory.py and
-# mlagents_modelreg/envs/pettingzoo_groups.py.
-# `python -m mlagents_modelreg.envs.describe` prints the shapes the trainer sees.
+# Env spec of the launcher CartPolePixelsV0 beside this file. Keys of kind gymnasium: kind, id,
+# kwargs, wrappers, copies; see mlagents_modelreg/launchers/spec.py. Behaviour name:
+# 'CartPolePixelsV0'.
+# What the trainer sees: `python -m mlagents_modelreg.launchers.describe CartPolePixelsV0`.
 kind: gymnasium
 id: CartPole-v0
 kwargs: {}

@@ -1,9 +1,8 @@
 # More-sensor source task: gymnasium's HalfCheetah-v5 as it is (paper, section 6).
 #
-# Env spec of the launcher HalfCheetah beside this file (behaviour name 'HalfCheetah').
-# Keys: kind (gymnasium | pettingzoo), id, kwargs, wrappers, copies; see
-# mlagents_modelreg/envs/gym_factory.py. `python -m mlagents_modelreg.envs.describe`
-# prints the shapes the trainer sees.
+# Env spec of the launcher HalfCheetah beside this file. Keys of kind gymnasium: kind, id, kwargs,
+# wrappers, copies; see mlagents_modelreg/launchers/spec.py. Behaviour name: 'HalfCheetah'.
+# What the trainer sees: `python -m mlagents_modelreg.launchers.describe HalfCheetah`.
 kind: gymnasium
 id: HalfCheetah-v5
 kwargs: {}

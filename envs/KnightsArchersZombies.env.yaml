@@ -7,14 +7,12 @@
 # starts when all four are done. Needs pygame. Train with
 # trainer_configs/KnightsArchersZombies.yaml (dqn_modelreg).
 #
-# Env spec of the launcher KnightsArchersZombies beside this file. Behaviour name: 'KnightsArchersZombies'
-# (a PettingZoo env whose agents form several groups: one name per group).
-# Keys: kind (gymnasium | pettingzoo), id, kwargs, wrappers, copies, and for pettingzoo
-# behaviors and teams; see mlagents_modelreg/envs/gym_factory.py and
-# mlagents_modelreg/envs/pettingzoo_groups.py.
-# `python -m mlagents_modelreg.envs.describe` prints the shapes the trainer sees.
+# Env spec of the launcher KnightsArchersZombies beside this file. Keys of kind pettingzoo: kind,
+# id, kwargs, copies, behaviors, teams; see mlagents_modelreg/launchers/spec.py and
+# mlagents_modelreg/launchers/pettingzoo_groups.py. Behaviour name: 'KnightsArchersZombies', or one
+# per group of agents.
+# What the trainer sees: `python -m mlagents_modelreg.launchers.describe KnightsArchersZombies`.
 kind: pettingzoo
 id: pettingzoo.butterfly.knights_archers_zombies_v11
 kwargs: {}
-wrappers: []
 copies: 1

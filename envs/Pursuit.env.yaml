@@ -6,15 +6,13 @@
 # for POCA) ML-Agents stores the 7 teammates' observations with every experience, which SAC and
 # DQN do not use.
 #
-# Env spec of the launcher Pursuit beside this file. Behaviour name: 'Pursuit'
-# (a PettingZoo env whose agents form several groups: one name per group).
-# Keys: kind (gymnasium | pettingzoo), id, kwargs, wrappers, copies, and for pettingzoo
-# behaviors and teams; see mlagents_modelreg/envs/gym_factory.py and
-# mlagents_modelreg/envs/pettingzoo_groups.py.
-# `python -m mlagents_modelreg.envs.describe` prints the shapes the trainer sees.
+# Env spec of the launcher Pursuit beside this file. Keys of kind pettingzoo: kind, id, kwargs,
+# copies, behaviors, teams; see mlagents_modelreg/launchers/spec.py and
+# mlagents_modelreg/launchers/pettingzoo_groups.py. Behaviour name: 'Pursuit', or one per group of
+# agents.
+# What the trainer sees: `python -m mlagents_modelreg.launchers.describe Pursuit`.
 kind: pettingzoo
 id: pettingzoo.sisl.pursuit_v5
 kwargs: {}
-wrappers: []
 copies: 1
 teams: {}

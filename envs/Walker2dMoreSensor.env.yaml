@@ -1,10 +1,10 @@
 # More-sensor target task: Walker2d-v5 with MuJoCo's cinert and cvel of every body
 # (world body included) appended to the observation, as in the paper's appendix.
 #
-# Env spec of the launcher Walker2dMoreSensor beside this file (behaviour name 'Walker2dMoreSensor').
-# Keys: kind (gymnasium | pettingzoo), id, kwargs, wrappers, copies; see
-# mlagents_modelreg/envs/gym_factory.py. `python -m mlagents_modelreg.envs.describe`
-# prints the shapes the trainer sees.
+# Env spec of the launcher Walker2dMoreSensor beside this file. Keys of kind gymnasium: kind, id,
+# kwargs, wrappers, copies; see mlagents_modelreg/launchers/spec.py. Behaviour name:
+# 'Walker2dMoreSensor'.
+# What the trainer sees: `python -m mlagents_modelreg.launchers.describe Walker2dMoreSensor`.
 kind: gymnasium
 id: Walker2d-v5
 kwargs: {}

@@ -78,7 +78,7 @@ def _record_source(
     run: SourceRun, launcher: Path, pairs: int, seed: int, max_steps: int
 ) -> tuple[list[_SourceStep], Any, np.ndarray]:
     """Plays the source policy until it has acted `pairs` times; returns steps, spec, latents."""
-    from mlagents_modelreg.envs.describe import started_via_host
+    from mlagents_modelreg.launchers.via_host import started_via_host
 
     recorded: list[_SourceStep] = []
     acted = 0
@@ -164,7 +164,7 @@ def collect_alignment(
     Raises:
         InspectError: The run cannot be rebuilt, or source and target actions differ.
     """
-    from mlagents_modelreg.envs.describe import started_via_host
+    from mlagents_modelreg.launchers.via_host import started_via_host
 
     require_config(run)
     wanted = pairs if pairs is not None else default_pairs(run)

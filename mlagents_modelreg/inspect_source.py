@@ -284,7 +284,7 @@ def rollout_errors(
     Returns:
         (trained model's errors, random model's errors).
     """
-    from mlagents_modelreg.envs.describe import started_via_host
+    from mlagents_modelreg.launchers.via_host import started_via_host
 
     require_config(run)
     records: list[tuple[list[np.ndarray], np.ndarray, float, list[np.ndarray], bool]] = []

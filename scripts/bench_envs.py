@@ -25,20 +25,18 @@ SCRIPTS = Path(__file__).resolve().parent
 REPO = SCRIPTS.parent
 sys.path.insert(0, str(REPO))
 
-from mlagents_modelreg.envs.describe import started_via_host  # noqa: E402
-from mlagents_modelreg.envs.gym_factory import SPEC_SUFFIX, load_spec, make_vector_env  # noqa: E402
-from mlagents_modelreg.host import registry  # noqa: E402
+from mlagents_modelreg.launchers.factory import make_for_launcher  # noqa: E402
+from mlagents_modelreg.launchers.via_host import started_via_host  # noqa: E402
 
 DEFAULT_CASES = "HalfCheetah:1,HalfCheetah:8,3DBall:1"
 
 
 def make_direct(name: str, num_areas: int) -> VectorEnv:
     """The vector env that the launcher envs/NAME serves for num_areas, built in-process."""
-    spec_file = REPO / "envs" / f"{name}{SPEC_SUFFIX}"
-    if spec_file.exists():
-        spec = load_spec(spec_file)
-        return make_vector_env(spec, copies=spec.copies * num_areas, behavior=name)
-    return registry.make_env(name, num_areas=num_areas, seed=0)
+    env = make_for_launcher(REPO / "envs" / name, num_areas=num_areas, seed=0)
+    if not isinstance(env, VectorEnv):
+        raise SystemExit(f"{name}: serves several behaviours; not measured directly")
+    return env
 
 
 def bench_direct(env: VectorEnv, steps: int) -> float:

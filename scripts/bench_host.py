@@ -77,9 +77,11 @@ def make_constant_env(name: str, *, num_areas: int, seed: int | None) -> VectorE
 def _make_direct(name: str, slots: int) -> VectorEnv:
     if name == "fake":
         return ConstantVectorEnv(slots)
-    from mlagents_modelreg.host.registry import make_env
+    from mlagents_modelreg.launchers.factory import make_for_launcher
 
-    return make_env(name, num_areas=1, seed=0)
+    env = make_for_launcher(REPO / "envs" / name, seed=0)
+    assert isinstance(env, VectorEnv), f"{name}: serves several behaviours"
+    return env
 
 
 def _random_actions(env: VectorEnv, rng: np.random.Generator) -> np.ndarray:

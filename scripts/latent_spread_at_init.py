@@ -26,8 +26,8 @@ import torch
 from mlagents.trainers.settings import NetworkSettings
 from mlagents_envs.base_env import ActionSpec, DimensionProperty, ObservationSpec, ObservationType
 
-from mlagents_modelreg.envs.gym_factory import load_spec
 from mlagents_modelreg.envs.wrappers import WRAPPERS
+from mlagents_modelreg.launchers.spec import load_spec
 from mlagents_modelreg.networks import ModelRegQNetwork
 from mlagents_modelreg.paths import ENV_DIR
 from mlagents_modelreg.regularizer import latent_spread

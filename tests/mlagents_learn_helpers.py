@@ -112,8 +112,8 @@ def hunt_launcher(folder: Path) -> Path:
 
     The launcher imports tests/fixtures: the caller puts tests/ on PYTHONPATH.
     """
-    from mlagents_modelreg.envs import make_launcher
-    from mlagents_modelreg.envs.gym_factory import EnvSpec
+    from mlagents_modelreg.launchers import make_launcher
+    from mlagents_modelreg.launchers.spec import EnvSpec
 
     spec = EnvSpec(
         "fixtures.parallel_envs",

@@ -14,7 +14,8 @@ import gymnasium as gym
 
 from mlagents_modelreg.envs import dm_control_env
 from mlagents_modelreg.envs.dm_control_env import DMControlEnv
-from mlagents_modelreg.envs.gym_factory import EnvSpec, WrapperSpec, make_env
+from mlagents_modelreg.launchers.factory import make_env
+from mlagents_modelreg.launchers.spec import EnvSpec, WrapperSpec
 
 SEED = 11
 SHORT = {"time_limit": 0.05}  # task_kwargs: cheetah steps 0.01 s, so 5 steps

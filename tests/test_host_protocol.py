@@ -392,6 +392,25 @@ def test_unsupported_space_is_reported_at_launch(tmp_path: Path) -> None:
     assert "MultiDiscrete, got Dict" in _log(tmp_path)
 
 
+def test_a_launcher_without_a_factory_is_refused(tmp_path: Path) -> None:
+    from mlagents_envs.exception import UnityEnvironmentException
+
+    path = tmp_path / "Nameless"
+    path.write_text(
+        "#!/bin/sh\n"
+        f'PYTHONPATH="{REPO}" exec "{sys.executable}" -m mlagents_modelreg.host 3DBall "$@"\n'
+    )
+    path.chmod(path.stat().st_mode | stat.S_IXUSR)
+    with (
+        _unity_env(path, tmp_path) as env,
+        pytest.raises(UnityEnvironmentException, match="return code 1"),
+    ):
+        env.reset()
+    assert "behaviour '3DBall': --factory: expected the 'package.module:function' that builds " in (
+        _log(tmp_path)
+    )
+
+
 def test_host_gives_up_when_no_trainer_answers(tmp_path: Path) -> None:
     log_file = tmp_path / "nested" / "host.log"
     env = dict(os.environ, PYTHONPATH=f"{REPO}:{TESTS}")

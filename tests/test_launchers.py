@@ -1,7 +1,8 @@
 """Launchers in envs/, the launcher writer and the describe command, through the host.
 
 The host is driven by ML-Agents' UnityEnvironment, as mlagents-learn drives it. Tiny
-environments come from test_gym_factory (``id: "test_gym_factory:Tiny-v0"`` imports it).
+environments come from tests/fixtures/tiny_envs.py (``id: "fixtures.tiny_envs:Tiny-v0"``
+imports it).
 """
 
 from __future__ import annotations
@@ -16,14 +17,16 @@ import numpy as np
 import pytest
 import yaml
 
-from mlagents_modelreg.envs import describe, make_launcher
-from mlagents_modelreg.envs.gym_factory import (
+from mlagents_modelreg.launchers import describe, make_launcher
+from mlagents_modelreg.launchers.factory import make_vector_env
+from mlagents_modelreg.launchers.spec import (
     SPEC_SUFFIX,
     EnvSpec,
     WrapperSpec,
     load_spec,
-    make_vector_env,
+    spec_path_for,
 )
+from mlagents_modelreg.launchers.via_host import started_via_host
 
 REPO = Path(__file__).resolve().parents[1]
 TESTS = Path(__file__).resolve().parent
@@ -40,6 +43,7 @@ EXPECTED = {
     "CartPole": "[(4,)]; actions discrete branches (2,)",
     "Acrobot": "[(6,)]; actions discrete branches (3,)",
     "3DBall": "[(8,)]; actions 2 continuous; 12 agent(s)",
+    "3DBallHard": "[(27,), (18,)]; actions 2 continuous; 12 agent(s)",
 }
 
 
@@ -58,11 +62,30 @@ def _write(directory: Path, name: str, spec: EnvSpec) -> Path:
 def test_shipped_launchers_are_written_from_their_spec(spec_file: str) -> None:
     name = spec_file.removesuffix(SPEC_SUFFIX)
     launcher = ENVS / name
-    load_spec(ENVS / spec_file)  # the spec is valid
+    spec = load_spec(ENVS / spec_file)  # the spec is valid
     assert launcher.stat().st_mode & stat.S_IXUSR
     assert launcher.read_text() == make_launcher.launcher_text(name, ENVS)
-    for text in (launcher.read_text(), (ENVS / spec_file).read_text()):
+    spec_text = (ENVS / spec_file).read_text()
+    comment = make_launcher.spec_comment(spec_text)
+    assert comment, f"{spec_file} has no comment saying what the environment is for"
+    assert spec_text == make_launcher.spec_text(name, spec, comment)  # the current template
+    for text in (launcher.read_text(), spec_text):
         assert not re.search(r"(?<![\w$.])/(work|home|root|tmp|opt|usr)/", text)
+
+
+def test_every_launcher_in_envs_serves_a_spec() -> None:
+    names = [p.name for p in describe.launchers(ENVS)]
+    assert {"3DBall", "3DBallHard", "HalfCheetah", "Pursuit"} <= set(names)
+    assert sorted(names) == sorted(f.removesuffix(SPEC_SUFFIX) for f in SPEC_LAUNCHERS)
+
+
+@pytest.mark.parametrize("name", ["3DBall", "3DBallHard"])
+def test_the_ball3d_launchers_are_factory_specs_of_twelve_areas(name: str) -> None:
+    spec = load_spec(spec_path_for(ENVS / name))
+    assert spec == EnvSpec(
+        kind="factory", factory="mlagents_modelreg.envs.ball3d:make_ball3d", areas_per_build=12
+    )
+    assert f"--factory {make_launcher.FACTORY} " in (ENVS / name).read_text()
 
 
 def _served_by(behavior: str) -> Path:
@@ -106,12 +129,13 @@ def test_describe_prints_the_shapes_the_trainer_sees(capsys: pytest.CaptureFixtu
     lines = dict(line.split(None, 1) for line in capsys.readouterr().out.splitlines())
     for name, shapes in EXPECTED.items():
         assert f"observations {shapes}" in lines[name]
+    assert lines["3DBall"].endswith("(factory mlagents_modelreg.envs.ball3d:make_ball3d)")
 
 
 def test_half_cheetah_launcher_serves_copies_per_num_areas(tmp_path: Path) -> None:
     from mlagents_envs.base_env import ActionTuple
 
-    with describe.started_via_host(
+    with started_via_host(
         ENVS / "HalfCheetah", str(tmp_path), num_areas=2, seed=1, timeout_wait=10
     ) as env:
         env.reset()
@@ -125,9 +149,9 @@ def test_half_cheetah_launcher_serves_copies_per_num_areas(tmp_path: Path) -> No
 
 
 def test_truncation_reaches_the_trainer_as_an_interruption(tmp_path: Path) -> None:
-    spec = EnvSpec("test_gym_factory:TinyDiscrete-v0", kwargs={"max_episode_steps": 2}, copies=2)
+    spec = EnvSpec("fixtures.tiny_envs:TinyDiscrete-v0", kwargs={"max_episode_steps": 2}, copies=2)
     launcher = _write(tmp_path, "Tiny", spec)
-    with describe.started_via_host(launcher, str(tmp_path), timeout_wait=10) as env:
+    with started_via_host(launcher, str(tmp_path), timeout_wait=10) as env:
         env.reset()
         assert env.behavior_specs["Tiny?team=0"].action_spec.discrete_branches == (3,)
         env.step()
@@ -140,17 +164,17 @@ def test_truncation_reaches_the_trainer_as_an_interruption(tmp_path: Path) -> No
     ("env_id", "message"),
     [
         (
-            "test_gym_factory:HalfCheeta-v5",
-            "behaviour 'Broken' (gymnasium test_gym_factory:HalfCheeta-v5): id: expected a "
-            "registered gymnasium id, got 'test_gym_factory:HalfCheeta-v5' (close matches: "
+            "fixtures.tiny_envs:HalfCheeta-v5",
+            "behaviour 'Broken' (gymnasium fixtures.tiny_envs:HalfCheeta-v5): id: expected a "
+            "registered gymnasium id, got 'fixtures.tiny_envs:HalfCheeta-v5' (close matches: "
             "HalfCheetah-v5, ",
         ),
         (
-            "test_gym_factory:TinyMissingDependency-v0",
+            "fixtures.tiny_envs:TinyMissingDependency-v0",
             "needs the Python package 'not_installed_physics_xyz', which is not installed",
         ),
         (
-            "test_gym_factory:TinyDict-v0",
+            "fixtures.tiny_envs:TinyDict-v0",
             "behaviour 'Broken': observation space: expected a Box or a Tuple of Boxes, got Dict",
         ),
     ],
@@ -160,7 +184,7 @@ def test_launch_errors_are_reported_by_the_host(tmp_path: Path, env_id: str, mes
 
     launcher = _write(tmp_path, "Broken", EnvSpec(env_id))
     with (
-        describe.started_via_host(launcher, str(tmp_path), timeout_wait=10) as env,
+        started_via_host(launcher, str(tmp_path), timeout_wait=10) as env,
         pytest.raises(UnityEnvironmentException, match="return code 1"),
     ):
         env.reset()
@@ -170,13 +194,13 @@ def test_launch_errors_are_reported_by_the_host(tmp_path: Path, env_id: str, mes
 def test_make_launcher_checks_then_writes(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    args = ["Stack", "--gym-id", "test_gym_factory:Tiny-v0", "--dir", str(tmp_path)]
+    args = ["Stack", "--gym-id", "fixtures.tiny_envs:Tiny-v0", "--dir", str(tmp_path)]
     args += ["--wrapper", 'broken_sensor:{"drop": [0], "num_stack": 3}', "--copies", "2"]
     assert make_launcher.main(args) == 0
     assert "Stack: observations [(6,)]; actions 2 continuous" in capsys.readouterr().out
     spec = load_spec(tmp_path / f"Stack{SPEC_SUFFIX}")
     assert spec == EnvSpec(
-        "test_gym_factory:Tiny-v0",
+        "fixtures.tiny_envs:Tiny-v0",
         wrappers=(WrapperSpec("broken_sensor", {"drop": [0], "num_stack": 3}),),
         copies=2,
     )
@@ -227,6 +251,90 @@ def test_make_launcher_writes_the_behaviors_key(tmp_path: Path, option: str) -> 
     written = yaml.safe_load((tmp_path / f"Hunt{SPEC_SUFFIX}").read_text())
     assert written["behaviors"] == {"Pack": ["hunter_0", "hunter_1"], "Prey": ["prey_0"]}
     assert "behaviours" not in written
+
+
+def test_make_launcher_writes_a_factory_spec(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    args = ["3DBall", "--factory", "mlagents_modelreg.envs.ball3d:make_ball3d"]
+    args += ["--areas-per-build", "12", "--comment", "Balls.", "--dir", str(tmp_path)]
+    assert make_launcher.main(args) == 0
+    assert "3DBall: observations [(8,)]; actions 2 continuous; 12 agent(s) per build" in (
+        capsys.readouterr().out
+    )
+    shipped = load_spec(ENVS / f"3DBall{SPEC_SUFFIX}")
+    written = (tmp_path / f"3DBall{SPEC_SUFFIX}").read_text()
+    assert written == make_launcher.spec_text("3DBall", shipped, "Balls.")
+    assert load_spec(tmp_path / f"3DBall{SPEC_SUFFIX}") == shipped
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (
+            ["Ball", "--factory", "mlagents_modelreg.envs.ball3d:make_ball3d", "--copies", "2"],
+            "command line: copies: expected only with kind gymnasium or pettingzoo, got kind "
+            "'factory'",
+        ),
+        (
+            ["Ball", "--gym-id", "CartPole-v1", "--areas-per-build", "2"],
+            "command line: areas_per_build: expected only with kind factory, got kind 'gymnasium'",
+        ),
+        (
+            ["Ball", "--factory", "mlagents_modelreg.envs.ball3d:make_ball3d"],
+            "factory 'mlagents_modelreg.envs.ball3d:make_ball3d' raised ValueError: unknown "
+            "behavior 'Ball'",
+        ),
+    ],
+)
+def test_make_launcher_refuses_options_of_another_kind(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str], message: str
+) -> None:
+    assert make_launcher.main([*args, "--dir", str(tmp_path)]) == 2
+    assert message in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())
+
+
+_OLD_HEADER = """\
+# A tiny env, for the tests.
+#
+# It has two lines of comment.
+#
+# Env spec of the launcher {name} beside this file (behaviour name '{name}').
+# Keys: kind (gymnasium | pettingzoo), id, kwargs, wrappers, copies; an older template's
+# header, which names modules that have moved since.
+kind: gymnasium
+id: fixtures.tiny_envs:Tiny-v0
+copies: 2
+"""
+
+
+def test_rewrite_writes_every_launcher_again_keeping_each_spec_s_comment(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    for name in ("One", "Two"):
+        (tmp_path / f"{name}{SPEC_SUFFIX}").write_text(_OLD_HEADER.format(name=name))
+        (tmp_path / name).write_text("#!/bin/sh\nexec an old launcher\n")
+        (tmp_path / name).chmod(0o755)
+    (tmp_path / "Handmade").write_text("#!/bin/sh\n")
+    (tmp_path / "Handmade").chmod(0o755)
+    assert make_launcher.main(["--rewrite", "--dir", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "One: observations [(3,)]; actions 2 continuous; 2 agent(s) per build" in out
+    assert f"left alone: {tmp_path / 'Handmade'} (no Handmade{SPEC_SUFFIX} beside it)" in out
+    for name in ("One", "Two"):
+        text = (tmp_path / f"{name}{SPEC_SUFFIX}").read_text()
+        spec = EnvSpec("fixtures.tiny_envs:Tiny-v0", copies=2)
+        comment = "A tiny env, for the tests.\n\nIt has two lines of comment."
+        assert text == make_launcher.spec_text(name, spec, comment)
+        assert make_launcher.spec_comment(text) == comment
+        assert (tmp_path / name).read_text() == make_launcher.launcher_text(name, tmp_path)
+    assert (tmp_path / "Handmade").read_text() == "#!/bin/sh\n"
+    assert (
+        make_launcher.main(["One", "--rewrite", "--comment", "New.", "--dir", str(tmp_path)]) == 0
+    )
+    assert make_launcher.spec_comment((tmp_path / f"One{SPEC_SUFFIX}").read_text()) == "New."
+    assert make_launcher.main(["--rewrite", "--comment", "x", "--dir", str(tmp_path)]) == 2
 
 
 def test_wrapper_option_takes_an_import_path_and_json() -> None:

@@ -9,9 +9,10 @@ import pytest
 from fixtures.parallel_envs import HuntEnv
 from gymnasium import spaces
 
-from mlagents_modelreg.envs.gym_factory import EnvSpec, load_spec, make_vector_env
 from mlagents_modelreg.envs.pettingzoo_env import PettingZooBehaviors
 from mlagents_modelreg.host.errors import HostError
+from mlagents_modelreg.launchers.factory import make_vector_env
+from mlagents_modelreg.launchers.spec import EnvSpec, load_spec
 
 SEED = 2
 REPO = Path(__file__).resolve().parents[1]

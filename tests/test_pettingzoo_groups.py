@@ -5,9 +5,10 @@ from __future__ import annotations
 import pytest
 from gymnasium import spaces
 
-from mlagents_modelreg.envs.gym_factory import EnvSpec, EnvSpecError, make_vector_env
-from mlagents_modelreg.envs.pettingzoo_groups import agent_prefix, group_behaviours
 from mlagents_modelreg.host.errors import HostError
+from mlagents_modelreg.launchers.factory import make_vector_env
+from mlagents_modelreg.launchers.pettingzoo_groups import agent_prefix, group_behaviours
+from mlagents_modelreg.launchers.spec import EnvSpec, EnvSpecError
 
 BOX2, BOX3 = spaces.Box(-1, 1, (2,)), spaces.Box(-1, 1, (3,))
 ACT = spaces.Discrete(4)

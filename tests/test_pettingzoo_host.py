@@ -15,8 +15,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-from mlagents_modelreg.envs import describe, make_launcher
-from mlagents_modelreg.envs.gym_factory import EnvSpec
+from mlagents_modelreg.launchers import make_launcher
+from mlagents_modelreg.launchers.spec import EnvSpec
+from mlagents_modelreg.launchers.via_host import started_via_host
 
 TESTS = Path(__file__).resolve().parent
 HUNTER, PREY = "Hunt_hunter?team=0", "Hunt_prey?team=0"
@@ -32,7 +33,7 @@ def _fixtures_importable(monkeypatch: pytest.MonkeyPatch) -> None:
 def _hunt(tmp_path: Path, copies: int = 2, **kwargs: Any) -> Iterator[Any]:
     spec = EnvSpec("fixtures.parallel_envs", kind="pettingzoo", kwargs=kwargs, copies=copies)
     launcher, _ = make_launcher.write_launcher("Hunt", spec, tmp_path)
-    with describe.started_via_host(launcher, str(tmp_path), timeout_wait=10) as env:
+    with started_via_host(launcher, str(tmp_path), timeout_wait=10) as env:
         env.reset()
         yield env
 

@@ -206,8 +206,8 @@ class _SourcePolicy:
 
 def _collect(monkeypatch, target_schedule: list[list[int]], pairs: int = 6):
     from mlagents_modelreg import alignment_rollouts
-    from mlagents_modelreg.envs import describe
     from mlagents_modelreg.inspect_source import SourceRun
+    from mlagents_modelreg.launchers import via_host
 
     envs: list[_FakeEnv] = []
 
@@ -221,7 +221,7 @@ def _collect(monkeypatch, target_schedule: list[list[int]], pairs: int = 6):
         envs.append(env)
         yield env
 
-    monkeypatch.setattr(describe, "started_via_host", started)
+    monkeypatch.setattr(via_host, "started_via_host", started)
     monkeypatch.setattr(alignment_rollouts, "rebuild_policy", lambda *_: _SourcePolicy())
     run = SourceRun(SimpleNamespace(path="src.pt"), "Agent", "sac_modelreg", "learn", 60, {"x": 1})
     data = alignment_rollouts.collect_alignment(

@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 from gymnasium import spaces
 
-from mlagents_modelreg.envs.gym_factory import EnvSpec, WrapperSpec, make_env
 from mlagents_modelreg.envs.wrappers import MoreSensor
+from mlagents_modelreg.launchers.factory import make_env
+from mlagents_modelreg.launchers.spec import EnvSpec, WrapperSpec
 
 SEED = 7
 _XML = """

@@ -9,8 +9,9 @@ import numpy as np
 import pytest
 from gymnasium import spaces
 
-from mlagents_modelreg.envs.gym_factory import EnvSpec, WrapperSpec, make_env
 from mlagents_modelreg.envs.wrappers import VecToPixel
+from mlagents_modelreg.launchers.factory import make_env
+from mlagents_modelreg.launchers.spec import EnvSpec, WrapperSpec
 
 SEED = 5
 HEIGHT, WIDTH = 20, 40

@@ -1,7 +1,7 @@
 """PettingZoo parallel environments as a MultiBehaviorEnv: agents of one or several behaviours.
 
 Each agent of each copy is one ML-Agents agent. Agents are grouped into behaviours and teams as
-:mod:`mlagents_modelreg.envs.pettingzoo_groups` describes; each team of each copy has its own
+:mod:`mlagents_modelreg.launchers.pettingzoo_groups` describes; each team of each copy has its own
 group id. Within a behaviour, agents are reported copy by copy, in ``possible_agents`` order.
 
 Episodes follow PettingZoo: an agent that is terminated or truncated, or that leaves
@@ -24,7 +24,6 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo.utils.env import ParallelEnv
 
-from mlagents_modelreg.envs.pettingzoo_groups import AgentMapping, group_behaviours, team_numbers
 from mlagents_modelreg.host.behaviors import (
     AgentIds,
     BehaviorSpaces,
@@ -32,6 +31,8 @@ from mlagents_modelreg.host.behaviors import (
     MultiBehaviorEnv,
 )
 from mlagents_modelreg.host.errors import HostError
+from mlagents_modelreg.launchers.pettingzoo_groups import group_behaviours, team_numbers
+from mlagents_modelreg.launchers.spec import AgentMapping
 
 
 def _served_space(space: spaces.Space) -> spaces.Space:

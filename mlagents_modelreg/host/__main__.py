@@ -1,4 +1,4 @@
-"""``python -m mlagents_modelreg.host ENV_NAME [unity-style args...]``."""
+"""``python -m mlagents_modelreg.host ENV_NAME --factory pkg.mod:fn [unity-style args...]``."""
 
 import os
 import sys

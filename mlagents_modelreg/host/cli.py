@@ -1,8 +1,9 @@
 """Command line of the host, as a Unity player build accepts it.
 
-``python -m mlagents_modelreg.host ENV_NAME [--mlagents-port N] [-logFile F] [-nographics]
-[-batchmode] [--factory pkg.mod:fn] [--areas-per-build N] [--timeout S]``; any other argument
-(Unity's own flags, ``--env-args`` meant for a real build) is logged and ignored.
+``python -m mlagents_modelreg.host ENV_NAME --factory pkg.mod:fn [--areas-per-build N]
+[--mlagents-port N] [-logFile F] [-nographics] [-batchmode] [--timeout S]``; any other argument
+(Unity's own flags, ``--env-args`` meant for a real build) is logged and ignored. The factory
+builds the env (see :mod:`mlagents_modelreg.host.env_factory`).
 """
 
 from __future__ import annotations
@@ -17,10 +18,7 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from gymnasium.vector import VectorEnv
-
-from mlagents_modelreg.host import registry
-from mlagents_modelreg.host.behaviors import MultiBehaviorEnv
+from mlagents_modelreg.host import env_factory
 from mlagents_modelreg.host.serve import EXIT_ERROR, EXIT_TRAINER_LOST, serve
 
 DEFAULT_PORT = 5004  # Unity's default communicator port
@@ -43,13 +41,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--factory",
         default=None,
-        help="serve the env of this 'package.module:function' factory under ENV_NAME",
+        help="serve the env of this 'package.module:function' factory under ENV_NAME (required)",
     )
     parser.add_argument(
         "--areas-per-build",
         type=int,
         default=1,
-        help="slots of one build for --factory; multiplied by the trainer's num_areas",
+        help="agent areas of one build for --factory; multiplied by the trainer's num_areas",
     )
     parser.add_argument(
         "--timeout",
@@ -158,14 +156,10 @@ def main(argv: Sequence[str] | None = None, *, parent_pid: int | None = None) ->
     configure_logging(options.log_file, options.log_level)
     if unknown:
         logger.info("ignoring arguments %s", unknown)
-    if options.factory:
-        registry.register_env(
-            options.env_name, options.factory, areas_per_build=options.areas_per_build
-        )
     parent = os.getppid() if parent_pid is None else parent_pid
     if parent != 1:
         watch_parent(parent)
-    make = functools.partial(_make_env, options.env_name)
+    make = functools.partial(_make_env, options.factory, options.env_name, options.areas_per_build)
     try:
         return serve(
             options.env_name,
@@ -181,5 +175,9 @@ def main(argv: Sequence[str] | None = None, *, parent_pid: int | None = None) ->
         logging.shutdown()
 
 
-def _make_env(name: str, num_areas: int, seed: int) -> VectorEnv | MultiBehaviorEnv:
-    return registry.make_env(name, num_areas=num_areas, seed=seed)
+def _make_env(
+    factory: str | None, name: str, areas_per_build: int, num_areas: int, seed: int
+) -> object:
+    return env_factory.make_env(
+        factory, name, num_areas=num_areas, seed=seed, areas_per_build=areas_per_build
+    )

@@ -29,6 +29,7 @@ from mlagents_envs.communicator_objects.command_pb2 import QUIT, RESET
 from mlagents_modelreg.fast_transport import fast_transport_enabled
 from mlagents_modelreg.host.behaviors import BehaviorStep, MultiBehaviorEnv, per_agent
 from mlagents_modelreg.host.errors import HostError
+from mlagents_modelreg.host.mapping import serve_as_behaviors
 from mlagents_modelreg.host.protocol import (
     EMPTY_OK_MESSAGE,
     STATUS_ERROR,
@@ -47,7 +48,6 @@ from mlagents_modelreg.host.protocol import (
 from mlagents_modelreg.host.side_channels import EnvironmentParameters
 from mlagents_modelreg.host.spaces import BehaviorAdapter
 from mlagents_modelreg.host.transport import Exchanger, TrainerConnection, TrainerGoneError
-from mlagents_modelreg.host.vector_behavior import as_multi_behavior
 
 EXIT_OK = 0
 EXIT_ERROR = 1
@@ -217,37 +217,26 @@ class Host:
                 f"behaviour {self._behavior!r}: the env factory raised "
                 f"{type(error).__name__}: {error}"
             ) from error
-        try:
-            self._env = as_multi_behavior(self._behavior, env)
-        except HostError:
-            close = getattr(env, "close", None)
-            if callable(close):
-                close()
-            raise
-        names = [b.name for b in self._env.behaviors]
-        if not names or len(set(names)) != len(names):
-            raise HostError(
-                f"behaviour {self._behavior!r}: expected one or more distinct behaviour names, "
-                f"got {names}"
-            )
-        for spaces_ in self._env.behaviors:
-            adapter = BehaviorAdapter.from_spaces(
-                spaces_, png_images=png_images and fast_transport_enabled()
-            )
+        png_images = png_images and fast_transport_enabled()
+        mapped = serve_as_behaviors(self._behavior, env, png_images=png_images)
+        self._env = mapped.env
+        for adapter in mapped.adapters:
             actions = adapter.actions
             logger.info(
                 "serving %r: observations %s, %s",
-                spaces_.name,
+                adapter.behavior,
                 [o.header.shape for o in adapter.observations],
                 f"{actions.continuous_size} continuous actions"
                 if actions.continuous_size
                 else f"discrete branches {actions.discrete_branches}",
             )
-            key = behavior_key(spaces_.name)
+            key = behavior_key(adapter.behavior)
             brain = brain_parameters(key, actions.continuous_size, actions.discrete_branches)
             headers = [o.header for o in adapter.observations]
-            self._served.append(_Served(spaces_.name, adapter, StepEncoder(key, headers, brain)))
-        self._keys = action_keys(names)
+            self._served.append(
+                _Served(adapter.behavior, adapter, StepEncoder(key, headers, brain))
+            )
+        self._keys = action_keys([served.name for served in self._served])
 
     def _encode(self, reports: dict[str, BehaviorStep]) -> bytes:
         entries: list[bytes] = []

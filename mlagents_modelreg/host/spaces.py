@@ -18,7 +18,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from gymnasium import spaces
-from gymnasium.vector import AutoresetMode, VectorEnv
 from mlagents_envs.base_env import DimensionProperty
 from PIL import Image
 
@@ -73,20 +72,20 @@ class ObservationAdapter:
     visual: bool
     divisor: float
 
-    def rows(self, behavior: str, batch: object, num_envs: int) -> bytes | list[bytes]:
+    def rows(self, behavior: str, batch: object, count: int) -> bytes | list[bytes]:
         """Validates a batch and returns what the trainer is sent of it.
 
         Args:
             behavior: Behaviour name, for error messages.
             batch: What the env returned for this observation.
-            num_envs: Number of vector slots.
+            count: Number of reported agents.
 
         Returns:
-            num_envs * header.size little-endian float32 values, agent after agent; for a PNG
+            count * header.size little-endian float32 values, agent after agent; for a PNG
             observation (header.png) each agent's concatenated PNGs.
 
         Raises:
-            HostError: The batch is not a numeric array of shape (num_envs, *shape), or a PNG
+            HostError: The batch is not a numeric array of shape (count, *shape), or a PNG
                 observation holds values that are not integers from 0 to 255.
         """
         if not isinstance(batch, np.ndarray):
@@ -94,7 +93,7 @@ class ObservationAdapter:
                 f"behaviour {behavior!r}: observation {self.index}: expected a numpy array, "
                 f"got a {type(batch).__name__}"
             )
-        expected = (num_envs, *self.shape)
+        expected = (count, *self.shape)
         if batch.shape != expected:
             raise HostError(
                 f"behaviour {behavior!r}: observation {self.index}: expected shape {expected}, "
@@ -106,7 +105,7 @@ class ObservationAdapter:
                 f"got {batch.dtype}"
             )
         if batch.dtype.kind == "f" and not np.isfinite(batch).all():
-            slots = np.flatnonzero(~np.isfinite(batch.reshape(num_envs, -1)).all(axis=1))
+            slots = np.flatnonzero(~np.isfinite(batch.reshape(count, -1)).all(axis=1))
             raise HostError(
                 f"behaviour {behavior!r}: expected finite observations, got NaN or infinite "
                 f"values in observation {self.index} of agent slot(s) {slots[:10].tolist()}"
@@ -173,7 +172,7 @@ class ActionAdapter:
         discrete_branches: Branch sizes (Discrete, MultiDiscrete).
         dtype: Dtype of the env's action array.
         start: Offsets added to discrete actions (gymnasium's ``start``).
-        squeeze: Discrete (one branch): the env takes shape (num_envs,).
+        squeeze: Discrete (one branch): the env takes shape (agents,).
     """
 
     continuous_size: int
@@ -268,84 +267,30 @@ def _action_adapter(behavior: str, space: object) -> ActionAdapter:
     )
 
 
-def check_vector_env(behavior: str, env: object) -> VectorEnv:
-    """Checks that a factory returned a NEXT_STEP gymnasium VectorEnv.
-
-    Args:
-        behavior: Behaviour name, for error messages.
-        env: The env the factory returned.
-
-    Returns:
-        The env.
-
-    Raises:
-        HostError: It is not a VectorEnv, or its autoreset mode is not NEXT_STEP.
-    """
-    if not isinstance(env, VectorEnv):
-        raise HostError(
-            f"behaviour {behavior!r}: factory: expected a gymnasium.vector.VectorEnv, got a "
-            f"{type(env).__name__}"
-        )
-    mode = (env.metadata or {}).get("autoreset_mode", AutoresetMode.NEXT_STEP)
-    if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.NEXT_STEP.value):
-        raise HostError(
-            f"behaviour {behavior!r}: autoreset_mode: expected AutoresetMode.NEXT_STEP (the only "
-            f"one supported), got {mode}"
-        )
-    return env
-
-
-def vector_env_spaces(behavior: str, env: VectorEnv) -> BehaviorSpaces:
-    """The spaces of a VectorEnv's single slot, as one behaviour."""
-    return BehaviorSpaces(
-        behavior, env.single_observation_space, env.single_action_space, _observation_names(env)
-    )
-
-
 @dataclass(frozen=True)
 class BehaviorAdapter:
     """Everything the host needs to present one behaviour's spaces to ML-Agents.
 
     Attributes:
         behavior: Behaviour name.
-        num_envs: Vector slots (VectorEnv adapters), else 0; a step may report any number.
         observations: One adapter per observation.
         actions: The action adapter.
         tuple_observation: The observation space is a Tuple.
     """
 
     behavior: str
-    num_envs: int
     observations: tuple[ObservationAdapter, ...]
     actions: ActionAdapter
     tuple_observation: bool
 
     @classmethod
-    def from_env(cls, behavior: str, env: object) -> BehaviorAdapter:
-        """Checks a vector env and derives its adapter.
-
-        Args:
-            behavior: Behaviour name, for error messages.
-            env: The env the factory returned.
-
-        Returns:
-            The adapter.
-
-        Raises:
-            HostError: The env is not a NEXT_STEP VectorEnv or a space is unsupported.
-        """
-        env = check_vector_env(behavior, env)
-        return cls.from_spaces(vector_env_spaces(behavior, env), num_envs=int(env.num_envs))
-
-    @classmethod
     def from_spaces(
-        cls, behavior_spaces: BehaviorSpaces, *, num_envs: int = 0, png_images: bool = False
+        cls, behavior_spaces: BehaviorSpaces, *, png_images: bool = False
     ) -> BehaviorAdapter:
         """Derives the adapter of one behaviour's spaces.
 
         Args:
             behavior_spaces: The behaviour's name and spaces.
-            num_envs: Vector slots, for VectorEnv adapters.
             png_images: Send uint8 images as PNGs (the trainer must read them).
 
         Returns:
@@ -376,14 +321,14 @@ class BehaviorAdapter:
         )
         observations = _unique_names(observations)
         adapter = _action_adapter(behavior, behavior_spaces.action_space)
-        return cls(behavior, num_envs, observations, adapter, is_tuple)
+        return cls(behavior, observations, adapter, is_tuple)
 
-    def observation_rows(self, obs: object, count: int | None = None) -> list[bytes | list[bytes]]:
+    def observation_rows(self, obs: object, count: int) -> list[bytes | list[bytes]]:
         """Validates a batched observation and returns what the trainer is sent of each.
 
         Args:
             obs: What env.reset or env.step returned as observation.
-            count: Agents in the batch (default: num_envs).
+            count: Agents in the batch.
 
         Returns:
             Per observation, ObservationAdapter.rows.
@@ -391,8 +336,6 @@ class BehaviorAdapter:
         Raises:
             HostError: The observation does not match the observation space.
         """
-        if count is None:
-            count = self.num_envs
         if self.tuple_observation:
             if not isinstance(obs, tuple | list) or len(obs) != len(self.observations):
                 raise HostError(
@@ -406,14 +349,6 @@ class BehaviorAdapter:
             adapter.rows(self.behavior, batch, count)
             for adapter, batch in zip(self.observations, batches, strict=True)
         ]
-
-
-def _observation_names(env: VectorEnv) -> tuple[str, ...]:
-    """Optional sensor names an env may declare as ``observation_names``."""
-    names = getattr(env, "observation_names", None)
-    if names is None:
-        return ()
-    return tuple(str(n) for n in names)
 
 
 def _unique_names(observations: tuple[ObservationAdapter, ...]) -> tuple[ObservationAdapter, ...]:

@@ -4,6 +4,9 @@ Every slot is reported at every step, in slot order, so ML-Agents' actions for i
 (not done) agents come back in that order. A slot whose episode ended is reported done; on the
 next step the NEXT_STEP vector env ignores its (placeholder) action and returns its reset
 observation, which is reported under a new agent id, as Unity starts a new episode id.
+
+The checks a VectorEnv must pass to be served (a NEXT_STEP VectorEnv, its single spaces as one
+behaviour) are here too.
 """
 
 from __future__ import annotations
@@ -11,16 +14,63 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
-from gymnasium.vector import VectorEnv
+from gymnasium.vector import AutoresetMode, VectorEnv
 
-from mlagents_modelreg.host.behaviors import AgentIds, BehaviorStep, MultiBehaviorEnv, per_agent
-from mlagents_modelreg.host.errors import HostError
-from mlagents_modelreg.host.spaces import (
-    ActionAdapter,
-    BehaviorAdapter,
-    check_vector_env,
-    vector_env_spaces,
+from mlagents_modelreg.host.behaviors import (
+    AgentIds,
+    BehaviorSpaces,
+    BehaviorStep,
+    MultiBehaviorEnv,
+    per_agent,
 )
+from mlagents_modelreg.host.errors import HostError
+from mlagents_modelreg.host.spaces import ActionAdapter, BehaviorAdapter
+
+
+def check_vector_env(behavior: str, env: object) -> VectorEnv:
+    """Checks that a factory returned a NEXT_STEP gymnasium VectorEnv.
+
+    Args:
+        behavior: Behaviour name, for error messages.
+        env: The env the factory returned.
+
+    Returns:
+        The env.
+
+    Raises:
+        HostError: It is not a VectorEnv, or its autoreset mode is not NEXT_STEP.
+    """
+    if not isinstance(env, VectorEnv):
+        raise HostError(
+            f"behaviour {behavior!r}: factory: expected a gymnasium.vector.VectorEnv or a "
+            f"MultiBehaviorEnv, got a {type(env).__name__}"
+        )
+    mode = (env.metadata or {}).get("autoreset_mode", AutoresetMode.NEXT_STEP)
+    if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.NEXT_STEP.value):
+        raise HostError(
+            f"behaviour {behavior!r}: autoreset_mode: expected AutoresetMode.NEXT_STEP (the only "
+            f"one supported), got {mode}"
+        )
+    return env
+
+
+def vector_env_spaces(behavior: str, env: VectorEnv) -> BehaviorSpaces:
+    """The spaces of a VectorEnv's single slot, as one behaviour.
+
+    Args:
+        behavior: Behaviour name.
+        env: The vector env; it may declare sensor names as ``observation_names``.
+
+    Returns:
+        The behaviour's spaces.
+    """
+    names = getattr(env, "observation_names", None)
+    return BehaviorSpaces(
+        behavior,
+        env.single_observation_space,
+        env.single_action_space,
+        () if names is None else tuple(str(n) for n in names),
+    )
 
 
 def _expect_result(behavior: str, method: str, result: object, size: int, fields: str) -> tuple:
@@ -32,7 +82,7 @@ def _expect_result(behavior: str, method: str, result: object, size: int, fields
 class VectorEnvBehavior(MultiBehaviorEnv):
     """Serves one NEXT_STEP VectorEnv as one behaviour, one agent per slot."""
 
-    def __init__(self, behavior: str, env: VectorEnv, ids: AgentIds | None = None) -> None:
+    def __init__(self, behavior: str, env: object, ids: AgentIds | None = None) -> None:
         """Checks the env and derives its behaviour.
 
         Args:
@@ -44,19 +94,14 @@ class VectorEnvBehavior(MultiBehaviorEnv):
             HostError: The env is not a NEXT_STEP VectorEnv or a space is unsupported.
         """
         self.env = check_vector_env(behavior, env)
-        self.behaviors = (vector_env_spaces(behavior, env),)
+        self.behaviors = (vector_env_spaces(behavior, self.env),)
         self._name = behavior
-        self._n = int(env.num_envs)
+        self._n = int(self.env.num_envs)
         self._actions: ActionAdapter = BehaviorAdapter.from_spaces(self.behaviors[0]).actions
         self._ids_source = ids or AgentIds()
         self._ids = np.zeros(0, dtype=np.int64)
         self._done = np.zeros(self._n, dtype=bool)
         self._no_flags = np.zeros(self._n, dtype=bool)
-
-    @property
-    def num_envs(self) -> int:
-        """Vector slots, one agent each."""
-        return self._n
 
     def reset(self, *, seed: int | None = None) -> dict[str, BehaviorStep]:
         """Resets every slot; each gets a new agent id."""
@@ -118,13 +163,8 @@ def as_multi_behavior(behavior: str, env: object) -> MultiBehaviorEnv:
         The env itself, or the VectorEnv wrapped as one behaviour.
 
     Raises:
-        HostError: It is neither.
+        HostError: It is neither, or a VectorEnv that does not reset at NEXT_STEP.
     """
     if isinstance(env, MultiBehaviorEnv):
         return env
-    if not isinstance(env, VectorEnv):
-        raise HostError(
-            f"behaviour {behavior!r}: the factory returned a {type(env).__name__}, expected "
-            "a gymnasium.vector.VectorEnv or a MultiBehaviorEnv"
-        )
     return VectorEnvBehavior(behavior, env)

@@ -4,7 +4,7 @@ As 3DBallHard does to 3DBall: the chosen entries (the ball's velocity) are dropp
 vector observation, and the last ``num_stack`` observations are concatenated, oldest first.
 A new episode starts with zeros in the older slots, as ML-Agents' ``StackingSensor`` does.
 Stacking works on any Box observation along its last axis, so an (H, W, C) image stacked k
-times is an (H, W, k * C) image (``stack_frames`` in the wrapper registry).
+times is an (H, W, k * C) image (the wrapper name ``stack_frames`` in env specs).
 """
 
 from __future__ import annotations

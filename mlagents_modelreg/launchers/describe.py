@@ -1,40 +1,31 @@
 """Prints what the trainer sees of every launcher in envs/: observation and action shapes.
 
-``python -m mlagents_modelreg.envs.describe [NAME ...] [--dir envs] [--via-host]``
+``python -m mlagents_modelreg.launchers.describe [NAME ...] [--dir envs] [--via-host]``
 
 Shapes are the trainer's: a visual observation is channels first, (C, H, W). A launcher that
 serves several behaviours (a PettingZoo env whose agents form groups) gets one line per
-behaviour, each starting with the behaviour's name. By default each
-environment is built in this process and mapped as the environment host maps it (spec
-launchers from their ``NAME.env.yaml``, the built-in ones from the host's registry); a
-launcher that is neither, or every launcher with ``--via-host``, is started as mlagents-learn
-would start it and asked through ML-Agents' UnityEnvironment.
+behaviour, each starting with the behaviour's name. By default each environment is built in
+this process from the launcher's ``NAME.env.yaml`` and mapped onto behaviours as the host maps
+it (:func:`mlagents_modelreg.host.mapping.serve_as_behaviors`); a launcher without a spec, or
+every launcher with ``--via-host``, is started as mlagents-learn would start it and asked
+through ML-Agents' UnityEnvironment.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
-import socket
 import sys
 import tempfile
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
-from gymnasium.vector import VectorEnv
-
-from mlagents_modelreg.envs.gym_factory import (
-    SPEC_SUFFIX,
-    load_spec,
-    make_vector_env,
-    served_behaviors,
-)
-from mlagents_modelreg.host import registry
-from mlagents_modelreg.host.behaviors import MultiBehaviorEnv
 from mlagents_modelreg.host.errors import HostError
+from mlagents_modelreg.host.mapping import serve_as_behaviors
 from mlagents_modelreg.host.spaces import BehaviorAdapter
+from mlagents_modelreg.launchers.factory import make_vector_env
+from mlagents_modelreg.launchers.spec import load_spec, spec_path_for
+from mlagents_modelreg.launchers.via_host import started_via_host
 
 
 def _format(
@@ -54,66 +45,29 @@ def _describe_adapter(adapter: BehaviorAdapter, agents: int) -> str:
     return _format(observations, actions.continuous_size, actions.discrete_branches, agents)
 
 
-def describe_env(name: str, env: VectorEnv | MultiBehaviorEnv) -> str:
+def describe_env(name: str, env: object) -> str:
     """The observation and action shapes of an env as the host serves it.
 
     Args:
         name: The launcher's (a VectorEnv's behaviour) name.
-        env: The env; a MultiBehaviorEnv is reset once to count its agents.
+        env: A VectorEnv or a MultiBehaviorEnv; it is reset once, to count its agents.
 
     Returns:
-        One line for a VectorEnv or a single behaviour; for several behaviours one line each,
-        starting with ``behaviour NAME:``.
+        One line for a single behaviour; for several behaviours one line each, starting with
+        ``behaviour NAME:``.
 
     Raises:
-        HostError: The host cannot serve the env.
+        HostError: The host cannot serve the env (which is then closed).
     """
-    adapters = served_behaviors(name, env)
-    if not isinstance(env, MultiBehaviorEnv):
-        return _describe_adapter(adapters[0], env.num_envs)
-    reports = env.reset(seed=0)
+    served = serve_as_behaviors(name, env)
+    reports = served.env.reset(seed=0)
     lines = []
-    for adapter in adapters:
+    for adapter in served.adapters:
         report = reports.get(adapter.behavior)
         agents = 0 if report is None else len(report.agent_ids)
         line = _describe_adapter(adapter, agents)
-        lines.append(line if len(adapters) == 1 else f"behaviour {adapter.behavior}: {line}")
+        lines.append(line if len(served.adapters) == 1 else f"behaviour {adapter.behavior}: {line}")
     return "\n".join(lines)
-
-
-def _free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("localhost", 0))
-        return sock.getsockname()[1]
-
-
-@contextmanager
-def started_via_host(launcher: Path, log_folder: str, **kwargs: Any) -> Iterator[Any]:
-    """Starts a launcher as mlagents-learn would and yields ML-Agents' UnityEnvironment.
-
-    Args:
-        launcher: The executable.
-        log_folder: Where the host writes ``Player-0.log``.
-        **kwargs: More UnityEnvironment arguments (num_areas, seed, timeout_wait, ...).
-
-    Yields:
-        The connected ``mlagents_envs.environment.UnityEnvironment``; closed afterwards.
-    """
-    from mlagents_envs.environment import UnityEnvironment
-
-    # UnityEnvironment notices a build that exited only every timeout_wait / 10 seconds.
-    kwargs.setdefault("timeout_wait", 60)
-    env = UnityEnvironment(
-        file_name=str(launcher),
-        base_port=_free_port(),
-        no_graphics=True,
-        log_folder=log_folder,
-        **kwargs,
-    )
-    try:
-        yield env
-    finally:
-        env.close()
 
 
 def _describe_via_host(launcher: Path) -> str:
@@ -148,25 +102,18 @@ def describe_launcher(launcher: Path, *, via_host: bool = False) -> str:
         The description.
 
     Raises:
+        EnvSpecError: Its spec is invalid.
         HostError: The environment cannot be built or served.
         mlagents_envs.exception.UnityException: Starting it through UnityEnvironment failed.
     """
-    name = launcher.name
-    spec_file = launcher.with_name(name + SPEC_SUFFIX)
-    if via_host:
+    spec_file = spec_path_for(launcher)
+    if via_host or not spec_file.exists():
         return _describe_via_host(launcher)
-    if spec_file.exists():
-        spec = load_spec(spec_file)
-        env = make_vector_env(spec, copies=spec.copies, behavior=name)
-        source = spec.summary()
-    elif name in registry.registered_names():
-        env = registry.make_env(name, num_areas=1, seed=0)
-        source = "built-in"
-    else:
-        return _describe_via_host(launcher)
+    spec = load_spec(spec_file)
+    env = make_vector_env(spec, copies=spec.per_build, behavior=launcher.name, seed=0)
     try:
-        first, newline, more = describe_env(name, env).partition("\n")
-        return f"{first} ({source}){newline}{more}"
+        first, newline, more = describe_env(launcher.name, env).partition("\n")
+        return f"{first} ({spec.summary()}){newline}{more}"
     finally:
         env.close()
 
@@ -190,7 +137,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         0 when every launcher could be described, 1 otherwise.
     """
     parser = argparse.ArgumentParser(
-        prog="python -m mlagents_modelreg.envs.describe", description=__doc__.splitlines()[0]
+        prog="python -m mlagents_modelreg.launchers.describe", description=__doc__.splitlines()[0]
     )
     parser.add_argument("names", nargs="*", help="launchers to describe (default: all)")
     parser.add_argument("--dir", type=Path, default=Path("envs"), help="launcher folder")

@@ -11,73 +11,28 @@ Teams: by default the agents of one behaviour in one environment copy form a tea
 spec's ``teams:`` mapping (team name -> agents) replaces that; agents it does not list belong to
 no team, and ``teams: {}`` gives no teams at all. Each team of each copy gets its own nonzero
 group id (ML-Agents' ``group_id``, which its POCA trainer reads); agents of no team get 0.
+
+The shape of both keys is checked when the spec loads
+(:func:`mlagents_modelreg.launchers.spec.parse_agent_mapping`); the checks here need the env's
+agents and their spaces.
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Sequence
 
 from gymnasium import spaces
 
-from mlagents_modelreg.envs.spec_errors import EnvSpecError
+from mlagents_modelreg.launchers.spec import AgentMapping, EnvSpecError
 
 _NUMBERED = re.compile(r"^(?P<prefix>.+?)_\d+$")
-_NAME = re.compile(r"[A-Za-z0-9_.-]+")
-
-AgentMapping = dict[str, tuple[str, ...]]
-"""Group name -> agent names, in the order the spec lists them."""
 
 
 def agent_prefix(agent: str) -> str:
     """An agent's name without its trailing ``_<number>``: ``adversary_0`` -> ``adversary``."""
     match = _NUMBERED.match(agent)
     return match.group("prefix") if match else agent
-
-
-def parse_agent_mapping(value: object, *, key: str, source: str) -> AgentMapping:
-    """Checks the shape of a spec's ``behaviors:`` or ``teams:`` value.
-
-    Args:
-        value: The parsed YAML value.
-        key: The spec key, for error messages.
-        source: The spec's source, for error messages.
-
-    Returns:
-        Group name -> agent names.
-
-    Raises:
-        EnvSpecError: It is not a mapping of names to non-empty lists of distinct agent names.
-    """
-    if not isinstance(value, Mapping):
-        raise EnvSpecError(
-            f"{source}: {key}: expected a mapping of names to lists of agents, got {value!r}"
-        )
-    mapping: AgentMapping = {}
-    seen: dict[str, str] = {}
-    for name, agents in value.items():
-        where = f"{source}: {key}.{name}"
-        if not isinstance(name, str) or not _NAME.fullmatch(name):
-            raise EnvSpecError(
-                f"{source}: {key}: expected names of letters, digits, '_', '.' and '-', "
-                f"got {name!r}"
-            )
-        if (
-            not isinstance(agents, Sequence)
-            or isinstance(agents, str)
-            or not agents
-            or not all(isinstance(a, str) and a for a in agents)
-        ):
-            raise EnvSpecError(f"{where}: expected a non-empty list of agent names, got {agents!r}")
-        for agent in agents:
-            if agent in seen:
-                raise EnvSpecError(
-                    f"{where}: expected each agent in one entry only, got {agent!r}, which is "
-                    f"already in {key}.{seen[agent]}"
-                )
-            seen[agent] = name
-        mapping[name] = tuple(agents)
-    return mapping
 
 
 def _check_known(mapping: AgentMapping, agents: Sequence[str], key: str) -> None:
