@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: install demo test test-slow lint format bench clean
+.PHONY: install demo test test-unit test-slow lint format bench clean
 
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -23,6 +23,10 @@ demo: install
 
 test: install
 	$(BIN)/python -m pytest -q
+
+# The unit tier alone (seconds, for the edit-test loop): `make test` minus the end-to-end runs.
+test-unit: install
+	$(BIN)/python -m pytest -q -m "not e2e and not slow"
 
 test-slow: install
 	$(BIN)/python -m pytest -q -m slow

@@ -6,12 +6,17 @@ from pathlib import Path
 
 import numpy as np
 import onnxruntime
+import pytest
 import torch
 import yaml
 from mlagents_learn_helpers import REPO, launcher, mlagents_learn
 
 from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
 from mlagents_modelreg.episode_log import read_episode_returns
+
+#: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
+#: leaves them out; `make test` and CI run them).
+pytestmark = pytest.mark.e2e
 
 
 def _config(path: Path, behavior: str, **hyperparameters) -> Path:

@@ -22,6 +22,10 @@ from mlagents_learn_helpers import (
 
 from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
 
+#: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
+#: leaves them out; `make test` and CI run them).
+pytestmark = pytest.mark.e2e
+
 BALL = REPO / "envs" / "3DBall"
 
 

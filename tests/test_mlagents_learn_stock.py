@@ -10,6 +10,10 @@ import pytest
 import yaml
 from mlagents_learn_helpers import hunt_launcher, mlagents_learn
 
+#: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
+#: leaves them out; `make test` and CI run them).
+pytestmark = pytest.mark.e2e
+
 TESTS = Path(__file__).resolve().parent
 #: Outputs of ML-Agents' ModelSerializer that Unity's inference engine reads.
 COMMON_OUTPUTS = {"version_number", "memory_size"}

@@ -10,6 +10,10 @@ import pytest
 from mlagents_modelreg import ray_runs, runs
 from mlagents_modelreg.runs import RunSpec
 
+#: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
+#: leaves them out; `make test` and CI run them).
+pytestmark = pytest.mark.e2e
+
 
 def _source_run(root: Path) -> None:
     behaviour = root / "src" / "3DBall"

@@ -5,11 +5,16 @@ from __future__ import annotations
 import signal
 from pathlib import Path
 
+import pytest
 import torch
 from mlagents_learn_helpers import free_port
 
 from mlagents_modelreg.episode_log import read_episode_returns
 from mlagents_modelreg.runs import RunResult, RunSpec, run_parallel
+
+#: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
+#: leaves them out; `make test` and CI run them).
+pytestmark = pytest.mark.e2e
 
 
 def test_parallel_runs_are_interrupted_after_the_requested_episodes(tmp_path: Path) -> None:

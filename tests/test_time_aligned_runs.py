@@ -25,6 +25,10 @@ from mlagents_modelreg.networks import eval_mode
 from mlagents_modelreg.rollouts import rebuild_policy
 from mlagents_modelreg.time_aligned import AlignmentData
 
+#: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
+#: leaves them out; `make test` and CI run them).
+pytestmark = pytest.mark.e2e
+
 BALL = REPO / "envs" / "3DBall"
 BALL_HARD = REPO / "envs" / "3DBallHard"
 

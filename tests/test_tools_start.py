@@ -8,6 +8,10 @@ from pathlib import Path
 
 import pytest
 
+#: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
+#: leaves them out; `make test` and CI run them).
+pytestmark = pytest.mark.e2e
+
 REPO = Path(__file__).resolve().parents[1]
 TOOLS = sorted((REPO / "scripts").glob("*.py")) + sorted(
     p for p in (REPO / "benchmarks").glob("*.py") if p.name != "common.py"
