@@ -27,7 +27,6 @@ from mlagents_modelreg.regularizer import normalize_latent
 
 #: The paper's encoder needs this many pixels per side (three 5x5 convolutions of stride 2).
 PAPER_ENCODER_MIN_SIZE = 29
-PIXEL_ENCODERS = ("mlagents", "paper")
 
 
 class PaperPixelEncoder(nn.Module):

@@ -24,6 +24,10 @@ from mlagents_modelreg.regularizer import MODEL_LOSSES
 WEIGHT_SCHEDULES = ("constant", "linear")
 #: How DQN's epsilon falls from `exploration_initial_eps` to `exploration_final_eps`.
 EXPLORATION_SCHEDULES = ("linear", "exponential")
+#: Pixel encoders: ML-Agents' `vis_encode_type`, or the paper's conv-BatchNorm encoder.
+PIXEL_ENCODERS = ("mlagents", "paper")
+#: Policy heads after the latent: ML-Agents' LinearEncoder (Swish), or the authors' ReLU MLP.
+POLICY_HEADS = ("mlagents", "paper")
 #: What `target_update_interval` counts.
 TARGET_UPDATE_UNITS = ("updates", "episodes")
 
@@ -136,11 +140,11 @@ class ModelRegFields:
     )
     pixel_encoder: Text = attr.ib(
         default="mlagents",
-        validator=_expect(lambda v: v in ("mlagents", "paper"), "one of ('mlagents', 'paper')"),
+        validator=_expect(lambda v: v in PIXEL_ENCODERS, f"one of {PIXEL_ENCODERS}"),
     )
     policy_head: Text = attr.ib(
         default="mlagents",
-        validator=_expect(lambda v: v in ("mlagents", "paper"), "one of ('mlagents', 'paper')"),
+        validator=_expect(lambda v: v in POLICY_HEADS, f"one of {POLICY_HEADS}"),
     )
     model_learning_rate: Optional[Number] = attr.ib(
         default=None,
