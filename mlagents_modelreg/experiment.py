@@ -468,7 +468,10 @@ def _run_with_retries(
     def ended(result: RunResult, final: bool) -> None:
         progress.ended(result, final)
         if on_finished is not None and result.returncode == 0:
-            on_finished(result.spec)
+            try:
+                on_finished(result.spec)
+            except Exception as error:  # the scenario's end exports again; the grid goes on
+                progress.print_line(f"{result.spec.run_id}: curve not written yet ({error})")
 
     todo = [s for s in specs if not finished(results_dir, s)]
     progress.skipped(len(specs) - len(todo))

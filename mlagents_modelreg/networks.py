@@ -255,11 +255,11 @@ class LatentNetworkBody(NetworkBody):
         encoding of o instead of encoding o again. Outside the block nothing is kept.
         """
         kept: list[torch.Tensor] = []
-        self._kept_latents = kept
+        outer, self._kept_latents = self._kept_latents, kept
         try:
             yield kept
         finally:
-            self._kept_latents = None
+            self._kept_latents = outer
 
     def encoder_parameters(self) -> list[nn.Parameter]:
         """Parameters of phi: everything up to and including the latent layer."""

@@ -88,6 +88,7 @@ def test_the_command_reports_bad_input_without_a_traceback(tmp_path: Path, capsy
     assert cli.main(["inspect", str(DQN_SOURCE), "--steps", "0"]) == 1
 
 
+@pytest.mark.e2e
 def test_a_trained_source_is_measured_on_fresh_rollouts(tmp_path: Path) -> None:
     config = tiny_config("3DBall.yaml", tmp_path / "source.yaml", max_steps=1200)
     run = mlagents_learn(config, REPO / "envs" / "3DBall", "src", tmp_path)

@@ -11,6 +11,7 @@ import os
 import re
 import stat
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -247,7 +248,11 @@ def test_make_launcher_refuses_before_writing(
 def test_make_launcher_writes_the_behaviors_key(tmp_path: Path, option: str) -> None:
     mapping = '{"Pack": ["hunter_0", "hunter_1"], "Prey": ["prey_0"]}'
     args = ["Hunt", "--pettingzoo", "fixtures.parallel_envs", option, mapping, "--no-check"]
-    assert make_launcher.main([*args, "--dir", str(tmp_path)]) == 0
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert make_launcher.main([*args, "--dir", str(tmp_path)]) == 0
+    deprecated = [w for w in caught if issubclass(w.category, FutureWarning)]
+    assert len(deprecated) == (option == "--behaviours")
     written = yaml.safe_load((tmp_path / f"Hunt{SPEC_SUFFIX}").read_text())
     assert written["behaviors"] == {"Pack": ["hunter_0", "hunter_1"], "Prey": ["prey_0"]}
     assert "behaviours" not in written
@@ -343,6 +348,7 @@ def test_wrapper_option_takes_an_import_path_and_json() -> None:
     assert make_launcher.parse_wrapper("more_sensor") == WrapperSpec("more_sensor")
 
 
+@pytest.mark.e2e
 def test_sac_modelreg_trains_on_half_cheetah_through_mlagents_learn(tmp_path: Path) -> None:
     from mlagents_learn_helpers import mlagents_learn, tiny_config
 
@@ -357,3 +363,17 @@ def test_sac_modelreg_trains_on_half_cheetah_through_mlagents_learn(tmp_path: Pa
     output = completed.stdout + completed.stderr
     assert completed.returncode == 0, output[-3000:]
     assert (tmp_path / "cheetah" / "HalfCheetah.onnx").exists()
+
+
+def test_a_deprecated_spec_key_is_reported_in_the_hosts_log(tmp_path: Path) -> None:
+    """Under mlagents-learn the host's stderr goes nowhere: its warnings go to its log."""
+    mapping = '{"Pack": ["hunter_0", "hunter_1"], "Prey": ["prey_0"]}'
+    args = ["Hunt", "--pettingzoo", "fixtures.parallel_envs", "--behaviors", mapping]
+    assert make_launcher.main([*args, "--no-check", "--dir", str(tmp_path)]) == 0
+    spec_path = tmp_path / f"Hunt{SPEC_SUFFIX}"
+    spec_path.write_text(spec_path.read_text().replace("behaviors:", "behaviours:"))
+    with started_via_host(tmp_path / "Hunt", str(tmp_path), timeout_wait=10) as env:
+        env.reset()
+        assert sorted(env.behavior_specs) == ["Pack?team=0", "Prey?team=0"]
+    log = (tmp_path / "Player-0.log").read_text()
+    assert "the key 'behaviours:' is deprecated; rename it to 'behaviors:'" in log

@@ -21,12 +21,28 @@ def test_the_component_names_are_the_models_modules() -> None:
     assert {key.split(".", 1)[0] for key in model.state_dict()} == set(COMPONENTS)
 
 
+#: What each mode did before the table existed (settings.py at 7f3bde6), written out:
+#: (needs a source, regularises, frozen parts, fitted parts).
+_P, _R, _PSI = "transition", "reward", "action_encoder"
+_EXPECTED = {
+    Mode.LEARN: (False, True, set(), {_PSI, _P, _R}),
+    Mode.TRANSFER: (True, True, {_PSI, _P, _R}, set()),
+    Mode.TRANSFER_TRANSITION: (True, True, {_PSI, _P}, {_R}),
+    Mode.TRANSFER_REWARD: (True, True, {_PSI, _R}, {_P}),
+    Mode.SINGLE: (False, False, set(), set()),
+    Mode.FINETUNE: (True, False, set(), set()),
+    Mode.RANDOM: (False, True, {_PSI, _P, _R}, set()),
+    Mode.TIME_ALIGNED: (False, False, set(), set()),
+}
+
+
 @pytest.mark.parametrize("mode", list(Mode))
-def test_a_regularising_mode_fits_what_it_does_not_freeze(mode: Mode) -> None:
-    spec = mode.spec
-    expected = {c for c in COMPONENTS if c not in spec.frozen} if spec.regularizes else set()
-    assert set(spec.fitted) == expected
-    assert mode.needs_source == bool(spec.loads or spec.loads_policy_head)
+def test_each_mode_does_what_it_did_before_the_table(mode: Mode) -> None:
+    needs_source, regularizes, frozen, fitted = _EXPECTED[mode]
+    assert mode.needs_source is needs_source
+    assert mode.uses_regularizer is regularizes
+    assert set(mode.frozen_components) == frozen
+    assert set(mode.spec.fitted) == fitted
 
 
 def test_the_paper_modes_read_as_the_paper_says() -> None:

@@ -435,3 +435,36 @@ def test_unsafe_source_is_reported_whole_and_as_not_executed(tmp_path: Path) -> 
     # torch's whole refusal, not a sentence cut off before its warning.
     assert "arbitrary code execution" in message
     assert not (tmp_path / "code-ran").exists()
+
+
+def test_the_critics_latent_is_reused_too() -> None:
+    spec = behavior_spec((8,))
+    optimizer = make_optimizer(
+        spec, trainer_settings(regularizer_weight=1.0, regularize_critic=True)
+    )
+    body = optimizer._critic_body
+    assert body is not None
+    passes = []
+    encode = body.encode
+    body.encode = lambda inputs: passes.append(1) or encode(inputs)
+    stats = optimizer.update(make_batch(spec), 16)
+    assert "Losses/Critic Transition Loss" in stats
+    assert len(passes) == 2  # SAC's V pass on o (reused) and phi(o') for the regulariser
+
+
+def test_nothing_is_kept_after_an_update_even_a_failed_one() -> None:
+    spec = behavior_spec((8,))
+    optimizer = make_optimizer(
+        spec, trainer_settings(regularizer_weight=1.0, regularize_critic=True)
+    )
+    optimizer.update(make_batch(spec), 16)
+    bodies = [optimizer.actor.network_body, optimizer._critic_body]
+    assert optimizer._state is None and all(b._kept_latents is None for b in bodies)
+
+    def failing_loss(*args, **kwargs):
+        raise RuntimeError("boom")
+
+    optimizer.dynamics.encoder_losses = failing_loss
+    with pytest.raises(RuntimeError, match="boom"):
+        optimizer.update(make_batch(spec), 16)
+    assert optimizer._state is None and all(b._kept_latents is None for b in bodies)

@@ -73,9 +73,15 @@ def configure_logging(log_file: str | None, level: str) -> None:
     if log_file and log_file != "-":
         Path(log_file).parent.mkdir(parents=True, exist_ok=True)
         handlers.append(logging.FileHandler(log_file, mode="a", encoding="utf-8"))
+    # Python's warnings (a deprecated spec key, say) go to the log too: under mlagents-learn
+    # the host's stderr is /dev/null, so a warning printed there would reach no one.
+    logging.captureWarnings(True)
+    warnings_logger = logging.getLogger("py.warnings")
     for handler in handlers:
         handler.setFormatter(formatter)
         logger.addHandler(handler)
+        warnings_logger.addHandler(handler)
+    warnings_logger.propagate = False
     console = _trainer_console_handler(log_file)
     if console is not None:
         logger.addHandler(console)

@@ -212,6 +212,8 @@ def make_vector_env(
     try:
         serve_as_behaviors(behavior, env)  # closes the env when it cannot be served
     except HostError as error:
+        if spec.kind == "factory":  # the factory's own env: the spaces hint would mislead
+            raise HostError(f"{error} ({spec.summary()})") from None
         wrapper_hint = (
             ": add a wrapper that maps the observation, e.g. "
             "'gymnasium.wrappers:FlattenObservation'"

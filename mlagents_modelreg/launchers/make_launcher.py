@@ -36,6 +36,7 @@ import re
 import stat
 import sys
 import textwrap
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -393,7 +394,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     Returns:
         0 on success, 2 when the spec is refused.
     """
-    options = build_parser().parse_args(argv)
+    arguments = list(sys.argv[1:] if argv is None else argv)
+    if any(a == "--behaviours" or a.startswith("--behaviours=") for a in arguments):
+        warnings.warn(
+            "--behaviours is deprecated; use --behaviors (as ML-Agents spells it)",
+            FutureWarning,
+            stacklevel=2,
+        )
+    options = build_parser().parse_args(arguments)
     try:
         if options.rewrite:
             _rewrite(options)
