@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import re
-import socket
 import stat
 import sys
 import tempfile
@@ -26,6 +25,8 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
+
+from mlagents_modelreg.launchers.via_host import free_port
 
 REPO = Path(__file__).resolve().parents[1]
 SCRIPTS = Path(__file__).resolve().parent
@@ -101,12 +102,6 @@ def bench_direct(name: str, slots: int, steps: int) -> float:
     return steps / elapsed
 
 
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("localhost", 0))
-        return s.getsockname()[1]
-
-
 def _launcher(directory: Path, name: str, slots: int) -> Path:
     if name != "fake":
         return REPO / "envs" / name
@@ -128,7 +123,7 @@ def bench_hosted(name: str, slots: int, steps: int) -> tuple[float, str]:
     with tempfile.TemporaryDirectory() as tmp:
         env = UnityEnvironment(
             file_name=str(_launcher(Path(tmp), name, slots)),
-            base_port=_free_port(),
+            base_port=free_port(),
             log_folder=tmp,
             timeout_wait=30,
         )

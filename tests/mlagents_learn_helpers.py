@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
 import stat
 import subprocess
 import sys
@@ -15,14 +14,9 @@ from typing import Any
 
 import yaml
 
+from mlagents_modelreg.launchers.via_host import free_port
+
 REPO = Path(__file__).resolve().parents[1]
-
-
-def free_port() -> int:
-    """A free TCP port on localhost."""
-    with socket.socket() as sock:
-        sock.bind(("localhost", 0))
-        return sock.getsockname()[1]
 
 
 def tiny_config(base: str, path: Path, *, max_steps: int = 1500, **hyperparameters: Any) -> Path:

@@ -1,8 +1,8 @@
 """The environment host against ML-Agents' own Python side (UnityEnvironment).
 
 Each test launches the host as mlagents-learn would launch a Unity build, through a small
-launcher script that serves one of the fake vector envs below (the host imports them from this
-file with ``--factory test_host_protocol:<factory>``).
+launcher script that serves one of the fake vector envs of ``fixtures.echo_envs`` (the host
+imports them with ``--factory fixtures.echo_envs:<factory>``).
 """
 
 from __future__ import annotations
@@ -12,160 +12,23 @@ import stat
 import subprocess
 import sys
 import time
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-from gymnasium import spaces
-from gymnasium.vector import AutoresetMode, VectorEnv
-from gymnasium.vector.utils import batch_space
+from fixtures.echo_envs import ACTION_SIZE, OBS_SIZE
 from mlagents_learn_helpers import free_port, launcher
 
 REPO = Path(__file__).resolve().parents[1]
 TESTS = Path(__file__).resolve().parent
-ACTION_SIZE = 2
-OBS_SIZE = 5 + ACTION_SIZE
-
-
-class EchoVectorEnv(VectorEnv):
-    """A NEXT_STEP vector env whose observations show what the host did to it.
-
-    Observation of slot i: [i, decisions in the episode, a draw of the reset generator, the
-    "mass" parameter at the episode's start, last reward, last action...]. Slot i's episodes
-    last i + 2 decisions; they terminate for even slots and are truncated for odd ones. The
-    reward is 1 + 0.01 * i per decision.
-    """
-
-    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP}
-
-    def __init__(
-        self,
-        num_envs: int,
-        *,
-        action_space: spaces.Space | None = None,
-        fail_at: int | None = None,
-        bad_obs_at: int | None = None,
-    ) -> None:
-        self.num_envs = num_envs
-        self.single_action_space = action_space or spaces.Box(-1, 1, (ACTION_SIZE,), np.float32)
-        self.single_observation_space = spaces.Box(-np.inf, np.inf, (OBS_SIZE,), np.float32)
-        self.action_space = batch_space(self.single_action_space, num_envs)
-        self.observation_space = batch_space(self.single_observation_space, num_envs)
-        self._fail_at = fail_at
-        self._bad_obs_at = bad_obs_at
-        self._steps = 0
-        self._rng = np.random.default_rng()
-        self._parameters: dict[str, float] = {"mass": 1.0}
-        self._obs = np.zeros((num_envs, OBS_SIZE), dtype=np.float32)
-        self._obs[:, 0] = np.arange(num_envs)
-        self._t = np.zeros(num_envs, dtype=np.int64)
-        self._autoreset = np.zeros(num_envs, dtype=bool)
-
-    def set_environment_parameters(self, parameters: Mapping[str, float]) -> None:
-        self._parameters.update(parameters)
-
-    def _reset_slot(self, i: int) -> None:
-        self._t[i] = 0
-        self._obs[i, 1:] = 0.0
-        self._obs[i, 2] = self._rng.random()
-        self._obs[i, 3] = self._parameters["mass"]
-
-    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple:
-        if seed is not None:
-            self._rng = np.random.default_rng(seed)
-        for i in range(self.num_envs):
-            self._reset_slot(i)
-        self._autoreset[:] = False
-        return self._obs.copy(), {}
-
-    def step(self, actions: np.ndarray) -> tuple:
-        self._steps += 1
-        if self._steps == self._fail_at:
-            raise RuntimeError("boom")
-        reward = np.zeros(self.num_envs)
-        terminated = np.zeros(self.num_envs, dtype=bool)
-        truncated = np.zeros(self.num_envs, dtype=bool)
-        echo = np.asarray(actions, dtype=np.float32).reshape(self.num_envs, -1)
-        for i in range(self.num_envs):
-            if self._autoreset[i]:
-                self._reset_slot(i)
-                continue
-            self._t[i] += 1
-            reward[i] = 1.0 + 0.01 * i
-            self._obs[i, 1] = self._t[i]
-            self._obs[i, 4] = reward[i]
-            self._obs[i, 5 : 5 + echo.shape[1]] = echo[i]
-            if self._t[i] >= i + 2:
-                terminated[i] = i % 2 == 0
-                truncated[i] = i % 2 == 1
-        self._autoreset = terminated | truncated
-        obs = self._obs.copy()
-        if self._steps == self._bad_obs_at:
-            obs = obs[:, :-1]
-        return obs, reward, terminated, truncated, {}
-
-
-class ImageTupleEnv(VectorEnv):
-    """Observations Tuple(Box(3,), uint8 image (4, 5, 3)); the image is filled with 255."""
-
-    metadata: dict[str, Any] = {"autoreset_mode": AutoresetMode.NEXT_STEP}
-
-    def __init__(self, num_envs: int) -> None:
-        self.num_envs = num_envs
-        self.single_action_space = spaces.Discrete(3, start=1)
-        self.single_observation_space = spaces.Tuple(
-            (spaces.Box(-1, 1, (3,), np.float32), spaces.Box(0, 255, (4, 5, 3), np.uint8))
-        )
-        self.action_space = batch_space(self.single_action_space, num_envs)
-        self.observation_space = batch_space(self.single_observation_space, num_envs)
-        self.last_actions = np.zeros(num_envs, dtype=np.int64)
-
-    def _obs(self) -> tuple[np.ndarray, np.ndarray]:
-        vector = np.zeros((self.num_envs, 3), dtype=np.float32)
-        vector[:, 0] = self.last_actions
-        image = np.full((self.num_envs, 4, 5, 3), 255, dtype=np.uint8)
-        image[:, :, :, 1] = 0
-        return vector, image
-
-    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple:
-        return self._obs(), {}
-
-    def step(self, actions: np.ndarray) -> tuple:
-        self.last_actions = np.asarray(actions)
-        zeros = np.zeros(self.num_envs, dtype=bool)
-        return self._obs(), np.zeros(self.num_envs), zeros, zeros, {}
-
-
-def make_echo_env(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
-    return EchoVectorEnv(num_areas)
-
-
-def make_multidiscrete_env(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
-    return EchoVectorEnv(num_areas, action_space=spaces.MultiDiscrete([3, 4]))
-
-
-def make_image_env(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
-    return ImageTupleEnv(num_areas)
-
-
-def make_failing_env(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
-    return EchoVectorEnv(num_areas, fail_at=3)
-
-
-def make_bad_obs_env(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
-    return EchoVectorEnv(num_areas, bad_obs_at=2)
-
-
-def make_unsupported_env(name: str, *, num_areas: int, seed: int | None) -> VectorEnv:
-    return EchoVectorEnv(num_areas, action_space=spaces.Dict({"a": spaces.Discrete(2)}))
 
 
 def _launcher(directory: Path, name: str, factory: str, areas_per_build: int = 4) -> Path:
-    """Writes an executable launcher serving one of this file's factories as `name`."""
-    return launcher(directory / name, name, f"test_host_protocol:{factory}", areas=areas_per_build)
+    """Writes an executable launcher serving one of fixtures.echo_envs' factories as `name`."""
+    return launcher(directory / name, name, f"fixtures.echo_envs:{factory}", areas=areas_per_build)
 
 
 @contextmanager
@@ -415,7 +278,7 @@ def test_host_gives_up_when_no_trainer_answers(tmp_path: Path) -> None:
     log_file = tmp_path / "nested" / "host.log"
     env = dict(os.environ, PYTHONPATH=f"{REPO}:{TESTS}")
     args = [sys.executable, "-m", "mlagents_modelreg.host", "Echo", "--factory"]
-    args += ["test_host_protocol:make_echo_env", "--mlagents-port", str(free_port())]
+    args += ["fixtures.echo_envs:make_echo_env", "--mlagents-port", str(free_port())]
     args += ["--timeout", "1", "-logFile", str(log_file)]
     result = subprocess.run(args, env=env, capture_output=True, text=True, timeout=30)
     assert result.returncode == 3
@@ -427,7 +290,7 @@ def test_host_exits_when_its_parent_dies(tmp_path: Path) -> None:
     log_file = tmp_path / "host.log"
     env = dict(os.environ, PYTHONPATH=f"{REPO}:{TESTS}")
     host = [sys.executable, "-m", "mlagents_modelreg.host", "Echo", "--factory"]
-    host += ["test_host_protocol:make_echo_env", "--mlagents-port", str(free_port())]
+    host += ["fixtures.echo_envs:make_echo_env", "--mlagents-port", str(free_port())]
     host += ["--timeout", "60", "-logFile", str(log_file)]
     # The parent starts the host and exits once the host runs (it has opened its log),
     # orphaning it. Waiting for the log keeps this right on a loaded machine.

@@ -9,7 +9,8 @@ from pathlib import Path
 from typing import Any
 
 
-def _free_port() -> int:
+def free_port() -> int:
+    """A TCP port on localhost that nothing listens on now."""
     with socket.socket() as sock:
         sock.bind(("localhost", 0))
         return sock.getsockname()[1]
@@ -33,7 +34,7 @@ def started_via_host(launcher: Path, log_folder: str, **kwargs: Any) -> Iterator
     kwargs.setdefault("timeout_wait", 60)
     env = UnityEnvironment(
         file_name=str(launcher),
-        base_port=_free_port(),
+        base_port=free_port(),
         no_graphics=True,
         log_folder=log_folder,
         **kwargs,
