@@ -161,6 +161,25 @@ def test_truncation_reaches_the_trainer_as_an_interruption(tmp_path: Path) -> No
     assert len(decisions) == 0 and len(terminals) == 2 and terminals.interrupted.all()
 
 
+def test_a_launcher_serves_its_own_package_and_the_working_directory_s_modules(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The working directory holds a broken copy of the package and the user's own env module:
+    # the launcher must import the package it belongs to and still find the module.
+    project = tmp_path / "project"
+    decoy = project / "mlagents_modelreg"
+    decoy.mkdir(parents=True)
+    (decoy / "__init__.py").write_text("raise ImportError('the decoy copy was imported')\n")
+    (project / "own_env.py").write_text("from fixtures.tiny_envs import tiny_vector as make\n")
+    monkeypatch.chdir(project)
+    spec = EnvSpec("", kind="factory", factory="own_env:make", areas_per_build=3)
+    launcher = _write(tmp_path / "envs", "Own", spec)
+    with started_via_host(launcher, str(tmp_path), timeout_wait=10) as env:
+        env.reset()
+        decisions, _ = env.get_steps("Own?team=0")
+    assert len(decisions) == 3
+
+
 @pytest.mark.parametrize(
     ("env_id", "message"),
     [

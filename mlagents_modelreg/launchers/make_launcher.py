@@ -69,7 +69,10 @@ _LAUNCHER = """\
 # It serves the environment that {spec_name} beside it describes.
 # Written by `{program}`: edit the spec, not this file.
 # Python: $MLAGENTS_MODELREG_PYTHON (set by the trainer plugin), else the repository's .venv,
-# else python3. The repository root goes on PYTHONPATH so an uninstalled checkout works too.
+# else python3. The repository root goes first on PYTHONPATH so an uninstalled checkout works
+# too, and the working directory last (modules of one's own env stay importable), never before
+# the root: without PYTHONSAFEPATH, `python -m` would put it first, and a directory holding
+# another copy of mlagents_modelreg would serve that copy instead of this one.
 here=$(CDPATH= cd -- "$(dirname -- "$0")" && pwd)
 root=$(CDPATH= cd -- "$here/{root}" && pwd)
 if [ -n "${{MLAGENTS_MODELREG_PYTHON:-}}" ]; then
@@ -79,9 +82,10 @@ elif [ -x "$root/.venv/bin/python" ]; then
 else
     python=python3
 fi
-PYTHONPATH="$root${{PYTHONPATH:+:$PYTHONPATH}}"
+PYTHONPATH="$root${{PYTHONPATH:+:$PYTHONPATH}}:$PWD"
+PYTHONSAFEPATH=1
 {spec_var}="$here/{spec_name}"
-export PYTHONPATH {spec_var}
+export PYTHONPATH PYTHONSAFEPATH {spec_var}
 exec "$python" -m mlagents_modelreg.host {name} --factory {factory} "$@"
 """
 
