@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import re
 
 import mujoco
 import numpy as np
@@ -319,8 +320,12 @@ def test_hard_stacking_matches_easy() -> None:
     assert resets > 0
 
 
-def test_rolling_acceleration() -> None:
-    env = Ball3DVectorEnv(num_areas=1, seed=3)
+@pytest.mark.parametrize(
+    ("friction", "fraction_of_g_sin"),
+    [(0.6, 5 / 7), (0.0, 1.0)],  # rolling without slipping; sliding without friction
+)
+def test_rolling_acceleration(friction: float, fraction_of_g_sin: float) -> None:
+    env = Ball3DVectorEnv(num_areas=1, seed=3, friction=friction)
     env.reset()
     normal = unity_matrix(env.platform_rotation[0]) @ np.array([0.0, 1.0, 0.0])
     sin_tilt = math.sqrt(1.0 - normal[1] ** 2)
@@ -330,7 +335,42 @@ def test_rolling_acceleration() -> None:
         assert not term[0]
         vel.append(obs[0, 5:])
     accel = np.linalg.norm(np.diff(np.array(vel)[12:], axis=0), axis=1) / 0.1
-    assert accel == pytest.approx(np.full(len(accel), 5 / 7 * 9.81 * sin_tilt), rel=0.03)
+    # Mean over 1.2 s: a sliding ball on a soft contact judders a little from step to step.
+    assert accel.mean() == pytest.approx(fraction_of_g_sin * 9.81 * sin_tilt, rel=0.03)
+    assert accel.std() < 0.05 * accel.mean()
+
+
+def _resting_height(**physics: float) -> float:
+    env = Ball3DVectorEnv(num_areas=1, seed=0, **physics)
+    env.reset()
+    env._quat[0] = (0.0, 0.0, 0.0, 1.0)  # level, so the ball comes to rest where it lands
+    for _ in range(60):
+        obs, *_ = env.step(np.zeros((1, 2)))
+    return float(obs[0, 3])
+
+
+def test_a_softer_contact_lets_the_ball_rest_deeper() -> None:
+    default = _resting_height()
+    assert default == pytest.approx(2.5 + 0.5, abs=1e-3)
+    assert _resting_height(contact_time_constant=0.2) < default - 3e-3
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        ("friction", -0.1, "friction: expected a finite number >= 0, got -0.1"),
+        ("friction", math.nan, "friction: expected a finite number >= 0, got nan"),
+        ("friction", "0.6", "friction: expected a finite number >= 0, got '0.6'"),
+        (
+            "contact_time_constant",
+            0.02,
+            "contact_time_constant: expected a finite number >= 0.04, got 0.02",
+        ),
+    ],
+)
+def test_invalid_physics_options(key: str, value: object, message: str) -> None:
+    with pytest.raises(ValueError, match=re.escape(message)):
+        Ball3DVectorEnv(num_areas=1, **{key: value})
 
 
 def test_ball_spin_across_reset() -> None:

@@ -7,7 +7,8 @@ single MuJoCo model; one vector slot is one area. The rules follow Unity's ``Bal
 * The agent is a kinematic cube of edge 5 (the prefab's ``Agent`` object: a unit ``BoxCollider``
   scaled by 5); the ball is a sphere of radius ``0.5 * scale`` and mass ``mass``, with no linear
   drag and angular drag 0.01. Gravity is 9.81 and the physics step Unity's default 0.02 s.
-  Friction is 0.6 (Unity's default material); contacts are inelastic (bounciness 0).
+  Friction is 0.6, PhysX's default material (``friction``; the ball's own material in Unity's
+  prefab is not published with the example, see docs/results/3dball/unity-comparison.md).
 * A decision lasts 5 physics steps and its action is applied on each of them (Unity's
   ``DecisionRequester`` with ``TakeActionsBetweenDecisions``): the cube turns by
   ``2 * clamp(a0, -1, 1)`` degrees about its local z axis and then by ``2 * clamp(a1, -1, 1)``
@@ -36,8 +37,10 @@ Unity ``(x, y, z)`` is MuJoCo ``(x, z, y)``) and quaternions use Unity's ``(x, y
 Deviations from Unity: Unity runs the agent's check before the physics step of the same
 ``FixedUpdate``, so it notices a lost ball one physics step later than here (a fall in the last
 physics step of a decision is reported on the next decision in Unity). MuJoCo's contacts are
-soft (time constant two physics steps), PhysX's are rigid: the ball rests under 1 mm deep in the
-cube and a landing is absorbed over a few physics steps rather than at once.
+soft (time constant two physics steps, ``contact_time_constant``), PhysX's are rigid: the ball
+rests under 1 mm deep in the cube, a landing is absorbed over a few physics steps rather than at
+once, and a ball dropped from 1 unit above the cube rebounds at about 0.28 of its impact speed
+(Unity's bounciness 0 gives no rebound).
 """
 
 from __future__ import annotations
@@ -65,6 +68,7 @@ ROTATION_LIMIT = 0.25
 REWARD_ALIVE = 0.1
 REWARD_FALL = -1.0
 DEFAULT_PARAMETERS: dict[str, float] = {"mass": 1.0, "scale": 1.0}
+MIN_CONTACT_TIME_CONSTANT = 2 * PHYSICS_TIMESTEP
 
 _AREA_SPACING = 20.0
 _EASY_OBSERVATION_NAMES = ("VectorSensor_size8",)
@@ -76,7 +80,7 @@ _HARD_OBSERVATION_NAMES = (
 Observation = np.ndarray | tuple[np.ndarray, np.ndarray]
 
 
-def _model_xml(num_areas: int) -> str:
+def _model_xml(num_areas: int, friction: float, contact_time_constant: float) -> str:
     """MJCF text of the scene: one mocap cube and one free ball per area.
 
     Balls collide only with cubes (contype/conaffinity), so areas cannot interact.
@@ -96,10 +100,21 @@ def _model_xml(num_areas: int) -> str:
     return (
         '<mujoco model="ball3d">'
         f'<option timestep="{PHYSICS_TIMESTEP}" gravity="0 0 -9.81"/>'
-        f'<default><geom condim="3" friction="{FRICTION} 0 0" solref="{2 * PHYSICS_TIMESTEP} 1"/>'
+        f'<default><geom condim="3" friction="{friction} 0 0" solref="{contact_time_constant} 1"/>'
         "</default>"
         f"<worldbody>{''.join(bodies)}</worldbody></mujoco>"
     )
+
+
+def _check_physics_option(key: str, value: object, *, minimum: float) -> None:
+    """Raises ValueError unless `value` is a finite real number of at least `minimum`."""
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not math.isfinite(value)
+        or value < minimum
+    ):
+        raise ValueError(f"{key}: expected a finite number >= {minimum:g}, got {value!r}")
 
 
 def _unity_to_mujoco_quat(q: np.ndarray) -> np.ndarray:
@@ -246,6 +261,8 @@ class Ball3DVectorEnv(VectorEnv):
         hard: bool = False,
         seed: int | None = None,
         reset_ball_spin: bool = False,
+        friction: float = FRICTION,
+        contact_time_constant: float = MIN_CONTACT_TIME_CONSTANT,
     ) -> None:
         """Builds the scene; call :meth:`reset` before :meth:`step`.
 
@@ -255,12 +272,22 @@ class Ball3DVectorEnv(VectorEnv):
             seed: Seed used by the first :meth:`reset` called without one.
             reset_ball_spin: Also zero the ball's angular velocity when an area resets (Unity
                 keeps it).
+            friction: Sliding friction between ball and cube (0 lets the ball slide instead of
+                roll). Physics variants for studying the stand-in; the defaults are the
+                shipped launchers'.
+            contact_time_constant: Time constant of MuJoCo's soft contact in seconds (larger:
+                softer); at least twice the physics step, MuJoCo's smallest stable value.
 
         Raises:
-            ValueError: ``num_areas`` is not a positive integer.
+            ValueError: ``num_areas`` is not a positive integer, or a physics option is out
+                of range.
         """
         if isinstance(num_areas, bool) or not isinstance(num_areas, int) or num_areas < 1:
             raise ValueError(f"num_areas: expected a positive int, got {num_areas!r}")
+        _check_physics_option("friction", friction, minimum=0.0)
+        _check_physics_option(
+            "contact_time_constant", contact_time_constant, minimum=MIN_CONTACT_TIME_CONSTANT
+        )
         self.num_envs = num_areas
         self.hard = bool(hard)
         self.reset_ball_spin = bool(reset_ball_spin)
@@ -279,7 +306,9 @@ class Ball3DVectorEnv(VectorEnv):
         self.action_space = batch_space(self.single_action_space, num_areas)
         self.observation_space = batch_space(self.single_observation_space, num_areas)
 
-        self._model = mujoco.MjModel.from_xml_string(_model_xml(num_areas))
+        self._model = mujoco.MjModel.from_xml_string(
+            _model_xml(num_areas, float(friction), float(contact_time_constant))
+        )
         self._data = mujoco.MjData(self._model)
         self._scratch = mujoco.MjData(self._model)
         model = self._model
