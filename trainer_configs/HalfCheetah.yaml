@@ -5,6 +5,17 @@
 # Settings are the paper's (appendix, pranz24's SAC): 2 x 256 hidden units for encoder and
 # head, latent 256, lambda 1, Adam 3e-4, batch 256, 1M buffer and steps, one update per
 # step, 10k initial steps (pranz24's start_steps; here the untrained policy acts).
+# Not the authors' released MuJoCo code (transfer_sac/, reviewed in
+# docs/results/mujoco/authors-code-review.md), which as released never trains the target's
+# encoder (its optimizer holds the policy head only) and so cannot be the reference for the
+# regulariser; where its settings differ and are kept here: observation normalisation on (theirs
+# off), the entropy coefficient tuned by ML-Agents (theirs fixed at 0.2), ML-Agents' V-network
+# SAC with Swish layers, 10k initial steps of the untrained policy (theirs 1k random actions),
+# the L2-normalised latent and two-layer head of the paper's text (theirs: a ReLU latent and a
+# linear head), and returns of training episodes (theirs: one deterministic test episode every
+# 1000 steps).
+# The authors' source does not regularise its encoder: it fits P and R to it every 50k steps
+# (here lambda 1 and a model step every update, as the paper's Algorithm 1).
 behaviors:
   HalfCheetah:
     trainer_type: sac_modelreg

@@ -4,6 +4,15 @@
 # frozen; the transition model is learned in the target task.
 #   mlagents-learn trainer_configs/HalfCheetahMoreSensor_transfer_r.yaml --env=envs/HalfCheetahMoreSensor --run-id=HalfCheetahMoreSensor-transfer_r --no-graphics
 # SAC settings are those of the source config HalfCheetah.yaml (the paper's).
+# Not the authors' released MuJoCo code (transfer_sac/, reviewed in
+# docs/results/mujoco/authors-code-review.md), which as released never trains the target's
+# encoder (its optimizer holds the policy head only) and so cannot be the reference for the
+# regulariser; where its settings differ and are kept here: observation normalisation on (theirs
+# off), the entropy coefficient tuned by ML-Agents (theirs fixed at 0.2), ML-Agents' V-network
+# SAC with Swish layers, 10k initial steps of the untrained policy (theirs 1k random actions),
+# the L2-normalised latent and two-layer head of the paper's text (theirs: a ReLU latent and a
+# linear head), and returns of training episodes (theirs: one deterministic test episode every
+# 1000 steps).
 behaviors:
   HalfCheetahMoreSensor:
     trainer_type: sac_modelreg
