@@ -44,7 +44,7 @@ import yaml
 from mlagents_modelreg.episode_log import read_episode_returns
 from mlagents_modelreg.paths import CONFIG_DIR, ENV_DIR
 from mlagents_modelreg.report import read_run, report, write_curve_file
-from mlagents_modelreg.runs import RunResult, RunSpec, run_parallel
+from mlagents_modelreg.runs import NOT_STARTED, RunResult, RunSpec, run_parallel
 from mlagents_modelreg.scenarios import METHOD_MODES, METHODS_WITH_SOURCE, SCENARIOS, Scenario
 from mlagents_modelreg.settings import DQNModelRegSettings, SACModelRegSettings
 
@@ -322,6 +322,7 @@ def plan_runs(plan: ScenarioPlan) -> tuple[list[RunSpec], list[RunSpec]]:
             summary_freq=plan.summary_freq,
             stop_after_episodes=stop_after,
             overrides=plan.overrides or None,
+            after=f"{scenario.source}-source-s{seed}" if method in needs_source else None,
         )
         for seed in plan.seeds
         for method in plan.methods
@@ -357,49 +358,45 @@ def _with_alignment_files(folder: Path, targets: list[RunSpec]) -> list[RunSpec]
     ]
 
 
-def _prepare_alignments(
+def _prepare_alignment(
     plan: ScenarioPlan,
     folder: Path,
     sources: list[RunSpec],
-    targets: list[RunSpec],
+    spec: RunSpec,
     print_line: Callable[[str], None],
 ) -> None:
-    """Writes the alignment file of each time_aligned target still to start, from its source.
+    """Writes the alignment file of a time_aligned target about to start, from its source.
 
     Only a finished source (see :func:`finished`) is used: a source that failed gets no file, and
     its target then fails naming the missing file and is listed with the other failures. A
     target that already started (it has a checkpoint) pre-trained already and needs none. A
-    failed collection is reported and leaves the other targets alone.
+    failed collection is reported; the grid goes on. Other targets are left alone.
     """
+    if not _is_time_aligned(spec):
+        return
     from mlagents_modelreg.alignment_rollouts import write_alignment
 
-    source_specs = {source.run_id: source for source in sources}
-    for spec in targets:
-        if not _is_time_aligned(spec):
-            continue
-        path = Path(str((spec.overrides or {})["alignment_data"]))
-        source = folder / (spec.transfer_from or "")
-        started = (folder / spec.run_id / spec.env / "checkpoint.pt").is_file()
-        if path.is_file() or started or finished(folder, spec):
-            continue
-        source_spec = source_specs.get(spec.transfer_from or "")
-        if source_spec is None or not finished(folder, source_spec):
-            print_line(
-                f"{spec.run_id}: no alignment file (its source {source.name} did not finish)"
-            )
-            continue
-        try:
-            lines = write_alignment(
-                str(source),
-                source_env=str(ENV_DIR / plan.scenario.source),
-                target_env=str(ENV_DIR / plan.scenario.target),
-                out=path,
-                seed=spec.seed,
-            )
-        except Exception as error:  # one failed collection must not stop the grid
-            print_line(f"{spec.run_id}: no alignment file ({type(error).__name__}: {error})")
-            continue
-        print_line(f"{spec.run_id}: " + lines.replace("\n", "; "))
+    path = Path(str((spec.overrides or {})["alignment_data"]))
+    source = folder / (spec.transfer_from or "")
+    started = (folder / spec.run_id / spec.env / "checkpoint.pt").is_file()
+    if path.is_file() or started or finished(folder, spec):
+        return
+    source_spec = next((s for s in sources if s.run_id == spec.transfer_from), None)
+    if source_spec is None or not finished(folder, source_spec):
+        print_line(f"{spec.run_id}: no alignment file (its source {source.name} did not finish)")
+        return
+    try:
+        lines = write_alignment(
+            str(source),
+            source_env=str(ENV_DIR / plan.scenario.source),
+            target_env=str(ENV_DIR / plan.scenario.target),
+            out=path,
+            seed=spec.seed,
+        )
+    except Exception as error:  # one failed collection must not stop the grid
+        print_line(f"{spec.run_id}: no alignment file ({type(error).__name__}: {error})")
+        return
+    print_line(f"{spec.run_id}: " + lines.replace("\n", "; "))
 
 
 def finished(results_dir: Path, spec: RunSpec) -> bool:
@@ -444,10 +441,18 @@ class Progress:
         if ok or final:
             self.done += 1
             self.failed += 0 if ok else 1
-        self.durations.append(result.wall_seconds)
+        if result.returncode != NOT_STARTED:
+            self.durations.append(result.wall_seconds)
         left = self.total - self.done
-        eta = sum(self.durations) / len(self.durations) * left / self.workers
-        status = "ok" if ok else f"FAILED ({result.log_path})" + ("" if final else ", retrying")
+        mean = sum(self.durations) / len(self.durations) if self.durations else 0.0
+        eta = mean * left / self.workers
+        if ok:
+            status = "ok"
+        elif result.returncode == NOT_STARTED:
+            status = f"not started, {result.spec.after} failed"
+        else:
+            status = f"FAILED ({result.log_path})"
+        status += "" if ok or final else ", retrying"
         self.print_line(
             f"[{self.done}/{self.total} done, {self.failed} failed] {result.spec.run_id}: "
             f"{status}, {result.wall_seconds:.0f} s; about {eta / 60:.0f} min left"
@@ -462,8 +467,13 @@ def _run_with_retries(
     progress: Progress,
     ray_address: Optional[str] = None,
     on_finished: Optional[Callable[[RunSpec], None]] = None,
+    before_start: Optional[Callable[[RunSpec], None]] = None,
 ) -> list[RunResult]:
-    """Runs the unfinished specs, retrying failures; calls on_finished as each one succeeds."""
+    """Runs the unfinished specs, retrying failures; calls on_finished as each one succeeds.
+
+    A spec waits for its unfinished `after` run (see :class:`mlagents_modelreg.runs.Schedule`);
+    before_start is called with each spec just before it starts.
+    """
 
     def ended(result: RunResult, final: bool) -> None:
         progress.ended(result, final)
@@ -495,6 +505,7 @@ def _run_with_retries(
             base_port=port,
             workers=grid.workers,
             on_done=lambda result, final=final: ended(result, final),
+            before_start=before_start,
         )
         failed = [r for r in results if r.returncode != 0]
         todo = [r.spec for r in failed]
@@ -590,13 +601,13 @@ def _run_scenarios(
             on_finished = functools.partial(
                 _export_one, folder, curves_dir, plan.scenario.by_episode
             )
-        failures += _run_with_retries(
-            sources, folder, grid, port, progress, ray_address, on_finished
-        )
         targets = _with_alignment_files(folder, targets)
-        _prepare_alignments(plan, folder, sources, targets, print_line)
+        # One pool for sources and targets: a target starts once its own source is done.
+        prepare = functools.partial(
+            _prepare_alignment, plan, folder, sources, print_line=print_line
+        )
         failures += _run_with_retries(
-            targets, folder, grid, port + 500, progress, ray_address, on_finished
+            sources + targets, folder, grid, port, progress, ray_address, on_finished, prepare
         )
         if curves_dir is not None:
             export_curves(folder, sources + targets, curves_dir, plan.scenario.by_episode)

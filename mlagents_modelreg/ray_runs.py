@@ -160,8 +160,12 @@ def run_parallel_on_ray(
     workers: int = 2,
     on_done: Optional[Callable[[RunResult], None]] = None,
     address: str = LOCAL,
+    before_start: Optional[Callable[[RunSpec], None]] = None,
 ) -> list[RunResult]:
     """Runs `specs` as Ray tasks, at most `workers` at once, and brings their folders back.
+
+    Runs start in the order of :class:`mlagents_modelreg.runs.Schedule`, as with
+    :func:`mlagents_modelreg.runs.run_parallel`: a run waits for the run its `after` names.
 
     Args:
         specs: The runs.
@@ -172,6 +176,7 @@ def run_parallel_on_ray(
         on_done: Called with each result as its run ends (and its folder is back).
         address: A Ray cluster's address, or "local" for a Ray instance on this machine;
             an instance already connected (see :func:`connect`) is used as it is.
+        before_start: Called with each spec just before its task is submitted.
 
     Returns:
         The results, in the order of `specs`.
@@ -182,14 +187,24 @@ def run_parallel_on_ray(
     task = ray.remote(num_cpus=1, max_retries=0)(run_task)
     results: dict[int, RunResult] = {}
     pending: dict[Any, int] = {}
-    queue = list(enumerate(specs))
+    schedule = runs.Schedule(specs)
+
+    def ended(index: int, result: RunResult) -> None:
+        results[index] = result
+        if on_done is not None:
+            on_done(result)
+
     try:
-        while queue or pending:
-            while queue and len(pending) < workers:
-                index, spec = queue.pop(0)
+        while schedule or pending:
+            while len(pending) < workers and (index := schedule.pop_ready()) is not None:
+                spec = specs[index]
+                if before_start is not None:
+                    before_start(spec)
                 inputs = _pack(root, _inputs(spec, root))
                 reference = task.remote(spec, inputs, str(root), base_port + 10 * index)
                 pending[reference] = index
+            if not pending:
+                raise ValueError(f"specs: expected runs whose `after` runs come first, got {specs}")
             ready, _ = ray.wait(list(pending), num_returns=1)
             index = pending.pop(ready[0])
             spec = specs[index]
@@ -210,9 +225,9 @@ def run_parallel_on_ray(
                 results_dir / spec.run_id,
                 results_dir / "logs" / f"{spec.run_id}.log",
             )
-            results[index] = result
-            if on_done is not None:
-                on_done(result)
+            ended(index, result)
+            for blocked in schedule.end(index, returncode == 0):
+                ended(blocked, runs.not_started(specs[blocked], spec, results_dir))
     finally:
         disconnect()
     return [results[i] for i in range(len(specs))]

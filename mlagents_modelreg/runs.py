@@ -8,8 +8,8 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Callable, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional
@@ -38,6 +38,8 @@ class RunSpec:
             its episodes.csv; max_steps still bounds it.
         resume: Continue the run from its checkpoint (`--resume`) instead of starting it
             afresh (`--force`).
+        after: The run id of a run that must succeed before this one starts, when both are
+            given to the same :func:`run_parallel` (a target after its source).
     """
 
     config: str
@@ -50,6 +52,11 @@ class RunSpec:
     overrides: Optional[dict[str, Any]] = None
     stop_after_episodes: Optional[int] = None
     resume: bool = False
+    after: Optional[str] = None
+
+
+NOT_STARTED = -2
+"""RunResult.returncode of a run that did not start because the run it waits for failed."""
 
 
 @dataclass(frozen=True)
@@ -58,7 +65,8 @@ class RunResult:
 
     Attributes:
         spec: The run.
-        returncode: mlagents-learn's exit status.
+        returncode: mlagents-learn's exit status; :data:`NOT_STARTED` for a run that did not
+            start because the run it waits for failed.
         wall_seconds: Wall time of the run.
         run_dir: results/<run_id>.
         log_path: mlagents-learn's console output.
@@ -212,6 +220,63 @@ def run(
     )
 
 
+class Schedule:
+    """When runs start: in list order, each once the run it waits for (its `after`) succeeded.
+
+    A run waits only for a run of the same list; a run whose `after` failed, or did not start,
+    does not start either.
+    """
+
+    def __init__(self, specs: Sequence[RunSpec]) -> None:
+        """Plans `specs`."""
+        index_of = {spec.run_id: index for index, spec in enumerate(specs)}
+        self._waits_for = {
+            index: index_of[spec.after]
+            for index, spec in enumerate(specs)
+            if spec.after is not None and spec.after in index_of
+        }
+        self._waiting = list(range(len(specs)))
+        self._succeeded: set[int] = set()
+
+    def __bool__(self) -> bool:
+        """Whether some run has not started yet."""
+        return bool(self._waiting)
+
+    def pop_ready(self) -> Optional[int]:
+        """The index of the first run that may start now, taken off the list; None if none."""
+        for position, index in enumerate(self._waiting):
+            waits_for = self._waits_for.get(index)
+            if waits_for is None or waits_for in self._succeeded:
+                return self._waiting.pop(position)
+        return None
+
+    def end(self, index: int, succeeded: bool) -> list[int]:
+        """Records that run `index` ended; returns the waiting runs that now cannot start.
+
+        Those are taken off the list, with the runs that wait for them in turn.
+        """
+        if succeeded:
+            self._succeeded.add(index)
+            return []
+        blocked: list[int] = []
+        failed = [index]
+        while failed:
+            ended = failed.pop()
+            for waiting in [i for i in self._waiting if self._waits_for.get(i) == ended]:
+                self._waiting.remove(waiting)
+                blocked.append(waiting)
+                failed.append(waiting)
+        return blocked
+
+
+def not_started(spec: RunSpec, failed: RunSpec, results_dir: Path) -> RunResult:
+    """The result of `spec`, which did not start because `failed` (the run it waits for) failed."""
+    log_path = results_dir / "logs" / f"{spec.run_id}.log"
+    log_path.parent.mkdir(parents=True, exist_ok=True)
+    log_path.write_text(f"not started: it waits for {failed.run_id}, which failed\n")
+    return RunResult(spec, NOT_STARTED, 0.0, results_dir / spec.run_id, log_path)
+
+
 def run_parallel(
     specs: list[RunSpec],
     *,
@@ -220,8 +285,12 @@ def run_parallel(
     workers: int = 2,
     on_done: Optional[Callable[[RunResult], None]] = None,
     on_progress: Optional[Callable[[RunSpec, int, float], None]] = None,
+    before_start: Optional[Callable[[RunSpec], None]] = None,
 ) -> list[RunResult]:
     """Runs `specs`, `workers` at a time, each on its own ports (10 apart).
+
+    A run whose `after` names another of `specs` starts once that one succeeded (see
+    :class:`Schedule`), so a target starts as soon as its own source is done.
 
     Args:
         specs: The runs.
@@ -230,25 +299,45 @@ def run_parallel(
         workers: How many run at once.
         on_done: Called with each result as its run ends.
         on_progress: Called with (spec, step, mean return) of each summary a run prints.
+        before_start: Called with each spec just before it starts.
 
     Returns:
         The results, in the order of `specs`.
     """
 
-    def one(indexed: tuple[int, RunSpec]) -> RunResult:
-        index, spec = indexed
+    def one(index: int, spec: RunSpec) -> RunResult:
         progress = None
         if on_progress is not None:
 
             def progress(step: int, value: float) -> None:
                 on_progress(spec, step, value)
 
-        result = run(
+        return run(
             spec, results_dir=results_dir, base_port=base_port + 10 * index, on_progress=progress
         )
+
+    schedule = Schedule(specs)
+    results: dict[int, RunResult] = {}
+
+    def ended(index: int, result: RunResult) -> None:
+        results[index] = result
         if on_done is not None:
             on_done(result)
-        return result
 
     with ThreadPoolExecutor(max_workers=workers) as pool:
-        return list(pool.map(one, enumerate(specs)))
+        pending: dict[Future[RunResult], int] = {}
+        while schedule or pending:
+            while len(pending) < workers and (index := schedule.pop_ready()) is not None:
+                if before_start is not None:
+                    before_start(specs[index])
+                pending[pool.submit(one, index, specs[index])] = index
+            if not pending:
+                raise ValueError(f"specs: expected runs whose `after` runs come first, got {specs}")
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for future in done:
+                index = pending.pop(future)
+                result = future.result()
+                ended(index, result)
+                for blocked in schedule.end(index, result.returncode == 0):
+                    ended(blocked, not_started(specs[blocked], specs[index], results_dir))
+    return [results[i] for i in range(len(specs))]

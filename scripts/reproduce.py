@@ -2,7 +2,7 @@
 
 A front end to `mlagents-modelreg experiment` (mlagents_modelreg.experiment) for one scenario
 given on the command line instead of in a grid file: the flags become a one-scenario grid,
-which runs as any grid does (sources first, shared by the targets of their seed; finished
+which runs as any grid does (a source per seed, each target once its own source is done; finished
 runs skipped and interrupted ones resumed; failures retried; `--ray`), into
 ``RESULTS/<scenario>/``. Then `mlagents-modelreg report` (mlagents_modelreg.report) writes
 ``RESULTS/summary.md`` and ``RESULTS/curves.png`` for the runs asked for: the return at the

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import threading
+import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
-from mlagents_modelreg import experiment
+from mlagents_modelreg import experiment, runs
 from mlagents_modelreg.experiment import GridError, load_grid, plan_runs, run_grid
-from mlagents_modelreg.runs import RunResult, RunSpec
+from mlagents_modelreg.runs import NOT_STARTED, RunResult, RunSpec
 
 GRIDS = Path(__file__).resolve().parents[1] / "trainer_configs" / "grids"
 
@@ -82,28 +85,38 @@ def test_bad_grids_are_refused_with_their_line(
 
 
 class FakeRuns:
-    """Stands in for run_parallel: records the specs, fails the ones it is told to."""
+    """Stands in for runs.run under the real run_parallel; records the specs of each call.
+
+    A run leaves a checkpoint; it succeeds (and leaves its .onnx) unless it is told to fail.
+    """
 
     def __init__(self, fail: dict[str, int]) -> None:
         self.fail = dict(fail)  # run id -> how many more times it fails
         self.calls: list[list[RunSpec]] = []
+        self.started: list[str] = []
 
-    def __call__(self, specs, *, results_dir, base_port, workers, on_done) -> list[RunResult]:
-        self.calls.append(list(specs))
-        results = []
-        for spec in specs:
-            run_dir = results_dir / spec.run_id
-            (run_dir / spec.env).mkdir(parents=True, exist_ok=True)
-            (run_dir / spec.env / "checkpoint.pt").write_bytes(b"")
-            failing = self.fail.get(spec.run_id, 0) > 0
-            if failing:
-                self.fail[spec.run_id] -= 1
-            else:
-                (run_dir / f"{spec.env}.onnx").write_bytes(b"")
-            result = RunResult(spec, 1 if failing else 0, 1.0, run_dir, results_dir / "x.log")
-            on_done(result)
-            results.append(result)
-        return results
+    def install(self, monkeypatch: pytest.MonkeyPatch) -> FakeRuns:
+        real_run_parallel = runs.run_parallel
+
+        def run_parallel(specs: list[RunSpec], **kwargs: Any) -> list[RunResult]:
+            self.calls.append(list(specs))
+            return real_run_parallel(specs, **kwargs)
+
+        monkeypatch.setattr(runs, "run", self.run)
+        monkeypatch.setattr(experiment, "run_parallel", run_parallel)
+        return self
+
+    def run(self, spec: RunSpec, *, results_dir: Path, **_: Any) -> RunResult:
+        self.started.append(spec.run_id)
+        run_dir = results_dir / spec.run_id
+        (run_dir / spec.env).mkdir(parents=True, exist_ok=True)
+        (run_dir / spec.env / "checkpoint.pt").write_bytes(b"")
+        failing = self.fail.get(spec.run_id, 0) > 0
+        if failing:
+            self.fail[spec.run_id] -= 1
+        else:
+            (run_dir / f"{spec.env}.onnx").write_bytes(b"")
+        return RunResult(spec, 1 if failing else 0, 1.0, run_dir, results_dir / "x.log")
 
 
 def test_finished_runs_are_skipped_and_interrupted_ones_resumed(tmp_path, monkeypatch) -> None:
@@ -114,8 +127,7 @@ def test_finished_runs_are_skipped_and_interrupted_ones_resumed(tmp_path, monkey
     (folder / "3DBall-source-s0" / "3DBall.onnx").write_bytes(b"")  # finished
     (folder / "3DBallHard-single-s1" / "3DBallHard").mkdir(parents=True)
     (folder / "3DBallHard-single-s1" / "3DBallHard" / "checkpoint.pt").write_bytes(b"")
-    fake = FakeRuns({})
-    monkeypatch.setattr(experiment, "run_parallel", fake)
+    fake = FakeRuns({}).install(monkeypatch)
     lines: list[str] = []
     assert run_grid(grid, results, print_line=lines.append, run_reports=False) == []
     ran = [spec for call in fake.calls for spec in call]
@@ -131,8 +143,7 @@ def test_finished_runs_are_skipped_and_interrupted_ones_resumed(tmp_path, monkey
 
 def test_a_failed_run_is_retried_resumed_then_recorded(tmp_path, monkeypatch) -> None:
     grid = load_grid(_grid(tmp_path, GOOD))
-    fake = FakeRuns({"3DBallHard-transfer-s0": 1, "3DBallHard-single-s1": 5})
-    monkeypatch.setattr(experiment, "run_parallel", fake)
+    fake = FakeRuns({"3DBallHard-transfer-s0": 1, "3DBallHard-single-s1": 5}).install(monkeypatch)
     lines: list[str] = []
     failures = run_grid(grid, tmp_path / "results", print_line=lines.append, run_reports=False)
     assert [f.spec.run_id for f in failures] == ["3DBallHard-single-s1"]
@@ -145,7 +156,7 @@ def test_a_failed_run_is_retried_resumed_then_recorded(tmp_path, monkeypatch) ->
 
 
 def test_a_results_folder_of_another_grid_is_refused(tmp_path, monkeypatch) -> None:
-    monkeypatch.setattr(experiment, "run_parallel", FakeRuns({}))
+    FakeRuns({}).install(monkeypatch)
     results = tmp_path / "results"
     run_grid(
         load_grid(_grid(tmp_path, GOOD)), results, print_line=lambda _: None, run_reports=False
@@ -171,8 +182,7 @@ def test_time_aligned_targets_get_their_sources_pairs_before_they_run(
     from mlagents_modelreg import alignment_rollouts
 
     grid = load_grid(_grid(tmp_path, GOOD.replace("[transfer, single]", "[time_aligned]")))
-    fake = FakeRuns({})
-    monkeypatch.setattr(experiment, "run_parallel", fake)
+    fake = FakeRuns({}).install(monkeypatch)
     written: list[tuple[str, int]] = []
 
     def write_alignment(source: str, *, source_env, target_env, out: Path, seed: int) -> str:
@@ -185,7 +195,8 @@ def test_time_aligned_targets_get_their_sources_pairs_before_they_run(
     monkeypatch.setattr(alignment_rollouts, "write_alignment", write_alignment)
     results = tmp_path / "results"
     assert run_grid(grid, results, print_line=lambda _: None, run_reports=False) == []
-    sources, targets = fake.calls
+    (call,) = fake.calls  # sources and targets in one pool
+    sources, targets = call[:2], call[2:]
     assert [s.run_id for s in sources] == ["3DBall-source-s0", "3DBall-source-s1"]
     assert written == [("alignment-3DBallHard.npz", 0), ("alignment-3DBallHard.npz", 1)]
     for target in targets:
@@ -200,16 +211,15 @@ def test_time_aligned_targets_get_their_sources_pairs_before_they_run(
 
 def test_finished_runs_curves_are_written_for_committing(tmp_path, monkeypatch) -> None:
     class RunsWithEpisodes(FakeRuns):
-        def __call__(self, specs, **kwargs) -> list[RunResult]:
-            results = super().__call__(specs, **kwargs)
-            for spec in specs:
-                log = kwargs["results_dir"] / spec.run_id / spec.env / "episodes.csv"
-                log.write_text("step,return\n10,1.0\n20,3.0\n")
-            return results
+        def run(self, spec: RunSpec, *, results_dir: Path, **kwargs: Any) -> RunResult:
+            result = super().run(spec, results_dir=results_dir, **kwargs)
+            log = results_dir / spec.run_id / spec.env / "episodes.csv"
+            log.write_text("step,return\n10,1.0\n20,3.0\n")
+            return result
 
     text = GOOD.replace("3dball:", "cartpole:").replace("[1000, 2000]", "[2]")
     grid = load_grid(_grid(tmp_path, text.replace("[transfer, single]", "[single]")))
-    monkeypatch.setattr(experiment, "run_parallel", RunsWithEpisodes({}))
+    RunsWithEpisodes({}).install(monkeypatch)
     curves = tmp_path / "curves"
     run_grid(grid, tmp_path / "results", print_line=lambda _: None, curves_dir=curves)
     assert sorted(p.name for p in curves.iterdir()) == [
@@ -228,22 +238,24 @@ def test_finished_runs_curves_are_written_for_committing(tmp_path, monkeypatch) 
 def test_a_grid_stopped_half_way_keeps_the_curves_of_its_finished_runs(
     tmp_path, monkeypatch
 ) -> None:
+    first_done = threading.Event()
+
     class StoppedAfterOneRun(FakeRuns):
-        def __call__(self, specs, **kwargs) -> list[RunResult]:
-            if not specs:
-                return []
-            first, *rest = specs
-            log = kwargs["results_dir"] / first.run_id / first.env / "episodes.csv"
+        def run(self, spec: RunSpec, *, results_dir: Path, **kwargs: Any) -> RunResult:
+            if spec.seed == 1:
+                first_done.wait(10)
+                time.sleep(0.2)  # the first run's curve is written meanwhile
+                raise KeyboardInterrupt  # the grid is stopped while the second run trains
+            log = results_dir / spec.run_id / spec.env / "episodes.csv"
             log.parent.mkdir(parents=True)
             log.write_text("step,return\n10,1.0\n")
-            super().__call__([first], **kwargs)
-            if rest:
-                raise KeyboardInterrupt  # the grid is stopped while the second run trains
-            return []
+            result = super().run(spec, results_dir=results_dir, **kwargs)
+            first_done.set()
+            return result
 
     text = GOOD.replace("3dball:", "cartpole:").replace("[1000, 2000]", "[1]")
     grid = load_grid(_grid(tmp_path, text.replace("[transfer, single]", "[single]")))
-    monkeypatch.setattr(experiment, "run_parallel", StoppedAfterOneRun({}))
+    StoppedAfterOneRun({}).install(monkeypatch)
     curves = tmp_path / "curves"
     with pytest.raises(KeyboardInterrupt):
         run_grid(grid, tmp_path / "results", print_line=lambda _: None, curves_dir=curves)
@@ -270,8 +282,7 @@ def test_pairs_come_only_from_finished_sources_and_a_failed_collection_stops_not
     from mlagents_modelreg import alignment_rollouts
 
     grid = load_grid(_grid(tmp_path, GOOD.replace("[transfer, single]", "[time_aligned]")))
-    fake = FakeRuns({"3DBall-source-s0": 5})  # seed 0's source never finishes
-    monkeypatch.setattr(experiment, "run_parallel", fake)
+    fake = FakeRuns({"3DBall-source-s0": 5}).install(monkeypatch)  # s0's source always fails
     asked: list[str] = []
 
     def write_alignment(source: str, **_: object) -> str:
@@ -282,12 +293,16 @@ def test_pairs_come_only_from_finished_sources_and_a_failed_collection_stops_not
     lines: list[str] = []
     failures = run_grid(grid, tmp_path / "results", print_line=lines.append, run_reports=False)
     assert asked == ["3DBall-source-s1"]
-    assert any("did not finish" in line and "s0" in line for line in lines)
     assert any("RuntimeError: the environment did not start" in line for line in lines)
-    # Both targets still ran (and would fail on their missing files in a real run).
-    ran = {spec.run_id for call in fake.calls for spec in call}
-    assert {"3DBallHard-time_aligned-s0", "3DBallHard-time_aligned-s1"} <= ran
-    assert "3DBall-source-s0" in {f.spec.run_id for f in failures}
+    # Seed 1's target still ran (and would fail on its missing file in a real run); seed 0's
+    # did not start, as its source failed.
+    assert "3DBallHard-time_aligned-s1" in fake.started
+    assert "3DBallHard-time_aligned-s0" not in fake.started
+    assert any(
+        "3DBallHard-time_aligned-s0: not started, 3DBall-source-s0 failed" in line for line in lines
+    )
+    failed = {f.spec.run_id: f.returncode for f in failures}
+    assert failed["3DBall-source-s0"] == 1 and failed["3DBallHard-time_aligned-s0"] == NOT_STARTED
 
 
 def test_a_run_interrupted_after_writing_its_onnx_is_resumed_not_skipped(
@@ -305,8 +320,7 @@ def test_a_run_interrupted_after_writing_its_onnx_is_resumed_not_skipped(
         (run / "run_logs").mkdir()
         status = {"3DBallHard": {"final_checkpoint": {"steps": steps}}}
         (run / "run_logs" / "training_status.json").write_text(json.dumps(status))
-    fake = FakeRuns({})
-    monkeypatch.setattr(experiment, "run_parallel", fake)
+    fake = FakeRuns({}).install(monkeypatch)
     run_grid(grid, tmp_path / "results", print_line=lambda _: None, run_reports=False)
     (call,) = [c for c in fake.calls if c]
     assert [(s.run_id, s.resume) for s in call] == [("3DBallHard-single-s0", True)]
