@@ -18,12 +18,16 @@ budgets::
         tag: detached            # appended to the method in the target run ids
         summary_freq: 12000      # default: the configs'
         stop_after_episodes: 200 # default: the last report_at for the per-episode scenarios
+        target_launcher: variants/slippery/3DBallHard   # default: envs/<target>
+        source_launcher: variants/slippery/3DBall       # default: envs/<source>
 
 Every run is a real mlagents-learn invocation of the shipped configs
-(trainer_configs/<target>_<method>.yaml). Sources run first; each target that needs one loads
-its seed's source. Runs go to ``RESULTS/<scenario>/<run id>``; a finished run (its final .onnx)
-is skipped, an interrupted one resumed from its checkpoint. A failed run's log is kept and
-listed in ``RESULTS/failed.txt``. When all have ended, each scenario is reported
+(trainer_configs/<target>_<method>.yaml), on the scenario's launchers in envs/ or on variants
+of them (a launcher of the same name under envs/, written with ``make_launcher --dir``). Each
+target that needs a source loads its seed's and starts as soon as that source is done. Runs
+go to ``RESULTS/<scenario>/<run id>``; a finished run (its final .onnx) is skipped, an
+interrupted one resumed from its checkpoint. A failed run's log is kept and listed in
+``RESULTS/failed.txt``. When all have ended, each scenario is reported
 (mlagents_modelreg.report) into ``RESULTS/<scenario>/report``. A results folder remembers its
 grid (``RESULTS/grid.yaml``) and refuses another.
 """
@@ -61,6 +65,8 @@ _SCENARIO_KEYS = {
     "tag",
     "summary_freq",
     "stop_after_episodes",
+    "source_launcher",
+    "target_launcher",
 }
 _SETTINGS = {"sac_modelreg": SACModelRegSettings, "dqn_modelreg": DQNModelRegSettings}
 
@@ -85,6 +91,8 @@ class ScenarioPlan:
     tag: str = ""
     summary_freq: Optional[int] = None
     stop_after_episodes: Optional[int] = None
+    source_launcher: Optional[str] = None
+    target_launcher: Optional[str] = None
 
     @property
     def episodes_to_stop_after(self) -> Optional[int]:
@@ -147,6 +155,25 @@ def _tag(path: Path, node: yaml.Node, what: str) -> str:
         raise GridError(
             f"{_where(path, node)}: {what}: expected letters and digits (appended to the "
             f"method in the target run ids, e.g. 'detached'), got {value!r}"
+        )
+    return value
+
+
+def _launcher(path: Path, node: yaml.Node, what: str, behavior: str) -> str:
+    """A launcher variant under envs/ that serves `behavior` (its file name is the behaviour's)."""
+    value = _value(node)
+    launcher = ENV_DIR / str(value)
+    if (
+        not isinstance(value, str)
+        or Path(value).is_absolute()
+        or ".." in Path(value).parts
+        or Path(value).name != behavior
+        or not launcher.is_file()
+    ):
+        raise GridError(
+            f"{_where(path, node)}: {what}: expected the path under envs/ of a launcher named "
+            f"{behavior!r} (e.g. 'variants/<name>/{behavior}', written by make_launcher --dir), "
+            f"got {value!r}"
         )
     return value
 
@@ -239,6 +266,16 @@ def _scenario(path: Path, key: yaml.Node, node: yaml.Node) -> ScenarioPlan:
             None,
             lambda n: _positive(path, n, f"scenarios.{name}.stop_after_episodes", 0),
         ),
+        source_launcher=optional(
+            "source_launcher",
+            None,
+            lambda n: _launcher(path, n, f"scenarios.{name}.source_launcher", scenario.source),
+        ),
+        target_launcher=optional(
+            "target_launcher",
+            None,
+            lambda n: _launcher(path, n, f"scenarios.{name}.target_launcher", scenario.target),
+        ),
         source_overrides=optional(
             "source_overrides",
             {},
@@ -307,6 +344,7 @@ def plan_runs(plan: ScenarioPlan) -> tuple[list[RunSpec], list[RunSpec]]:
             summary_freq=plan.summary_freq,
             stop_after_episodes=stop_after,
             overrides=plan.source_overrides or None,
+            launcher=plan.source_launcher,
         )
         for seed in plan.seeds
         if needs_source
@@ -323,6 +361,7 @@ def plan_runs(plan: ScenarioPlan) -> tuple[list[RunSpec], list[RunSpec]]:
             stop_after_episodes=stop_after,
             overrides=plan.overrides or None,
             after=f"{scenario.source}-source-s{seed}" if method in needs_source else None,
+            launcher=plan.target_launcher,
         )
         for seed in plan.seeds
         for method in plan.methods
@@ -388,8 +427,8 @@ def _prepare_alignment(
     try:
         lines = write_alignment(
             str(source),
-            source_env=str(ENV_DIR / plan.scenario.source),
-            target_env=str(ENV_DIR / plan.scenario.target),
+            source_env=str(ENV_DIR / (plan.source_launcher or plan.scenario.source)),
+            target_env=str(ENV_DIR / (plan.target_launcher or plan.scenario.target)),
             out=path,
             seed=spec.seed,
         )

@@ -40,6 +40,9 @@ class RunSpec:
             afresh (`--force`).
         after: The run id of a run that must succeed before this one starts, when both are
             given to the same :func:`run_parallel` (a target after its source).
+        launcher: The launcher to start instead of ``envs/<env>``, as a path under envs/
+            (e.g. "variants/bicubic/CartPolePixelsV0"): a variant of the environment serving
+            the same behaviour `env`.
     """
 
     config: str
@@ -53,6 +56,7 @@ class RunSpec:
     stop_after_episodes: Optional[int] = None
     resume: bool = False
     after: Optional[str] = None
+    launcher: Optional[str] = None
 
 
 NOT_STARTED = -2
@@ -187,7 +191,7 @@ def run(
     command = [
         *mlagents_learn_command(),
         str(config_path),
-        f"--env={ENV_DIR / spec.env}",
+        f"--env={ENV_DIR / (spec.launcher or spec.env)}",
         f"--run-id={spec.run_id}",
         f"--results-dir={results_dir}",
         f"--seed={spec.seed}",

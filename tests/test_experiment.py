@@ -324,3 +324,37 @@ def test_a_run_interrupted_after_writing_its_onnx_is_resumed_not_skipped(
     run_grid(grid, tmp_path / "results", print_line=lambda _: None, run_reports=False)
     (call,) = [c for c in fake.calls if c]
     assert [(s.run_id, s.resume) for s in call] == [("3DBallHard-single-s0", True)]
+
+
+def test_a_scenario_can_run_its_target_in_a_launcher_variant(tmp_path, monkeypatch) -> None:
+    envs = tmp_path / "envs"
+    (envs / "variants" / "slippery").mkdir(parents=True)
+    (envs / "variants" / "slippery" / "3DBallHard").write_text("#!/bin/sh\n")
+    monkeypatch.setattr(experiment, "ENV_DIR", envs)
+    text = GOOD + "    target_launcher: variants/slippery/3DBallHard\n"
+    (plan,) = load_grid(_grid(tmp_path, text)).scenarios
+    sources, targets = plan_runs(plan)
+    assert {t.launcher for t in targets} == {"variants/slippery/3DBallHard"}
+    assert {s.launcher for s in sources} == {None}
+
+
+@pytest.mark.parametrize(
+    "value",
+    [
+        "variants/slippery/3DBall",  # serves another behaviour
+        "variants/missing/3DBallHard",  # no such file
+        "/abs/3DBallHard",
+        "variants/../../3DBallHard",
+    ],
+)
+def test_a_launcher_variant_that_cannot_serve_the_target_is_refused(
+    tmp_path, monkeypatch, value: str
+) -> None:
+    envs = tmp_path / "envs"
+    (envs / "variants" / "slippery").mkdir(parents=True)
+    for name in ("3DBall", "3DBallHard"):
+        (envs / "variants" / "slippery" / name).write_text("#!/bin/sh\n")
+    monkeypatch.setattr(experiment, "ENV_DIR", envs)
+    text = GOOD + f"    target_launcher: {value}\n"
+    with pytest.raises(GridError, match=r"grid.yaml:11: scenarios.3dball.target_launcher: "):
+        load_grid(_grid(tmp_path, text))

@@ -33,6 +33,10 @@ REPO = Path(__file__).resolve().parents[1]
 TESTS = Path(__file__).resolve().parent
 ENVS = REPO / "envs"
 SPEC_LAUNCHERS = sorted(p.name for p in ENVS.glob(f"*{SPEC_SUFFIX}"))
+#: Launchers of environment variants (envs/variants/<variant>/NAME), for experiments.
+VARIANT_LAUNCHERS = sorted(
+    str(p.relative_to(ENVS)) for p in (ENVS / "variants").rglob(f"*{SPEC_SUFFIX}")
+)
 EXPECTED = {
     "HalfCheetah": "[(17,)]; actions 6 continuous",
     "Hopper": "[(11,)]; actions 3 continuous",
@@ -59,13 +63,13 @@ def _write(directory: Path, name: str, spec: EnvSpec) -> Path:
     return launcher
 
 
-@pytest.mark.parametrize("spec_file", SPEC_LAUNCHERS)
+@pytest.mark.parametrize("spec_file", SPEC_LAUNCHERS + VARIANT_LAUNCHERS)
 def test_shipped_launchers_are_written_from_their_spec(spec_file: str) -> None:
-    name = spec_file.removesuffix(SPEC_SUFFIX)
-    launcher = ENVS / name
+    launcher = ENVS / spec_file.removesuffix(SPEC_SUFFIX)
+    name = launcher.name
     spec = load_spec(ENVS / spec_file)  # the spec is valid
     assert launcher.stat().st_mode & stat.S_IXUSR
-    assert launcher.read_text() == make_launcher.launcher_text(name, ENVS)
+    assert launcher.read_text() == make_launcher.launcher_text(name, launcher.parent)
     spec_text = (ENVS / spec_file).read_text()
     comment = make_launcher.spec_comment(spec_text)
     assert comment, f"{spec_file} has no comment saying what the environment is for"
