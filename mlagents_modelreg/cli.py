@@ -64,6 +64,12 @@ def _parser() -> argparse.ArgumentParser:
     compare.add_argument("--threshold", type=float, help="report the steps to this return")
     compare.add_argument("--episodes", action="store_true", help="per-episode returns")
     compare.add_argument("--baseline", help="group to test against (default: the -single one)")
+    compare.add_argument(
+        "--groups",
+        nargs="+",
+        metavar="GROUP",
+        help="only these groups (run ids without -s<seed>, e.g. CartPolePixelsV0-transfer)",
+    )
     grid = commands.add_parser(
         "experiment", help="run a grid of scenarios x methods x seeds, resumably, and report it"
     )
@@ -171,8 +177,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 by_episode=args.episodes,
                 threshold=args.threshold,
                 baseline=args.baseline,
+                groups=args.groups,
             )
-        except FileNotFoundError as error:
+        except (FileNotFoundError, ValueError) as error:
             print(f"mlagents-modelreg report: {error}", file=sys.stderr)
             return 1
         print(paths[1].read_text())

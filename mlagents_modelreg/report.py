@@ -335,20 +335,32 @@ def report(
     baseline: Optional[str] = None,
     run_ids: Optional[Collection[str]] = None,
     title: Optional[str] = None,
+    groups: Optional[Collection[str]] = None,
 ) -> list[Path]:
     """Writes curves.csv, summary.md and curves.png for a results folder.
 
-    `run_ids` keeps only those runs (the others in the folder are left out); `title` heads
+    `run_ids` keeps only those runs and `groups` only the runs of those groups (run ids
+    without their ``-s<seed>``; the others in the folder are left out); `title` heads
     summary.md (default: the folder's name).
 
     Raises:
         FileNotFoundError: The folder does not exist or holds no run with a curve.
+        ValueError: A group in `groups` has no run in the folder.
     """
     if not results_dir.is_dir():
         raise FileNotFoundError(f"{results_dir}: no such results folder")
     curves = discover(results_dir, by_episode=by_episode)
     if run_ids is not None:
         curves = [c for c in curves if c.run_id.split("/")[0] in run_ids]
+    if groups is not None:
+        found = sorted({c.group for c in curves})
+        missing = [g for g in groups if g not in found]
+        if missing:
+            raise ValueError(
+                f"groups: expected groups of {results_dir} (it has {', '.join(found)}), "
+                f"got {', '.join(map(repr, missing))}"
+            )
+        curves = [c for c in curves if c.group in groups]
     if not curves:
         raise FileNotFoundError(
             f"{results_dir}: no run with a curve (expected <run-id>/<behaviour>/ folders with "

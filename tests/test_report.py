@@ -118,3 +118,19 @@ def test_committed_curve_files_are_read_beside_run_folders(tmp_path: Path) -> No
     assert "| Env-single | 2 | 2.0 [" in summarize(curves, [10], by_episode=True)
     (steps,) = discover(tmp_path, by_episode=False)
     assert steps.run_id == "Env-other-s0" and steps.xs == (100,)
+
+
+def test_groups_keep_only_the_groups_asked_for(tmp_path: Path, capsys) -> None:
+    for group, value in (("Env-single", 1.0), ("Env-transfer", 2.0), ("Env-variant", 3.0)):
+        for seed in (0, 1):
+            _episodes(tmp_path, f"{group}-s{seed}", [value] * 10)
+    args = ["report", str(tmp_path), "--episodes", "--at", "10", "--out", str(tmp_path / "r")]
+    assert cli.main([*args, "--groups", "Env-single", "Env-transfer"]) == 0
+    summary = (tmp_path / "r" / "summary.md").read_text()
+    assert "| Env-transfer | 2 |" in summary and "| Env-single | 2 |" in summary
+    assert "Env-variant" not in summary
+    capsys.readouterr()
+    assert cli.main([*args, "--groups", "Env-singel"]) == 1
+    error = capsys.readouterr().err
+    assert "groups: expected groups of" in error and "got 'Env-singel'" in error
+    assert "Env-single, Env-transfer, Env-variant" in error
