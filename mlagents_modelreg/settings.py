@@ -228,6 +228,9 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
         regularize_critic: Give the value network V its own L2-normalised latent of
             `latent_size` and regularise its encoder too (the fork's `encode_critic`; the
             fork regularises V, not Q1 and Q2). Its stable encoder is SAC's target V network.
+        learn_entropy_coefficient: Tune the entropy coefficient alpha, as ML-Agents' SAC
+            always does (true), or keep it at `init_entcoef` (false: the fixed alpha of the
+            paper's SAC implementation and of the authors' MuJoCo code, alpha 0.2).
     """
 
     stable_encoder_interval: Integer = attr.ib(
@@ -238,6 +241,9 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
     )
     regularize_critic: Flag = attr.ib(
         default=False, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+    learn_entropy_coefficient: Flag = attr.ib(
+        default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
     )
 
 

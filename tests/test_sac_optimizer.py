@@ -468,3 +468,19 @@ def test_nothing_is_kept_after_an_update_even_a_failed_one() -> None:
     with pytest.raises(RuntimeError, match="boom"):
         optimizer.update(make_batch(spec), 16)
     assert optimizer._state is None and all(b._kept_latents is None for b in bodies)
+
+
+@pytest.mark.parametrize("learn", [True, False])
+def test_the_entropy_coefficient_is_tuned_or_kept_at_its_initial_value(learn: bool) -> None:
+    spec = behavior_spec((8,))
+    settings = trainer_settings(init_entcoef=0.2, learn_entropy_coefficient=learn)
+    optimizer = make_optimizer(spec, settings)
+    initial = optimizer._log_ent_coef.continuous.detach().clone()
+    for seed in range(3):
+        stats = optimizer.update(make_batch(spec, seed=seed), 16)
+    after = optimizer._log_ent_coef.continuous.detach()
+    assert torch.allclose(initial.exp(), torch.full_like(initial, 0.2))
+    assert torch.equal(after, initial) is not learn
+    assert stats["Policy/Continuous Entropy Coeff"] == pytest.approx(
+        0.2 if not learn else after.exp().mean().item(), rel=1e-5
+    )

@@ -104,6 +104,10 @@ def test_shipped_configs_parse(path: Path) -> None:
         ({"model_learning_rate": "x"}, r"model_learning_rate: expected a number > 0 or null"),
         ({"detach_next_latent": "no"}, r"detach_next_latent: expected true or false, got 'no'"),
         (
+            {"learn_entropy_coefficient": 0},
+            r"learn_entropy_coefficient: expected true or false, got 0",
+        ),
+        (
             {"mode": "transfer", "transfer_from": 5},
             r"transfer_from: expected a checkpoint path or run id .*, got 5",
         ),

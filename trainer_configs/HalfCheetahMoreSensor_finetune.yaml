@@ -8,7 +8,8 @@
 # docs/results/mujoco/authors-code-review.md), which as released never trains the target's
 # encoder (its optimizer holds the policy head only) and so cannot be the reference for the
 # regulariser; where its settings differ and are kept here: observation normalisation on (theirs
-# off), the entropy coefficient tuned by ML-Agents (theirs fixed at 0.2), ML-Agents' V-network
+# off), the entropy coefficient tuned by ML-Agents (theirs fixed at 0.2: set
+# learn_entropy_coefficient: false to match), ML-Agents' V-network
 # SAC with Swish layers, 10k initial steps of the untrained policy (theirs 1k random actions),
 # the L2-normalised latent and two-layer head of the paper's text (theirs: a ReLU latent and a
 # linear head), and returns of training episodes (theirs: one deterministic test episode every

@@ -247,6 +247,18 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         )
         return regularized_loss(policy_loss, state.actor_losses, state.weight)
 
+    def sac_entropy_loss(self, log_probs: ActionLogProbs, loss_masks: torch.Tensor) -> torch.Tensor:
+        """SAC's loss of the entropy coefficient; zero when it is kept fixed.
+
+        With `learn_entropy_coefficient: false` the loss is 0 times the coefficient's log, so
+        ML-Agents' entropy optimizer (Adam, no weight decay) gets zero gradients and leaves
+        the coefficient at `init_entcoef`.
+        """
+        if self.hyperparameters.learn_entropy_coefficient:
+            return super().sac_entropy_loss(log_probs, loss_masks)
+        coefficients = self._log_ent_coef
+        return 0.0 * (coefficients.continuous.sum() + coefficients.discrete.sum())
+
     @timed
     def update(self, batch: AgentBuffer, num_sequences: int) -> dict[str, float]:
         """One SAC update with the regulariser, in Algorithm 1's order.
