@@ -37,6 +37,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import json
+import os
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -169,11 +170,12 @@ def _launcher(path: Path, node: yaml.Node, what: str, behavior: str) -> str:
         or ".." in Path(value).parts
         or Path(value).name != behavior
         or not launcher.is_file()
+        or not os.access(launcher, os.X_OK)
     ):
         raise GridError(
-            f"{_where(path, node)}: {what}: expected the path under envs/ of a launcher named "
-            f"{behavior!r} (e.g. 'variants/<name>/{behavior}', written by make_launcher --dir), "
-            f"got {value!r}"
+            f"{_where(path, node)}: {what}: expected the path under envs/ of an executable "
+            f"launcher named {behavior!r} (e.g. 'variants/<name>/{behavior}', written by "
+            f"make_launcher --dir), got {value!r}"
         )
     return value
 
@@ -236,6 +238,13 @@ def _scenario(path: Path, key: yaml.Node, node: yaml.Node) -> ScenarioPlan:
     def optional(field: str, default: Any, parse: Callable[[yaml.Node], Any]) -> Any:
         return parse(fields[field][1]) if field in fields else default
 
+    for launcher_key in ("source_launcher", "target_launcher"):
+        if launcher_key in fields and "tag" not in fields:
+            raise GridError(
+                f"{_where(path, fields[launcher_key][0])}: scenarios.{name}.{launcher_key}: "
+                "expected with a tag (so that the variant's run ids and curve files differ "
+                "from the scenario's own), got no tag"
+            )
     return ScenarioPlan(
         name=name,
         scenario=scenario,
@@ -329,6 +338,12 @@ def load_grid(path: Path) -> Grid:
     return Grid(name, workers, retries, plans, text)
 
 
+def _source_run_id(plan: ScenarioPlan, seed: int) -> str:
+    """A source's run id; with the tag when the source runs on a launcher variant."""
+    tag = plan.tag if plan.source_launcher else ""
+    return f"{plan.scenario.source}-source{tag}-s{seed}"
+
+
 def plan_runs(plan: ScenarioPlan) -> tuple[list[RunSpec], list[RunSpec]]:
     """The source runs and the target runs of one scenario."""
     scenario = plan.scenario
@@ -338,7 +353,7 @@ def plan_runs(plan: ScenarioPlan) -> tuple[list[RunSpec], list[RunSpec]]:
         RunSpec(
             f"{scenario.source_config or scenario.source}.yaml",
             scenario.source,
-            f"{scenario.source}-source-s{seed}",
+            _source_run_id(plan, seed),
             plan.source_steps,
             seed,
             summary_freq=plan.summary_freq,
@@ -356,11 +371,11 @@ def plan_runs(plan: ScenarioPlan) -> tuple[list[RunSpec], list[RunSpec]]:
             f"{scenario.target}-{method}{plan.tag}-s{seed}",
             plan.target_steps,
             seed,
-            transfer_from=f"{scenario.source}-source-s{seed}",
+            transfer_from=_source_run_id(plan, seed),
             summary_freq=plan.summary_freq,
             stop_after_episodes=stop_after,
             overrides=plan.overrides or None,
-            after=f"{scenario.source}-source-s{seed}" if method in needs_source else None,
+            after=_source_run_id(plan, seed) if method in needs_source else None,
             launcher=plan.target_launcher,
         )
         for seed in plan.seeds
@@ -406,10 +421,11 @@ def _prepare_alignment(
 ) -> None:
     """Writes the alignment file of a time_aligned target about to start, from its source.
 
-    Only a finished source (see :func:`finished`) is used: a source that failed gets no file, and
-    its target then fails naming the missing file and is listed with the other failures. A
-    target that already started (it has a checkpoint) pre-trained already and needs none. A
-    failed collection is reported; the grid goes on. Other targets are left alone.
+    Called just before the target starts, that is after its source succeeded (a target of a
+    failed source does not start). Only a finished source (see :func:`finished`) is used: if
+    it is not, or the collection fails, this is reported, the target gets no file and fails
+    naming the missing file, and the grid goes on. A target that already started (it has a
+    checkpoint) pre-trained already and needs none.
     """
     if not _is_time_aligned(spec):
         return
@@ -514,7 +530,22 @@ def _run_with_retries(
     before_start is called with each spec just before it starts.
     """
 
-    def ended(result: RunResult, final: bool) -> None:
+    attempts: dict[str, int] = {}  # starts of each run; a run not started uses up none
+    given_up: set[str] = set()  # failed runs that get no retry
+
+    def is_final(result: RunResult) -> bool:
+        """Whether a failed result gets no retry: its run, or the run it waits for, is out."""
+        if result.returncode == NOT_STARTED:
+            return result.spec.after in given_up
+        return attempts[result.spec.run_id] > grid.retries
+
+    def ended(result: RunResult) -> None:
+        # Called for the run a not-started one waits for before that one (runs.Schedule).
+        if result.returncode != NOT_STARTED:
+            attempts[result.spec.run_id] = attempts.get(result.spec.run_id, 0) + 1
+        final = result.returncode == 0 or is_final(result)
+        if result.returncode != 0 and final:
+            given_up.add(result.spec.run_id)
         progress.ended(result, final)
         if on_finished is not None and result.returncode == 0:
             try:
@@ -525,31 +556,30 @@ def _run_with_retries(
     todo = [s for s in specs if not finished(results_dir, s)]
     progress.skipped(len(specs) - len(todo))
     failed: list[RunResult] = []
-    for attempt in range(grid.retries + 1):
-        final = attempt == grid.retries
+    runner: Callable[..., list[RunResult]] = run_parallel
+    if ray_address is not None:
+        from mlagents_modelreg.ray_runs import run_parallel_on_ray
+
+        runner = functools.partial(run_parallel_on_ray, address=ray_address)
+    # Each pass starts at least the runs that wait for none, so attempts grow and this ends.
+    while todo:
         todo = [
             dataclasses.replace(
                 s, resume=(results_dir / s.run_id / s.env / "checkpoint.pt").is_file()
             )
             for s in todo
         ]
-        runner: Callable[..., list[RunResult]] = run_parallel
-        if ray_address is not None:
-            from mlagents_modelreg.ray_runs import run_parallel_on_ray
-
-            runner = functools.partial(run_parallel_on_ray, address=ray_address)
         results = runner(
             todo,
             results_dir=results_dir,
             base_port=port,
             workers=grid.workers,
-            on_done=lambda result, final=final: ended(result, final),
+            on_done=ended,
             before_start=before_start,
         )
-        failed = [r for r in results if r.returncode != 0]
-        todo = [r.spec for r in failed]
-        if not todo:
-            break
+        unsuccessful = [r for r in results if r.returncode != 0]
+        failed += [r for r in unsuccessful if is_final(r)]
+        todo = [r.spec for r in unsuccessful if not is_final(r)]
     return failed
 
 

@@ -203,8 +203,8 @@ def run_parallel_on_ray(
                 inputs = _pack(root, _inputs(spec, root))
                 reference = task.remote(spec, inputs, str(root), base_port + 10 * index)
                 pending[reference] = index
-            if not pending:
-                raise ValueError(f"specs: expected runs whose `after` runs come first, got {specs}")
+            if not pending:  # unreachable: Schedule refuses runs that wait in a cycle
+                raise RuntimeError("run_parallel_on_ray: runs wait, none can start")
             ready, _ = ray.wait(list(pending), num_returns=1)
             index = pending.pop(ready[0])
             spec = specs[index]

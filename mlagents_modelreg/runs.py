@@ -12,6 +12,7 @@ from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
+from traceback import format_exc
 from typing import Any, Optional
 
 import yaml
@@ -239,6 +240,16 @@ class Schedule:
             for index, spec in enumerate(specs)
             if spec.after is not None and spec.after in index_of
         }
+        for start in self._waits_for:
+            seen, index = {start}, start
+            while index in self._waits_for:
+                index = self._waits_for[index]
+                if index in seen:
+                    raise ValueError(
+                        f"after: expected a run that does not wait for {specs[start].run_id!r}"
+                        f" in turn, got {specs[start].after!r}"
+                    )
+                seen.add(index)
         self._waiting = list(range(len(specs)))
         self._succeeded: set[int] = set()
 
@@ -275,10 +286,18 @@ class Schedule:
 
 def not_started(spec: RunSpec, failed: RunSpec, results_dir: Path) -> RunResult:
     """The result of `spec`, which did not start because `failed` (the run it waits for) failed."""
+    return _noted(
+        spec, NOT_STARTED, f"not started: it waits for {failed.run_id}, which failed", results_dir
+    )
+
+
+def _noted(spec: RunSpec, returncode: int, note: str, results_dir: Path) -> RunResult:
+    """A result of a run that did not run to its end, with `note` appended to its log."""
     log_path = results_dir / "logs" / f"{spec.run_id}.log"
     log_path.parent.mkdir(parents=True, exist_ok=True)
-    log_path.write_text(f"not started: it waits for {failed.run_id}, which failed\n")
-    return RunResult(spec, NOT_STARTED, 0.0, results_dir / spec.run_id, log_path)
+    with log_path.open("a") as log:
+        log.write(note + "\n")
+    return RunResult(spec, returncode, 0.0, results_dir / spec.run_id, log_path)
 
 
 def run_parallel(
@@ -335,12 +354,16 @@ def run_parallel(
                 if before_start is not None:
                     before_start(specs[index])
                 pending[pool.submit(one, index, specs[index])] = index
-            if not pending:
-                raise ValueError(f"specs: expected runs whose `after` runs come first, got {specs}")
+            if not pending:  # unreachable: Schedule refuses runs that wait in a cycle
+                raise RuntimeError("run_parallel: runs wait, none can start")
             done, _ = wait(pending, return_when=FIRST_COMPLETED)
             for future in done:
                 index = pending.pop(future)
-                result = future.result()
+                try:
+                    result = future.result()
+                except Exception:  # one run's error must not hide the others' results
+                    note = f"the run could not be started or waited for:\n{format_exc()}"
+                    result = _noted(specs[index], 1, note, results_dir)
                 ended(index, result)
                 for blocked in schedule.end(index, result.returncode == 0):
                     ended(blocked, not_started(specs[blocked], specs[index], results_dir))

@@ -327,15 +327,32 @@ def test_a_run_interrupted_after_writing_its_onnx_is_resumed_not_skipped(
 
 
 def test_a_scenario_can_run_its_target_in_a_launcher_variant(tmp_path, monkeypatch) -> None:
-    envs = tmp_path / "envs"
-    (envs / "variants" / "slippery").mkdir(parents=True)
-    (envs / "variants" / "slippery" / "3DBallHard").write_text("#!/bin/sh\n")
-    monkeypatch.setattr(experiment, "ENV_DIR", envs)
-    text = GOOD + "    target_launcher: variants/slippery/3DBallHard\n"
+    _variant_launchers(tmp_path, monkeypatch)
+    text = GOOD + "    tag: slippery\n    target_launcher: variants/slippery/3DBallHard\n"
     (plan,) = load_grid(_grid(tmp_path, text)).scenarios
     sources, targets = plan_runs(plan)
     assert {t.launcher for t in targets} == {"variants/slippery/3DBallHard"}
     assert {s.launcher for s in sources} == {None}
+    assert [s.run_id for s in sources] == ["3DBall-source-s0", "3DBall-source-s1"]
+    assert targets[0].run_id == "3DBallHard-transferslippery-s0"
+    # A source on a variant gets the tag too, and its targets load it.
+    (plan,) = load_grid(
+        _grid(tmp_path, text + "    source_launcher: variants/slippery/3DBall\n")
+    ).scenarios
+    sources, targets = plan_runs(plan)
+    assert [s.run_id for s in sources] == ["3DBall-sourceslippery-s0", "3DBall-sourceslippery-s1"]
+    assert targets[0].transfer_from == targets[0].after == "3DBall-sourceslippery-s0"
+
+
+def _variant_launchers(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    envs = tmp_path / "envs"
+    (envs / "variants" / "slippery").mkdir(parents=True)
+    for name in ("3DBall", "3DBallHard"):
+        launcher = envs / "variants" / "slippery" / name
+        launcher.write_text("#!/bin/sh\n")
+        launcher.chmod(0o755)
+    monkeypatch.setattr(experiment, "ENV_DIR", envs)
+    return envs
 
 
 @pytest.mark.parametrize(
@@ -345,16 +362,39 @@ def test_a_scenario_can_run_its_target_in_a_launcher_variant(tmp_path, monkeypat
         "variants/missing/3DBallHard",  # no such file
         "/abs/3DBallHard",
         "variants/../../3DBallHard",
+        "not-x",  # the right file, not executable
     ],
 )
 def test_a_launcher_variant_that_cannot_serve_the_target_is_refused(
     tmp_path, monkeypatch, value: str
 ) -> None:
-    envs = tmp_path / "envs"
-    (envs / "variants" / "slippery").mkdir(parents=True)
-    for name in ("3DBall", "3DBallHard"):
-        (envs / "variants" / "slippery" / name).write_text("#!/bin/sh\n")
-    monkeypatch.setattr(experiment, "ENV_DIR", envs)
-    text = GOOD + f"    target_launcher: {value}\n"
-    with pytest.raises(GridError, match=r"grid.yaml:11: scenarios.3dball.target_launcher: "):
+    envs = _variant_launchers(tmp_path, monkeypatch)
+    (envs / "variants" / "slippery" / "3DBallHard").chmod(0o644 if value == "not-x" else 0o755)
+    value = "variants/slippery/3DBallHard" if value == "not-x" else value
+    text = GOOD + f"    tag: slippery\n    target_launcher: {value}\n"
+    with pytest.raises(GridError, match=r"grid.yaml:12: scenarios.3dball.target_launcher: "):
         load_grid(_grid(tmp_path, text))
+
+
+def test_a_launcher_variant_without_a_tag_is_refused(tmp_path, monkeypatch) -> None:
+    _variant_launchers(tmp_path, monkeypatch)
+    text = GOOD + "    target_launcher: variants/slippery/3DBallHard\n"
+    with pytest.raises(GridError, match=r"grid.yaml:11: .*target_launcher: expected with a tag"):
+        load_grid(_grid(tmp_path, text))
+
+
+def test_a_target_not_started_because_its_source_failed_keeps_its_own_retries(
+    tmp_path, monkeypatch
+) -> None:
+    grid = load_grid(_grid(tmp_path, GOOD))  # retries: 1
+    fake = FakeRuns({"3DBall-source-s0": 1, "3DBallHard-transfer-s0": 1}).install(monkeypatch)
+    lines: list[str] = []
+    failures = run_grid(grid, tmp_path / "results", print_line=lines.append, run_reports=False)
+    assert failures == []
+    assert fake.started.count("3DBall-source-s0") == 2
+    assert fake.started.count("3DBallHard-transfer-s0") == 2  # its first start, then its retry
+    assert any(
+        "3DBallHard-transfer-s0: not started, 3DBall-source-s0 failed, retrying" in line
+        for line in lines
+    )
+    assert lines[-1].startswith("[6/6 done, 0 failed]")

@@ -86,10 +86,39 @@ def test_run_parallel_reports_the_targets_of_a_failed_source_as_not_started(
             assert fake.started.index(source.run_id) < fake.started.index(target.run_id)
 
 
-def test_run_parallel_refuses_runs_that_wait_for_each_other(
+@pytest.mark.parametrize(
+    "runs_in_a_cycle",
+    [[_spec("a", after="a")], [_spec("a", after="b"), _spec("b", after="a")]],
+)
+def test_runs_that_wait_for_each_other_are_refused_before_any_starts(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, runs_in_a_cycle: list[RunSpec]
+) -> None:
+    fake = _FakeRun(set())
+    monkeypatch.setattr(runs, "run", fake)
+    specs = [_spec("independent"), *runs_in_a_cycle]
+    with pytest.raises(ValueError, match="after: expected a run that does not wait for 'a'"):
+        run_parallel(specs, results_dir=tmp_path, base_port=5000)
+    assert fake.started == []
+
+
+def test_an_error_in_one_run_is_its_failure_and_the_others_are_still_reported(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(runs, "run", _FakeRun(set()))
-    cycle = [_spec("a", after="b"), _spec("b", after="a")]
-    with pytest.raises(ValueError, match="specs: expected runs whose `after` runs come first"):
-        run_parallel(cycle, results_dir=tmp_path, base_port=5000)
+    def run(spec: RunSpec, *, results_dir: Path, **_: Any) -> RunResult:
+        if spec.run_id == "source-s0":
+            raise OSError("disk full")
+        return RunResult(spec, 0, 1.0, results_dir / spec.run_id, results_dir / "x.log")
+
+    monkeypatch.setattr(runs, "run", run)
+    ended: list[str] = []
+    results = run_parallel(
+        SOURCES + TARGETS,
+        results_dir=tmp_path,
+        base_port=5000,
+        on_done=lambda result: ended.append(result.spec.run_id),
+    )
+    assert [r.returncode for r in results] == [1, 0, 0, NOT_STARTED, 0, 0]
+    assert sorted(ended) == sorted(s.run_id for s in SOURCES + TARGETS)
+    log = results[0].log_path.read_text()
+    assert "OSError: disk full" in log
+    assert "the run could not be started or waited for" in log

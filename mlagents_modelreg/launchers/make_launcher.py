@@ -71,8 +71,9 @@ _LAUNCHER = """\
 # Python: $MLAGENTS_MODELREG_PYTHON (set by the trainer plugin), else the repository's .venv,
 # else python3. The repository root goes first on PYTHONPATH so an uninstalled checkout works
 # too, and the working directory last (modules of one's own env stay importable), never before
-# the root: without PYTHONSAFEPATH, `python -m` would put it first, and a directory holding
-# another copy of mlagents_modelreg would serve that copy instead of this one.
+# the root: `python -m` would put it first, and a directory holding another copy of
+# mlagents_modelreg would serve that copy, so the host runs through runpy with the working
+# directory's entry taken off the front of sys.path.
 here=$(CDPATH= cd -- "$(dirname -- "$0")" && pwd)
 root=$(CDPATH= cd -- "$here/{root}" && pwd)
 if [ -n "${{MLAGENTS_MODELREG_PYTHON:-}}" ]; then
@@ -83,11 +84,17 @@ else
     python=python3
 fi
 PYTHONPATH="$root${{PYTHONPATH:+:$PYTHONPATH}}:$PWD"
-PYTHONSAFEPATH=1
 {spec_var}="$here/{spec_name}"
-export PYTHONPATH PYTHONSAFEPATH {spec_var}
-exec "$python" -m mlagents_modelreg.host {name} --factory {factory} "$@"
+export PYTHONPATH {spec_var}
+exec "$python" -c '{host_runner}' {name} --factory {factory} "$@"
 """
+
+HOST_RUNNER = (
+    'import runpy, sys; sys.path = [p for p in sys.path if p != ""]; '
+    'runpy.run_module("mlagents_modelreg.host", run_name="__main__", alter_sys=True)'
+)
+"""`python -c` code of every launcher: `python -m mlagents_modelreg.host` without the working
+directory at the front of sys.path (Python 3.10 has no PYTHONSAFEPATH)."""
 
 HEADER_START = "# Env spec of the launcher "
 """The first line of a spec file's generated header; the comment lines above it are kept."""
@@ -120,6 +127,7 @@ def launcher_text(name: str, directory: Path) -> str:
         spec_var=SPEC_ENV_VAR,
         name=name,
         factory=FACTORY,
+        host_runner=HOST_RUNNER,
     )
 
 
