@@ -68,7 +68,8 @@ def _parser() -> argparse.ArgumentParser:
         "--groups",
         nargs="+",
         metavar="GROUP",
-        help="only these groups (run ids without -s<seed>, e.g. CartPolePixelsV0-transfer)",
+        help="only these groups (run ids without -s<seed>, e.g. CartPolePixelsV0-transfer); "
+        "the rank tests need the baseline among them",
     )
     grid = commands.add_parser(
         "experiment", help="run a grid of scenarios x methods x seeds, resumably, and report it"
@@ -167,7 +168,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     elif args.command == "experiment":
         return _experiment(args)
     elif args.command == "report":
-        from mlagents_modelreg.report import report
+        from mlagents_modelreg.report import UnknownGroupsError, report
 
         try:
             paths = report(
@@ -179,7 +180,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 baseline=args.baseline,
                 groups=args.groups,
             )
-        except (FileNotFoundError, ValueError) as error:
+        except (FileNotFoundError, UnknownGroupsError) as error:
             print(f"mlagents-modelreg report: {error}", file=sys.stderr)
             return 1
         print(paths[1].read_text())

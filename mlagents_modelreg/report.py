@@ -52,6 +52,10 @@ class RunCurve:
     ys: tuple[float, ...]
 
 
+class UnknownGroupsError(ValueError):
+    """Groups asked for that a results folder does not hold."""
+
+
 def split_run_id(run_id: str) -> tuple[str, Optional[int]]:
     """(group, seed) of a run id: ``Env-method-s3`` -> (``Env-method``, 3)."""
     match = _SEED_SUFFIX.match(run_id)
@@ -345,7 +349,7 @@ def report(
 
     Raises:
         FileNotFoundError: The folder does not exist or holds no run with a curve.
-        ValueError: A group in `groups` has no run in the folder.
+        UnknownGroupsError: A group in `groups` has no run in the folder.
     """
     if not results_dir.is_dir():
         raise FileNotFoundError(f"{results_dir}: no such results folder")
@@ -356,7 +360,7 @@ def report(
         found = sorted({c.group for c in curves})
         missing = [g for g in groups if g not in found]
         if missing:
-            raise ValueError(
+            raise UnknownGroupsError(
                 f"groups: expected groups of {results_dir} (it has {', '.join(found)}), "
                 f"got {', '.join(map(repr, missing))}"
             )

@@ -49,6 +49,12 @@ def return_at(behavior_dir: Path, episode: int) -> float | None:
     return sum(window) / len(window)
 
 
+def _episode(text: str) -> int:
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"expected an episode number >= 1, got {text!r}")
+    return int(text)
+
+
 def behavior_dirs(run_dir: Path) -> list[Path]:
     """The behaviour folders of a run: those holding TensorBoard event files."""
     return sorted(p for p in run_dir.iterdir() if p.is_dir() and any(p.glob("events.out.*")))
@@ -58,7 +64,9 @@ def main(argv: list[str] | None = None) -> int:
     """Prints one markdown row per behaviour folder of the runs given."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("runs", nargs="+", type=Path, help="run folders (<results>/<run id>)")
-    parser.add_argument("--at-episode", type=int, help="also the return at this episode")
+    parser.add_argument(
+        "--at-episode", type=_episode, help="also the return at this episode (1 or more)"
+    )
     args = parser.parse_args(argv)
     header = ["run", *(f"{name} first -> last" for name in TAGS)]
     if args.at_episode is not None:
