@@ -162,7 +162,7 @@ def test_dead_environment_is_restarted_like_a_unity_build(tmp_path: Path) -> Non
     process = start_mlagents_learn(mlagents_learn_args(config, BALL, "restarted", tmp_path), log)
     try:
         assert wait_for(lambda: "Step: 500." in log.read_text(), 120), log.read_text()[-2000:]
-        _kill_host(f"mlagents_modelreg.host 3DBall.*{tmp_path}")
+        _kill_host(f"mlagents_modelreg.host.* 3DBall --factory .*{tmp_path}")
         process.wait(timeout=240)
     finally:
         process.kill()
@@ -178,7 +178,7 @@ def test_environment_death_stops_training_in_bounded_time(tmp_path: Path) -> Non
     process = start_mlagents_learn(args, log)
     try:
         assert wait_for(lambda: "Step: 500." in log.read_text(), 120), log.read_text()[-2000:]
-        _kill_host(f"mlagents_modelreg.host 3DBall.*{tmp_path}")
+        _kill_host(f"mlagents_modelreg.host.* 3DBall --factory .*{tmp_path}")
         killed_at = time.monotonic()
         process.wait(timeout=90)
         assert time.monotonic() - killed_at < 90
