@@ -14,9 +14,11 @@ tag a run does not log (single logs no model losses) is shown as "-".
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from mlagents_modelreg.episode_log import EPISODES_FILE, read_episode_returns
+from mlagents_modelreg.report import RunCurve, value_at
 
 TAGS = {
     "cosine": "Latent/Mean Pairwise Cosine",
@@ -41,12 +43,17 @@ def first_and_last(behavior_dir: Path) -> dict[str, tuple[float, float] | None]:
 
 
 def return_at(behavior_dir: Path, episode: int) -> float | None:
-    """Mean return of the 10 episodes up to `episode`; None if the run has fewer."""
+    """Mean return of the 10 episodes up to `episode` (report.value_at); None if fewer."""
     returns = read_episode_returns(str(behavior_dir))
-    if len(returns) < episode:
-        return None
-    window = returns[max(0, episode - 10) : episode]
-    return sum(window) / len(window)
+    curve = RunCurve(
+        behavior_dir.name,
+        behavior_dir.name,
+        None,
+        tuple(range(1, len(returns) + 1)),
+        tuple(returns),
+    )
+    value = value_at(curve, episode, by_episode=True)
+    return None if math.isnan(value) else value
 
 
 def _episode(text: str) -> int:
