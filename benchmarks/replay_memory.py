@@ -7,7 +7,12 @@ a short and a long run, and takes the peak resident memory of the trainer proces
 transition costs; it is compared with the raw bytes of one uint8 observation and
 extrapolated to ``--buffer`` transitions.
 
+With ``--fill``, one sac_modelreg run of ``--buffer`` steps fills a buffer of that size
+instead (no extrapolation; ML-Agents' sac is left out, it would need about 4x the memory),
+and its peak RSS is set against the raw uint8 frames it stores.
+
     python benchmarks/replay_memory.py CheetahRunPixels --short 300 --long 1500
+    python benchmarks/replay_memory.py CheetahRunPixels --fill --buffer 100000
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ import os
 import platform
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 import numpy as np
@@ -47,6 +53,26 @@ def peak_rss_bytes(launcher: str, trainer: str, steps: int, folder: Path, port: 
     return run_mlagents_learn(config, launcher, run_id, folder, port).peak_rss_bytes
 
 
+def fill(launcher: str, transitions: int, frame_bytes: int, port: int) -> int:
+    """Prints the peak RSS of one sac_modelreg run whose buffer holds ``transitions``."""
+    with tempfile.TemporaryDirectory() as tmp:
+        start = time.monotonic()
+        peak = peak_rss_bytes(launcher, "sac_modelreg", transitions, Path(tmp), port)
+        minutes = (time.monotonic() - start) / 60
+    frames = transitions * frame_bytes
+    print("| trainer | transitions | peak RSS | raw uint8 frames | peak RSS / frames | minutes |")
+    print("|---|---|---|---|---|---|")
+    print(
+        f"| sac_modelreg | {transitions} | {peak / 2**30:.2f} GiB | {frames / 2**30:.2f} GiB | "
+        f"{peak / frames:.2f} | {minutes:.0f} |"
+    )
+    print(
+        f"{platform.node()}: {os.cpu_count()} cores, python {platform.python_version()}; "
+        f"raw uint8 frame {frame_bytes / 1024:.1f} KiB"
+    )
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("launcher", choices=sorted(CONFIGS))
@@ -54,8 +80,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--long", type=int, default=1500)
     parser.add_argument("--buffer", type=int, default=100_000)
     parser.add_argument("--base-port", type=int, default=6700)
+    parser.add_argument(
+        "--fill", action="store_true", help="fill a --buffer buffer with sac_modelreg and measure"
+    )
     args = parser.parse_args(argv)
     frame_bytes = int(np.prod(CONFIGS[args.launcher][1]))
+    if args.fill:
+        return fill(args.launcher, args.buffer, frame_bytes, args.base_port)
     print(
         f"| trainer | peak RSS @{args.short} | peak RSS @{args.long} | bytes/transition | "
         f"/ raw uint8 frame | {args.buffer} transitions |"
