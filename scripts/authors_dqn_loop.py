@@ -1,0 +1,221 @@
+"""The authors' pixel DQN training loop, outside ML-Agents, on this package's CartPole frames.
+
+Issue 8 asks why our from-scratch pixel learner (dqn_modelreg, mode single, through
+mlagents-learn) stays at 30-40 after 200 episodes where the paper's single is at 63.1. This
+script runs the loop of the authors' ``transfer_dqn/pixel_dqn.py -no-reg`` as they wrote it
+(one update after every environment step, acting on the current network, epsilon counted per
+action, the network run only on greedy actions, the target network copied after every 10th
+episode, Huber loss, gradients clamped element-wise to [-1, 1]) on the observations of one of
+this package's launchers (``envs/CartPolePixelsV0`` by default: the same crop, resize and frame
+difference that mlagents-learn trains on). Its networks are the package's paper encoder and
+head (what ``pixel_encoder: paper`` and ``policy_head: paper`` build) with torch's default
+initialisation. So:
+
+- if this loop reaches the paper's level on our frames, what holds dqn_modelreg back is in
+  the trainer (ML-Agents' update schedule, its head, its replay), not in the environment;
+- if it stays where dqn_modelreg is, the difference is in the frames (rendering, resizing) or
+  in the paper's own runs (its 20 runs share torch seed 0).
+
+Differences from the authors' script, on purpose: gymnasium's CartPole-v0 with its 200-step
+limit (theirs: gym's unwrapped env cut at ``t > 200``, up to 202 steps) so returns compare
+with ours; Python's ``random`` seeded with the run's seed (theirs is unseeded); no dynamics
+model (with ``-no-reg`` theirs trains one that nothing reads).
+
+Each seed's returns go to ``<out-dir>/CartPolePixelsV0-authorsloop<tag>-s<seed>.csv``
+(``episodes,return``, as the curves ``mlagents-modelreg report --episodes`` reads); a seed
+whose CSV is there is skipped, so a stopped invocation resumes by running it again.
+
+    python scripts/authors_dqn_loop.py --seeds 0 1 2 3 4 --out-dir docs/results/cartpole/runs
+    python scripts/authors_dqn_loop.py --seeds 0 1 2 --launcher variants/bicubic/CartPolePixelsV0 \
+        --tag bicubic --out-dir docs/results/cartpole/runs
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import random
+import sys
+import time
+from collections import deque
+from collections.abc import Sequence
+from pathlib import Path
+from typing import NamedTuple, Optional
+
+import numpy as np
+import torch
+from torch import nn
+
+from mlagents_modelreg.launchers.factory import make_env
+from mlagents_modelreg.launchers.spec import load_spec, spec_path_for
+from mlagents_modelreg.networks import PaperPixelEncoder, paper_head
+from mlagents_modelreg.regularizer import normalize_latent
+
+ENV_DIR = Path(__file__).resolve().parent.parent / "envs"
+
+
+class Settings(NamedTuple):
+    """The constants of the authors' pixel_dqn.py and pixel_cart.sh."""
+
+    batch_size: int = 128
+    gamma: float = 0.999
+    epsilon_start: float = 0.9
+    epsilon_end: float = 0.05
+    epsilon_decay: float = 200.0
+    target_copy_episodes: int = 10
+    replay_size: int = 10_000
+    learning_rate: float = 1e-3
+    latent_size: int = 16
+    hidden_size: int = 32
+    head_layers: int = 1
+    gradient_clamp: float = 1.0
+
+
+class Transition(NamedTuple):
+    """One stored step; ``next_state`` is None after a terminal step."""
+
+    state: torch.Tensor
+    action: int
+    next_state: Optional[torch.Tensor]
+    reward: float
+
+
+class PixelQNetwork(nn.Module):
+    """Paper encoder -> Linear -> unit latent -> ReLU head -> Q-values (the authors' DQN)."""
+
+    def __init__(self, shape: Sequence[int], num_actions: int, settings: Settings) -> None:
+        super().__init__()
+        channels, height, width = shape
+        self.convolutions = PaperPixelEncoder(height, width, channels)
+        self.to_latent = nn.Linear(self.convolutions.output_size, settings.latent_size)
+        self.head = paper_head(settings.latent_size, settings.head_layers, settings.hidden_size)
+        self.q_values = nn.Linear(settings.hidden_size, num_actions)
+
+    def forward(self, images: torch.Tensor) -> torch.Tensor:
+        """Q-values (batch, actions) of images (batch, channels, height, width)."""
+        latent = normalize_latent(self.to_latent(self.convolutions(images)))
+        return self.q_values(self.head(latent))
+
+
+def as_state(observation: np.ndarray) -> torch.Tensor:
+    """A (1, channels, height, width) tensor of a (height, width, channels) frame difference."""
+    return torch.from_numpy(np.ascontiguousarray(observation.transpose(2, 0, 1))).unsqueeze(0)
+
+
+def optimize(
+    online: nn.Module,
+    target: nn.Module,
+    optimizer: torch.optim.Optimizer,
+    memory: deque[Transition],
+    rng: random.Random,
+    settings: Settings,
+) -> float:
+    """One DQN update on a uniform batch, as the authors' optimize_model with -no-reg.
+
+    Returns:
+        The batch's Huber loss before the step.
+    """
+    batch = rng.sample(memory, settings.batch_size)
+    states = torch.cat([t.state for t in batch])
+    actions = torch.tensor([[t.action] for t in batch])
+    rewards = torch.tensor([t.reward for t in batch], dtype=torch.float32)
+    non_final = torch.tensor([t.next_state is not None for t in batch])
+    next_values = torch.zeros(settings.batch_size)
+    if non_final.any():
+        next_states = torch.cat([t.next_state for t in batch if t.next_state is not None])
+        with torch.no_grad():
+            next_values[non_final] = target(next_states).max(1).values
+    chosen = online(states).gather(1, actions)
+    expected = rewards + settings.gamma * next_values
+    loss = nn.functional.smooth_l1_loss(chosen, expected.unsqueeze(1))
+    optimizer.zero_grad()
+    loss.backward()
+    for parameter in online.parameters():
+        if parameter.grad is not None:
+            parameter.grad.clamp_(-settings.gradient_clamp, settings.gradient_clamp)
+    optimizer.step()
+    return float(loss)
+
+
+def run_seed(launcher: str, seed: int, episodes: int, settings: Settings) -> list[float]:
+    """Trains one seed for ``episodes`` episodes; returns each episode's return."""
+    torch.manual_seed(seed)
+    rng = random.Random(seed)
+    env = make_env(load_spec(spec_path_for(ENV_DIR / launcher)))
+    observation, _ = env.reset(seed=seed)
+    shape = as_state(observation).shape[1:]
+    num_actions = int(env.action_space.n)  # type: ignore[attr-defined]
+    online = PixelQNetwork(shape, num_actions, settings)
+    target = PixelQNetwork(shape, num_actions, settings)
+    target.load_state_dict(online.state_dict())
+    target.eval()
+    optimizer = torch.optim.Adam(online.parameters(), lr=settings.learning_rate)
+    memory: deque[Transition] = deque(maxlen=settings.replay_size)
+    steps_done = 0
+    returns: list[float] = []
+    for episode in range(episodes):
+        if episode > 0:
+            observation, _ = env.reset()
+        state: Optional[torch.Tensor] = as_state(observation)
+        episode_return = 0.0
+        while state is not None:
+            epsilon = settings.epsilon_end + (
+                settings.epsilon_start - settings.epsilon_end
+            ) * math.exp(-steps_done / settings.epsilon_decay)
+            steps_done += 1
+            if rng.random() > epsilon:
+                with torch.no_grad():  # train mode: BatchNorm uses this frame's statistics
+                    action = int(online(state).argmax(1).item())
+            else:
+                action = rng.randrange(num_actions)
+            observation, reward, terminated, truncated, _ = env.step(action)
+            next_state = None if terminated else as_state(observation)
+            memory.append(Transition(state, action, next_state, float(reward)))
+            episode_return += float(reward)
+            state = None if truncated else next_state
+            if len(memory) >= settings.batch_size:
+                optimize(online, target, optimizer, memory, rng, settings)
+        returns.append(episode_return)
+        if episode % settings.target_copy_episodes == 0:
+            target.load_state_dict(online.state_dict())
+    env.close()
+    return returns
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0])
+    parser.add_argument("--episodes", type=int, default=200)
+    parser.add_argument("--launcher", default="CartPolePixelsV0", help="a launcher under envs/")
+    parser.add_argument("--tag", default="", help="appended to 'authorsloop' in the file names")
+    parser.add_argument("--out-dir", type=Path, required=True)
+    args = parser.parse_args(argv)
+    if not (ENV_DIR / args.launcher).is_file():
+        parser.error(f"--launcher: expected a launcher under envs/, got {args.launcher!r}")
+    torch.set_num_threads(1)  # as ML-Agents' trainer on this 2-core machine
+    args.out_dir.mkdir(parents=True, exist_ok=True)
+    for seed in args.seeds:
+        path = args.out_dir / f"CartPolePixelsV0-authorsloop{args.tag}-s{seed}.csv"
+        if path.exists():
+            print(f"seed {seed}: {path} is there, skipped")
+            continue
+        start = time.monotonic()
+        returns = run_seed(args.launcher, seed, args.episodes, Settings())
+        partial = path.with_suffix(".part")
+        with partial.open("w", newline="") as file:
+            writer = csv.writer(file)
+            writer.writerow(["episodes", "return"])
+            writer.writerows([episode + 1, value] for episode, value in enumerate(returns))
+        partial.replace(path)
+        last = np.mean(returns[-10:])
+        print(
+            f"seed {seed}: {len(returns)} episodes, {sum(returns):.0f} steps, mean of the last "
+            f"10 returns {last:.1f}, {time.monotonic() - start:.0f} s -> {path}",
+            flush=True,
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
