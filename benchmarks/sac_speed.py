@@ -93,7 +93,8 @@ def main(argv: list[str] | None = None) -> int:
     stock_s = rows[0][1].advance_s / rows[0][1].steps
     single_s = rows[1][1].advance_s / rows[1][1].steps
     print(
-        f"\n| {target_env}, {args.steps} steps | s per 10k steps | updates/s | peak RSS | "
+        # runs end on a trajectory's end: HalfCheetah's 1000-step episodes overshoot --steps
+        f"\n| {target_env}, {rows[0][1].steps} steps | s per 10k steps | updates/s | peak RSS | "
         "stock / this |"
     )
     print("|---|---|---|---|---|")
