@@ -135,7 +135,7 @@ def optimize(
         if parameter.grad is not None:
             parameter.grad.clamp_(-settings.gradient_clamp, settings.gradient_clamp)
     optimizer.step()
-    return float(loss)
+    return loss.item()
 
 
 def run_seed(launcher: str, seed: int, episodes: int, settings: Settings) -> list[float]:
