@@ -138,8 +138,13 @@ def optimize(
     return loss.item()
 
 
-def run_seed(launcher: str, seed: int, episodes: int, settings: Settings) -> list[float]:
-    """Trains one seed for ``episodes`` episodes; returns each episode's return."""
+def run_seed(
+    launcher: str, seed: int, episodes: int, settings: Settings, *, report_every: int = 0
+) -> list[float]:
+    """Trains one seed for ``episodes`` episodes; returns each episode's return.
+
+    With ``report_every``, prints the mean return of the last that many episodes as it goes.
+    """
     torch.manual_seed(seed)
     rng = random.Random(seed)
     env = make_env(load_spec(spec_path_for(ENV_DIR / launcher)))
@@ -177,6 +182,9 @@ def run_seed(launcher: str, seed: int, episodes: int, settings: Settings) -> lis
             if len(memory) >= settings.batch_size:
                 optimize(online, target, optimizer, memory, rng, settings)
         returns.append(episode_return)
+        if report_every and len(returns) % report_every == 0:
+            recent = np.mean(returns[-report_every:])
+            print(f"seed {seed}: episode {len(returns)}, mean return {recent:.1f}", flush=True)
         if episode % settings.target_copy_episodes == 0:
             target.load_state_dict(online.state_dict())
     env.close()
@@ -201,7 +209,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"seed {seed}: {path} is there, skipped")
             continue
         start = time.monotonic()
-        returns = run_seed(args.launcher, seed, args.episodes, Settings())
+        returns = run_seed(args.launcher, seed, args.episodes, Settings(), report_every=20)
         partial = path.with_suffix(".part")
         with partial.open("w", newline="") as file:
             writer = csv.writer(file)
