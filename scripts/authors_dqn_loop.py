@@ -4,24 +4,30 @@ Issue 8 asks why our from-scratch pixel learner (dqn_modelreg, mode single, thro
 mlagents-learn) stays at 30-40 after 200 episodes where the paper's single is at 63.1. This
 script runs the loop of the authors' ``transfer_dqn/pixel_dqn.py -no-reg`` as they wrote it
 (one update after every environment step, acting on the current network, epsilon counted per
-action, the network run only on greedy actions, the target network copied after every 10th
-episode, Huber loss, gradients clamped element-wise to [-1, 1]) on the observations of one of
-this package's launchers (``envs/CartPolePixelsV0`` by default: the same crop, resize and frame
-difference that mlagents-learn trains on). Its networks are the package's paper encoder and
-head (what ``pixel_encoder: paper`` and ``policy_head: paper`` build) with torch's default
+action, the network run only on greedy actions, the target network copied after episodes 0,
+10, 20, ..., Huber loss, gradients clamped element-wise to [-1, 1]) on the observations of one
+of this package's launchers (``envs/CartPolePixelsV0`` by default: the same crop, resize and
+frame difference that mlagents-learn trains on). Its networks are the package's paper encoder
+and head (what ``pixel_encoder: paper`` and ``policy_head: paper`` build) with torch's default
 initialisation. So:
 
 - if this loop reaches the paper's level on our frames, what holds dqn_modelreg back is in
   the trainer (ML-Agents' update schedule, its head, its replay), not in the environment;
 - if it stays where dqn_modelreg is, the difference is in the frames (rendering, resizing) or
-  in the paper's own runs (its 20 runs share torch seed 0).
+  in the paper's own runs.
 
 Differences from the authors' script, on purpose: gymnasium's CartPole-v0 with its 200-step
 limit (theirs: gym's unwrapped env cut at ``t > 200``, up to 202 steps) so returns compare
-with ours; Python's ``random`` seeded with the run's seed (theirs is unseeded); no dynamics
-model (with ``-no-reg`` theirs trains one that nothing reads).
+with ours; each run seeds torch, Python's ``random`` and the env's first reset with its seed
+(pixel_cart.sh passes no ``--seed``: all their runs start from torch seed 0, the same network
+and env seed, with ``random`` unseeded); no dynamics model (with ``-no-reg`` theirs trains one
+that nothing reads). Differences of the observations, which are the package's: the default
+launcher shrinks the crop by area averaging where theirs resizes with PIL's bicubic (run
+``--launcher variants/bicubic/CartPolePixelsV0`` for theirs); gymnasium draws with pygame
+(antialiased, colours a few levels apart) where their gym drew with pyglet; the crop window's
+left edge is rounded where theirs truncates (a quarter of an output pixel at most).
 
-Each seed's returns go to ``<out-dir>/CartPolePixelsV0-authorsloop<tag>-s<seed>.csv``
+Each seed's returns go to ``<out-dir>/<launcher name>-authorsloop<tag>-s<seed>.csv``
 (``episodes,return``, as the curves ``mlagents-modelreg report --episodes`` reads); a seed
 whose CSV is there is skipped, so a stopped invocation resumes by running it again.
 
@@ -201,10 +207,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if not (ENV_DIR / args.launcher).is_file():
         parser.error(f"--launcher: expected a launcher under envs/, got {args.launcher!r}")
+    if Path(args.launcher).name != args.launcher and not args.tag:
+        parser.error(
+            f"--tag: expected a tag for the variant launcher {args.launcher!r} (its curves "
+            f"would otherwise take the names of {Path(args.launcher).name!r}'s), got none"
+        )
     torch.set_num_threads(1)  # as ML-Agents' trainer on this 2-core machine
     args.out_dir.mkdir(parents=True, exist_ok=True)
     for seed in args.seeds:
-        path = args.out_dir / f"CartPolePixelsV0-authorsloop{args.tag}-s{seed}.csv"
+        path = args.out_dir / f"{Path(args.launcher).name}-authorsloop{args.tag}-s{seed}.csv"
         if path.exists():
             print(f"seed {seed}: {path} is there, skipped")
             continue

@@ -93,3 +93,10 @@ def test_an_unknown_launcher_is_named(tmp_path: Path, capsys: pytest.CaptureFixt
     with pytest.raises(SystemExit):
         loop.main(["--launcher", "NoSuchEnv", "--out-dir", str(tmp_path)])
     assert "--launcher: expected a launcher under envs/, got 'NoSuchEnv'" in capsys.readouterr().err
+
+
+def test_a_variant_launcher_needs_a_tag(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    loop = _load()
+    with pytest.raises(SystemExit):
+        loop.main(["--launcher", "variants/bicubic/CartPolePixelsV0", "--out-dir", str(tmp_path)])
+    assert "--tag: expected a tag for the variant launcher" in capsys.readouterr().err
