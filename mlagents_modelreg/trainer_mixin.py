@@ -72,6 +72,7 @@ class ModelRegTrainerMixin:
 
     artifact_path: str
     brain_name: str
+    checkpoint_replay_buffer: bool
     collected_rewards: dict[str, dict[str, float]]
     load: bool
     policies: dict[str, Policy]
@@ -94,6 +95,23 @@ class ModelRegTrainerMixin:
         steps.
         """
         return min(self.hyperparameters.buffer_size, self.trainer_settings.max_steps)
+
+    def maybe_load_replay_buffer(self) -> None:
+        """ML-Agents' own; a resumed run that saved no replay buffer says what that means.
+
+        ML-Agents resumes such a run from its checkpoint with an empty buffer without a word,
+        so the rest of its curve differs from an uninterrupted run's (and a DQN run explores
+        little by then, so it refills the buffer from a narrow policy).
+        """
+        if self.load and not self.checkpoint_replay_buffer:
+            logger.warning(
+                f"{self.brain_name}: resuming without the replay buffer "
+                "(hyperparameters.save_replay_buffer is false): training goes on from the "
+                "checkpoint with an empty buffer, so the rest of this run's curve is not what "
+                "an uninterrupted run gives. Set save_replay_buffer: true for runs that may be "
+                "resumed."
+            )
+        super().maybe_load_replay_buffer()  # type: ignore[misc]
 
     def actor_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of `actor_class` besides ML-Agents' own four."""

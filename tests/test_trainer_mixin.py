@@ -66,3 +66,34 @@ def test_a_failed_pretraining_leaves_no_policy_to_save() -> None:
     with pytest.raises(UnityTrainerException, match="bad file"):
         trainer.add_policy("3DBallHard", "policy")
     assert trainer.policies == {}
+
+
+@pytest.mark.parametrize(
+    ("resumed", "saves_buffer", "warns"),
+    [(True, False, True), (True, True, False), (False, False, False)],
+)
+def test_resuming_without_a_saved_replay_buffer_says_so(
+    resumed: bool, saves_buffer: bool, warns: bool, caplog: pytest.LogCaptureFixture
+) -> None:
+    from mlagents_modelreg.trainer_mixin import ModelRegTrainerMixin
+
+    class Base:
+        def maybe_load_replay_buffer(self) -> None:
+            self.loaded_buffer = True
+
+    class Trainer(ModelRegTrainerMixin, Base):
+        pass
+
+    trainer = object.__new__(Trainer)
+    trainer.load, trainer.checkpoint_replay_buffer = resumed, saves_buffer
+    trainer.brain_name = "CartPolePixelsV0"
+    with caplog.at_level("WARNING"):
+        trainer.maybe_load_replay_buffer()
+    assert trainer.loaded_buffer  # ML-Agents' own still runs
+    warned = [
+        r.getMessage() for r in caplog.records if "without the replay buffer" in r.getMessage()
+    ]
+    assert bool(warned) == warns
+    if warns:
+        assert warned[0].startswith("CartPolePixelsV0: ")
+        assert "save_replay_buffer" in warned[0]
