@@ -27,6 +27,12 @@ launcher shrinks the crop by area averaging where theirs resizes with PIL's bicu
 (antialiased, colours a few levels apart) where their gym drew with pyglet; the crop window's
 left edge is rounded where theirs truncates (a quarter of an output pixel at most).
 
+With ``--source PATTERN`` the loop is the authors' transfer run instead (``pixel_dqn.py
+-transfer -detach-next``): the frozen latent model of a dqn_modelreg source checkpoint
+(``checkpoint.pt`` of a ``CartPole.yaml`` run; ``{seed}`` in the pattern is the run's seed)
+regularises the new encoder, lambda 18, Huber L_P + L_R on the transitions that do not end
+the episode, phi(o') a fixed target, each in its own train-mode pass as theirs.
+
 Each seed's returns go to ``<out-dir>/<launcher name>-authorsloop<tag>-s<seed>.csv``
 (``episodes,return``, as the curves ``mlagents-modelreg report --episodes`` reads); a seed
 whose CSV is there is skipped, so a stopped invocation resumes by running it again.
@@ -53,10 +59,15 @@ import numpy as np
 import torch
 from torch import nn
 
+from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
 from mlagents_modelreg.launchers.factory import make_env
 from mlagents_modelreg.launchers.spec import load_spec, spec_path_for
 from mlagents_modelreg.networks import PaperPixelEncoder, paper_head
-from mlagents_modelreg.regularizer import normalize_latent
+from mlagents_modelreg.regularizer import (
+    LatentDynamicsModel,
+    latent_dynamics_losses,
+    normalize_latent,
+)
 
 ENV_DIR = Path(__file__).resolve().parent.parent / "envs"
 
@@ -76,6 +87,7 @@ class Settings(NamedTuple):
     hidden_size: int = 32
     head_layers: int = 1
     gradient_clamp: float = 1.0
+    regularizer_weight: float = 18.0
 
 
 class Transition(NamedTuple):
@@ -98,10 +110,13 @@ class PixelQNetwork(nn.Module):
         self.head = paper_head(settings.latent_size, settings.head_layers, settings.hidden_size)
         self.q_values = nn.Linear(settings.hidden_size, num_actions)
 
+    def encode(self, images: torch.Tensor) -> torch.Tensor:
+        """Unit latents (batch, latent_size) of images (batch, channels, height, width)."""
+        return normalize_latent(self.to_latent(self.convolutions(images)))
+
     def forward(self, images: torch.Tensor) -> torch.Tensor:
         """Q-values (batch, actions) of images (batch, channels, height, width)."""
-        latent = normalize_latent(self.to_latent(self.convolutions(images)))
-        return self.q_values(self.head(latent))
+        return self.q_values(self.head(self.encode(images)))
 
 
 def as_state(observation: np.ndarray) -> torch.Tensor:
@@ -116,11 +131,14 @@ def optimize(
     memory: deque[Transition],
     rng: random.Random,
     settings: Settings,
+    source_model: Optional[LatentDynamicsModel] = None,
 ) -> float:
-    """One DQN update on a uniform batch, as the authors' optimize_model with -no-reg.
+    """One DQN update on a uniform batch, as the authors' optimize_model.
+
+    Without ``source_model`` as with ``-no-reg``; with it as with ``-transfer -detach-next``.
 
     Returns:
-        The batch's Huber loss before the step.
+        The batch's loss before the step (Huber TD loss, plus lambda (L_P + L_R) in transfer).
     """
     batch = rng.sample(memory, settings.batch_size)
     states = torch.cat([t.state for t in batch])
@@ -135,6 +153,19 @@ def optimize(
     chosen = online(states).gather(1, actions)
     expected = rewards + settings.gamma * next_values
     loss = nn.functional.smooth_l1_loss(chosen, expected.unsqueeze(1))
+    if source_model is not None and non_final.any():
+        latent = online.encode(states[non_final])
+        next_latent = online.encode(next_states)  # a pass of its own, as theirs; detached
+        losses = latent_dynamics_losses(
+            source_model,
+            latent,
+            actions[non_final].flatten(),
+            next_latent,
+            rewards[non_final],
+            loss="huber",
+            detach_next_latent=True,
+        )
+        loss = loss + settings.regularizer_weight * (losses.transition + losses.reward)
     optimizer.zero_grad()
     loss.backward()
     for parameter in online.parameters():
@@ -144,12 +175,37 @@ def optimize(
     return loss.item()
 
 
+def load_source_model(path: Path, latent_size: int, num_actions: int) -> LatentDynamicsModel:
+    """The frozen latent model of a dqn_modelreg checkpoint (all of its keys, no others).
+
+    Raises:
+        SystemExit: The file does not hold a latent model of this shape.
+    """
+    saved = torch.load(path, map_location="cpu", weights_only=True)
+    if not isinstance(saved, dict) or DYNAMICS_MODULE not in saved:
+        raise SystemExit(f"--source: expected a checkpoint with {DYNAMICS_MODULE!r}, got {path}")
+    model = LatentDynamicsModel(latent_size, num_discrete_actions=num_actions)
+    try:
+        model.load_state_dict(saved[DYNAMICS_MODULE])
+    except RuntimeError as error:
+        raise SystemExit(f"--source: {path}: {error}") from None
+    return model.requires_grad_(False)
+
+
 def run_seed(
-    launcher: str, seed: int, episodes: int, settings: Settings, *, report_every: int = 0
+    launcher: str,
+    seed: int,
+    episodes: int,
+    settings: Settings,
+    *,
+    report_every: int = 0,
+    source: Optional[Path] = None,
 ) -> list[float]:
     """Trains one seed for ``episodes`` episodes; returns each episode's return.
 
-    With ``report_every``, prints the mean return of the last that many episodes as it goes.
+    With ``report_every``, prints the mean return of the last that many episodes as it goes;
+    with ``source``, regularises the encoder with that checkpoint's frozen latent model (the
+    authors' transfer).
     """
     torch.manual_seed(seed)
     rng = random.Random(seed)
@@ -161,6 +217,8 @@ def run_seed(
     target = PixelQNetwork(shape, num_actions, settings)
     target.load_state_dict(online.state_dict())
     target.eval()
+    # after the networks, as theirs: the same seed starts single and transfer from one network
+    source_model = load_source_model(source, settings.latent_size, num_actions) if source else None
     optimizer = torch.optim.Adam(online.parameters(), lr=settings.learning_rate)
     memory: deque[Transition] = deque(maxlen=settings.replay_size)
     steps_done = 0
@@ -186,7 +244,7 @@ def run_seed(
             episode_return += float(reward)
             state = None if truncated else next_state
             if len(memory) >= settings.batch_size:
-                optimize(online, target, optimizer, memory, rng, settings)
+                optimize(online, target, optimizer, memory, rng, settings, source_model)
         returns.append(episode_return)
         if report_every and len(returns) % report_every == 0:
             recent = np.mean(returns[-report_every:])
@@ -204,6 +262,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--launcher", default="CartPolePixelsV0", help="a launcher under envs/")
     parser.add_argument("--tag", default="", help="appended to 'authorsloop' in the file names")
     parser.add_argument("--out-dir", type=Path, required=True)
+    parser.add_argument(
+        "--source",
+        help="transfer from the latent model of this dqn_modelreg checkpoint.pt ('{seed}' is "
+        "replaced by the run's seed); needs --tag",
+    )
     args = parser.parse_args(argv)
     if not (ENV_DIR / args.launcher).is_file():
         parser.error(f"--launcher: expected a launcher under envs/, got {args.launcher!r}")
@@ -212,6 +275,8 @@ def main(argv: list[str] | None = None) -> int:
             f"--tag: expected a tag for the variant launcher {args.launcher!r} (its curves "
             f"would otherwise take the names of {Path(args.launcher).name!r}'s), got none"
         )
+    if args.source and not args.tag:
+        parser.error("--tag: expected a tag for the transfer runs of --source, got none")
     torch.set_num_threads(1)  # as ML-Agents' trainer on this 2-core machine
     args.out_dir.mkdir(parents=True, exist_ok=True)
     for seed in args.seeds:
@@ -220,7 +285,12 @@ def main(argv: list[str] | None = None) -> int:
             print(f"seed {seed}: {path} is there, skipped")
             continue
         start = time.monotonic()
-        returns = run_seed(args.launcher, seed, args.episodes, Settings(), report_every=20)
+        source = Path(args.source.format(seed=seed)) if args.source else None
+        if source is not None and not source.is_file():
+            parser.error(f"--source: expected a checkpoint file for seed {seed}, got {source}")
+        returns = run_seed(
+            args.launcher, seed, args.episodes, Settings(), report_every=20, source=source
+        )
         partial = path.with_suffix(".part")
         with partial.open("w", newline="") as file:
             writer = csv.writer(file)

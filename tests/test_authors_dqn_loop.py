@@ -100,3 +100,82 @@ def test_a_variant_launcher_needs_a_tag(tmp_path: Path, capsys: pytest.CaptureFi
     with pytest.raises(SystemExit):
         loop.main(["--launcher", "variants/bicubic/CartPolePixelsV0", "--out-dir", str(tmp_path)])
     assert "--tag: expected a tag for the variant launcher" in capsys.readouterr().err
+
+
+def _source_checkpoint(path: Path, latent_size: int = 16) -> Path:
+    from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
+    from mlagents_modelreg.regularizer import LatentDynamicsModel
+
+    model = LatentDynamicsModel(latent_size, num_discrete_actions=2)
+    torch.save({DYNAMICS_MODULE: model.state_dict(), "Policy": {}}, path)
+    return path
+
+
+def test_the_transfer_loss_adds_lambda_times_the_frozen_models_losses(tmp_path: Path) -> None:
+    from mlagents_modelreg.regularizer import latent_dynamics_losses
+
+    loop = _load()
+    settings = loop.Settings(batch_size=2, gamma=0.5, regularizer_weight=3.0)
+    model = loop.load_source_model(_source_checkpoint(tmp_path / "c.pt"), 16, 2)
+    assert not any(parameter.requires_grad for parameter in model.parameters())
+    torch.manual_seed(0)
+    online = loop.PixelQNetwork((3, 40, 90), 2, settings)
+    states, next_states = torch.randn(2, 3, 40, 90), torch.randn(2, 3, 40, 90)
+    memory = loop.deque(
+        loop.Transition(s[None], 1, n[None], 1.0) for s, n in zip(states, next_states, strict=True)
+    )
+    with torch.no_grad():
+        chosen = online(states)[:, 1:]
+        losses = latent_dynamics_losses(
+            model,
+            online.encode(states),
+            torch.tensor([1, 1]),
+            online.encode(next_states),
+            torch.ones(2),
+            loss="huber",
+        )
+    td = torch.nn.functional.smooth_l1_loss(chosen, torch.full((2, 1), 1.0 + 0.5 * 10.0))
+    optimizer = torch.optim.SGD(online.parameters(), lr=0.0)
+    loss = loop.optimize(
+        online, _ConstantQ(), optimizer, memory, loop.random.Random(0), settings, model
+    )
+    expected = td + 3.0 * (losses.transition + losses.reward)
+    assert loss == pytest.approx(expected.item(), rel=1e-5)
+
+
+def test_a_transfer_run_starts_from_the_single_runs_network(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    loop = _load()
+    initial: list[list[torch.Tensor]] = []
+    adam = torch.optim.Adam
+
+    def recording_adam(parameters, **kwargs):
+        parameters = list(parameters)
+        initial.append([parameter.detach().clone() for parameter in parameters])
+        return adam(parameters, **kwargs)
+
+    monkeypatch.setattr(loop.torch.optim, "Adam", recording_adam)
+    settings = loop.Settings(batch_size=8)
+    loop.run_seed("CartPolePixelsV0", 1, 1, settings)
+    loop.run_seed("CartPolePixelsV0", 1, 1, settings, source=_source_checkpoint(tmp_path / "c.pt"))
+    single, transfer = initial
+    assert len(single) == len(transfer) > 0
+    assert all(torch.equal(a, b) for a, b in zip(single, transfer, strict=True))
+
+
+def test_a_source_without_a_latent_model_is_refused(tmp_path: Path) -> None:
+    loop = _load()
+    path = tmp_path / "bad.pt"
+    torch.save({"Policy": {}}, path)
+    with pytest.raises(SystemExit, match="expected a checkpoint with 'Optimizer:latent_dynamics'"):
+        loop.load_source_model(path, 16, 2)
+    with pytest.raises(SystemExit, match="size mismatch"):
+        loop.load_source_model(_source_checkpoint(tmp_path / "c8.pt", latent_size=8), 16, 2)
+
+
+def test_transfer_runs_need_a_tag(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    loop = _load()
+    with pytest.raises(SystemExit):
+        loop.main(["--source", str(tmp_path / "s{seed}.pt"), "--out-dir", str(tmp_path)])
+    assert "--tag: expected a tag for the transfer runs" in capsys.readouterr().err
