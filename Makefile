@@ -38,6 +38,7 @@ bench: install
 	$(BIN)/python benchmarks/transport.py CartPolePixelsV0 CheetahRunPixels 3DBallHard --markdown
 	$(BIN)/python benchmarks/replay_memory.py CheetahRunPixels
 	$(BIN)/python benchmarks/sac_speed.py 3dball
+	$(BIN)/python benchmarks/dqn_speed.py
 
 lint: install
 	$(BIN)/ruff check . && $(BIN)/ruff format --check . && $(BIN)/mypy

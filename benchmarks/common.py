@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import json
 import os
+import platform
 import subprocess
 import sys
+import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -158,3 +160,124 @@ def run_mlagents_learn(
     (behavior,) = [key for key in status if key != "metadata"]
     steps = int(status[behavior]["checkpoints"][-1]["steps"])
     return RunFigures(steps, float(advance["total"]), int(updates), int(rss_kib) * 1024, shares)
+
+
+@dataclass(frozen=True)
+class SpeedVariant:
+    """One target run of a speed comparison.
+
+    Attributes:
+        name: Its row in the tables.
+        config: The shipped config it starts from.
+        edit: A further edit of each behaviour (after the run's budget), or None.
+        environment: Extra environment variables of the run.
+        transfer: Whether it loads the comparison's source (hyperparameters.transfer_from).
+    """
+
+    name: str
+    config: str
+    edit: Callable[[dict[str, Any], dict[str, Any]], None] | None = None
+    environment: dict[str, str] | None = None
+    transfer: bool = False
+
+
+def _budget(settings: dict[str, Any], hyperparameters: dict[str, Any], steps: int) -> None:
+    settings["max_steps"] = steps
+    settings["summary_freq"] = steps
+    settings["checkpoint_interval"] = 10 * steps
+    hyperparameters["buffer_init_steps"] = min(
+        hyperparameters.get("buffer_init_steps", 0), steps // 4
+    )
+
+
+def compare_speed(
+    source: tuple[str, str],
+    target_env: str,
+    variants: list[SpeedVariant],
+    steps: int,
+    base_port: int,
+) -> list[tuple[str, RunFigures]]:
+    """Runs a short source, then each variant on the target, one at a time; their figures.
+
+    The source's length (a quarter of ``steps``, at least 2000) does not change what a target
+    step costs. Each run's replay warm-up is cut to a quarter of the run at most.
+
+    Args:
+        source: (config, launcher) of the source run.
+        target_env: The targets' launcher.
+        variants: The target runs, in the order of the tables.
+        steps: Agent steps per target run.
+        base_port: First port; each run gets its own ten.
+    """
+    rows: list[tuple[str, RunFigures]] = []
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        source_steps = max(2000, steps // 4)
+        config = write_config(
+            source[0], folder / "source.yaml", lambda s, h: _budget(s, h, source_steps)
+        )
+        run_mlagents_learn(config, source[1], "source", folder, base_port)
+        for index, variant in enumerate(variants):
+
+            def edit(settings, hyperparameters, variant=variant):
+                _budget(settings, hyperparameters, steps)
+                if variant.transfer:
+                    hyperparameters["transfer_from"] = str(folder / "source")
+                if variant.edit is not None:
+                    variant.edit(settings, hyperparameters)
+
+            config = write_config(variant.config, folder / f"{index}.yaml", edit)
+            figures = run_mlagents_learn(
+                config,
+                target_env,
+                f"target-{index}",
+                folder,
+                base_port + 10 * (index + 1),
+                environment=variant.environment,
+            )
+            rows.append((variant.name, figures))
+            print(f"{variant.name}: {figures}", flush=True)
+    return rows
+
+
+def print_speed_tables(
+    target_env: str, rows: list[tuple[str, RunFigures]], ratio_header: str
+) -> None:
+    """Markdown tables of a comparison: cost per 10k steps against the first row, shares.
+
+    ``ratio_header`` heads the column of the first row's time per step over each row's.
+
+    The last line is the regulariser's share of wall time: the rows named "... transfer"
+    against "... single" (the first of each).
+    """
+    first_s = rows[0][1].advance_s / rows[0][1].steps
+    print(
+        # runs end on a trajectory's end: HalfCheetah's 1000-step episodes overshoot --steps
+        f"\n| {target_env}, {rows[0][1].steps} steps | s per 10k steps | updates/s | peak RSS | "
+        f"{ratio_header} |"
+    )
+    print("|---|---|---|---|---|")
+    for name, figures in rows:
+        per_step = figures.advance_s / figures.steps
+        print(
+            f"| {name} | {1e4 * per_step:.0f} | {figures.updates / figures.advance_s:.1f} | "
+            f"{figures.peak_rss_bytes / 2**20:.0f} MiB | {first_s / per_step:.2f} |"
+        )
+    print(f"\n| share of advance, {target_env} | " + " | ".join(PROFILE_PARTS) + " |")
+    print("|---|" + "---|" * len(PROFILE_PARTS))
+    for name, figures in rows:
+        cells = [f"{100 * figures.shares[part] / figures.advance_s:.0f}%" for part in PROFILE_PARTS]
+        print(f"| {name} | " + " | ".join(cells) + " |")
+    print(
+        "(communicator.exchange is inside env_step: the wait for the environment's reply; "
+        "update is the optimizer's, sampling the replay draws and reward evaluation around it)"
+    )
+    per_step = {name: figures.advance_s / figures.steps for name, figures in rows}
+    single = next((s for name, s in per_step.items() if name.endswith(" single")), None)
+    transfer = next((s for name, s in per_step.items() if name.endswith(" transfer")), None)
+    if single is not None and transfer is not None:
+        print(
+            f"\nregulariser's share of wall time (transfer vs single): "
+            f"{100 * (transfer / single - 1):+.0f}%"
+        )
+    print(f"{platform.node()}: python {platform.python_version()}")
