@@ -63,13 +63,12 @@ from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
 from mlagents_modelreg.launchers.factory import make_env
 from mlagents_modelreg.launchers.spec import load_spec, spec_path_for
 from mlagents_modelreg.networks import PaperPixelEncoder, paper_head
+from mlagents_modelreg.paths import ENV_DIR
 from mlagents_modelreg.regularizer import (
     LatentDynamicsModel,
     latent_dynamics_losses,
     normalize_latent,
 )
-
-ENV_DIR = Path(__file__).resolve().parent.parent / "envs"
 
 
 class Settings(NamedTuple):
