@@ -4,7 +4,7 @@ MuJoCo renders offscreen through EGL or OSMesa. Both gymnasium's MuJoCo renderer
 dm_control read ``MUJOCO_GL`` (dm_control when it is first imported, PyOpenGL picks its
 platform on its first import too), so :func:`choose_mujoco_gl` must run before either renders
 or is imported. Classic-control environments draw with pygame, which needs no display once
-SDL's video driver is "dummy".
+SDL's video driver is "dummy", and must be kept from taking over SIGTERM and SIGINT.
 """
 
 from __future__ import annotations
@@ -22,9 +22,16 @@ class RenderingUnavailableError(RuntimeError):
 
 
 def use_headless_pygame() -> None:
-    """Lets pygame draw without a display or sound card (unless the user chose drivers)."""
+    """Lets pygame draw without a display or sound card (unless the user chose drivers).
+
+    Also keeps SDL from installing its own SIGINT and SIGTERM handlers: by default
+    ``pygame.init()`` turns both signals into SDL quit events, which nobody reads in a headless
+    env, so a process that had rendered one frame could no longer be stopped by SIGTERM
+    (``timeout``, Slurm, a grid stopping a run, PR_SET_PDEATHSIG) or Ctrl-C, only by SIGKILL.
+    """
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
+    os.environ.setdefault("SDL_NO_SIGNAL_HANDLERS", "1")
 
 
 def choose_mujoco_gl() -> str | None:

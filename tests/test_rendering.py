@@ -1,0 +1,55 @@
+"""Headless pygame: no display needed, and SIGTERM still stops a process that has rendered."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+
+import pytest
+
+from mlagents_modelreg.envs import rendering
+
+_RENDER_THEN_WAIT = """
+import time
+from mlagents_modelreg.envs.rendering import use_headless_pygame
+use_headless_pygame()
+import gymnasium as gym
+env = gym.make("CartPole-v1", render_mode="rgb_array")
+env.reset(seed=0)
+assert env.render().shape[-1] == 3
+print("rendered", flush=True)
+time.sleep(60)
+"""
+
+
+def test_the_users_sdl_settings_are_kept(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("SDL_VIDEODRIVER", "x11")
+    monkeypatch.setenv("SDL_NO_SIGNAL_HANDLERS", "0")
+    monkeypatch.delenv("SDL_AUDIODRIVER", raising=False)
+    rendering.use_headless_pygame()
+    assert os.environ["SDL_VIDEODRIVER"] == "x11"
+    assert os.environ["SDL_NO_SIGNAL_HANDLERS"] == "0"
+    assert os.environ["SDL_AUDIODRIVER"] == "dummy"
+
+
+def test_sigterm_stops_a_process_after_pygame_rendered() -> None:
+    # SDL's default handlers turn SIGTERM into a quit event that a headless env never reads.
+    environment = {key: value for key, value in os.environ.items() if not key.startswith("SDL_")}
+    process = subprocess.Popen(
+        [sys.executable, "-c", _RENDER_THEN_WAIT],
+        env=environment,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
+    try:
+        assert process.stdout is not None
+        assert process.stdout.readline().strip() == "rendered"
+        process.send_signal(signal.SIGTERM)
+        assert process.wait(timeout=20) == -signal.SIGTERM
+    finally:
+        if process.poll() is None:
+            process.kill()
+            process.wait()
