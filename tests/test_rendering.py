@@ -12,13 +12,18 @@ import pytest
 from mlagents_modelreg.envs import rendering
 
 _RENDER_THEN_WAIT = """
-import time
-from mlagents_modelreg.envs.rendering import use_headless_pygame
-use_headless_pygame()
+import os, time
 import gymnasium as gym
+from mlagents_modelreg.envs.rendering import use_headless_pygame
+from mlagents_modelreg.envs.wrappers.vec_to_pixel import VecToPixel
+os.environ["SDL_VIDEODRIVER"] = "dummy"
 env = gym.make("CartPole-v1", render_mode="rgb_array")
-env.reset(seed=0)
-assert env.render().shape[-1] == 3
+if {through_factory}:
+    use_headless_pygame()
+    env.reset(seed=0)
+    assert env.render().shape[-1] == 3
+else:  # a user's own script: only the wrapper knows it will render
+    env = VecToPixel(env)
 print("rendered", flush=True)
 time.sleep(60)
 """
@@ -34,11 +39,12 @@ def test_the_users_sdl_settings_are_kept(monkeypatch: pytest.MonkeyPatch) -> Non
     assert os.environ["SDL_AUDIODRIVER"] == "dummy"
 
 
-def test_sigterm_stops_a_process_after_pygame_rendered() -> None:
+@pytest.mark.parametrize("through_factory", [True, False], ids=["launcher", "wrapper"])
+def test_sigterm_stops_a_process_after_pygame_rendered(through_factory: bool) -> None:
     # SDL's default handlers turn SIGTERM into a quit event that a headless env never reads.
     environment = {key: value for key, value in os.environ.items() if not key.startswith("SDL_")}
     process = subprocess.Popen(
-        [sys.executable, "-c", _RENDER_THEN_WAIT],
+        [sys.executable, "-c", _RENDER_THEN_WAIT.format(through_factory=through_factory)],
         env=environment,
         stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,

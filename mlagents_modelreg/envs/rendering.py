@@ -21,17 +21,25 @@ class RenderingUnavailableError(RuntimeError):
     """No headless OpenGL library for MuJoCo was found."""
 
 
+def keep_signals_from_sdl() -> None:
+    """Keeps pygame's SDL from installing its own SIGINT and SIGTERM handlers (unless set).
+
+    By default ``pygame.init()`` (which gymnasium calls on the first ``render()``) turns both
+    signals into SDL quit events, which nobody reads in a headless env: a process that had
+    rendered one frame could no longer be stopped by SIGTERM (``timeout``, Slurm, a grid
+    stopping a run, PR_SET_PDEATHSIG) or Ctrl-C, only by SIGKILL. Must run before that call.
+    """
+    os.environ.setdefault("SDL_NO_SIGNAL_HANDLERS", "1")
+
+
 def use_headless_pygame() -> None:
     """Lets pygame draw without a display or sound card (unless the user chose drivers).
 
-    Also keeps SDL from installing its own SIGINT and SIGTERM handlers: by default
-    ``pygame.init()`` turns both signals into SDL quit events, which nobody reads in a headless
-    env, so a process that had rendered one frame could no longer be stopped by SIGTERM
-    (``timeout``, Slurm, a grid stopping a run, PR_SET_PDEATHSIG) or Ctrl-C, only by SIGKILL.
+    Also :func:`keep_signals_from_sdl`.
     """
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
-    os.environ.setdefault("SDL_NO_SIGNAL_HANDLERS", "1")
+    keep_signals_from_sdl()
 
 
 def choose_mujoco_gl() -> str | None:

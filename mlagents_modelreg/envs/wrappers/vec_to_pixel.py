@@ -30,7 +30,7 @@ import numpy as np
 from gymnasium import spaces
 from PIL import Image
 
-from mlagents_modelreg.envs.rendering import disable_shadows_and_reflections
+from mlagents_modelreg.envs.rendering import disable_shadows_and_reflections, keep_signals_from_sdl
 
 #: How `resize` interpolates: "area" averages the pixels each output pixel covers (PIL's
 #: BOX; BILINEAR when enlarging); "bicubic" is PIL's antialiased BICUBIC, what torchvision's
@@ -139,6 +139,7 @@ class VecToPixel(gym.Wrapper[np.ndarray, Any, Any, Any], gym.utils.RecordConstru
         if not mujoco_shadows and hasattr(model, "mat_reflectance"):
             disable_shadows_and_reflections(model)
 
+        keep_signals_from_sdl()  # before gymnasium's first render() starts pygame
         env.reset()
         frame = self._render()
         self._check_crop(frame.shape)
