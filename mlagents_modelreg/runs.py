@@ -5,6 +5,7 @@ from __future__ import annotations
 import os
 import re
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -163,6 +164,37 @@ def _wait(
         time.sleep(1.0)
 
 
+def first_free_port(preferred: int, *, tries: int = 100) -> int:
+    """The first of `preferred`, `preferred + 1`, ... that nothing on this machine listens on.
+
+    Tested as ML-Agents' own check does (a bind on localhost), so that a run started beside
+    another experiment, or beside an mlagents-learn on the same ports, moves over instead of
+    failing with UnityWorkerInUseException. A port taken between this check and
+    mlagents-learn's bind still fails the run (the grid retries it).
+
+    Args:
+        preferred: The port to try first.
+        tries: How many ports to try.
+
+    Returns:
+        A free port.
+
+    Raises:
+        RuntimeError: None of the `tries` ports is free.
+    """
+    for port in range(preferred, min(preferred + tries, 65536)):
+        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+            try:
+                probe.bind(("localhost", port))
+            except OSError:
+                continue
+            return port
+    raise RuntimeError(
+        f"base port: expected a free port in {preferred}-{preferred + tries - 1}, got none "
+        "(choose another --base-port)"
+    )
+
+
 def run(
     spec: RunSpec,
     *,
@@ -176,7 +208,8 @@ def run(
     Args:
         spec: The run.
         results_dir: `--results-dir`.
-        base_port: `--base-port`; give parallel runs ports at least num_envs apart.
+        base_port: `--base-port`, or the first free port after it
+            (:func:`first_free_port`); give parallel runs ports at least 10 apart.
         quiet: Send the console output to a log file only.
         on_progress: Called with (step, mean return) of each summary mlagents-learn prints
             (needs `quiet`: the summaries are read from the log).
@@ -189,6 +222,7 @@ def run(
     log_path.parent.mkdir(parents=True, exist_ok=True)
     if on_progress is not None and not quiet:
         raise ValueError("on_progress: expected quiet=True (progress is read from the log)")
+    base_port = first_free_port(base_port)
     command = [
         *mlagents_learn_command(),
         str(config_path),

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import signal
+import socket
 from pathlib import Path
 
 import pytest
 import torch
+import yaml
 from mlagents_learn_helpers import free_port
 
 from mlagents_modelreg.episode_log import read_episode_returns
-from mlagents_modelreg.runs import RunResult, RunSpec, run_parallel
+from mlagents_modelreg.runs import RunResult, RunSpec, first_free_port, run_parallel
 
 #: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
 #: leaves them out; `make test` and CI run them).
@@ -68,3 +70,28 @@ def test_the_stop_works_in_a_process_that_ignores_ctrl_c(tmp_path: Path) -> None
     episodes = read_episode_returns(str(result.run_dir / "CartPoleV0"))
     assert 10 <= len(episodes) < 500
     assert (result.run_dir / "CartPoleV0.onnx").is_file()
+
+
+def test_a_port_in_use_is_skipped_and_a_free_one_kept() -> None:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as taken:
+        taken.bind(("localhost", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        moved = first_free_port(port)
+        assert moved > port
+        assert first_free_port(moved) == moved
+        with pytest.raises(RuntimeError, match=f"expected a free port in {port}-{port}, got none"):
+            first_free_port(port, tries=1)
+
+
+def test_a_run_beside_another_on_its_port_moves_over(tmp_path: Path) -> None:
+    """Two experiments on one machine used to fail each other's runs (worker in use)."""
+    spec = RunSpec("CartPole.yaml", "CartPoleV0", "beside", max_steps=50000, stop_after_episodes=5)
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as taken:
+        taken.bind(("localhost", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        (result,) = run_parallel([spec], results_dir=tmp_path, base_port=port)
+    assert result.returncode == 0, result.log_path.read_text()[-2000:]
+    used = yaml.safe_load((result.run_dir / "configuration.yaml").read_text())
+    assert used["env_settings"]["base_port"] > port
