@@ -164,17 +164,19 @@ def _wait(
         time.sleep(1.0)
 
 
-def first_free_port(preferred: int, *, tries: int = 100) -> int:
+def first_free_port(preferred: int, *, tries: int = 10) -> int:
     """The first of `preferred`, `preferred + 1`, ... that nothing on this machine listens on.
 
-    Tested as ML-Agents' own check does (a bind on localhost), so that a run started beside
-    another experiment, or beside an mlagents-learn on the same ports, moves over instead of
-    failing with UnityWorkerInUseException. A port taken between this check and
-    mlagents-learn's bind still fails the run (the grid retries it).
+    Tested as ML-Agents' own check does (RpcCommunicator.check_port: a bind on localhost with
+    SO_REUSEADDR), so that a run started beside another experiment, or beside an
+    mlagents-learn on the same ports, moves over instead of failing with
+    UnityWorkerInUseException. A port taken between this check and mlagents-learn's bind
+    still fails the run (the grid retries it).
 
     Args:
         preferred: The port to try first.
-        tries: How many ports to try.
+        tries: How many ports to try: 10 keeps a grid's run inside its own ports
+            (:func:`run_parallel` gives runs ports 10 apart).
 
     Returns:
         A free port.
@@ -184,6 +186,7 @@ def first_free_port(preferred: int, *, tries: int = 100) -> int:
     """
     for port in range(preferred, min(preferred + tries, 65536)):
         with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
             try:
                 probe.bind(("localhost", port))
             except OSError:

@@ -14,16 +14,16 @@ from mlagents_modelreg.envs import rendering
 _RENDER_THEN_WAIT = """
 import os, time
 import gymnasium as gym
-from mlagents_modelreg.envs.rendering import use_headless_pygame
 from mlagents_modelreg.envs.wrappers.vec_to_pixel import VecToPixel
+from mlagents_modelreg.launchers.factory import make_env
+from mlagents_modelreg.launchers.spec import load_spec
+from mlagents_modelreg.paths import ENV_DIR
 os.environ["SDL_VIDEODRIVER"] = "dummy"
-env = gym.make("CartPole-v1", render_mode="rgb_array")
-if {through_factory}:
-    use_headless_pygame()
+if {through_factory}:  # as a launcher builds its env
+    env = make_env(load_spec(ENV_DIR / "CartPolePixelsV0.env.yaml"))
     env.reset(seed=0)
-    assert env.render().shape[-1] == 3
 else:  # a user's own script: only the wrapper knows it will render
-    env = VecToPixel(env)
+    env = VecToPixel(gym.make("CartPole-v1", render_mode="rgb_array"))
 print("rendered", flush=True)
 time.sleep(60)
 """
@@ -39,7 +39,7 @@ def test_the_users_sdl_settings_are_kept(monkeypatch: pytest.MonkeyPatch) -> Non
     assert os.environ["SDL_AUDIODRIVER"] == "dummy"
 
 
-@pytest.mark.parametrize("through_factory", [True, False], ids=["launcher", "wrapper"])
+@pytest.mark.parametrize("through_factory", [True, False], ids=["launcher-env", "user-script"])
 def test_sigterm_stops_a_process_after_pygame_rendered(through_factory: bool) -> None:
     # SDL's default handlers turn SIGTERM into a quit event that a headless env never reads.
     environment = {key: value for key, value in os.environ.items() if not key.startswith("SDL_")}

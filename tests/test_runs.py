@@ -16,9 +16,10 @@ from mlagents_modelreg.runs import RunResult, RunSpec, first_free_port, run_para
 
 #: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
 #: leaves them out; `make test` and CI run them).
-pytestmark = pytest.mark.e2e
+end_to_end = pytest.mark.e2e
 
 
+@end_to_end
 def test_parallel_runs_are_interrupted_after_the_requested_episodes(tmp_path: Path) -> None:
     specs = [
         RunSpec(
@@ -51,6 +52,7 @@ def test_parallel_runs_are_interrupted_after_the_requested_episodes(tmp_path: Pa
         assert (result.run_dir / "CartPoleV0.onnx").is_file()
 
 
+@end_to_end
 def test_the_stop_works_in_a_process_that_ignores_ctrl_c(tmp_path: Path) -> None:
     """As under nohup or `&` in a script: children inherit SIGINT ignored."""
     spec = RunSpec(
@@ -84,6 +86,7 @@ def test_a_port_in_use_is_skipped_and_a_free_one_kept() -> None:
             first_free_port(port, tries=1)
 
 
+@end_to_end
 def test_a_run_beside_another_on_its_port_moves_over(tmp_path: Path) -> None:
     """Two experiments on one machine used to fail each other's runs (worker in use)."""
     spec = RunSpec("CartPole.yaml", "CartPoleV0", "beside", max_steps=50000, stop_after_episodes=5)

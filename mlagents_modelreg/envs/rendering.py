@@ -4,7 +4,7 @@ MuJoCo renders offscreen through EGL or OSMesa. Both gymnasium's MuJoCo renderer
 dm_control read ``MUJOCO_GL`` (dm_control when it is first imported, PyOpenGL picks its
 platform on its first import too), so :func:`choose_mujoco_gl` must run before either renders
 or is imported. Classic-control environments draw with pygame, which needs no display once
-SDL's video driver is "dummy", and must be kept from taking over SIGTERM and SIGINT.
+SDL's video driver is "dummy", and must be kept from taking over SIGTERM.
 """
 
 from __future__ import annotations
@@ -22,12 +22,14 @@ class RenderingUnavailableError(RuntimeError):
 
 
 def keep_signals_from_sdl() -> None:
-    """Keeps pygame's SDL from installing its own SIGINT and SIGTERM handlers (unless set).
+    """Keeps pygame's SDL from installing its own signal handlers (unless the user set it).
 
-    By default ``pygame.init()`` (which gymnasium calls on the first ``render()``) turns both
-    signals into SDL quit events, which nobody reads in a headless env: a process that had
-    rendered one frame could no longer be stopped by SIGTERM (``timeout``, Slurm, a grid
-    stopping a run, PR_SET_PDEATHSIG) or Ctrl-C, only by SIGKILL. Must run before that call.
+    By default SDL's video init (``pygame.display.init()``, which gymnasium calls on the first
+    ``render()``) takes over SIGTERM and SIGINT where their handler is still the default, and
+    turns them into SDL quit events, which nobody reads in a headless env. Python handles
+    SIGINT itself, so it is SIGTERM that a process lost once it had rendered one frame: it could
+    no longer be stopped by ``timeout``, Slurm, a grid stopping a run or PR_SET_PDEATHSIG,
+    only by SIGKILL. Must run before that call.
     """
     os.environ.setdefault("SDL_NO_SIGNAL_HANDLERS", "1")
 
