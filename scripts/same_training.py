@@ -18,6 +18,8 @@ from pathlib import Path
 import torch
 import yaml
 
+from mlagents_modelreg.runs import first_free_port
+
 # (run id, config, launcher, max_steps, hyperparameter overrides)
 RUNS = (
     ("src", "3DBall.yaml", "3DBall", 3000, {}),
@@ -50,7 +52,7 @@ def _train(checkout: Path, results: Path, port: int, seed: int) -> None:
             f"--run-id={run_id}",
             f"--results-dir={results}",
             f"--seed={seed}",
-            f"--base-port={port + 10 * index}",
+            f"--base-port={first_free_port(port + 10 * index)}",
             "--no-graphics",
             "--force",
         ]
