@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import torch
 import yaml
@@ -21,7 +22,7 @@ import yaml
 from mlagents_modelreg.runs import first_free_port
 
 # (run id, config, launcher, max_steps, hyperparameter overrides)
-RUNS = (
+RUNS: tuple[tuple[str, str, str, int, dict[str, Any]], ...] = (
     ("src", "3DBall.yaml", "3DBall", 3000, {}),
     ("tgt", "3DBallHard_transfer.yaml", "3DBallHard", 6000, {"transfer_from": "src"}),
     ("cps", "CartPolePixels_single.yaml", "CartPolePixelsV0", 400, {}),
