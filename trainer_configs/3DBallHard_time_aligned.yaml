@@ -16,7 +16,8 @@
 # From ML-Agents' own config/sac/3DBallHard.yaml (the fork's keys agree where both set one):
 # learning rate 3e-4 constant, tau 0.005, gamma 0.99. Not matched: the fork's norm_reward and
 # predict_delta: false (not read from its model code); its model_lr_schedule is moot for
-# frozen models.
+# frozen models; its threaded: true (left off, ML-Agents' default: runs stay deterministic per
+# seed, and a threaded run can abort at exit; docs/results/3dball/README.md).
 behaviors:
   3DBallHard:
     trainer_type: sac_modelreg
