@@ -321,11 +321,18 @@ def test_hard_stacking_matches_easy() -> None:
 
 
 @pytest.mark.parametrize(
-    ("friction", "fraction_of_g_sin"),
-    [(0.6, 5 / 7), (0.0, 1.0)],  # rolling without slipping; sliding without friction
+    ("friction", "fraction_of_g_sin", "substeps"),
+    # rolling without slipping; sliding without friction; rolling on a stiffer contact
+    [(0.6, 5 / 7, 1), (0.0, 1.0, 1), (0.6, 5 / 7, 4)],
 )
-def test_rolling_acceleration(friction: float, fraction_of_g_sin: float) -> None:
-    env = Ball3DVectorEnv(num_areas=1, seed=3, friction=friction)
+def test_rolling_acceleration(friction: float, fraction_of_g_sin: float, substeps: int) -> None:
+    env = Ball3DVectorEnv(
+        num_areas=1,
+        seed=3,
+        friction=friction,
+        physics_substeps=substeps,
+        contact_time_constant=0.04 / substeps,
+    )
     env.reset()
     normal = unity_matrix(env.platform_rotation[0]) @ np.array([0.0, 1.0, 0.0])
     sin_tilt = math.sqrt(1.0 - normal[1] ** 2)
@@ -355,6 +362,14 @@ def test_a_softer_contact_lets_the_ball_rest_deeper() -> None:
     assert _resting_height(contact_time_constant=0.2) < default - 3e-3
 
 
+def test_substeps_allow_a_stiffer_contact() -> None:
+    default = _resting_height()
+    stiff = _resting_height(physics_substeps=4, contact_time_constant=0.01)
+    assert default < stiff <= 2.5 + 0.5 + 1e-6
+    # the same contact on finer steps: the same resting depth
+    assert _resting_height(physics_substeps=4) == pytest.approx(default, abs=2e-4)
+
+
 @pytest.mark.parametrize(
     ("key", "value", "message"),
     [
@@ -366,11 +381,19 @@ def test_a_softer_contact_lets_the_ball_rest_deeper() -> None:
             0.02,
             "contact_time_constant: expected a finite number >= 0.04, got 0.02",
         ),
+        ("physics_substeps", 0, "physics_substeps: expected an int from 1 to 100, got 0"),
+        ("physics_substeps", 2.0, "physics_substeps: expected an int from 1 to 100, got 2.0"),
     ],
 )
 def test_invalid_physics_options(key: str, value: object, message: str) -> None:
     with pytest.raises(ValueError, match=re.escape(message)):
         Ball3DVectorEnv(num_areas=1, **{key: value})
+
+
+def test_the_stiffest_contact_follows_the_substep() -> None:
+    Ball3DVectorEnv(num_areas=1, physics_substeps=4, contact_time_constant=0.01)
+    with pytest.raises(ValueError, match=re.escape("expected a finite number >= 0.01, got 0.005")):
+        Ball3DVectorEnv(num_areas=1, physics_substeps=4, contact_time_constant=0.005)
 
 
 def test_ball_spin_across_reset() -> None:

@@ -80,7 +80,9 @@ _HARD_OBSERVATION_NAMES = (
 Observation = np.ndarray | tuple[np.ndarray, np.ndarray]
 
 
-def _model_xml(num_areas: int, friction: float, contact_time_constant: float) -> str:
+def _model_xml(
+    num_areas: int, friction: float, contact_time_constant: float, timestep: float
+) -> str:
     """MJCF text of the scene: one mocap cube and one free ball per area.
 
     Balls collide only with cubes (contype/conaffinity), so areas cannot interact.
@@ -99,7 +101,7 @@ def _model_xml(num_areas: int, friction: float, contact_time_constant: float) ->
         )
     return (
         '<mujoco model="ball3d">'
-        f'<option timestep="{PHYSICS_TIMESTEP}" gravity="0 0 -9.81"/>'
+        f'<option timestep="{timestep}" gravity="0 0 -9.81"/>'
         f'<default><geom condim="3" friction="{friction} 0 0" solref="{contact_time_constant} 1"/>'
         "</default>"
         f"<worldbody>{''.join(bodies)}</worldbody></mujoco>"
@@ -263,6 +265,7 @@ class Ball3DVectorEnv(VectorEnv):
         reset_ball_spin: bool = False,
         friction: float = FRICTION,
         contact_time_constant: float = MIN_CONTACT_TIME_CONSTANT,
+        physics_substeps: int = 1,
     ) -> None:
         """Builds the scene; call :meth:`reset` before :meth:`step`.
 
@@ -276,7 +279,12 @@ class Ball3DVectorEnv(VectorEnv):
                 roll). Physics variants for studying the stand-in; the defaults are the
                 shipped launchers'.
             contact_time_constant: Time constant of MuJoCo's soft contact in seconds (larger:
-                softer); at least twice the physics step, MuJoCo's smallest stable value.
+                softer); at least twice MuJoCo's step (0.02 / physics_substeps), its smallest
+                stable value.
+            physics_substeps: MuJoCo steps per Unity physics step (0.02 s): more allow a
+                stiffer contact, nearer PhysX's rigid one. The platform still turns once per
+                Unity step, as a teleported collider does, and angular drag is applied per
+                Unity step.
 
         Raises:
             ValueError: ``num_areas`` is not a positive integer, or a physics option is out
@@ -285,9 +293,16 @@ class Ball3DVectorEnv(VectorEnv):
         if isinstance(num_areas, bool) or not isinstance(num_areas, int) or num_areas < 1:
             raise ValueError(f"num_areas: expected a positive int, got {num_areas!r}")
         _check_physics_option("friction", friction, minimum=0.0)
-        _check_physics_option(
-            "contact_time_constant", contact_time_constant, minimum=MIN_CONTACT_TIME_CONSTANT
-        )
+        if (
+            isinstance(physics_substeps, bool)
+            or not isinstance(physics_substeps, int)
+            or not 1 <= physics_substeps <= 100
+        ):
+            raise ValueError(
+                f"physics_substeps: expected an int from 1 to 100, got {physics_substeps!r}"
+            )
+        timestep = PHYSICS_TIMESTEP / physics_substeps
+        _check_physics_option("contact_time_constant", contact_time_constant, minimum=2 * timestep)
         self.num_envs = num_areas
         self.hard = bool(hard)
         self.reset_ball_spin = bool(reset_ball_spin)
@@ -307,7 +322,7 @@ class Ball3DVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_areas)
 
         self._model = mujoco.MjModel.from_xml_string(
-            _model_xml(num_areas, float(friction), float(contact_time_constant))
+            _model_xml(num_areas, float(friction), float(contact_time_constant), timestep)
         )
         self._data = mujoco.MjData(self._model)
         self._scratch = mujoco.MjData(self._model)
@@ -316,6 +331,7 @@ class Ball3DVectorEnv(VectorEnv):
         self._ball_geom = np.array([model.geom(f"ball{i}").id for i in range(num_areas)])
         self._cube_pos = np.array([model.body(f"cube{i}").pos for i in range(num_areas)])
         self._spin_decay = 1.0 - ANGULAR_DRAG * PHYSICS_TIMESTEP
+        self._substeps = physics_substeps
 
         self._parameters = dict(DEFAULT_PARAMETERS)
         self._area_mass = np.ones(num_areas)
@@ -455,7 +471,8 @@ class Ball3DVectorEnv(VectorEnv):
         vel = np.empty((DECISION_PERIOD, n, 3))
         for k in range(DECISION_PERIOD):
             data.mocap_quat[:] = mj_quats[k]
-            mujoco.mj_step(model, data)
+            for _ in range(self._substeps):
+                mujoco.mj_step(model, data)
             qvel[:, 3:] *= self._spin_decay
             pos[k] = qpos[:, :3]
             vel[k] = qvel[:, :3]
