@@ -32,6 +32,16 @@ STOCK_SAC_KEYS = {
 }
 
 
+#: glibc allocator settings the benchmarks compare, as environment variables of the trainer:
+#: this package's (free heap pages released every 30 s), the mmap threshold fixed at 128 KiB
+#: (what the plugin did before 2026-12-18), and glibc's own with nothing released.
+ALLOCATOR_SETTINGS: dict[str, dict[str, str]] = {
+    "release": {},
+    "fixed": {"MALLOC_MMAP_THRESHOLD_": "131072", "MLAGENTS_MODELREG_RELEASE_MEMORY_S": "0"},
+    "glibc": {"MLAGENTS_MODELREG_RELEASE_MEMORY_S": "0"},
+}
+
+
 def write_config(
     base: str, path: Path, edit: Callable[[dict[str, Any], dict[str, Any]], None]
 ) -> Path:

@@ -29,14 +29,16 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import as_stock_sac, run_mlagents_learn, write_config
+from common import ALLOCATOR_SETTINGS, as_stock_sac, run_mlagents_learn, write_config
 
 CONFIGS = {  # SAC pixel launchers: (config, observation shape)
     "CheetahRunPixels": ("CheetahRunPixels_single.yaml", (9, 84, 84)),
 }
 
 
-def peak_rss_bytes(launcher: str, trainer: str, steps: int, folder: Path, port: int) -> int:
+def peak_rss_bytes(
+    launcher: str, trainer: str, steps: int, folder: Path, port: int, allocator: str = "release"
+) -> int:
     """Peak resident memory of mlagents-learn's trainer process over one run without updates."""
 
     def edit(settings: dict, hyperparameters: dict) -> None:
@@ -50,7 +52,10 @@ def peak_rss_bytes(launcher: str, trainer: str, steps: int, folder: Path, port: 
 
     run_id = f"{launcher}-{trainer}-{steps}"
     config = write_config(CONFIGS[launcher][0], folder / f"{run_id}.yaml", edit)
-    return run_mlagents_learn(config, launcher, run_id, folder, port).peak_rss_bytes
+    environment = ALLOCATOR_SETTINGS[allocator]
+    return run_mlagents_learn(
+        config, launcher, run_id, folder, port, environment=environment
+    ).peak_rss_bytes
 
 
 def fill(launcher: str, transitions: int, frame_bytes: int, port: int) -> int:
@@ -81,6 +86,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--buffer", type=int, default=100_000)
     parser.add_argument("--base-port", type=int, default=6700)
     parser.add_argument(
+        "--allocator",
+        choices=sorted(ALLOCATOR_SETTINGS),
+        default="release",
+        help="glibc allocator setting of the trainer (benchmarks/common.py)",
+    )
+    parser.add_argument(
+        "--trainers", nargs="+", default=["sac_modelreg", "sac"], choices=["sac_modelreg", "sac"]
+    )
+    parser.add_argument(
         "--fill", action="store_true", help="fill a --buffer buffer with sac_modelreg and measure"
     )
     args = parser.parse_args(argv)
@@ -93,10 +107,11 @@ def main(argv: list[str] | None = None) -> int:
     )
     print("|---|---|---|---|---|---|")
     with tempfile.TemporaryDirectory() as tmp:
-        for index, trainer in enumerate(("sac_modelreg", "sac")):
+        for index, trainer in enumerate(args.trainers):
             port = args.base_port + 10 * index
-            short = peak_rss_bytes(args.launcher, trainer, args.short, Path(tmp), port)
-            long = peak_rss_bytes(args.launcher, trainer, args.long, Path(tmp), port + 5)
+            folder, allocator = Path(tmp), args.allocator
+            short = peak_rss_bytes(args.launcher, trainer, args.short, folder, port, allocator)
+            long = peak_rss_bytes(args.launcher, trainer, args.long, folder, port + 5, allocator)
             slope = (long - short) / (args.long - args.short)
             print(
                 f"| {trainer} | {short / 2**20:.0f} MiB | {long / 2**20:.0f} MiB | "
@@ -106,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
             )
     print(
         f"{platform.node()}: {os.cpu_count()} cores, python {platform.python_version()}; "
-        f"raw uint8 frame {frame_bytes / 1024:.1f} KiB"
+        f"raw uint8 frame {frame_bytes / 1024:.1f} KiB; allocator setting {args.allocator}"
     )
     return 0
 

@@ -1,13 +1,18 @@
-"""Large arrays go straight to the kernel, so replay memory is what the buffer holds.
+"""Freed heap memory goes back to the kernel now and then: replay memory is what the buffer holds.
 
-glibc's malloc serves blocks of 128 KiB and more with mmap, and returns them to the kernel
-when they are freed, but it raises that threshold each time such a block is freed (up to 32
-MiB). An off-policy run frees a stream of observation-sized arrays (a 9x84x84 float32
-observation is 254 KiB, copied several times per step by ML-Agents), so after the first few
-they come from the heap, and the heap's holes between long-lived blocks are never given back.
-Measured (benchmarks/replay_memory.py, CheetahRunPixels, no updates): the trainer's peak RSS
-grew by 116 KiB per stored transition with the default, 71 KiB with the threshold fixed at
-128 KiB, for 62 KiB of uint8 frames. A user's own MALLOC_MMAP_THRESHOLD_ is left alone.
+glibc's malloc keeps the pages of freed blocks in its heap for reuse. An off-policy run frees
+a stream of observation-sized arrays (a 9x84x84 float32 observation is 254 KiB, copied several
+times per step by ML-Agents), and the free pages between long-lived blocks are never given
+back: measured (benchmarks/replay_memory.py, CheetahRunPixels, updates off), the trainer's
+peak RSS grew by 116 KiB per stored transition for 62 KiB of uint8 frames. A daemon thread
+calls glibc's ``malloc_trim(0)`` every ``MLAGENTS_MODELREG_RELEASE_MEMORY_S`` seconds (default
+30; 0 turns it off), which hands every whole free page of the heap back to the kernel.
+
+Until 2026-12-18 the plugin fixed glibc's mmap threshold at 128 KiB instead. That gave the
+same memory back but made every block of 128 KiB or more a fresh mmap, zero-filled page by
+page on first touch and unmapped when freed: every batch tensor of every update. It cost 1.6x
+to 2x the CPU time of an update (benchmarks/allocator.py). A user who wants that behaviour
+back sets ``MALLOC_MMAP_THRESHOLD_=131072``.
 """
 
 from __future__ import annotations
@@ -16,26 +21,110 @@ import ctypes
 import ctypes.util
 import os
 import sys
+import threading
+import time
+from collections.abc import Callable
+from typing import Optional
 
-M_MMAP_THRESHOLD = -3  # mallopt parameter (malloc.h)
-MMAP_THRESHOLD_BYTES = 128 * 1024  # glibc's default starting threshold, kept fixed
+from mlagents_envs.logging_util import get_logger
+
+logger = get_logger(__name__)
+
+RELEASE_INTERVAL_VARIABLE = "MLAGENTS_MODELREG_RELEASE_MEMORY_S"
+DEFAULT_RELEASE_INTERVAL_S = 30.0
+
+_releaser: Optional[threading.Thread] = None
+_lock = threading.Lock()
 
 
-def fix_mmap_threshold() -> bool:
-    """Fixes glibc's mmap threshold in this process and its later forks.
+def release_interval_s(environment: Optional[dict[str, str]] = None) -> float:
+    """Seconds between two releases, from ``MLAGENTS_MODELREG_RELEASE_MEMORY_S`` (0: never).
 
-    Returns:
-        Whether it was set (False off Linux/glibc, or where the user set it).
+    Args:
+        environment: The variables to read; ``os.environ`` by default.
+
+    Raises:
+        ValueError: The variable is not a finite number of seconds >= 0.
     """
-    if not sys.platform.startswith("linux") or "MALLOC_MMAP_THRESHOLD_" in os.environ:
-        return False
+    text = (os.environ if environment is None else environment).get(RELEASE_INTERVAL_VARIABLE)
+    if text is None or not text.strip():
+        return DEFAULT_RELEASE_INTERVAL_S
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0.0 <= value < float("inf"):
+        raise ValueError(
+            f"{RELEASE_INTERVAL_VARIABLE}: expected a number of seconds >= 0 (0 turns the "
+            f"release off), got {text!r}"
+        )
+    return value
+
+
+def _malloc_trim() -> Optional[Callable[[int], int]]:
+    """glibc's ``malloc_trim``, or None where there is none (not Linux, musl)."""
+    if not sys.platform.startswith("linux"):
+        return None
     name = ctypes.util.find_library("c")
     if name is None:
-        return False
+        return None
     try:
-        mallopt = ctypes.CDLL(name).mallopt
+        function = ctypes.CDLL(name).malloc_trim
     except (OSError, AttributeError):
+        return None
+    function.argtypes = [ctypes.c_size_t]
+    function.restype = ctypes.c_int
+    return function
+
+
+def release_free_memory() -> bool:
+    """Hands the heap's whole free pages back to the kernel once.
+
+    Returns:
+        Whether glibc's ``malloc_trim`` could be called (False off Linux/glibc).
+    """
+    malloc_trim = _malloc_trim()
+    if malloc_trim is None:
         return False
-    mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
-    mallopt.restype = ctypes.c_int
-    return bool(mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES))
+    malloc_trim(0)
+    return True
+
+
+def start_releasing_free_memory(interval_s: Optional[float] = None) -> bool:
+    """Starts the daemon thread that releases free heap memory every ``interval_s`` seconds.
+
+    ctypes drops the GIL for the call, so the trainer's thread goes on meanwhile. Forked
+    environment workers do not inherit the thread. Calling it again does nothing.
+
+    Args:
+        interval_s: Seconds between releases; ``MLAGENTS_MODELREG_RELEASE_MEMORY_S`` (default
+            30) when None. 0 starts nothing.
+
+    Returns:
+        Whether a thread is running now (False when off, off glibc, or the variable is bad:
+        that is logged, naming the variable, and the run goes on without the release).
+    """
+    global _releaser
+    if interval_s is None:
+        try:
+            interval_s = release_interval_s()
+        except ValueError as error:
+            logger.error(f"{error}; freed memory is not released in this run")
+            return False
+    malloc_trim = _malloc_trim()
+    if interval_s <= 0 or malloc_trim is None:
+        return False
+    with _lock:
+        if _releaser is not None and _releaser.is_alive():
+            return True
+
+        def release_periodically() -> None:
+            while True:
+                time.sleep(interval_s)
+                malloc_trim(0)
+
+        _releaser = threading.Thread(
+            target=release_periodically, name="mlagents-modelreg-release-memory", daemon=True
+        )
+        _releaser.start()
+    return True

@@ -22,7 +22,7 @@ def get_trainer_types() -> tuple[dict[str, Any], dict[str, Any]]:
       (mlagents_modelreg.env_manager);
     - config and checkpoint errors end with their message, no traceback
       (mlagents_modelreg.error_report);
-    - large arrays are mmapped and given back when freed (mlagents_modelreg.allocator).
+    - the heap's free pages go back to the kernel every 30 s (mlagents_modelreg.allocator).
 
     Returns:
         ({trainer name: trainer class}, {trainer name: settings class}).
@@ -39,7 +39,7 @@ def get_trainer_types() -> tuple[dict[str, Any], dict[str, Any]]:
     signals.install()
     grpc_bind.install()
     env_manager.install()
-    allocator.fix_mmap_threshold()
+    allocator.start_releasing_free_memory()
     error_report.install()
 
     os.environ.setdefault("MLAGENTS_MODELREG_PYTHON", sys.executable)

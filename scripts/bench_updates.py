@@ -50,9 +50,11 @@ BEHAVIORS: dict[str, tuple[list[tuple[int, ...]], ActionSpec]] = {
     "3DBallHard": ([(27,), (18,)], ActionSpec.create_continuous(2)),
     "CartPole": ([(4,)], ActionSpec.create_discrete((2,))),
     "CartPolePixels": ([(3, 40, 90)], ActionSpec.create_discrete((2,))),
+    "CartPolePixelsV0": ([(3, 40, 90)], ActionSpec.create_discrete((2,))),
     "Acrobot": ([(6,)], ActionSpec.create_discrete((3,))),
     "AcrobotPixels": ([(3, 40, 40)], ActionSpec.create_discrete((3,))),
     "CheetahRunPixels": ([(9, 84, 84)], ActionSpec.create_continuous(6)),
+    "HalfCheetahMoreSensor": ([(145,)], ActionSpec.create_continuous(6)),
 }
 
 
