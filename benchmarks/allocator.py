@@ -8,7 +8,7 @@ dqn_modelreg modes single and learn) on a MirroredAgentBuffer of random transiti
 minor page faults per update are what the settings change; they are counted per process, so
 other load on the machine changes them little, unlike wall time. The settings:
 
-- ``release``: this package (glibc's own thresholds, free pages released every 30 s);
+- ``release``: this package (glibc's own thresholds, free pages released every 5 s);
 - ``fixed``: the mmap threshold fixed at 128 KiB, what the plugin did before 2026-12-18
   (``MALLOC_MMAP_THRESHOLD_=131072``);
 - ``glibc``: glibc's own, nothing released (``MLAGENTS_MODELREG_RELEASE_MEMORY_S=0``).
@@ -37,7 +37,7 @@ from common import ALLOCATOR_SETTINGS as SETTINGS
 REPOSITORY = Path(__file__).resolve().parent.parent
 #: config -> (updates per measurement, replay buffer size)
 CONFIGS: dict[str, tuple[int, int]] = {
-    "CartPolePixels_single.yaml": (40, 2000),
+    "CartPolePixels_single.yaml": (120, 2000),  # 10-30 s each: releases fall in
     "HalfCheetahMoreSensor_single.yaml": (300, 20000),
     "3DBallHard_single.yaml": (300, 20000),
 }

@@ -33,7 +33,7 @@ STOCK_SAC_KEYS = {
 
 
 #: glibc allocator settings the benchmarks compare, as environment variables of the trainer:
-#: this package's (free heap pages released every 30 s), the mmap threshold fixed at 128 KiB
+#: this package's (free heap pages released every 5 s), the mmap threshold fixed at 128 KiB
 #: (what the plugin did before 2026-12-18), and glibc's own with nothing released.
 ALLOCATOR_SETTINGS: dict[str, dict[str, str]] = {
     "release": {},

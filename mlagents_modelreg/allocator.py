@@ -6,7 +6,9 @@ times per step by ML-Agents), and the free pages between long-lived blocks are n
 back: measured (benchmarks/replay_memory.py, CheetahRunPixels, updates off), the trainer's
 peak RSS grew by 116 KiB per stored transition for 62 KiB of uint8 frames. A daemon thread
 calls glibc's ``malloc_trim(0)`` every ``MLAGENTS_MODELREG_RELEASE_MEMORY_S`` seconds (default
-30; 0 turns it off), which hands every whole free page of the heap back to the kernel.
+5; 0 turns it off), which hands every whole free page of the heap back to the kernel. Its
+cost is not measurable in an update (benchmarks/allocator.py): the update's own temporaries
+are few pages once glibc reuses its heap.
 
 Until 2026-12-18 the plugin fixed glibc's mmap threshold at 128 KiB instead. That gave the
 same memory back but made every block of 128 KiB or more a fresh mmap, zero-filled page by
@@ -31,7 +33,7 @@ from mlagents_envs.logging_util import get_logger
 logger = get_logger(__name__)
 
 RELEASE_INTERVAL_VARIABLE = "MLAGENTS_MODELREG_RELEASE_MEMORY_S"
-DEFAULT_RELEASE_INTERVAL_S = 30.0
+DEFAULT_RELEASE_INTERVAL_S = 5.0
 
 _releaser: Optional[threading.Thread] = None
 _lock = threading.Lock()
@@ -98,7 +100,7 @@ def start_releasing_free_memory(interval_s: Optional[float] = None) -> bool:
 
     Args:
         interval_s: Seconds between releases; ``MLAGENTS_MODELREG_RELEASE_MEMORY_S`` (default
-            30) when None. 0 starts nothing.
+            5) when None. 0 starts nothing.
 
     Returns:
         Whether a thread is running now (False when off, off glibc, or the variable is bad:

@@ -22,9 +22,9 @@ from mlagents_modelreg.allocator import (
 linux_only = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's malloc")
 
 
-def test_the_interval_defaults_to_30_s_and_0_turns_it_off() -> None:
-    assert release_interval_s({}) == DEFAULT_RELEASE_INTERVAL_S == 30.0
-    assert release_interval_s({RELEASE_INTERVAL_VARIABLE: ""}) == 30.0
+def test_the_interval_defaults_to_5_s_and_0_turns_it_off() -> None:
+    assert release_interval_s({}) == DEFAULT_RELEASE_INTERVAL_S == 5.0
+    assert release_interval_s({RELEASE_INTERVAL_VARIABLE: ""}) == 5.0
     assert release_interval_s({RELEASE_INTERVAL_VARIABLE: "2.5"}) == 2.5
     assert release_interval_s({RELEASE_INTERVAL_VARIABLE: "0"}) == 0.0
 
