@@ -37,14 +37,24 @@ from common import ALLOCATOR_SETTINGS as SETTINGS
 REPOSITORY = Path(__file__).resolve().parent.parent
 #: config -> (updates per measurement, replay buffer size)
 CONFIGS: dict[str, tuple[int, int]] = {
-    "CartPolePixels_single.yaml": (120, 2000),  # 10-30 s each: releases fall in
+    "CartPolePixels_single.yaml": (120, 2000),  # 10-30 s: several 5 s releases fall in
     "HalfCheetahMoreSensor_single.yaml": (300, 20000),
-    "3DBallHard_single.yaml": (300, 20000),
+    "3DBallHard_single.yaml": (600, 20000),
 }
 
 
 def measure(config: str, updates: int, buffer_size: int) -> list[dict[str, float | str]]:
-    """In this process: the figures per update of each optimizer the config gives."""
+    """In this process: the figures per update of each optimizer the config gives.
+
+    Args:
+        config: A shipped config (trainer_configs/).
+        updates: Updates timed per optimizer.
+        buffer_size: Random transitions in the replay buffer they sample from.
+
+    Returns:
+        Per optimizer: its name, CPU ms (user, system), minor page faults and wall ms per
+        update, and the releases of free memory that fell into the timed updates.
+    """
     sys.path.insert(0, str(REPOSITORY / "scripts"))
     import bench_updates
     import torch
@@ -52,6 +62,7 @@ def measure(config: str, updates: int, buffer_size: int) -> list[dict[str, float
     from mlagents.plugins.trainer_type import register_trainer_plugins
     from mlagents.trainers.settings import RunOptions
 
+    from mlagents_modelreg.allocator import releases_so_far
     from mlagents_modelreg.paths import CONFIG_DIR
     from mlagents_modelreg.replay import MirroredAgentBuffer
 
@@ -71,6 +82,7 @@ def measure(config: str, updates: int, buffer_size: int) -> list[dict[str, float
         for _ in range(max(3, updates // 10)):  # warm-up: the allocator's state settles
             optimizer.update(buffer.sample_mini_batch(batch_size, 1), batch_size)
         before = resource.getrusage(resource.RUSAGE_SELF)
+        releases = releases_so_far()
         start = time.perf_counter()
         for _ in range(updates):
             optimizer.update(buffer.sample_mini_batch(batch_size, 1), batch_size)
@@ -83,13 +95,16 @@ def measure(config: str, updates: int, buffer_size: int) -> list[dict[str, float
                 "system_ms": 1000 * (after.ru_stime - before.ru_stime) / updates,
                 "faults": (after.ru_minflt - before.ru_minflt) / updates,
                 "wall_ms": 1000 * wall / updates,
+                "releases": releases_so_far() - releases,
             }
         )
     return rows
 
 
 def _child(config: str, setting: str) -> list[dict[str, float | str]]:
-    environment = {k: v for k, v in os.environ.items() if not k.startswith("MALLOC_")}
+    environment = {
+        k: v for k, v in os.environ.items() if not k.startswith("MALLOC_") and k != "GLIBC_TUNABLES"
+    }
     environment.pop("MLAGENTS_MODELREG_RELEASE_MEMORY_S", None)
     environment.update(SETTINGS[setting])
     result = subprocess.run(
@@ -116,9 +131,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     print(
         "| config | optimizer | setting | CPU ms/update (user + system) | page faults/update | "
-        "wall ms/update | CPU vs fixed |"
+        "wall ms/update | releases while timed | CPU vs fixed |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for config in args.configs:
         runs: dict[str, list[list[dict[str, float | str]]]] = {s: [] for s in SETTINGS}
         for _ in range(args.rounds):  # interleaved, so that a change in load hits all three
@@ -136,6 +151,7 @@ def main(argv: list[str] | None = None) -> int:
                     f"| {config.removesuffix('.yaml')} | {first['optimizer']} | {setting} | "
                     f"{user + system:.1f} ({user:.1f} + {system:.1f}) | "
                     f"{median(setting, 'faults'):.0f} | {median(setting, 'wall_ms'):.1f} | "
+                    f"{median(setting, 'releases'):.0f} | "
                     f"{(user + system) / fixed_cpu:.2f} |",
                     flush=True,
                 )

@@ -20,7 +20,7 @@ back sets ``MALLOC_MMAP_THRESHOLD_=131072``.
 from __future__ import annotations
 
 import ctypes
-import ctypes.util
+import functools
 import os
 import sys
 import threading
@@ -34,19 +34,46 @@ logger = get_logger(__name__)
 
 RELEASE_INTERVAL_VARIABLE = "MLAGENTS_MODELREG_RELEASE_MEMORY_S"
 DEFAULT_RELEASE_INTERVAL_S = 5.0
+#: Shorter intervals would keep the heap's lock taken most of the time for nothing.
+MIN_RELEASE_INTERVAL_S = 0.1
 
 _releaser: Optional[threading.Thread] = None
 _lock = threading.Lock()
+_releases = 0
+
+
+def checked_interval_s(value: float, source: str) -> float:
+    """``value`` if it is 0 (off) or a finite number of seconds >= 0.1.
+
+    Args:
+        value: Seconds between two releases.
+        source: What gave the value, for the error message.
+
+    Returns:
+        The value.
+
+    Raises:
+        ValueError: It is negative, under 0.1 s but not 0, infinite or NaN.
+    """
+    if value == 0.0 or MIN_RELEASE_INTERVAL_S <= value < float("inf"):
+        return value
+    raise ValueError(
+        f"{source}: expected 0 (no release) or a number of seconds >= "
+        f"{MIN_RELEASE_INTERVAL_S}, got {value!r}"
+    )
 
 
 def release_interval_s(environment: Optional[dict[str, str]] = None) -> float:
-    """Seconds between two releases, from ``MLAGENTS_MODELREG_RELEASE_MEMORY_S`` (0: never).
+    """Seconds between two releases, from ``MLAGENTS_MODELREG_RELEASE_MEMORY_S``.
 
     Args:
         environment: The variables to read; ``os.environ`` by default.
 
+    Returns:
+        The variable's value, 5 when it is unset or empty, 0 for no release.
+
     Raises:
-        ValueError: The variable is not a finite number of seconds >= 0.
+        ValueError: The variable is not 0 or a finite number of seconds >= 0.1.
     """
     text = (os.environ if environment is None else environment).get(RELEASE_INTERVAL_VARIABLE)
     if text is None or not text.strip():
@@ -55,23 +82,22 @@ def release_interval_s(environment: Optional[dict[str, str]] = None) -> float:
         value = float(text)
     except ValueError:
         value = float("nan")
-    if not 0.0 <= value < float("inf"):
+    try:
+        return checked_interval_s(value, RELEASE_INTERVAL_VARIABLE)
+    except ValueError:
         raise ValueError(
-            f"{RELEASE_INTERVAL_VARIABLE}: expected a number of seconds >= 0 (0 turns the "
-            f"release off), got {text!r}"
-        )
-    return value
+            f"{RELEASE_INTERVAL_VARIABLE}: expected 0 (no release) or a number of seconds >= "
+            f"{MIN_RELEASE_INTERVAL_S}, got {text!r}"
+        ) from None
 
 
+@functools.cache
 def _malloc_trim() -> Optional[Callable[[int], int]]:
     """glibc's ``malloc_trim``, or None where there is none (not Linux, musl)."""
     if not sys.platform.startswith("linux"):
         return None
-    name = ctypes.util.find_library("c")
-    if name is None:
-        return None
     try:
-        function = ctypes.CDLL(name).malloc_trim
+        function = ctypes.CDLL(None).malloc_trim  # the C library the interpreter runs on
     except (OSError, AttributeError):
         return None
     function.argtypes = [ctypes.c_size_t]
@@ -79,32 +105,29 @@ def _malloc_trim() -> Optional[Callable[[int], int]]:
     return function
 
 
-def release_free_memory() -> bool:
-    """Hands the heap's whole free pages back to the kernel once.
-
-    Returns:
-        Whether glibc's ``malloc_trim`` could be called (False off Linux/glibc).
-    """
-    malloc_trim = _malloc_trim()
-    if malloc_trim is None:
-        return False
-    malloc_trim(0)
-    return True
+def releases_so_far() -> int:
+    """How many times the thread has released free memory in this process."""
+    return _releases
 
 
 def start_releasing_free_memory(interval_s: Optional[float] = None) -> bool:
     """Starts the daemon thread that releases free heap memory every ``interval_s`` seconds.
 
-    ctypes drops the GIL for the call, so the trainer's thread goes on meanwhile. Forked
-    environment workers do not inherit the thread. Calling it again does nothing.
+    glibc's ``malloc_trim`` is thread-safe (it locks each arena in turn) and ctypes drops the
+    GIL for the call, so the trainer's thread goes on meanwhile; glibc's fork takes every
+    arena lock first, so an environment worker is never forked in the middle of a release,
+    and it does not inherit the thread. Calling it again does nothing.
 
     Args:
-        interval_s: Seconds between releases; ``MLAGENTS_MODELREG_RELEASE_MEMORY_S`` (default
-            5) when None. 0 starts nothing.
+        interval_s: Seconds between releases (0 or >= 0.1);
+            ``MLAGENTS_MODELREG_RELEASE_MEMORY_S`` (default 5) when None. 0 starts nothing.
 
     Returns:
         Whether a thread is running now (False when off, off glibc, or the variable is bad:
         that is logged, naming the variable, and the run goes on without the release).
+
+    Raises:
+        ValueError: An ``interval_s`` given here is not 0 or a number of seconds >= 0.1.
     """
     global _releaser
     if interval_s is None:
@@ -113,17 +136,21 @@ def start_releasing_free_memory(interval_s: Optional[float] = None) -> bool:
         except ValueError as error:
             logger.error(f"{error}; freed memory is not released in this run")
             return False
+    else:
+        checked_interval_s(interval_s, "interval_s")
     malloc_trim = _malloc_trim()
-    if interval_s <= 0 or malloc_trim is None:
+    if interval_s == 0.0 or malloc_trim is None:
         return False
     with _lock:
         if _releaser is not None and _releaser.is_alive():
             return True
 
         def release_periodically() -> None:
+            global _releases
             while True:
                 time.sleep(interval_s)
                 malloc_trim(0)
+                _releases += 1
 
         _releaser = threading.Thread(
             target=release_periodically, name="mlagents-modelreg-release-memory", daemon=True

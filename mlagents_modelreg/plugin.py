@@ -22,7 +22,7 @@ def get_trainer_types() -> tuple[dict[str, Any], dict[str, Any]]:
       (mlagents_modelreg.env_manager);
     - config and checkpoint errors end with their message, no traceback
       (mlagents_modelreg.error_report);
-    - the heap's free pages go back to the kernel every 5 s (mlagents_modelreg.allocator).
+    - the heap's free pages go back to the kernel every few seconds (mlagents_modelreg.allocator).
 
     Returns:
         ({trainer name: trainer class}, {trainer name: settings class}).
