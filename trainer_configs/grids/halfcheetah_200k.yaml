@@ -1,7 +1,7 @@
 # halfcheetah -> halfcheetah more-sensor at the paper's 200k report point (issue 9): transfer
 # and single, 3 seeds, 300k-step sources (the paper states no source length; see
-# docs/results/mujoco/authors-code-review.md), 200k-step targets. About 29 hours of training
-# alone on a 2-core CPU machine, 15-20 hours two at a time (projected: a source measured on
+# docs/results/mujoco/authors-code-review.md), 200k-step targets. About 23 hours of training
+# alone on a 2-core CPU machine, 15-18 hours two at a time (projected: a source measured on
 # 2026-12-18 at 510 s per 10k steps once its updates run, so 4.3 h per 300k source; targets at
 # about 250-300 s per 10k, benchmarks/RESULTS.md, so 1.5-2 h per 200k): run the same command again
 # to go on (finished runs are skipped, a stopped one resumes from its last checkpoint; the
