@@ -42,12 +42,14 @@ _lock = threading.Lock()
 _releases = 0
 
 
-def checked_interval_s(value: float, source: str) -> float:
+def checked_interval_s(value: float, source: str, shown: Optional[str] = None) -> float:
     """``value`` if it is 0 (off) or a finite number of seconds >= 0.1.
 
     Args:
         value: Seconds between two releases.
         source: What gave the value, for the error message.
+        shown: How the message shows the value (the text it was read from); ``repr(value)``
+            by default.
 
     Returns:
         The value.
@@ -59,7 +61,7 @@ def checked_interval_s(value: float, source: str) -> float:
         return value
     raise ValueError(
         f"{source}: expected 0 (no release) or a number of seconds >= "
-        f"{MIN_RELEASE_INTERVAL_S}, got {value!r}"
+        f"{MIN_RELEASE_INTERVAL_S}, got {shown if shown is not None else repr(value)}"
     )
 
 
@@ -82,13 +84,7 @@ def release_interval_s(environment: Optional[dict[str, str]] = None) -> float:
         value = float(text)
     except ValueError:
         value = float("nan")
-    try:
-        return checked_interval_s(value, RELEASE_INTERVAL_VARIABLE)
-    except ValueError:
-        raise ValueError(
-            f"{RELEASE_INTERVAL_VARIABLE}: expected 0 (no release) or a number of seconds >= "
-            f"{MIN_RELEASE_INTERVAL_S}, got {text!r}"
-        ) from None
+    return checked_interval_s(value, RELEASE_INTERVAL_VARIABLE, shown=repr(text))
 
 
 @functools.cache
