@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import json
+import math
 import os
 from typing import Any, ClassVar
 
@@ -81,6 +82,10 @@ class ModelRegTrainerMixin:
     optimizer: Any
     policy: Any
     seed: int
+    steps_per_update: float
+    reward_signal_steps_per_update: float
+    update_steps: int
+    reward_signal_update_steps: int
     _step: int
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -162,11 +167,28 @@ class ModelRegTrainerMixin:
         """
         try:
             super().add_policy(parsed_behavior_id, policy)  # type: ignore[misc]
+            self._count_updates_made_before()
             if self.hyperparameters.parsed_mode.spec.pretrains_on_pairs and not self.load:
                 self._pretrain_time_aligned(policy)
         except BaseException:
             self.policies.clear()
             raise
+
+    def _count_updates_made_before(self) -> None:
+        """Sets the update counters to those of an uninterrupted run at this step.
+
+        A resumed run would otherwise make no update for its first buffer_init_steps steps:
+        ML-Agents 1.1.0 (OffPolicyTrainer.add_policy) sets `update_steps` to step /
+        steps_per_update, but its update loop counts from buffer_init_steps on. The
+        optimizer's own count (what spaces target-network and stable-encoder copies) is set
+        to the same number of updates. In a new run (step 0) nothing changes.
+        """
+        steps_with_updates = max(0, self._step - self.hyperparameters.buffer_init_steps)
+        self.update_steps = max(1, math.ceil(steps_with_updates / self.steps_per_update))
+        self.reward_signal_update_steps = max(
+            1, math.ceil(steps_with_updates / self.reward_signal_steps_per_update)
+        )
+        self.optimizer.num_updates = self.update_steps - 1
 
     def _pretrain_time_aligned(self, policy: Policy) -> None:
         """Fits the encoders to the alignment file's source latents (mode time_aligned).

@@ -9,6 +9,7 @@ import torch
 from trainer_helpers import (
     behavior_spec,
     dqn_settings,
+    make_batch,
     make_dqn_optimizer,
     make_optimizer,
     save_checkpoint,
@@ -104,3 +105,47 @@ def test_truncated_or_foreign_file_is_refused_whole(tmp_path: Path, content: byt
 def test_missing_checkpoint_is_refused(tmp_path: Path) -> None:
     with pytest.raises(ResumeCheckpointError, match="got no such file"):
         _resume(make_optimizer(behavior_spec((8,)), trainer_settings()), tmp_path / "Nothing")
+
+
+@pytest.mark.parametrize("trainer_type", ["sac_modelreg", "dqn_modelreg"])
+def test_a_resumed_run_makes_the_updates_an_uninterrupted_run_makes(
+    trainer_type: str, tmp_path: Path
+) -> None:
+    from mlagents.plugins.trainer_type import register_trainer_plugins
+    from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
+
+    from mlagents_modelreg.dqn.trainer import DQNModelRegTrainer
+    from mlagents_modelreg.sac.trainer import SACModelRegTrainer
+
+    register_trainer_plugins()
+    if trainer_type == "sac_modelreg":
+        trainer_class, make_settings, spec = SACModelRegTrainer, trainer_settings, behavior_spec()
+    else:
+        trainer_class, make_settings = DQNModelRegTrainer, dqn_settings
+        spec = behavior_spec(discrete_branches=(3,))
+    settings = make_settings(buffer_init_steps=20, steps_per_update=2.0, batch_size=8)
+    behavior_id = BehaviorIdentifiers.from_name_behavior_id("B")
+    run_folder = str(tmp_path / "B")
+
+    def started(load: bool):
+        trainer = trainer_class("B", 10, settings, True, load, 0, run_folder)
+        trainer.add_policy(behavior_id, trainer.create_policy(behavior_id, spec))
+        trainer._append_to_update_buffer(make_batch(spec, size=64))
+        return trainer
+
+    def updates_until(trainer, step: int) -> int:
+        before = trainer.optimizer.num_updates
+        trainer._step = step
+        trainer._update_policy()
+        return trainer.optimizer.num_updates - before
+
+    uninterrupted = started(load=False)
+    assert [updates_until(uninterrupted, step) for step in (20, 35, 50)] == [0, 7, 7]
+    uninterrupted.policy.set_step(50)
+    uninterrupted.model_saver.save_checkpoint("B", 50)
+
+    resumed = started(load=True)
+    assert resumed._step == 50
+    assert resumed.update_steps == uninterrupted.update_steps
+    assert resumed.optimizer.num_updates == uninterrupted.optimizer.num_updates == 14
+    assert updates_until(resumed, 60) == updates_until(uninterrupted, 60) == 5

@@ -16,10 +16,18 @@ def test_recurrent_network_settings_are_refused() -> None:
 
 
 class _Trainer:
-    """Stands in for ML-Agents' trainer under the mixin: add_policy keeps the policy."""
+    """Stands in for ML-Agents' trainer under the mixin: add_policy keeps the policy.
+
+    It also sets what ML-Agents' add_policy sets that the mixin reads after it (a new run).
+    """
 
     def add_policy(self, parsed_behavior_id: str, policy: object) -> None:
+        from types import SimpleNamespace
+
         self.policies[parsed_behavior_id] = policy
+        self.optimizer = SimpleNamespace(num_updates=0)
+        self._step = 0
+        self.steps_per_update = self.reward_signal_steps_per_update = 1.0
 
 
 @pytest.mark.parametrize(
@@ -44,7 +52,7 @@ def test_the_time_aligned_pretraining_runs_in_new_runs_only(
 
     trainer = object.__new__(Trainer)  # no ML-Agents set-up: only add_policy is exercised
     trainer.policies, trainer.pretrained, trainer.load = {}, [], resumed
-    trainer.hyperparameters = SimpleNamespace(parsed_mode=Mode(mode))
+    trainer.hyperparameters = SimpleNamespace(parsed_mode=Mode(mode), buffer_init_steps=0)
     trainer.add_policy("3DBallHard", "policy")
     assert trainer.pretrained == (["policy"] if pretrains else [])
     assert trainer.policies == {"3DBallHard": "policy"}
@@ -62,7 +70,7 @@ def test_a_failed_pretraining_leaves_no_policy_to_save() -> None:
 
     trainer = object.__new__(Trainer)
     trainer.policies, trainer.load = {}, False
-    trainer.hyperparameters = SimpleNamespace(parsed_mode=Mode.TIME_ALIGNED)
+    trainer.hyperparameters = SimpleNamespace(parsed_mode=Mode.TIME_ALIGNED, buffer_init_steps=0)
     with pytest.raises(UnityTrainerException, match="bad file"):
         trainer.add_policy("3DBallHard", "policy")
     assert trainer.policies == {}

@@ -269,7 +269,8 @@ class DQNModelRegOptimizer(TorchOptimizer):
         With `target_update_unit: episodes` the copy follows the 1st, (N+1)-th, (2N+1)-th ...
         episode, as the authors' code (`i_episode % N == 0` counted from 0). The trainer calls
         this once per episode that ends (terminal or interrupted), of any agent. The count
-        restarts with the process, as the update count does.
+        restarts with the process (a resumed run's first episode copies); the update count
+        is restored from the step (ModelRegTrainerMixin).
         """
         self.num_episodes += 1
         if (

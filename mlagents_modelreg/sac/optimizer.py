@@ -109,7 +109,7 @@ class SACModelRegOptimizer(TorchSACOptimizer):
                 copy.deepcopy(self.actor.network_body).requires_grad_(False).eval()
             )
         self._state: Optional[_UpdateState] = None
-        self._num_updates = 0
+        self.num_updates = 0
 
     def _use_latent_value_networks(self, hyperparameters: SACModelRegSettings) -> None:
         """Replaces SAC's V and target V by networks with a latent, before anything uses them."""
@@ -280,9 +280,9 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         )
         with self._handing_to_losses(state):
             stats = super().update(batch, num_sequences)
-        self._num_updates += 1
+        self.num_updates += 1
         if self.stable_encoder is not None and (
-            self._num_updates % self.stable_encoder_interval == 0
+            self.num_updates % self.stable_encoder_interval == 0
         ):
             self.stable_encoder.load_state_dict(self.actor.network_body.state_dict())
         return self._with_regularizer_stats(stats, state, fit_losses)
