@@ -33,6 +33,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from common import ALLOCATOR_SETTINGS as SETTINGS
+from common import allocator_environment
 
 REPOSITORY = Path(__file__).resolve().parent.parent
 #: config -> (updates per measurement, replay buffer size)
@@ -102,14 +103,9 @@ def measure(config: str, updates: int, buffer_size: int) -> list[dict[str, float
 
 
 def _child(config: str, setting: str) -> list[dict[str, float | str]]:
-    environment = {
-        k: v for k, v in os.environ.items() if not k.startswith("MALLOC_") and k != "GLIBC_TUNABLES"
-    }
-    environment.pop("MLAGENTS_MODELREG_RELEASE_MEMORY_S", None)
-    environment.update(SETTINGS[setting])
     result = subprocess.run(
         [sys.executable, __file__, "--child", config],
-        env=environment,
+        env=allocator_environment(setting),
         capture_output=True,
         text=True,
         check=False,

@@ -42,6 +42,22 @@ ALLOCATOR_SETTINGS: dict[str, dict[str, str]] = {
 }
 
 
+def allocator_environment(setting: str) -> dict[str, str]:
+    """This process's environment for a child that runs with `setting` and no other.
+
+    The user's own glibc variables (MALLOC_*, GLIBC_TUNABLES) and release interval are left
+    out, so that each setting is what its name says.
+    """
+    environment = {
+        key: value
+        for key, value in os.environ.items()
+        if not key.startswith("MALLOC_")
+        and key not in ("GLIBC_TUNABLES", "MLAGENTS_MODELREG_RELEASE_MEMORY_S")
+    }
+    environment.update(ALLOCATOR_SETTINGS[setting])
+    return environment
+
+
 def write_config(
     base: str, path: Path, edit: Callable[[dict[str, Any], dict[str, Any]], None]
 ) -> Path:
@@ -119,9 +135,13 @@ def run_mlagents_learn(
     port: int,
     *,
     environment: dict[str, str] | None = None,
+    base_environment: dict[str, str] | None = None,
     extra: tuple[str, ...] = (),
 ) -> RunFigures:
     """Runs mlagents-learn in a child Python that reports its peak RSS; reads its timers.
+
+    The child's environment is `base_environment` (default: this process's) with
+    `environment` added.
 
     Raises:
         RuntimeError: mlagents-learn failed (its log is under results_dir/run_id/run_logs).
@@ -137,7 +157,8 @@ def run_mlagents_learn(
         "--force",
         *extra,
     ]
-    env = dict(os.environ, **(environment or {}))
+    env = dict(os.environ if base_environment is None else base_environment)
+    env.update(environment or {})
     result = subprocess.run(
         [sys.executable, "-c", _PROBE, *command], env=env, capture_output=True, text=True
     )

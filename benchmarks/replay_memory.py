@@ -29,7 +29,13 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import ALLOCATOR_SETTINGS, as_stock_sac, run_mlagents_learn, write_config
+from common import (
+    ALLOCATOR_SETTINGS,
+    allocator_environment,
+    as_stock_sac,
+    run_mlagents_learn,
+    write_config,
+)
 
 CONFIGS = {  # SAC pixel launchers: (config, observation shape)
     "CheetahRunPixels": ("CheetahRunPixels_single.yaml", (9, 84, 84)),
@@ -52,9 +58,8 @@ def peak_rss_bytes(
 
     run_id = f"{launcher}-{trainer}-{steps}"
     config = write_config(CONFIGS[launcher][0], folder / f"{run_id}.yaml", edit)
-    environment = ALLOCATOR_SETTINGS[allocator]
     return run_mlagents_learn(
-        config, launcher, run_id, folder, port, environment=environment
+        config, launcher, run_id, folder, port, base_environment=allocator_environment(allocator)
     ).peak_rss_bytes
 
 
