@@ -50,19 +50,27 @@ class _FieldMirror:
     def _extends_mirrored(self, field: AgentBufferField) -> bool:
         # The mirror holds references to the entries it checks, so `is` cannot be fooled by
         # a reused id; ML-Agents only appends to, truncates or clears the update buffer.
+        # The raw entries: AgentBufferField wraps a list entry in a new object at each access.
         return (
             self._storage is not None
             and 0 < self._length <= len(field)
-            and field[0] is self._first
-            and field[self._length - 1] is self._last
+            and list.__getitem__(field, 0) is self._first
+            and list.__getitem__(field, self._length - 1) is self._last
         )
 
     def _append(self, rows: np.ndarray, length: int) -> bool:
         assert self._storage is not None
-        if rows.shape[1:] != self._storage.shape[1:] or rows.dtype != self._storage.dtype:
+        if rows.shape[1:] != self._storage.shape[1:] or object in (rows.dtype, self._storage.dtype):
             return False
+        if not np.can_cast(rows.dtype, self._storage.dtype, casting="safe"):
+            # Rows loaded from a saved buffer are float32, while a trainer appends Python
+            # floats (float64): widen once, to the dtype the whole field converts to, instead
+            # of rebuilding the whole mirror at every sample from then on.
+            self._storage = self._storage.astype(np.result_type(self._storage.dtype, rows.dtype))
         if length > len(self._storage):
-            grown = np.empty((max(length, 2 * len(self._storage)), *rows.shape[1:]), rows.dtype)
+            grown = np.empty(
+                (max(length, 2 * len(self._storage)), *rows.shape[1:]), self._storage.dtype
+            )
             grown[: self._length] = self._storage[: self._length]
             self._storage = grown
         self._storage[self._length : length] = rows
@@ -79,7 +87,8 @@ class _FieldMirror:
         if not appended:
             self._storage = np.asarray(list(field))
         self._length = length
-        self._first, self._last = field[0], field[length - 1]
+        self._first = list.__getitem__(field, 0)
+        self._last = list.__getitem__(field, length - 1)
         assert self._storage is not None
         return self._storage[:length]
 

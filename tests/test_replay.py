@@ -102,3 +102,37 @@ def test_group_fields_of_real_trajectories_keep_the_numpy_path(monkeypatch) -> N
     monkeypatch.setattr(AgentBuffer, "sample_mini_batch", stock_sampler)
     batch = mirrored.sample_mini_batch(8)
     assert len(batch[BufferKey.GROUPMATE_REWARDS]) == 8
+
+
+def test_a_loaded_buffer_extends_its_mirrors_in_place(tmp_path) -> None:
+    # A loaded buffer holds float32 rows (the HDF5 file's dtype), while a resumed trainer
+    # appends Python floats and bools, as Trajectory.to_agentbuffer writes them. The mirrors
+    # must take those rows in place: rebuilding each field at every sample took two thirds
+    # of a resumed HalfCheetah run's time, more as its buffer grew.
+    rng = np.random.default_rng(4)
+
+    def append(buffers: list[AgentBuffer], count: int) -> None:
+        _append(buffers, rng, count)
+        dones = [bool(done) for done in rng.random(count) < 0.1]
+        for buffer in buffers:
+            buffer[BufferKey.DONE].extend(dones)
+
+    saved = MirroredAgentBuffer()
+    append([saved], 50)
+    path = tmp_path / "last_replay_buffer.hdf5"
+    with open(path, "wb") as file:
+        saved.save_to_file(file)
+    stock, mirrored = AgentBuffer(), MirroredAgentBuffer()
+    for buffer in (stock, mirrored):
+        with open(path, "rb") as file:
+            buffer.load_from_file(file)
+    _assert_same_batches(stock, mirrored, 7)
+    append([stock, mirrored], 10)
+    _assert_same_batches(stock, mirrored, 8)
+    storages = {key: mirror._storage for key, mirror in mirrored._mirrors.items()}
+    append([stock, mirrored], 1)
+    _assert_same_batches(stock, mirrored, 9)
+    rebuilt = [
+        key for key, storage in storages.items() if mirrored._mirrors[key]._storage is not storage
+    ]
+    assert rebuilt == []
