@@ -286,6 +286,22 @@ def test_host_gives_up_when_no_trainer_answers(tmp_path: Path) -> None:
     assert "the trainer stopped answering" in log_file.read_text()
 
 
+def test_a_connected_host_waits_for_a_busy_trainer_past_its_timeout(
+    echo: Path, tmp_path: Path
+) -> None:
+    # As a Unity build does: a trainer can be busy for minutes between two steps (a burst of
+    # updates, saving a large replay buffer). A HalfCheetah source's host once gave up after
+    # 300 s, and ML-Agents restarted it in mid-episode.
+    with _unity_env(echo, tmp_path, additional_args=["--timeout", "1"]) as env:
+        env.reset()
+        name = next(iter(env.behavior_specs))
+        time.sleep(2.5)
+        _step(env, name)
+        decision_steps, terminal_steps = env.get_steps(name)
+        assert len(decision_steps) + len(terminal_steps) > 0
+    assert "stopped answering" not in _log(tmp_path)
+
+
 def test_host_exits_when_its_parent_dies(tmp_path: Path) -> None:
     log_file = tmp_path / "host.log"
     env = dict(os.environ, PYTHONPATH=f"{REPO}:{TESTS}")

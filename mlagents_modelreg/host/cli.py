@@ -53,7 +53,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--timeout",
         type=float,
         default=300.0,
-        help="seconds to wait for any reply from the trainer before exiting (default 300)",
+        help="seconds to wait for the trainer's first reply before exiting (default 300); "
+        "once connected the host waits as long as the trainer takes, as a Unity build does",
     )
     parser.add_argument("--log-level", default="INFO", choices=["DEBUG", "INFO", "WARNING"])
     return parser

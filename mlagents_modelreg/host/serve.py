@@ -377,7 +377,7 @@ def serve(
         behavior: Launcher name (the behaviour name of a VectorEnv).
         make_env: Builds the env from the trainer's (num_areas, seed).
         port: The trainer's port (``--mlagents-port``).
-        timeout_s: Longest wait for any reply from the trainer.
+        timeout_s: Longest wait for the trainer's first reply (later ones have no limit).
         log_path: Log file, reported in the handshake.
 
     Returns:

@@ -45,7 +45,8 @@ class TrainerConnection:
 
         Args:
             port: The port the trainer listens on (``--mlagents-port``).
-            timeout_s: Deadline of each Exchange, including the wait for the first one.
+            timeout_s: Deadline of the first Exchange (the wait for the trainer to answer at
+                all); later ones have none unless given one.
         """
         self._timeout_s = timeout_s
         self._channel = grpc.insecure_channel(
@@ -65,7 +66,8 @@ class TrainerConnection:
 
         Args:
             payload: Serialized UnityMessageProto.
-            timeout_s: Deadline for this call instead of the default.
+            timeout_s: Deadline for this call; by default the first call's is the
+                connection's timeout and later calls have none.
 
         Returns:
             The serialized reply.
@@ -74,9 +76,14 @@ class TrainerConnection:
             TrainerGoneError: The server is unreachable, cancelled the call or missed the deadline.
             HostError: The server rejected the message (for instance, too large).
         """
-        timeout = self._timeout_s if timeout_s is None else timeout_s
+        timeout = timeout_s
+        if timeout is None and not self._connected:
+            timeout = self._timeout_s
         try:
-            # Until the first reply the server may still be starting: wait for it.
+            # Until the first reply the server may still be starting: wait for it. Once it
+            # has answered, wait as a Unity build does, without a deadline: a trainer may be
+            # busy for minutes between two steps (a burst of updates, saving a large replay
+            # buffer); if it dies, its connection closes and the call fails at once.
             reply = self._exchange(payload, timeout=timeout, wait_for_ready=not self._connected)
         except grpc.RpcError as error:
             code = error.code() if isinstance(error, grpc.Call) else None
