@@ -17,6 +17,14 @@ CHECKPOINT_NAME = "checkpoint.pt"
 #: Module names under which the trainers store their parts in ML-Agents' checkpoint.
 DYNAMICS_MODULE = "Optimizer:latent_dynamics"
 POLICY_MODULE = "Policy"
+#: SAC's tuned entropy coefficient, which ML-Agents does not checkpoint (its resumed runs
+#: start again at init_entcoef). Checkpoints written before 2026-12-18 do not hold it.
+ENTROPY_COEFFICIENT_MODULE = "Optimizer:log_entropy_coefficient"
+#: Modules a resumed checkpoint may lack, and what a run resumed without them does.
+OPTIONAL_RESUME_MODULES: dict[str, str] = {
+    ENTROPY_COEFFICIENT_MODULE: "the entropy coefficient starts again at init_entcoef, as "
+    "in ML-Agents' own resume (the checkpoint was written before it was saved)",
+}
 #: Keys of the policy's state dict that make up the policy head (kept by fine-tuning).
 POLICY_HEAD_PREFIXES = ("network_body.policy_head.", "action_model.", "q_head.")
 

@@ -17,13 +17,17 @@ from typing import Any
 
 import torch
 from mlagents.trainers.exception import TrainerConfigError
+from mlagents_envs.logging_util import get_logger
 
 from mlagents_modelreg.checkpoint import (
     DYNAMICS_MODULE,
+    OPTIONAL_RESUME_MODULES,
     POLICY_MODULE,
     describe_actions,
     refusal_reason,
 )
+
+logger = get_logger(__name__)
 
 #: How many mismatching tensors an error lists before it says "and N more".
 _MAX_LISTED = 5
@@ -117,7 +121,9 @@ def module_mismatches(saved: Mapping[str, Any], modules: Mapping[str, Any]) -> l
     Returns:
         One line per problem; empty when every module loads with every tensor.
     """
-    missing = [name for name in modules if name not in saved]
+    missing = [
+        name for name in modules if name not in saved and name not in OPTIONAL_RESUME_MODULES
+    ]
     problems = [f"missing modules {missing}"] if missing else []
     for name, module in modules.items():
         if name not in saved:
@@ -166,6 +172,9 @@ def check_resume(
     saved = read_resume_checkpoint(path)
     problems = module_mismatches(saved, modules)
     if not problems:
+        for name, consequence in OPTIONAL_RESUME_MODULES.items():
+            if name in modules and name not in saved:
+                logger.warning(f"{behavior_name}: {path} has no {name!r}: {consequence}")
         return
     listed = "; ".join(problems[:_MAX_LISTED])
     if len(problems) > _MAX_LISTED:

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from trainer_helpers import (
@@ -16,7 +18,7 @@ from trainer_helpers import (
     trainer_settings,
 )
 
-from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
+from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, ENTROPY_COEFFICIENT_MODULE
 from mlagents_modelreg.export import ModelRegModelSaver
 from mlagents_modelreg.resume import ResumeCheckpointError
 
@@ -149,3 +151,34 @@ def test_a_resumed_run_makes_the_updates_an_uninterrupted_run_makes(
     assert resumed.update_steps == uninterrupted.update_steps
     assert resumed.optimizer.num_updates == uninterrupted.optimizer.num_updates == 14
     assert updates_until(resumed, 60) == updates_until(uninterrupted, 60) == 5
+
+
+def test_the_tuned_entropy_coefficient_is_resumed(tmp_path: Path) -> None:
+    # ML-Agents checkpoints the entropy optimizer's state but not the coefficient itself, so
+    # its resumed SAC runs start again at init_entcoef (0.2 against a tuned 0.03 in a
+    # HalfCheetah source).
+    spec, settings = behavior_spec(), trainer_settings(init_entcoef=0.2)
+    trained = make_optimizer(spec, settings)
+    with torch.no_grad():
+        trained._log_ent_coef.continuous.fill_(float(np.log(0.03)))
+    save_checkpoint(trained, tmp_path, step=10)
+    resumed = make_optimizer(spec, settings, seed=1)
+    _resume(resumed, tmp_path)
+    assert resumed._log_ent_coef.continuous.exp().item() == pytest.approx(0.03)
+
+
+def test_a_checkpoint_without_the_entropy_coefficient_resumes_with_a_warning(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    spec, settings = behavior_spec(), trainer_settings(init_entcoef=0.2)
+    trained = make_optimizer(spec, settings)
+    path = save_checkpoint(trained, tmp_path, step=10)
+    saved = torch.load(path, weights_only=False)
+    del saved[ENTROPY_COEFFICIENT_MODULE]  # as written before 2026-12-18
+    torch.save(saved, path)
+    resumed = make_optimizer(spec, settings, seed=1)
+    with caplog.at_level(logging.WARNING):
+        _resume(resumed, tmp_path)
+    assert resumed._log_ent_coef.continuous.exp().item() == pytest.approx(0.2)
+    assert f"has no '{ENTROPY_COEFFICIENT_MODULE}'" in caplog.text
+    assert "starts again at init_entcoef" in caplog.text

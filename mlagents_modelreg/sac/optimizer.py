@@ -23,6 +23,7 @@ from mlagents.trainers.torch_entities.action_log_probs import ActionLogProbs
 from mlagents.trainers.torch_entities.utils import ModelUtils
 from mlagents_envs.timers import timed
 
+from mlagents_modelreg.checkpoint import ENTROPY_COEFFICIENT_MODULE
 from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
 from mlagents_modelreg.networks import LatentNetworkBody, ModelRegActor, latent_value_network
 from mlagents_modelreg.regularizer import DynamicsLosses, regularized_loss
@@ -327,8 +328,14 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         return stats
 
     def get_modules(self) -> dict[str, object]:
-        """SAC's checkpointed modules plus the dynamics model (and what fits it)."""
+        """SAC's checkpointed modules plus the dynamics model (and what fits it).
+
+        Also the tuned entropy coefficient, which ML-Agents leaves out (only its optimizer's
+        state is saved), so that a resumed run goes on with the coefficient it had instead
+        of init_entcoef.
+        """
         modules = super().get_modules()
+        modules[ENTROPY_COEFFICIENT_MODULE] = self._log_ent_coef
         modules.update(self.dynamics.modules())
         if self.stable_encoder is not None:
             modules["Optimizer:stable_encoder"] = self.stable_encoder
