@@ -175,20 +175,26 @@ class ModelRegTrainerMixin:
             raise
 
     def _count_updates_made_before(self) -> None:
-        """Sets the update counters to those of an uninterrupted run at this step.
+        """Sets ML-Agents' update counters to the updates this run has made so far.
 
-        A resumed run would otherwise make no update for its first buffer_init_steps steps:
-        ML-Agents 1.1.0 (OffPolicyTrainer.add_policy) sets `update_steps` to step /
-        steps_per_update, but its update loop counts from buffer_init_steps on. The
-        optimizer's own count (what spaces target-network and stable-encoder copies) is set
-        to the same number of updates. In a new run (step 0) nothing changes.
+        ML-Agents 1.1.0 (OffPolicyTrainer.add_policy) sets a resumed run's `update_steps` to
+        step / steps_per_update, but its update loop counts from buffer_init_steps on, so a
+        resumed run would make no update for buffer_init_steps steps. The optimizer's own
+        count, saved with the checkpoint, says how many updates were made (fewer than the
+        step implies if the run was stopped in a burst of updates: those are made up at the
+        first update after the resume, as an uninterrupted run would have made them). A new
+        run starts at 0; a checkpoint written without the count gets the one an
+        uninterrupted run has at its step.
         """
         steps_with_updates = max(0, self._step - self.hyperparameters.buffer_init_steps)
-        self.update_steps = max(1, math.ceil(steps_with_updates / self.steps_per_update))
+        made = self.optimizer.update_count.value
+        if not self.optimizer.update_count.restored:
+            made = max(1, math.ceil(steps_with_updates / self.steps_per_update)) - 1
+            self.optimizer.update_count.value = made
+        self.update_steps = made + 1
         self.reward_signal_update_steps = max(
             1, math.ceil(steps_with_updates / self.reward_signal_steps_per_update)
         )
-        self.optimizer.num_updates = self.update_steps - 1
 
     def _pretrain_time_aligned(self, policy: Policy) -> None:
         """Fits the encoders to the alignment file's source latents (mode time_aligned).

@@ -18,7 +18,11 @@ from trainer_helpers import (
     trainer_settings,
 )
 
-from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, ENTROPY_COEFFICIENT_MODULE
+from mlagents_modelreg.checkpoint import (
+    DYNAMICS_MODULE,
+    ENTROPY_COEFFICIENT_MODULE,
+    UPDATE_COUNT_MODULE,
+)
 from mlagents_modelreg.export import ModelRegModelSaver
 from mlagents_modelreg.resume import ResumeCheckpointError
 
@@ -109,10 +113,8 @@ def test_missing_checkpoint_is_refused(tmp_path: Path) -> None:
         _resume(make_optimizer(behavior_spec((8,)), trainer_settings()), tmp_path / "Nothing")
 
 
-@pytest.mark.parametrize("trainer_type", ["sac_modelreg", "dqn_modelreg"])
-def test_a_resumed_run_makes_the_updates_an_uninterrupted_run_makes(
-    trainer_type: str, tmp_path: Path
-) -> None:
+def _started_trainer(trainer_type: str, folder: Path, *, load: bool):
+    """A trainer of `trainer_type` with its policy and 64 transitions, in `folder`."""
     from mlagents.plugins.trainer_type import register_trainer_plugins
     from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
 
@@ -127,30 +129,73 @@ def test_a_resumed_run_makes_the_updates_an_uninterrupted_run_makes(
         spec = behavior_spec(discrete_branches=(3,))
     settings = make_settings(buffer_init_steps=20, steps_per_update=2.0, batch_size=8)
     behavior_id = BehaviorIdentifiers.from_name_behavior_id("B")
-    run_folder = str(tmp_path / "B")
+    trainer = trainer_class("B", 10, settings, True, load, 0, str(folder))
+    trainer.add_policy(behavior_id, trainer.create_policy(behavior_id, spec))
+    trainer._append_to_update_buffer(make_batch(spec, size=64))
+    return trainer
 
-    def started(load: bool):
-        trainer = trainer_class("B", 10, settings, True, load, 0, run_folder)
-        trainer.add_policy(behavior_id, trainer.create_policy(behavior_id, spec))
-        trainer._append_to_update_buffer(make_batch(spec, size=64))
-        return trainer
 
-    def updates_until(trainer, step: int) -> int:
-        before = trainer.optimizer.num_updates
-        trainer._step = step
-        trainer._update_policy()
-        return trainer.optimizer.num_updates - before
+def _updates_until(trainer, step: int) -> int:
+    """Runs ML-Agents' update loop at `step`; returns the updates it made."""
+    before = trainer.optimizer.update_count.value
+    trainer._step = step
+    trainer._update_policy()
+    return trainer.optimizer.update_count.value - before
 
-    uninterrupted = started(load=False)
-    assert [updates_until(uninterrupted, step) for step in (20, 35, 50)] == [0, 7, 7]
-    uninterrupted.policy.set_step(50)
-    uninterrupted.model_saver.save_checkpoint("B", 50)
 
-    resumed = started(load=True)
+def _checkpoint(trainer, step: int) -> Path:
+    trainer.policy.set_step(step)
+    trainer.model_saver.save_checkpoint("B", step)
+    return Path(trainer.model_saver.model_path) / "checkpoint.pt"
+
+
+@pytest.mark.parametrize("trainer_type", ["sac_modelreg", "dqn_modelreg"])
+def test_a_resumed_run_makes_the_updates_an_uninterrupted_run_makes(
+    trainer_type: str, tmp_path: Path
+) -> None:
+    uninterrupted = _started_trainer(trainer_type, tmp_path / "whole", load=False)
+    assert [_updates_until(uninterrupted, step) for step in (20, 35, 50)] == [0, 7, 7]
+
+    # Stopped in the burst of updates at step 50, after 3 of its 7.
+    stopped = _started_trainer(trainer_type, tmp_path / "parts", load=False)
+    assert [_updates_until(stopped, step) for step in (20, 35)] == [0, 7]
+    update, made = stopped.optimizer.update, []
+
+    def stopping_update(*args, **kwargs):
+        if len(made) == 3:
+            raise KeyboardInterrupt
+        made.append(1)
+        return update(*args, **kwargs)
+
+    stopped.optimizer.update = stopping_update
+    with pytest.raises(KeyboardInterrupt):
+        _updates_until(stopped, 50)
+    _checkpoint(stopped, 50)
+
+    resumed = _started_trainer(trainer_type, tmp_path / "parts", load=True)
     assert resumed._step == 50
+    assert resumed.optimizer.update_count.value == 10
+    assert _updates_until(resumed, 50) == 4  # the rest of the burst
+    assert _updates_until(resumed, 60) == _updates_until(uninterrupted, 60) == 5
     assert resumed.update_steps == uninterrupted.update_steps
-    assert resumed.optimizer.num_updates == uninterrupted.optimizer.num_updates == 14
-    assert updates_until(resumed, 60) == updates_until(uninterrupted, 60) == 5
+
+
+@pytest.mark.parametrize("trainer_type", ["sac_modelreg", "dqn_modelreg"])
+def test_a_checkpoint_without_the_update_count_resumes_with_the_count_of_its_step(
+    trainer_type: str, tmp_path: Path
+) -> None:
+    trainer = _started_trainer(trainer_type, tmp_path / "B", load=False)
+    assert [_updates_until(trainer, step) for step in (20, 35, 50)] == [0, 7, 7]
+    path = _checkpoint(trainer, 50)
+    saved = torch.load(path, weights_only=False)
+    del saved[UPDATE_COUNT_MODULE]  # as written before 2026-12-18
+    torch.save(saved, path)
+
+    resumed = _started_trainer(trainer_type, tmp_path / "B", load=True)
+    # ML-Agents' own count (step / steps_per_update = 25) would make no update until step 70.
+    assert resumed.optimizer.update_count.value == 14
+    assert resumed.update_steps == trainer.update_steps
+    assert _updates_until(resumed, 60) == 5
 
 
 def test_the_tuned_entropy_coefficient_is_resumed(tmp_path: Path) -> None:

@@ -24,8 +24,10 @@ class _Trainer:
     def add_policy(self, parsed_behavior_id: str, policy: object) -> None:
         from types import SimpleNamespace
 
+        from mlagents_modelreg.update_count import UpdateCount
+
         self.policies[parsed_behavior_id] = policy
-        self.optimizer = SimpleNamespace(num_updates=0)
+        self.optimizer = SimpleNamespace(update_count=UpdateCount())
         self._step = 0
         self.steps_per_update = self.reward_signal_steps_per_update = 1.0
 

@@ -16,11 +16,13 @@ from mlagents_envs.timers import timed
 from torch.nn import functional
 
 from mlagents_modelreg import multistep
+from mlagents_modelreg.checkpoint import UPDATE_COUNT_MODULE
 from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
 from mlagents_modelreg.networks import LatentNetworkBody, ModelRegQNetwork
 from mlagents_modelreg.regularizer import regularized_loss
 from mlagents_modelreg.replay import PrioritizedMiniBatch
 from mlagents_modelreg.settings import DQNModelRegSettings
+from mlagents_modelreg.update_count import UpdateCount
 
 
 def _forward_groups(
@@ -121,7 +123,7 @@ class DQNModelRegOptimizer(TorchOptimizer):
             1e-10,
             trainer_settings.max_steps,
         )
-        self.num_updates = 0
+        self.update_count = UpdateCount()
         self.num_episodes = 0
 
     @property
@@ -229,10 +231,10 @@ class DQNModelRegOptimizer(TorchOptimizer):
                 self.q_network.parameters(), self.hyperparameters.gradient_clip_norm
             )
         self.q_optimizer.step()
-        self.num_updates += 1
+        self.update_count.value += 1
         if (
             self.hyperparameters.target_update_unit == "updates"
-            and self.num_updates % self.hyperparameters.target_update_interval == 0
+            and self.update_count.value % self.hyperparameters.target_update_interval == 0
         ):
             self.copy_to_target()
 
@@ -295,10 +297,12 @@ class DQNModelRegOptimizer(TorchOptimizer):
         return (torch.as_tensor(batch.importance_weights) * per_sample).mean()
 
     def get_modules(self) -> dict[str, object]:
-        """Checkpointed modules: target network, optimizers, dynamics model, reward signals."""
+        """Checkpointed modules: target network, optimizer, update count, dynamics model, reward
+        signals."""
         modules: dict[str, object] = {
             "Optimizer:target_network": self.target_network,
             "Optimizer:q_optimizer": self.q_optimizer,
+            UPDATE_COUNT_MODULE: self.update_count,
         }
         modules.update(self.dynamics.modules())
         for reward_provider in self.reward_signals.values():

@@ -23,11 +23,12 @@ from mlagents.trainers.torch_entities.action_log_probs import ActionLogProbs
 from mlagents.trainers.torch_entities.utils import ModelUtils
 from mlagents_envs.timers import timed
 
-from mlagents_modelreg.checkpoint import ENTROPY_COEFFICIENT_MODULE
+from mlagents_modelreg.checkpoint import ENTROPY_COEFFICIENT_MODULE, UPDATE_COUNT_MODULE
 from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
 from mlagents_modelreg.networks import LatentNetworkBody, ModelRegActor, latent_value_network
 from mlagents_modelreg.regularizer import DynamicsLosses, regularized_loss
 from mlagents_modelreg.settings import SACModelRegSettings
+from mlagents_modelreg.update_count import UpdateCount
 
 
 @dataclass
@@ -110,7 +111,7 @@ class SACModelRegOptimizer(TorchSACOptimizer):
                 copy.deepcopy(self.actor.network_body).requires_grad_(False).eval()
             )
         self._state: Optional[_UpdateState] = None
-        self.num_updates = 0
+        self.update_count = UpdateCount()
 
     def _use_latent_value_networks(self, hyperparameters: SACModelRegSettings) -> None:
         """Replaces SAC's V and target V by networks with a latent, before anything uses them."""
@@ -281,9 +282,9 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         )
         with self._handing_to_losses(state):
             stats = super().update(batch, num_sequences)
-        self.num_updates += 1
+        self.update_count.value += 1
         if self.stable_encoder is not None and (
-            self.num_updates % self.stable_encoder_interval == 0
+            self.update_count.value % self.stable_encoder_interval == 0
         ):
             self.stable_encoder.load_state_dict(self.actor.network_body.state_dict())
         return self._with_regularizer_stats(stats, state, fit_losses)
@@ -336,6 +337,7 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         """
         modules = super().get_modules()
         modules[ENTROPY_COEFFICIENT_MODULE] = self._log_ent_coef
+        modules[UPDATE_COUNT_MODULE] = self.update_count
         modules.update(self.dynamics.modules())
         if self.stable_encoder is not None:
             modules["Optimizer:stable_encoder"] = self.stable_encoder
