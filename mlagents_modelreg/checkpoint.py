@@ -20,15 +20,10 @@ POLICY_MODULE = "Policy"
 #: SAC's tuned entropy coefficient, which ML-Agents does not checkpoint (its resumed runs
 #: start again at init_entcoef). Checkpoints written before 2026-12-18 do not hold it.
 ENTROPY_COEFFICIENT_MODULE = "Optimizer:log_entropy_coefficient"
-#: The optimizer's update count (mlagents_modelreg.update_count), from 2026-12-18 on.
+#: The optimizers' update count and DQN's episode count (mlagents_modelreg.counts), saved
+#: from 2026-12-18 on.
 UPDATE_COUNT_MODULE = "Optimizer:update_count"
-#: Modules a resumed checkpoint may lack, and what a run resumed without them does.
-OPTIONAL_RESUME_MODULES: dict[str, str] = {
-    ENTROPY_COEFFICIENT_MODULE: "the entropy coefficient starts again at init_entcoef, as "
-    "in ML-Agents' own resume (the checkpoint was written before it was saved)",
-    UPDATE_COUNT_MODULE: "the updates made before are counted from the step, so updates cut "
-    "short by the stop are not made up (the checkpoint was written before the count was saved)",
-}
+EPISODE_COUNT_MODULE = "Optimizer:episode_count"
 #: Keys of the policy's state dict that make up the policy head (kept by fine-tuning).
 POLICY_HEAD_PREFIXES = ("network_body.policy_head.", "action_model.", "q_head.")
 

@@ -39,7 +39,12 @@ _LIST_ENTRY_OVERHEAD = 112  # bytes of a small numpy array object in ML-Agents' 
 
 
 class _FieldMirror:
-    """A numpy copy of one AgentBufferField, valid while the field only grows at its end."""
+    """A numpy copy of one AgentBufferField, valid while the field only grows at its end.
+
+    The buffer drops its mirrors when it truncates, empties or loads its fields; the checks
+    of the first and last entry are a second guard (they cannot see a truncation whose
+    entries are singletons such as True).
+    """
 
     def __init__(self) -> None:
         self._storage: Optional[np.ndarray] = None
@@ -167,12 +172,18 @@ class MirroredAgentBuffer(AgentBuffer):
         max_length -= max_length % sequence_length
         if current_length <= max_length:
             return
+        self._mirrors.clear()
         for key in list(self.keys()):
             field = self[key]
             if isinstance(field, ObservationField):
                 field.drop_oldest(current_length - max_length)
             else:
                 field[:] = field[current_length - max_length :]
+
+    def reset_agent(self) -> None:
+        """AgentBuffer.reset_agent: empties every field (and the numpy copies)."""
+        super().reset_agent()
+        self._mirrors.clear()
 
     def save_to_file(self, file_object: BinaryIO) -> None:
         """AgentBuffer.save_to_file: the same HDF5 layout (float32 per field)."""
@@ -187,6 +198,7 @@ class MirroredAgentBuffer(AgentBuffer):
 
     def load_from_file(self, file_object: BinaryIO) -> None:
         """AgentBuffer.load_from_file, into compact observation fields."""
+        self._mirrors.clear()
         with h5py.File(file_object, "r") as read_file:
             keys = {encoded: self._decode_key(encoded) for encoded in read_file}
             for key in keys.values():  # replaced, as ML-Agents replaces them

@@ -21,13 +21,26 @@ from mlagents_envs.logging_util import get_logger
 
 from mlagents_modelreg.checkpoint import (
     DYNAMICS_MODULE,
-    OPTIONAL_RESUME_MODULES,
+    ENTROPY_COEFFICIENT_MODULE,
+    EPISODE_COUNT_MODULE,
     POLICY_MODULE,
+    UPDATE_COUNT_MODULE,
     describe_actions,
     refusal_reason,
 )
 
 logger = get_logger(__name__)
+
+#: Modules a resumed checkpoint may lack (written before 2026-12-18), and what a run
+#: resumed without them does.
+OPTIONAL_RESUME_MODULES: dict[str, str] = {
+    ENTROPY_COEFFICIENT_MODULE: "the entropy coefficient starts again at init_entcoef, as "
+    "in ML-Agents' own resume",
+    UPDATE_COUNT_MODULE: "the updates made before are counted from the step, so updates cut "
+    "short by the stop are not made up",
+    EPISODE_COUNT_MODULE: "the episode count starts again at 0 (the first episode copies the "
+    "target network)",
+}
 
 #: How many mismatching tensors an error lists before it says "and N more".
 _MAX_LISTED = 5

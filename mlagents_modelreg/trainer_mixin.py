@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import functools
 import json
-import math
 import os
 from typing import Any, ClassVar
 
@@ -21,6 +20,7 @@ from mlagents.trainers.trajectory import ObsUtil
 from mlagents_envs.base_env import BehaviorSpec
 from mlagents_envs.logging_util import get_logger
 
+from mlagents_modelreg.counts import SavedCount, update_steps_at
 from mlagents_modelreg.episode_log import EpisodeLog
 from mlagents_modelreg.export import ModelRegModelSaver
 from mlagents_modelreg.replay import MirroredAgentBuffer
@@ -179,21 +179,27 @@ class ModelRegTrainerMixin:
 
         ML-Agents 1.1.0 (OffPolicyTrainer.add_policy) sets a resumed run's `update_steps` to
         step / steps_per_update, but its update loop counts from buffer_init_steps on, so a
-        resumed run would make no update for buffer_init_steps steps. The optimizer's own
-        count, saved with the checkpoint, says how many updates were made (fewer than the
-        step implies if the run was stopped in a burst of updates: those are made up at the
-        first update after the resume, as an uninterrupted run would have made them). A new
-        run starts at 0; a checkpoint written without the count gets the one an
-        uninterrupted run has at its step.
+        resumed run would make no policy update for buffer_init_steps steps. The optimizer's
+        own count, saved with the checkpoint, says how many were made (fewer than the step
+        implies if the run was stopped in a burst of updates: those are made up at the first
+        update after the resume, as an uninterrupted run would have made them). A checkpoint
+        written without the count gets the one an uninterrupted run has at its step. A new
+        run starts every saved count at 0, also one initialised from another run's
+        checkpoint (`--initialize-from`, which loads those counts with the rest). Reward
+        signal updates (GAIL, curiosity) are counted from the step.
         """
         steps_with_updates = max(0, self._step - self.hyperparameters.buffer_init_steps)
-        made = self.optimizer.update_count.value
-        if not self.optimizer.update_count.restored:
-            made = max(1, math.ceil(steps_with_updates / self.steps_per_update)) - 1
-            self.optimizer.update_count.value = made
-        self.update_steps = made + 1
-        self.reward_signal_update_steps = max(
-            1, math.ceil(steps_with_updates / self.reward_signal_steps_per_update)
+        counts = [m for m in self.optimizer.get_modules().values() if isinstance(m, SavedCount)]
+        if not self.load:
+            for count in counts:
+                count.value = 0
+        if not (self.load and self.optimizer.update_count.restored):
+            self.optimizer.update_count.value = (
+                update_steps_at(steps_with_updates, self.steps_per_update) - 1
+            )
+        self.update_steps = self.optimizer.update_count.value + 1
+        self.reward_signal_update_steps = update_steps_at(
+            steps_with_updates, self.reward_signal_steps_per_update
         )
 
     def _pretrain_time_aligned(self, policy: Policy) -> None:

@@ -73,7 +73,7 @@ def _updates(timers: Path) -> int:
 def _checkpoint(out: Path, run_id: str) -> str:
     behavior = next(p for p in (out / run_id).iterdir() if (p / "checkpoint.pt").is_file())
     saved = torch.load(behavior / "checkpoint.pt", weights_only=True)
-    parts = [f"update count {int(saved[UPDATE_COUNT_MODULE]['updates'])}"]
+    parts = [f"update count {int(saved[UPDATE_COUNT_MODULE]['count'])}"]
     if ENTROPY_COEFFICIENT_MODULE in saved:
         coefficient = saved[ENTROPY_COEFFICIENT_MODULE]["continuous"].exp()
         parts.append(f"entropy coefficient {coefficient.tolist()}")

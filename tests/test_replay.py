@@ -136,3 +136,17 @@ def test_a_loaded_buffer_extends_its_mirrors_in_place(tmp_path) -> None:
         key for key, storage in storages.items() if mirrored._mirrors[key]._storage is not storage
     ]
     assert rebuilt == []
+
+
+def test_a_truncated_buffer_of_singleton_entries_is_sampled_anew() -> None:
+    # Entries such as True and False are the same objects wherever they stand, so the
+    # mirror's first/last-entry check cannot see this truncation: the buffer drops its
+    # mirrors when it truncates.
+    stock, mirrored = AgentBuffer(), MirroredAgentBuffer()
+    for buffer in (stock, mirrored):
+        buffer[BufferKey.DONE].extend([False] * 10 + [True] * 30 + [False] * 60)
+    mirrored.sample_mini_batch(8)
+    for buffer in (stock, mirrored):
+        buffer.truncate(50)
+        buffer[BufferKey.DONE].extend([False] * 60)
+    _assert_same_batches(stock, mirrored, 1)

@@ -113,7 +113,9 @@ def test_missing_checkpoint_is_refused(tmp_path: Path) -> None:
         _resume(make_optimizer(behavior_spec((8,)), trainer_settings()), tmp_path / "Nothing")
 
 
-def _started_trainer(trainer_type: str, folder: Path, *, load: bool):
+def _started_trainer(
+    trainer_type: str, folder: Path, *, load: bool, init_path: str | None = None, **hyperparameters
+):
     """A trainer of `trainer_type` with its policy and 64 transitions, in `folder`."""
     from mlagents.plugins.trainer_type import register_trainer_plugins
     from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
@@ -127,7 +129,10 @@ def _started_trainer(trainer_type: str, folder: Path, *, load: bool):
     else:
         trainer_class, make_settings = DQNModelRegTrainer, dqn_settings
         spec = behavior_spec(discrete_branches=(3,))
-    settings = make_settings(buffer_init_steps=20, steps_per_update=2.0, batch_size=8)
+    settings = make_settings(
+        buffer_init_steps=20, steps_per_update=2.0, batch_size=8, **hyperparameters
+    )
+    settings.init_path = init_path
     behavior_id = BehaviorIdentifiers.from_name_behavior_id("B")
     trainer = trainer_class("B", 10, settings, True, load, 0, str(folder))
     trainer.add_policy(behavior_id, trainer.create_policy(behavior_id, spec))
@@ -182,7 +187,7 @@ def test_a_resumed_run_makes_the_updates_an_uninterrupted_run_makes(
 
 @pytest.mark.parametrize("trainer_type", ["sac_modelreg", "dqn_modelreg"])
 def test_a_checkpoint_without_the_update_count_resumes_with_the_count_of_its_step(
-    trainer_type: str, tmp_path: Path
+    trainer_type: str, tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
     trainer = _started_trainer(trainer_type, tmp_path / "B", load=False)
     assert [_updates_until(trainer, step) for step in (20, 35, 50)] == [0, 7, 7]
@@ -191,11 +196,69 @@ def test_a_checkpoint_without_the_update_count_resumes_with_the_count_of_its_ste
     del saved[UPDATE_COUNT_MODULE]  # as written before 2026-12-18
     torch.save(saved, path)
 
-    resumed = _started_trainer(trainer_type, tmp_path / "B", load=True)
+    with caplog.at_level(logging.WARNING):
+        resumed = _started_trainer(trainer_type, tmp_path / "B", load=True)
+    assert f"has no '{UPDATE_COUNT_MODULE}'" in caplog.text
     # ML-Agents' own count (step / steps_per_update = 25) would make no update until step 70.
     assert resumed.optimizer.update_count.value == 14
     assert resumed.update_steps == trainer.update_steps
     assert _updates_until(resumed, 60) == 5
+
+
+@pytest.mark.parametrize("trainer_type", ["sac_modelreg", "dqn_modelreg"])
+def test_a_run_initialised_from_a_checkpoint_counts_its_own_updates(
+    trainer_type: str, tmp_path: Path
+) -> None:
+    # --initialize-from loads every module, the saved counts too, and sets the step to 0.
+    trained = _started_trainer(trainer_type, tmp_path / "first", load=False)
+    assert [_updates_until(trained, step) for step in (20, 50)] == [0, 14]
+    if trainer_type == "dqn_modelreg":
+        trained.optimizer.end_episode()
+    path = _checkpoint(trained, 50)
+
+    initialised = _started_trainer(
+        trainer_type, tmp_path / "second", load=False, init_path=str(path)
+    )
+    assert initialised._step == 0
+    assert initialised.optimizer.update_count.value == 0
+    assert [_updates_until(initialised, step) for step in (20, 50)] == [0, 14]
+    if trainer_type == "dqn_modelreg":
+        assert initialised.optimizer.episode_count.value == 0
+
+
+def test_dqn_resumes_its_episode_count_and_the_epsilon_of_its_step(tmp_path: Path) -> None:
+    trainer = _started_trainer(
+        "dqn_modelreg",
+        tmp_path / "B",
+        load=False,
+        exploration_initial_eps=1.0,
+        exploration_final_eps=0.1,
+        exploration_steps=100,
+    )
+    for _ in range(3):
+        trainer.optimizer.end_episode()
+    _checkpoint(trainer, 50)
+    resumed = _started_trainer(
+        "dqn_modelreg",
+        tmp_path / "B",
+        load=True,
+        exploration_initial_eps=1.0,
+        exploration_final_eps=0.1,
+        exploration_steps=100,
+    )
+    assert resumed.optimizer.episode_count.value == 3
+    assert resumed.policy.actor.exploration_epsilon == pytest.approx(0.55)
+
+
+@pytest.mark.parametrize("steps_per_update", [0.7, 1.0, 2.0, 3.3, 10.0])
+def test_the_inferred_update_count_is_where_ml_agents_loop_stops(steps_per_update: float) -> None:
+    from mlagents_modelreg.counts import update_steps_at
+
+    counter = 1
+    for steps in range(0, 3000):
+        while steps / counter > steps_per_update:  # OffPolicyTrainer._update_policy
+            counter += 1
+        assert update_steps_at(steps, steps_per_update) == counter, steps
 
 
 def test_the_tuned_entropy_coefficient_is_resumed(tmp_path: Path) -> None:

@@ -24,10 +24,11 @@ class _Trainer:
     def add_policy(self, parsed_behavior_id: str, policy: object) -> None:
         from types import SimpleNamespace
 
-        from mlagents_modelreg.update_count import UpdateCount
+        from mlagents_modelreg.counts import SavedCount
 
         self.policies[parsed_behavior_id] = policy
-        self.optimizer = SimpleNamespace(update_count=UpdateCount())
+        count = SavedCount()
+        self.optimizer = SimpleNamespace(update_count=count, get_modules=lambda: {"c": count})
         self._step = 0
         self.steps_per_update = self.reward_signal_steps_per_update = 1.0
 

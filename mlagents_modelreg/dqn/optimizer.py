@@ -16,13 +16,13 @@ from mlagents_envs.timers import timed
 from torch.nn import functional
 
 from mlagents_modelreg import multistep
-from mlagents_modelreg.checkpoint import UPDATE_COUNT_MODULE
+from mlagents_modelreg.checkpoint import EPISODE_COUNT_MODULE, UPDATE_COUNT_MODULE
+from mlagents_modelreg.counts import SavedCount
 from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
 from mlagents_modelreg.networks import LatentNetworkBody, ModelRegQNetwork
 from mlagents_modelreg.regularizer import regularized_loss
 from mlagents_modelreg.replay import PrioritizedMiniBatch
 from mlagents_modelreg.settings import DQNModelRegSettings
-from mlagents_modelreg.update_count import UpdateCount
 
 
 def _forward_groups(
@@ -123,8 +123,8 @@ class DQNModelRegOptimizer(TorchOptimizer):
             1e-10,
             trainer_settings.max_steps,
         )
-        self.update_count = UpdateCount()
-        self.num_episodes = 0
+        self.update_count = SavedCount()
+        self.episode_count = SavedCount()
 
     @property
     def critic(self) -> ModelRegQNetwork:
@@ -271,13 +271,12 @@ class DQNModelRegOptimizer(TorchOptimizer):
         With `target_update_unit: episodes` the copy follows the 1st, (N+1)-th, (2N+1)-th ...
         episode, as the authors' code (`i_episode % N == 0` counted from 0). The trainer calls
         this once per episode that ends (terminal or interrupted), of any agent. The count
-        restarts with the process (a resumed run's first episode copies); the update count
-        is restored from the step (ModelRegTrainerMixin).
+        is checkpointed, so a resumed run copies where an uninterrupted one would.
         """
-        self.num_episodes += 1
+        self.episode_count.value += 1
         if (
             self.hyperparameters.target_update_unit == "episodes"
-            and (self.num_episodes - 1) % self.hyperparameters.target_update_interval == 0
+            and (self.episode_count.value - 1) % self.hyperparameters.target_update_interval == 0
         ):
             self.copy_to_target()
 
@@ -297,12 +296,12 @@ class DQNModelRegOptimizer(TorchOptimizer):
         return (torch.as_tensor(batch.importance_weights) * per_sample).mean()
 
     def get_modules(self) -> dict[str, object]:
-        """Checkpointed modules: target network, optimizer, update count, dynamics model, reward
-        signals."""
+        """Checkpointed modules: networks, optimizer, counts, dynamics model, reward signals."""
         modules: dict[str, object] = {
             "Optimizer:target_network": self.target_network,
             "Optimizer:q_optimizer": self.q_optimizer,
             UPDATE_COUNT_MODULE: self.update_count,
+            EPISODE_COUNT_MODULE: self.episode_count,
         }
         modules.update(self.dynamics.modules())
         for reward_provider in self.reward_signals.values():

@@ -112,15 +112,16 @@ class DQNModelRegTrainer(ModelRegTrainerMixin, OffPolicyTrainer):
         super().check_behavior(behavior_name, behavior_spec)
         check_action_spec(behavior_name, behavior_spec)
 
-    def create_policy(
-        self, parsed_behavior_id: BehaviorIdentifiers, behavior_spec: BehaviorSpec
-    ) -> TorchPolicy:
-        """A TorchPolicy whose actor is the epsilon-greedy ModelRegQNetwork."""
-        policy = super().create_policy(parsed_behavior_id, behavior_spec)
-        policy.actor.exploration_epsilon = (
-            self.hyperparameters.exploration_initial_eps if self.is_training else 0.0
+    def add_policy(self, parsed_behavior_id: BehaviorIdentifiers, policy: Policy) -> None:
+        """Also sets the epsilon-greedy actor's epsilon for the run's step.
+
+        A resumed run's step is known only once its checkpoint is loaded; set any earlier, its
+        first trajectory would explore with exploration_initial_eps.
+        """
+        super().add_policy(parsed_behavior_id, policy)
+        self.policy.actor.exploration_epsilon = (
+            self.hyperparameters.epsilon_at(self._step) if self.is_training else 0.0
         )
-        return policy
 
     def get_policy(self, name_behavior_id: str) -> Policy:
         """The trainer's only policy."""

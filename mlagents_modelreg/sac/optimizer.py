@@ -24,11 +24,11 @@ from mlagents.trainers.torch_entities.utils import ModelUtils
 from mlagents_envs.timers import timed
 
 from mlagents_modelreg.checkpoint import ENTROPY_COEFFICIENT_MODULE, UPDATE_COUNT_MODULE
+from mlagents_modelreg.counts import SavedCount
 from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
 from mlagents_modelreg.networks import LatentNetworkBody, ModelRegActor, latent_value_network
 from mlagents_modelreg.regularizer import DynamicsLosses, regularized_loss
 from mlagents_modelreg.settings import SACModelRegSettings
-from mlagents_modelreg.update_count import UpdateCount
 
 
 @dataclass
@@ -111,7 +111,7 @@ class SACModelRegOptimizer(TorchSACOptimizer):
                 copy.deepcopy(self.actor.network_body).requires_grad_(False).eval()
             )
         self._state: Optional[_UpdateState] = None
-        self.update_count = UpdateCount()
+        self.update_count = SavedCount()
 
     def _use_latent_value_networks(self, hyperparameters: SACModelRegSettings) -> None:
         """Replaces SAC's V and target V by networks with a latent, before anything uses them."""
