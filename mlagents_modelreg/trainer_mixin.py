@@ -112,9 +112,9 @@ class ModelRegTrainerMixin:
             logger.warning(
                 f"{self.brain_name}: resuming without the replay buffer "
                 "(hyperparameters.save_replay_buffer is false): training goes on from the "
-                "checkpoint with an empty buffer, so the rest of this run's curve is not what "
-                "an uninterrupted run gives. Set save_replay_buffer: true for runs that may be "
-                "resumed."
+                "checkpoint with an empty buffer (updates start again after buffer_init_steps "
+                "steps), so the rest of this run's curve is not what an uninterrupted run "
+                "gives. Set save_replay_buffer: true for runs that may be resumed."
             )
         super().maybe_load_replay_buffer()  # type: ignore[misc]
 
@@ -186,7 +186,8 @@ class ModelRegTrainerMixin:
         written without the count gets the one an uninterrupted run has at its step. A new
         run starts every saved count at 0, also one initialised from another run's
         checkpoint (`--initialize-from`, which loads those counts with the rest). Reward
-        signal updates (GAIL, curiosity) are counted from the step.
+        signal updates (GAIL, curiosity) are counted from the step. A run resumed without its
+        replay buffer waits buffer_init_steps steps again before it updates.
         """
         steps_with_updates = max(0, self._step - self.hyperparameters.buffer_init_steps)
         counts = [m for m in self.optimizer.get_modules().values() if isinstance(m, SavedCount)]
@@ -198,6 +199,10 @@ class ModelRegTrainerMixin:
                 update_steps_at(steps_with_updates, self.steps_per_update) - 1
             )
         self.update_steps = self.optimizer.update_count.value + 1
+        if self.load and self.update_buffer.num_experiences == 0:
+            # Resumed without a replay buffer: collect buffer_init_steps steps again before
+            # updating (ML-Agents' own count), not a burst of updates on the first batch.
+            self.update_steps = update_steps_at(self._step, self.steps_per_update)
         self.reward_signal_update_steps = update_steps_at(
             steps_with_updates, self.reward_signal_steps_per_update
         )

@@ -114,9 +114,15 @@ def test_missing_checkpoint_is_refused(tmp_path: Path) -> None:
 
 
 def _started_trainer(
-    trainer_type: str, folder: Path, *, load: bool, init_path: str | None = None, **hyperparameters
+    trainer_type: str,
+    folder: Path,
+    *,
+    load: bool,
+    init_path: str | None = None,
+    transitions: int = 64,
+    **hyperparameters,
 ):
-    """A trainer of `trainer_type` with its policy and 64 transitions, in `folder`."""
+    """A trainer of `trainer_type` with its policy and `transitions` in its buffer, in `folder`."""
     from mlagents.plugins.trainer_type import register_trainer_plugins
     from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
 
@@ -135,8 +141,10 @@ def _started_trainer(
     settings.init_path = init_path
     behavior_id = BehaviorIdentifiers.from_name_behavior_id("B")
     trainer = trainer_class("B", 10, settings, True, load, 0, str(folder))
-    trainer.add_policy(behavior_id, trainer.create_policy(behavior_id, spec))
-    trainer._append_to_update_buffer(make_batch(spec, size=64))
+    policy = trainer.create_policy(behavior_id, spec)
+    if transitions:  # where a resumed run's saved replay buffer is loaded
+        trainer._append_to_update_buffer(make_batch(spec, size=transitions))
+    trainer.add_policy(behavior_id, policy)
     return trainer
 
 
@@ -248,6 +256,19 @@ def test_dqn_resumes_its_episode_count_and_the_epsilon_of_its_step(tmp_path: Pat
     )
     assert resumed.optimizer.episode_count.value == 3
     assert resumed.policy.actor.exploration_epsilon == pytest.approx(0.55)
+
+
+def test_a_run_resumed_without_its_replay_buffer_collects_buffer_init_steps_again(
+    tmp_path: Path,
+) -> None:
+    trainer = _started_trainer("sac_modelreg", tmp_path / "B", load=False)
+    assert [_updates_until(trainer, step) for step in (20, 50)] == [0, 14]
+    _checkpoint(trainer, 50)
+    resumed = _started_trainer("sac_modelreg", tmp_path / "B", load=True, transitions=0)
+    resumed._append_to_update_buffer(make_batch(behavior_spec(), size=64))
+    assert resumed.optimizer.update_count.value == 14
+    # No update until step 70 (50 + buffer_init_steps), then one per steps_per_update.
+    assert [_updates_until(resumed, step) for step in (60, 70, 80)] == [0, 0, 5]
 
 
 @pytest.mark.parametrize("steps_per_update", [0.7, 1.0, 2.0, 3.3, 10.0])

@@ -29,6 +29,7 @@ class _Trainer:
         self.policies[parsed_behavior_id] = policy
         count = SavedCount()
         self.optimizer = SimpleNamespace(update_count=count, get_modules=lambda: {"c": count})
+        self.update_buffer = SimpleNamespace(num_experiences=0)
         self._step = 0
         self.steps_per_update = self.reward_signal_steps_per_update = 1.0
 
