@@ -302,6 +302,18 @@ def test_a_connected_host_waits_for_a_busy_trainer_past_its_timeout(
     assert "stopped answering" not in _log(tmp_path)
 
 
+def test_a_connected_host_exits_when_the_trainer_stops_in_the_middle_of_a_call(
+    echo: Path, tmp_path: Path
+) -> None:
+    # Without a deadline after the first reply, a trainer that goes away without a word
+    # (its gRPC server stopped, as when its process dies) must still end the host at once.
+    with _unity_env(echo, tmp_path, additional_args=["--timeout", "1"]) as env:
+        env.reset()
+        env._communicator.server.stop(None)  # no shutdown message, unlike env.close()
+        assert env._process.wait(timeout=20) == 0
+    assert "the trainer closed the connection" in _log(tmp_path)
+
+
 def test_host_exits_when_its_parent_dies(tmp_path: Path) -> None:
     log_file = tmp_path / "host.log"
     env = dict(os.environ, PYTHONPATH=f"{REPO}:{TESTS}")
