@@ -190,10 +190,10 @@ class ModelRegTrainerMixin:
         replay buffer waits buffer_init_steps steps again before it updates.
         """
         steps_with_updates = max(0, self._step - self.hyperparameters.buffer_init_steps)
-        counts = [m for m in self.optimizer.get_modules().values() if isinstance(m, SavedCount)]
         if not self.load:
-            for count in counts:
-                count.value = 0
+            for module in self.optimizer.get_modules().values():
+                if isinstance(module, SavedCount):
+                    module.value = 0
         if not (self.load and self.optimizer.update_count.restored):
             self.optimizer.update_count.value = (
                 update_steps_at(steps_with_updates, self.steps_per_update) - 1
