@@ -21,9 +21,10 @@ POLICY_MODULE = "Policy"
 #: start again at init_entcoef). Checkpoints written before 2026-12-18 do not hold it.
 ENTROPY_COEFFICIENT_MODULE = "Optimizer:log_entropy_coefficient"
 #: The optimizers' update count and DQN's episode count (mlagents_modelreg.counts), saved
-#: from 2026-12-18 on.
+#: from 2026-12-18 on; the reward-signal update count from 2026-12-19 on.
 UPDATE_COUNT_MODULE = "Optimizer:update_count"
 EPISODE_COUNT_MODULE = "Optimizer:episode_count"
+REWARD_SIGNAL_UPDATE_COUNT_MODULE = "Optimizer:reward_signal_update_count"
 #: Keys of the policy's state dict that make up the policy head (kept by fine-tuning).
 POLICY_HEAD_PREFIXES = ("network_body.policy_head.", "action_model.", "q_head.")
 

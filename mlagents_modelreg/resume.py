@@ -24,6 +24,7 @@ from mlagents_modelreg.checkpoint import (
     ENTROPY_COEFFICIENT_MODULE,
     EPISODE_COUNT_MODULE,
     POLICY_MODULE,
+    REWARD_SIGNAL_UPDATE_COUNT_MODULE,
     UPDATE_COUNT_MODULE,
     describe_actions,
     refusal_reason,
@@ -31,8 +32,8 @@ from mlagents_modelreg.checkpoint import (
 
 logger = get_logger(__name__)
 
-#: Modules a resumed checkpoint may lack (written before 2026-12-18), and what a run
-#: resumed without them does.
+#: Modules a resumed checkpoint may lack (written before 2026-12-18, or 2026-12-19 for the
+#: reward-signal count), and what a run resumed without them does.
 OPTIONAL_RESUME_MODULES: dict[str, str] = {
     ENTROPY_COEFFICIENT_MODULE: "the entropy coefficient starts again at init_entcoef, as "
     "in ML-Agents' own resume",
@@ -40,6 +41,8 @@ OPTIONAL_RESUME_MODULES: dict[str, str] = {
     "short by the stop are not made up",
     EPISODE_COUNT_MODULE: "the episode count starts again at 0 (the first episode copies the "
     "target network)",
+    REWARD_SIGNAL_UPDATE_COUNT_MODULE: "the reward-signal updates made before are counted "
+    "from the step, so those cut short by the stop are not made up",
 }
 
 #: How many mismatching tensors an error lists before it says "and N more".

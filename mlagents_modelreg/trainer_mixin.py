@@ -185,27 +185,33 @@ class ModelRegTrainerMixin:
         update after the resume, as an uninterrupted run would have made them). A checkpoint
         written without the count gets the one an uninterrupted run has at its step. A new
         run starts every saved count at 0, also one initialised from another run's
-        checkpoint (`--initialize-from`, which loads those counts with the rest). Reward
-        signal updates (GAIL, curiosity) are counted from the step. A run resumed without its
-        replay buffer waits buffer_init_steps steps again before it updates.
+        checkpoint (`--initialize-from`, which loads those counts with the rest). The
+        reward-signal updates (GAIL, curiosity; with extrinsic rewards alone, a mini-batch
+        drawn and not used) are counted the same way. A run resumed without its replay
+        buffer waits buffer_init_steps steps again before it updates its policy.
         """
         steps_with_updates = max(0, self._step - self.hyperparameters.buffer_init_steps)
+        counts = (
+            (self.optimizer.update_count, self.steps_per_update),
+            (self.optimizer.reward_signal_update_count, self.reward_signal_steps_per_update),
+        )
         if not self.load:
             for module in self.optimizer.get_modules().values():
                 if isinstance(module, SavedCount):
                     module.value = 0
-        if not (self.load and self.optimizer.update_count.restored):
-            self.optimizer.update_count.value = (
-                update_steps_at(steps_with_updates, self.steps_per_update) - 1
-            )
+        for count, steps_per_update in counts:
+            if not (self.load and count.restored):
+                count.value = update_steps_at(steps_with_updates, steps_per_update) - 1
         self.update_steps = self.optimizer.update_count.value + 1
+        self.reward_signal_update_steps = self.optimizer.reward_signal_update_count.value + 1
         if self.load and self.update_buffer.num_experiences == 0:
             # Resumed without a replay buffer: collect buffer_init_steps steps again before
-            # updating (ML-Agents' own count), not a burst of updates on the first batch.
+            # updating the policy (ML-Agents' own count), not a burst of updates on the first
+            # batch; the reward signals go on from the step, with no burst either.
             self.update_steps = update_steps_at(self._step, self.steps_per_update)
-        self.reward_signal_update_steps = update_steps_at(
-            steps_with_updates, self.reward_signal_steps_per_update
-        )
+            self.reward_signal_update_steps = update_steps_at(
+                steps_with_updates, self.reward_signal_steps_per_update
+            )
 
     def _pretrain_time_aligned(self, policy: Policy) -> None:
         """Fits the encoders to the alignment file's source latents (mode time_aligned).

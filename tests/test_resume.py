@@ -21,6 +21,7 @@ from trainer_helpers import (
 from mlagents_modelreg.checkpoint import (
     DYNAMICS_MODULE,
     ENTROPY_COEFFICIENT_MODULE,
+    REWARD_SIGNAL_UPDATE_COUNT_MODULE,
     UPDATE_COUNT_MODULE,
 )
 from mlagents_modelreg.export import ModelRegModelSaver
@@ -156,6 +157,14 @@ def _updates_until(trainer, step: int) -> int:
     return trainer.optimizer.update_count.value - before
 
 
+def _reward_signal_updates_until(trainer, step: int) -> int:
+    """Runs ML-Agents' reward-signal update loop at `step`; returns the updates it made."""
+    before = trainer.optimizer.reward_signal_update_count.value
+    trainer._step = step
+    trainer._update_reward_signals()
+    return trainer.optimizer.reward_signal_update_count.value - before
+
+
 def _checkpoint(trainer, step: int) -> Path:
     trainer.policy.set_step(step)
     trainer.model_saver.save_checkpoint("B", step)
@@ -191,6 +200,60 @@ def test_a_resumed_run_makes_the_updates_an_uninterrupted_run_makes(
     assert _updates_until(resumed, 50) == 4  # the rest of the burst
     assert _updates_until(resumed, 60) == _updates_until(uninterrupted, 60) == 5
     assert resumed.update_steps == uninterrupted.update_steps
+
+
+@pytest.mark.parametrize("trainer_type", ["sac_modelreg", "dqn_modelreg"])
+def test_a_resumed_run_makes_the_reward_signal_updates_an_uninterrupted_run_makes(
+    trainer_type: str, tmp_path: Path
+) -> None:
+    every_2_steps = {"reward_signal_steps_per_update": 2.0}  # DQN's default is 4
+    uninterrupted = _started_trainer(trainer_type, tmp_path / "whole", load=False, **every_2_steps)
+    assert [_reward_signal_updates_until(uninterrupted, step) for step in (20, 35, 50)] == [
+        0,
+        7,
+        7,
+    ]
+
+    # Stopped in the burst of reward-signal updates at step 50, after 3 of its 7.
+    stopped = _started_trainer(trainer_type, tmp_path / "parts", load=False, **every_2_steps)
+    assert [_reward_signal_updates_until(stopped, step) for step in (20, 35)] == [0, 7]
+    update, made = stopped.optimizer.update_reward_signals, []
+
+    def stopping_update(*args, **kwargs):
+        if len(made) == 3:
+            raise KeyboardInterrupt
+        made.append(1)
+        return update(*args, **kwargs)
+
+    stopped.optimizer.update_reward_signals = stopping_update
+    with pytest.raises(KeyboardInterrupt):
+        _reward_signal_updates_until(stopped, 50)
+    _checkpoint(stopped, 50)
+
+    resumed = _started_trainer(trainer_type, tmp_path / "parts", load=True, **every_2_steps)
+    assert resumed.optimizer.reward_signal_update_count.value == 10
+    assert _reward_signal_updates_until(resumed, 50) == 4  # the rest of the burst
+    assert _reward_signal_updates_until(resumed, 60) == 5
+    assert _reward_signal_updates_until(uninterrupted, 60) == 5
+    assert resumed.reward_signal_update_steps == uninterrupted.reward_signal_update_steps
+
+
+def test_a_checkpoint_without_the_reward_signal_count_resumes_with_the_count_of_its_step(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    trainer = _started_trainer("sac_modelreg", tmp_path / "B", load=False)
+    assert [_reward_signal_updates_until(trainer, step) for step in (20, 50)] == [0, 14]
+    path = _checkpoint(trainer, 50)
+    saved = torch.load(path, weights_only=False)
+    del saved[REWARD_SIGNAL_UPDATE_COUNT_MODULE]  # as written before 2026-12-19
+    torch.save(saved, path)
+
+    with caplog.at_level(logging.WARNING):
+        resumed = _started_trainer("sac_modelreg", tmp_path / "B", load=True)
+    assert f"has no '{REWARD_SIGNAL_UPDATE_COUNT_MODULE}'" in caplog.text
+    assert resumed.optimizer.reward_signal_update_count.value == 14
+    assert resumed.reward_signal_update_steps == trainer.reward_signal_update_steps
+    assert _reward_signal_updates_until(resumed, 60) == 5
 
 
 @pytest.mark.parametrize("trainer_type", ["sac_modelreg", "dqn_modelreg"])

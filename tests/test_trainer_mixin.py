@@ -27,8 +27,12 @@ class _Trainer:
         from mlagents_modelreg.counts import SavedCount
 
         self.policies[parsed_behavior_id] = policy
-        count = SavedCount()
-        self.optimizer = SimpleNamespace(update_count=count, get_modules=lambda: {"c": count})
+        counts = {"updates": SavedCount(), "reward signal updates": SavedCount()}
+        self.optimizer = SimpleNamespace(
+            update_count=counts["updates"],
+            reward_signal_update_count=counts["reward signal updates"],
+            get_modules=lambda: counts,
+        )
         self.update_buffer = SimpleNamespace(num_experiences=0)
         self._step = 0
         self.steps_per_update = self.reward_signal_steps_per_update = 1.0

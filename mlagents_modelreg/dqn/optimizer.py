@@ -16,7 +16,11 @@ from mlagents_envs.timers import timed
 from torch.nn import functional
 
 from mlagents_modelreg import multistep
-from mlagents_modelreg.checkpoint import EPISODE_COUNT_MODULE, UPDATE_COUNT_MODULE
+from mlagents_modelreg.checkpoint import (
+    EPISODE_COUNT_MODULE,
+    REWARD_SIGNAL_UPDATE_COUNT_MODULE,
+    UPDATE_COUNT_MODULE,
+)
 from mlagents_modelreg.counts import SavedCount
 from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
 from mlagents_modelreg.networks import LatentNetworkBody, ModelRegQNetwork
@@ -124,6 +128,7 @@ class DQNModelRegOptimizer(TorchOptimizer):
             trainer_settings.max_steps,
         )
         self.update_count = SavedCount()
+        self.reward_signal_update_count = SavedCount()
         self.episode_count = SavedCount()
 
     @property
@@ -265,6 +270,12 @@ class DQNModelRegOptimizer(TorchOptimizer):
         """Copies the Q-network's weights and BatchNorm statistics into the target network."""
         self.target_network.load_state_dict(self.q_network.state_dict())
 
+    def update_reward_signals(self, batch: AgentBuffer) -> dict[str, float]:
+        """ML-Agents' reward-signal update, counted so that a resumed run goes on with it."""
+        stats = super().update_reward_signals(batch)
+        self.reward_signal_update_count.value += 1
+        return stats
+
     def end_episode(self) -> None:
         """Counts a finished episode; copies the target network every N with unit episodes.
 
@@ -302,6 +313,7 @@ class DQNModelRegOptimizer(TorchOptimizer):
             "Optimizer:q_optimizer": self.q_optimizer,
             UPDATE_COUNT_MODULE: self.update_count,
             EPISODE_COUNT_MODULE: self.episode_count,
+            REWARD_SIGNAL_UPDATE_COUNT_MODULE: self.reward_signal_update_count,
         }
         modules.update(self.dynamics.modules())
         for reward_provider in self.reward_signals.values():

@@ -23,7 +23,11 @@ from mlagents.trainers.torch_entities.action_log_probs import ActionLogProbs
 from mlagents.trainers.torch_entities.utils import ModelUtils
 from mlagents_envs.timers import timed
 
-from mlagents_modelreg.checkpoint import ENTROPY_COEFFICIENT_MODULE, UPDATE_COUNT_MODULE
+from mlagents_modelreg.checkpoint import (
+    ENTROPY_COEFFICIENT_MODULE,
+    REWARD_SIGNAL_UPDATE_COUNT_MODULE,
+    UPDATE_COUNT_MODULE,
+)
 from mlagents_modelreg.counts import SavedCount
 from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
 from mlagents_modelreg.networks import LatentNetworkBody, ModelRegActor, latent_value_network
@@ -112,6 +116,7 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             )
         self._state: Optional[_UpdateState] = None
         self.update_count = SavedCount()
+        self.reward_signal_update_count = SavedCount()
 
     def _use_latent_value_networks(self, hyperparameters: SACModelRegSettings) -> None:
         """Replaces SAC's V and target V by networks with a latent, before anything uses them."""
@@ -289,6 +294,12 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             self.stable_encoder.load_state_dict(self.actor.network_body.state_dict())
         return self._with_regularizer_stats(stats, state, fit_losses)
 
+    def update_reward_signals(self, batch: AgentBuffer) -> dict[str, float]:
+        """ML-Agents' reward-signal update, counted so that a resumed run goes on with it."""
+        stats = super().update_reward_signals(batch)
+        self.reward_signal_update_count.value += 1
+        return stats
+
     @contextlib.contextmanager
     def _handing_to_losses(self, state: _UpdateState) -> Iterator[None]:
         """Gives `state` to sac_policy_loss and sac_value_loss for one SAC update.
@@ -338,6 +349,7 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         modules = super().get_modules()
         modules[ENTROPY_COEFFICIENT_MODULE] = self._log_ent_coef
         modules[UPDATE_COUNT_MODULE] = self.update_count
+        modules[REWARD_SIGNAL_UPDATE_COUNT_MODULE] = self.reward_signal_update_count
         modules.update(self.dynamics.modules())
         if self.stable_encoder is not None:
             modules["Optimizer:stable_encoder"] = self.stable_encoder
