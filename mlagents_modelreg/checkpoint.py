@@ -21,7 +21,7 @@ POLICY_MODULE = "Policy"
 #: start again at init_entcoef). Checkpoints written before 2026-12-18 do not hold it.
 ENTROPY_COEFFICIENT_MODULE = "Optimizer:log_entropy_coefficient"
 #: The optimizers' update count and DQN's episode count (mlagents_modelreg.counts), saved
-#: from 2026-12-18 on; the reward-signal update count from 2026-12-19 on.
+#: from 2026-12-18 on (the reward-signal update count from commit 47ea6ed on).
 UPDATE_COUNT_MODULE = "Optimizer:update_count"
 EPISODE_COUNT_MODULE = "Optimizer:episode_count"
 REWARD_SIGNAL_UPDATE_COUNT_MODULE = "Optimizer:reward_signal_update_count"

@@ -32,8 +32,8 @@ from mlagents_modelreg.checkpoint import (
 
 logger = get_logger(__name__)
 
-#: Modules a resumed checkpoint may lack (written before 2026-12-18, or 2026-12-19 for the
-#: reward-signal count), and what a run resumed without them does.
+#: Modules a resumed checkpoint may lack (written before they were added on 2026-12-18),
+#: and what a run resumed without them does.
 OPTIONAL_RESUME_MODULES: dict[str, str] = {
     ENTROPY_COEFFICIENT_MODULE: "the entropy coefficient starts again at init_entcoef, as "
     "in ML-Agents' own resume",

@@ -245,7 +245,7 @@ def test_a_checkpoint_without_the_reward_signal_count_resumes_with_the_count_of_
     assert [_reward_signal_updates_until(trainer, step) for step in (20, 50)] == [0, 14]
     path = _checkpoint(trainer, 50)
     saved = torch.load(path, weights_only=False)
-    del saved[REWARD_SIGNAL_UPDATE_COUNT_MODULE]  # as written before 2026-12-19
+    del saved[REWARD_SIGNAL_UPDATE_COUNT_MODULE]  # as written before 47ea6ed
     torch.save(saved, path)
 
     with caplog.at_level(logging.WARNING):
