@@ -45,7 +45,9 @@ class LegacyOnnxSerializer(ModelSerializer):
         """
         onnx_output_path = f"{output_filepath}.onnx"
         # Eval mode: BatchNorm layers (pixel_encoder: paper) export their running statistics.
-        with exporting_to_onnx(), eval_mode(self.policy.actor):
+        # The forked random state: tracing samples the policy's actions, which would draw
+        # from torch's generator and make the rest of the run depend on how often it saves.
+        with exporting_to_onnx(), eval_mode(self.policy.actor), torch.random.fork_rng():
             torch.onnx.export(
                 self.policy.actor,
                 self.dummy_input,

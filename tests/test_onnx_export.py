@@ -53,3 +53,14 @@ def test_onnx_actions_match_the_torch_actor(tmp_path: Path) -> None:
     np.testing.assert_allclose(outputs[0], expected.numpy(), atol=1e-5)
     assert np.abs(expected.numpy()).max() > 0
     assert outputs[1][0] == 3
+
+
+def test_export_leaves_torch_random_state_as_it_was(tmp_path: Path) -> None:
+    # Tracing samples actions; without the forked state, how often a run saves (its
+    # checkpoint_interval, a stop) would change every action it draws afterwards.
+    policy = make_policy(behavior_spec((8,)), trainer_settings())
+    torch.manual_seed(5)
+    expected = torch.rand(3)
+    torch.manual_seed(5)
+    LegacyOnnxSerializer(policy).export_policy_model(str(tmp_path / "policy"))
+    assert torch.equal(torch.rand(3), expected)
