@@ -36,7 +36,7 @@ behaviors:
         gamma: 0.99
         strength: 1.0
     keep_checkpoints: 5
-    checkpoint_interval: 100000
+    checkpoint_interval: 20000
     time_horizon: 64
     summary_freq: 10000
     max_steps: 1250000

@@ -62,7 +62,7 @@ behaviors:
         gamma: 0.999
         strength: 1.0
     keep_checkpoints: 5
-    checkpoint_interval: 20000
+    checkpoint_interval: 2000
     time_horizon: 1
     summary_freq: 2000
     max_steps: 60000
