@@ -7,8 +7,15 @@ from pathlib import Path
 import numpy as np
 import onnx
 import onnxruntime
+import pytest
 import torch
-from trainer_helpers import behavior_spec, make_policy, trainer_settings
+from trainer_helpers import (
+    behavior_spec,
+    dqn_settings,
+    make_dqn_optimizer,
+    make_policy,
+    trainer_settings,
+)
 
 from mlagents_modelreg.export import LegacyOnnxSerializer
 
@@ -55,12 +62,20 @@ def test_onnx_actions_match_the_torch_actor(tmp_path: Path) -> None:
     assert outputs[1][0] == 3
 
 
-def test_export_leaves_torch_random_state_as_it_was(tmp_path: Path) -> None:
+@pytest.mark.parametrize("trainer_type", ["sac_modelreg", "dqn_modelreg"])
+def test_export_leaves_the_random_state_as_it_was(tmp_path: Path, trainer_type: str) -> None:
     # Tracing samples actions; without the forked state, how often a run saves (its
     # checkpoint_interval, a stop) would change every action it draws afterwards.
-    policy = make_policy(behavior_spec((8,)), trainer_settings())
+    if trainer_type == "sac_modelreg":
+        policy = make_policy(behavior_spec((8,)), trainer_settings())
+    else:
+        spec = behavior_spec((8,), discrete_branches=(3,))
+        policy = make_dqn_optimizer(spec, dqn_settings()).policy
     torch.manual_seed(5)
-    expected = torch.rand(3)
+    np.random.seed(5)
+    expected = torch.rand(3), np.random.rand(3)
     torch.manual_seed(5)
+    np.random.seed(5)
     LegacyOnnxSerializer(policy).export_policy_model(str(tmp_path / "policy"))
-    assert torch.equal(torch.rand(3), expected)
+    assert torch.equal(torch.rand(3), expected[0])
+    assert np.array_equal(np.random.rand(3), expected[1])
