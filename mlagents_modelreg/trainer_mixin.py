@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import json
 import os
+import threading
 from typing import Any, ClassVar
 
 from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
@@ -91,6 +92,12 @@ class ModelRegTrainerMixin:
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.update_buffer = MirroredAgentBuffer(self.replay_capacity)
+        self._advancing = threading.RLock()
+
+    def advance(self) -> None:
+        """ML-Agents' advance (trajectories in, updates, checkpoints), never beside a save."""
+        with self._advancing:
+            super().advance()  # type: ignore[misc]
 
     @property
     def replay_capacity(self) -> int:
@@ -260,14 +267,26 @@ class ModelRegTrainerMixin:
         )
 
     def save_model(self) -> None:
-        """Saves model and replay buffer, unless set-up failed (then the run is left alone)."""
+        """Saves model and replay buffer, unless set-up failed (then the run is left alone).
+
+        With `threaded: true` ML-Agents saves from its main thread after waiting 1 s for the
+        trainer thread, which may still be inside a burst of updates (a minute of them in a
+        HalfCheetah run); the save then waits for that advance to end, so the checkpoint
+        holds one consistent state (networks, optimizer, counts and replay buffer).
+        """
         if not self.policies:
             logger.warning(
                 f"{self.brain_name}: set-up did not finish; nothing saved, the run's files are "
                 "as they were"
             )
             return
-        super().save_model()  # type: ignore[misc]
+        if not self._advancing.acquire(blocking=False):
+            logger.info(f"{self.brain_name}: saving once the trainer thread's updates end")
+            self._advancing.acquire()
+        try:
+            super().save_model()  # type: ignore[misc]
+        finally:
+            self._advancing.release()
 
     def _update_end_episode_stats(self, agent_id: str, optimizer: Any) -> None:
         self.episode_log.record(self._step, self.collected_rewards["environment"].get(agent_id, 0))

@@ -8,6 +8,10 @@ for sac_modelreg, the tuned entropy coefficient. The HalfCheetah source config s
 first burst of updates (1000 updates after each 1000-step trajectory):
 
     .venv/bin/python scripts/resume_check.py HalfCheetah.yaml HalfCheetah --out DIR
+
+With `--threaded` the updates run in ML-Agents' trainer thread; its timers are merged into
+timers.json when the main thread stops waiting for it (1 s), so updates the thread makes
+after that are in the checkpoint's count and not in the timers' figure.
 """
 
 from __future__ import annotations
@@ -30,10 +34,11 @@ from mlagents_modelreg.runs import first_free_port
 REPO = Path(__file__).resolve().parents[1]
 
 
-def _config(name: str, steps: int, buffer_init_steps: int, out: Path) -> Path:
+def _config(name: str, steps: int, buffer_init_steps: int, out: Path, threaded: bool) -> Path:
     config = yaml.safe_load((REPO / "trainer_configs" / name).read_text())
     for settings in config["behaviors"].values():
         settings.update(max_steps=steps, summary_freq=1000, checkpoint_interval=10 * steps)
+        settings["threaded"] = threaded
         settings["hyperparameters"].update(
             buffer_init_steps=buffer_init_steps, save_replay_buffer=True
         )
@@ -89,9 +94,12 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=4000)
     parser.add_argument("--buffer-init-steps", type=int, default=1000)
     parser.add_argument("--stop-after", type=int, default=2, help="episodes before SIGTERM")
+    parser.add_argument(
+        "--threaded", action="store_true", help="threaded: true (updates in a trainer thread)"
+    )
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    config = _config(args.config, args.steps, args.buffer_init_steps, args.out)
+    config = _config(args.config, args.steps, args.buffer_init_steps, args.out, args.threaded)
 
     whole = _learn(config, args.launcher, "whole", args.out)
     if whole.wait() != 0:
@@ -108,6 +116,7 @@ def main() -> None:
     if parts.wait() != 0:
         sys.exit(f"the stopped run did not save cleanly: {args.out / 'parts.log'}")
     before_stop = _updates(args.out / "parts" / "run_logs" / "timers.json")
+    at_stop = _checkpoint(args.out, "parts")
     resumed = _learn(config, args.launcher, "parts", args.out, "--resume")
     if resumed.wait() != 0:
         sys.exit(f"the resumed run failed: {args.out / 'parts-resumed.log'}")
@@ -116,6 +125,7 @@ def main() -> None:
     print(f"uninterrupted: {_updates(args.out / 'whole' / 'run_logs' / 'timers.json')} updates")
     print(f"  checkpoint: {_checkpoint(args.out, 'whole')}")
     print(f"stopped and resumed: {before_stop} + {after_stop} updates")
+    print(f"  checkpoint at the stop: {at_stop}")
     print(f"  checkpoint: {_checkpoint(args.out, 'parts')}")
 
 

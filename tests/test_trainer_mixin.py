@@ -113,3 +113,45 @@ def test_resuming_without_a_saved_replay_buffer_says_so(
     if warns:
         assert warned[0].startswith("CartPolePixelsV0: ")
         assert "save_replay_buffer" in warned[0]
+
+
+def test_a_save_waits_for_the_trainer_threads_advance() -> None:
+    # threaded: true: ML-Agents saves from its main thread after waiting 1 s for the trainer
+    # thread, which may be in the middle of a burst of updates.
+    import threading
+
+    from mlagents_modelreg.trainer_mixin import ModelRegTrainerMixin
+
+    advancing, may_finish = threading.Event(), threading.Event()
+    events: list[str] = []
+
+    class Base:
+        def __init__(self) -> None:
+            self.policies = {"B": "policy"}
+
+        def advance(self) -> None:
+            advancing.set()
+            may_finish.wait(5)
+            events.append("advance ended")
+
+        def save_model(self) -> None:
+            events.append("saved")
+
+    class Trainer(ModelRegTrainerMixin, Base):
+        replay_capacity = 10
+        brain_name = "B"
+
+    trainer = Trainer()
+    thread = threading.Thread(target=trainer.advance)
+    thread.start()
+    assert advancing.wait(5)
+    saver = threading.Thread(target=trainer.save_model)
+    saver.start()
+    saver.join(0.2)
+    assert saver.is_alive() and events == []  # the save waits
+    may_finish.set()
+    saver.join(5)
+    thread.join(5)
+    assert events == ["advance ended", "saved"]
+    trainer.save_model()  # not threaded: the lock is free again
+    assert events[-1] == "saved"
