@@ -165,6 +165,19 @@ def _reward_signal_updates_until(trainer, step: int) -> int:
     return trainer.optimizer.reward_signal_update_count.value - before
 
 
+def _interrupt_after(optimizer, method: str, *, calls: int) -> None:
+    """Makes `optimizer.<method>` raise KeyboardInterrupt (a stop) after `calls` calls."""
+    original, made = getattr(optimizer, method), []
+
+    def interrupting(*args, **kwargs):
+        if len(made) == calls:
+            raise KeyboardInterrupt
+        made.append(1)
+        return original(*args, **kwargs)
+
+    setattr(optimizer, method, interrupting)
+
+
 def _checkpoint(trainer, step: int) -> Path:
     trainer.policy.set_step(step)
     trainer.model_saver.save_checkpoint("B", step)
@@ -181,15 +194,7 @@ def test_a_resumed_run_makes_the_updates_an_uninterrupted_run_makes(
     # Stopped in the burst of updates at step 50, after 3 of its 7.
     stopped = _started_trainer(trainer_type, tmp_path / "parts", load=False)
     assert [_updates_until(stopped, step) for step in (20, 35)] == [0, 7]
-    update, made = stopped.optimizer.update, []
-
-    def stopping_update(*args, **kwargs):
-        if len(made) == 3:
-            raise KeyboardInterrupt
-        made.append(1)
-        return update(*args, **kwargs)
-
-    stopped.optimizer.update = stopping_update
+    _interrupt_after(stopped.optimizer, "update", calls=3)
     with pytest.raises(KeyboardInterrupt):
         _updates_until(stopped, 50)
     _checkpoint(stopped, 50)
@@ -217,15 +222,7 @@ def test_a_resumed_run_makes_the_reward_signal_updates_an_uninterrupted_run_make
     # Stopped in the burst of reward-signal updates at step 50, after 3 of its 7.
     stopped = _started_trainer(trainer_type, tmp_path / "parts", load=False, **every_2_steps)
     assert [_reward_signal_updates_until(stopped, step) for step in (20, 35)] == [0, 7]
-    update, made = stopped.optimizer.update_reward_signals, []
-
-    def stopping_update(*args, **kwargs):
-        if len(made) == 3:
-            raise KeyboardInterrupt
-        made.append(1)
-        return update(*args, **kwargs)
-
-    stopped.optimizer.update_reward_signals = stopping_update
+    _interrupt_after(stopped.optimizer, "update_reward_signals", calls=3)
     with pytest.raises(KeyboardInterrupt):
         _reward_signal_updates_until(stopped, 50)
     _checkpoint(stopped, 50)
