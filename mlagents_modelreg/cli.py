@@ -3,7 +3,8 @@
     mlagents-modelreg inspect SOURCE [--env envs/3DBall] [--steps 2000] [--results-dir results]
     mlagents-modelreg align SOURCE --source-env envs/3DBall --target-env envs/3DBallHard --out F
     mlagents-modelreg report RESULTS_DIR [--out DIR] [--at 120000 240000] [--threshold 50]
-    mlagents-modelreg experiment GRID.yaml [--results-dir DIR] [--base-port 5600] [--ray ADDR]
+    mlagents-modelreg experiment GRID.yaml [--results-dir DIR] [--curves-dir DIR]
+        [--keep-sources DIR] [--base-port 5600] [--ray ADDR]
 
 `inspect` says what a source run is and, given its environment, how well its dynamics model
 predicts fresh rollouts of its own policy (see mlagents_modelreg.inspect_source). `align`
@@ -83,6 +84,13 @@ def _parser() -> argparse.ArgumentParser:
         help="also write each finished run's curve here as <run id>.csv (to commit)",
     )
     grid.add_argument(
+        "--keep-sources",
+        type=Path,
+        metavar="DIR",
+        help="keep each finished source here, small enough to commit, and take the finished "
+        "sources the results folder lacks from here (a grid moved to another machine)",
+    )
+    grid.add_argument(
         "--ray",
         metavar="ADDRESS",
         help="run each run as a Ray task on this cluster, or 'local' for a Ray instance here "
@@ -111,6 +119,7 @@ def _experiment(args: argparse.Namespace) -> int:
             print_line=lambda line: print(line, flush=True),
             ray_address=args.ray,
             curves_dir=args.curves_dir,
+            keep_sources=args.keep_sources,
         )
     except (GridError, RayUnavailableError) as error:
         print(f"mlagents-modelreg experiment: {error}", file=sys.stderr)

@@ -29,7 +29,10 @@ go to ``RESULTS/<scenario>/<run id>``; a finished run (its final .onnx) is skipp
 interrupted one resumed from its checkpoint. A failed run's log is kept and listed in
 ``RESULTS/failed.txt``. When all have ended, each scenario is reported
 (mlagents_modelreg.report) into ``RESULTS/<scenario>/report``. A results folder remembers its
-grid (``RESULTS/grid.yaml``) and refuses another.
+grid (``RESULTS/grid.yaml``) and refuses another. With ``--keep-sources DIR`` each finished
+source is also kept, small enough to commit, in ``DIR/<scenario>/<run id>``, and a results
+folder that lacks a kept source takes it from there instead of training it again
+(mlagents_modelreg.kept_sources): a grid longer than one machine's life goes on elsewhere.
 """
 
 from __future__ import annotations
@@ -47,6 +50,7 @@ import attr
 import yaml
 
 from mlagents_modelreg.episode_log import read_episode_returns
+from mlagents_modelreg.kept_sources import keep_source, restore_source
 from mlagents_modelreg.paths import CONFIG_DIR, ENV_DIR
 from mlagents_modelreg.report import read_run, report, write_curve_file
 from mlagents_modelreg.runs import NOT_STARTED, RunResult, RunSpec, run_parallel
@@ -551,7 +555,9 @@ def _run_with_retries(
             try:
                 on_finished(result.spec)
             except Exception as error:  # the scenario's end exports again; the grid goes on
-                progress.print_line(f"{result.spec.run_id}: curve not written yet ({error})")
+                progress.print_line(
+                    f"{result.spec.run_id}: curve or kept source not written yet ({error})"
+                )
 
     todo = [s for s in specs if not finished(results_dir, s)]
     progress.skipped(len(specs) - len(todo))
@@ -596,6 +602,33 @@ def _export_one(folder: Path, curves_dir: Path, by_episode: bool, spec: RunSpec)
             write_curve_file(curves_dir / f"{name}.csv", curve, by_episode=by_episode)
 
 
+def _run_finished(
+    folder: Path,
+    curves_dir: Optional[Path],
+    by_episode: bool,
+    keep_dir: Optional[Path],
+    source_ids: set[str],
+    print_line: Callable[[str], None],
+    spec: RunSpec,
+) -> None:
+    """What a grid does as each run finishes: export its curve, keep it if a source."""
+    if curves_dir is not None:
+        _export_one(folder, curves_dir, by_episode, spec)
+    if keep_dir is not None and spec.run_id in source_ids and finished(folder, spec):
+        print_line(f"{spec.run_id}: kept in {keep_source(folder / spec.run_id, keep_dir)}")
+
+
+def _take_kept_sources(
+    folder: Path, sources: list[RunSpec], keep_dir: Path, print_line: Callable[[str], None]
+) -> None:
+    """Restores the kept sources this folder lacks; keeps the finished ones not kept yet."""
+    for spec in sources:
+        if restore_source(keep_dir, spec.run_id, folder):
+            print_line(f"{spec.run_id}: taken from {keep_dir / spec.run_id} (finished before)")
+        elif finished(folder, spec) and not (keep_dir / spec.run_id).is_dir():
+            print_line(f"{spec.run_id}: kept in {keep_source(folder / spec.run_id, keep_dir)}")
+
+
 def _claim(results_dir: Path, grid: Grid) -> None:
     copy = results_dir / GRID_COPY
     if copy.is_file():
@@ -618,6 +651,7 @@ def run_grid(
     run_reports: bool = True,
     ray_address: Optional[str] = None,
     curves_dir: Optional[Path] = None,
+    keep_sources: Optional[Path] = None,
 ) -> list[RunResult]:
     """Runs every scenario of a grid; returns the runs that failed after their retries.
 
@@ -631,6 +665,9 @@ def run_grid(
             started on this machine); None runs them here (mlagents_modelreg.runs).
         curves_dir: Also write each finished run's curve here as `<run id>.csv` (small
             enough to commit; `mlagents-modelreg report` reads such files).
+        keep_sources: Keep each finished source in `keep_sources/<scenario>/<run id>`
+            (small enough to commit) and take from there the finished sources the results
+            folder lacks (mlagents_modelreg.kept_sources).
     """
     _claim(results_dir, grid)
     disconnect: Optional[Callable[[], None]] = None
@@ -640,7 +677,14 @@ def run_grid(
         disconnect = connect(ray_address)
     try:
         return _run_scenarios(
-            grid, results_dir, base_port, print_line, run_reports, ray_address, curves_dir
+            grid,
+            results_dir,
+            base_port,
+            print_line,
+            run_reports,
+            ray_address,
+            curves_dir,
+            keep_sources,
         )
     finally:
         if disconnect is not None:
@@ -655,6 +699,7 @@ def _run_scenarios(
     run_reports: bool,
     ray_address: Optional[str],
     curves_dir: Optional[Path],
+    keep_sources: Optional[Path],
 ) -> list[RunResult]:
     planned = [(plan, *plan_runs(plan)) for plan in grid.scenarios]
     total = sum(len(sources) + len(targets) for _, sources, targets in planned)
@@ -664,12 +709,21 @@ def _run_scenarios(
     for index, (plan, sources, targets) in enumerate(planned):
         folder = results_dir / plan.name
         port = base_port + 1000 * index
-        on_finished = None
-        if curves_dir is not None:
-            # Each run's curve as soon as it finishes: a grid stopped half-way keeps them.
-            on_finished = functools.partial(
-                _export_one, folder, curves_dir, plan.scenario.by_episode
-            )
+        keep_dir = keep_sources / plan.name if keep_sources is not None else None
+        if keep_dir is not None:
+            folder.mkdir(parents=True, exist_ok=True)
+            _take_kept_sources(folder, sources, keep_dir, print_line)
+        # Each run's curve (and kept source) as soon as it finishes: a grid stopped half-way
+        # keeps them.
+        on_finished = functools.partial(
+            _run_finished,
+            folder,
+            curves_dir,
+            plan.scenario.by_episode,
+            keep_dir,
+            {spec.run_id for spec in sources},
+            print_line,
+        )
         targets = _with_alignment_files(folder, targets)
         # One pool for sources and targets: a target starts once its own source is done.
         prepare = functools.partial(

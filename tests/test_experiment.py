@@ -198,7 +198,8 @@ def test_time_aligned_targets_get_their_sources_pairs_before_they_run(
     (call,) = fake.calls  # sources and targets in one pool
     sources, targets = call[:2], call[2:]
     assert [s.run_id for s in sources] == ["3DBall-source-s0", "3DBall-source-s1"]
-    assert written == [("alignment-3DBallHard.npz", 0), ("alignment-3DBallHard.npz", 1)]
+    # Each target's file just before it starts; two workers start them in either order.
+    assert sorted(written) == [("alignment-3DBallHard.npz", 0), ("alignment-3DBallHard.npz", 1)]
     for target in targets:
         pairs = Path(target.overrides["alignment_data"])
         assert pairs.is_absolute() and pairs.read_bytes() == b"pairs"
@@ -398,3 +399,76 @@ def test_a_target_not_started_because_its_source_failed_keeps_its_own_retries(
         for line in lines
     )
     assert lines[-1].startswith("[6/6 done, 0 failed]")
+
+
+def test_kept_sources_let_a_grid_go_on_in_another_results_folder(tmp_path, monkeypatch) -> None:
+    import json
+
+    import torch
+
+    from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, POLICY_MODULE
+
+    class RunsWithStatus(FakeRuns):
+        def run(self, spec: RunSpec, *, results_dir: Path, **kwargs: Any) -> RunResult:
+            result = super().run(spec, results_dir=results_dir, **kwargs)
+            run_dir = results_dir / spec.run_id
+            torch.save(
+                {
+                    DYNAMICS_MODULE: {"transition.weight": torch.ones(4, 4)},
+                    POLICY_MODULE: {"w": torch.ones(2)},
+                    "Optimizer:value_optimizer": {"state": torch.ones(100)},
+                },
+                run_dir / spec.env / "checkpoint.pt",
+            )
+            status = {spec.env: {"final_checkpoint": {"steps": spec.max_steps}}}
+            (run_dir / "run_logs").mkdir(exist_ok=True)
+            (run_dir / "run_logs" / "training_status.json").write_text(json.dumps(status))
+            return result
+
+    grid = load_grid(_grid(tmp_path, GOOD))
+    fake = RunsWithStatus({}).install(monkeypatch)
+    keep, lines = tmp_path / "kept", []
+    run_grid(
+        grid, tmp_path / "first", print_line=lines.append, run_reports=False, keep_sources=keep
+    )
+    kept = sorted(p.name for p in (keep / "3dball").iterdir())
+    assert kept == ["3DBall-source-s0", "3DBall-source-s1"]
+    assert any(line.startswith("3DBall-source-s0: kept in ") for line in lines)
+
+    fake.started.clear()
+    lines.clear()
+    run_grid(
+        grid, tmp_path / "second", print_line=lines.append, run_reports=False, keep_sources=keep
+    )
+    assert sorted(fake.started) == [
+        "3DBallHard-single-s0",
+        "3DBallHard-single-s1",
+        "3DBallHard-transfer-s0",
+        "3DBallHard-transfer-s1",
+    ]
+    assert any(line.startswith("3DBall-source-s1: taken from ") for line in lines)
+    assert (tmp_path / "second" / "3dball" / "3DBall-source-s0" / "3DBall.onnx").is_file()
+
+
+def test_finished_sources_of_an_earlier_invocation_are_kept_when_asked(
+    tmp_path, monkeypatch
+) -> None:
+    import json
+
+    import torch
+
+    from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
+
+    grid = load_grid(_grid(tmp_path, GOOD))
+    source = tmp_path / "results" / "3dball" / "3DBall-source-s0"
+    (source / "3DBall").mkdir(parents=True)
+    torch.save({DYNAMICS_MODULE: {}}, source / "3DBall" / "checkpoint.pt")
+    (source / "3DBall.onnx").write_bytes(b"")
+    (source / "run_logs").mkdir()
+    status = {"3DBall": {"final_checkpoint": {"steps": 1000}}}
+    (source / "run_logs" / "training_status.json").write_text(json.dumps(status))
+    fake = FakeRuns({}).install(monkeypatch)
+    keep = tmp_path / "kept"
+    run_grid(grid, tmp_path / "results", print_line=lambda _: None, keep_sources=keep)
+    assert "3DBall-source-s0" not in fake.started
+    assert (keep / "3dball" / "3DBall-source-s0" / "3DBall" / "checkpoint.pt").is_file()

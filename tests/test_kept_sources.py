@@ -1,0 +1,77 @@
+"""Kept sources: a finished source small enough to commit, restored where a grid goes on."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import torch
+from trainer_helpers import behavior_spec, make_optimizer, save_checkpoint, trainer_settings
+
+from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, POLICY_MODULE, load_source
+from mlagents_modelreg.experiment import finished
+from mlagents_modelreg.kept_sources import keep_source, restore_source
+from mlagents_modelreg.runs import RunSpec
+
+
+def _finished_source(results: Path, steps: int = 1000) -> Path:
+    """A source run folder as mlagents-learn leaves it, with a real checkpoint."""
+    run_dir = results / "HalfCheetah-source-s0"
+    behavior = run_dir / "HalfCheetah"
+    save_checkpoint(make_optimizer(behavior_spec((8,)), trainer_settings()), behavior, steps)
+    (behavior / "episodes.csv").write_text("step,return\n1000,-3.5\n")
+    (behavior / "events.out.tfevents.1.vm.1.0").write_bytes(b"events")
+    (behavior / "last_replay_buffer.hdf5").write_bytes(b"x" * 1000)
+    (run_dir / "HalfCheetah.onnx").write_bytes(b"onnx")
+    final = {"steps": steps, "file_path": str(run_dir / "HalfCheetah.onnx"), "reward": 1.0}
+    status = {"HalfCheetah": {"checkpoints": [final], "final_checkpoint": final}}
+    status["metadata"] = {"mlagents_version": "1.1.0"}  # type: ignore[assignment]
+    (run_dir / "run_logs").mkdir()
+    (run_dir / "run_logs" / "training_status.json").write_text(json.dumps(status))
+    return run_dir
+
+
+def _spec(max_steps: int = 1000) -> RunSpec:
+    return RunSpec("HalfCheetah.yaml", "HalfCheetah", "HalfCheetah-source-s0", max_steps)
+
+
+def test_a_kept_source_holds_what_targets_load_and_nothing_of_this_machine(
+    tmp_path: Path,
+) -> None:
+    run_dir = _finished_source(tmp_path / "results")
+    kept = keep_source(run_dir, tmp_path / "kept")
+    assert kept == tmp_path / "kept" / "HalfCheetah-source-s0"
+    assert sorted(str(p.relative_to(kept)) for p in kept.rglob("*") if p.is_file()) == [
+        "HalfCheetah.onnx",
+        "HalfCheetah/checkpoint.pt",
+        "HalfCheetah/episodes.csv",
+        "HalfCheetah/events.out.tfevents.1.vm.1.0",
+        "run_logs/training_status.json",
+    ]
+    original = torch.load(run_dir / "HalfCheetah" / "checkpoint.pt", weights_only=True)
+    slim = torch.load(kept / "HalfCheetah" / "checkpoint.pt", weights_only=True)
+    assert set(slim) == {DYNAMICS_MODULE, POLICY_MODULE} < set(original)
+    source = load_source(str(kept / "HalfCheetah" / "checkpoint.pt"))
+    for key, value in original[DYNAMICS_MODULE].items():
+        assert torch.equal(source.dynamics_state[key], value), key
+    for path in kept.rglob("*"):
+        if path.is_file() and path.suffix in {".json", ".csv"}:
+            assert str(tmp_path) not in path.read_text(), path
+
+
+def test_a_restored_source_counts_as_finished_and_a_run_already_there_is_left_alone(
+    tmp_path: Path,
+) -> None:
+    keep_dir = tmp_path / "kept"
+    keep_source(_finished_source(tmp_path / "first"), keep_dir)
+    elsewhere = tmp_path / "elsewhere"
+    assert not finished(elsewhere, _spec())
+    assert restore_source(keep_dir, "HalfCheetah-source-s0", elsewhere)
+    assert finished(elsewhere, _spec())
+    assert not finished(elsewhere, _spec(max_steps=2000))  # kept at 1000 steps only
+
+    started_here = tmp_path / "started"
+    (started_here / "HalfCheetah-source-s0" / "HalfCheetah").mkdir(parents=True)
+    assert not restore_source(keep_dir, "HalfCheetah-source-s0", started_here)
+    assert list((started_here / "HalfCheetah-source-s0").rglob("*.pt")) == []
+    assert not restore_source(keep_dir, "HalfCheetah-source-s1", elsewhere)  # none kept
