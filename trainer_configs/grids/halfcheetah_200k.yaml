@@ -8,7 +8,7 @@
 # replay buffers are saved with each checkpoint and when a run is stopped, so a resumed run goes
 # on with its data).
 #   mlagents-modelreg experiment trainer_configs/grids/halfcheetah_200k.yaml --results-dir <dir> \
-#       --curves-dir docs/results/mujoco/runs
+#       --curves-dir docs/results/mujoco/runs --keep-sources docs/results/mujoco/sources
 name: halfcheetah-200k
 workers: 2
 retries: 1
