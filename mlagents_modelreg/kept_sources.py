@@ -7,7 +7,8 @@ DIR` writes each source that finishes to ``DIR/<scenario>/<run id>``: per behavi
 the policy; no critic, optimizer states or replay buffer: about 1.2 MB for HalfCheetah, not
 8), the episode log and the TensorBoard events (the run's curve), and the final step in
 `run_logs/training_status.json`. A grid started where its results folder lacks a source
-takes the kept one instead of training it again.
+takes the kept one instead of training it again. A kept source cannot be resumed (`--resume`
+needs what was left out); to train a source longer, keep its whole run folder.
 """
 
 from __future__ import annotations
@@ -34,7 +35,8 @@ def keep_source(run_dir: Path, keep_dir: Path) -> Path:
         keep_dir: Where the scenario's kept sources go; the copy is ``keep_dir/<run id>``.
     """
     kept = keep_dir / run_dir.name
-    status = json.loads((run_dir / _STATUS).read_text())
+    status_file = run_dir / _STATUS
+    status = json.loads(status_file.read_text()) if status_file.is_file() else {}
     kept_status: dict[str, object] = {"metadata": status.get("metadata", {})}
     for behavior_dir in sorted(p.parent for p in run_dir.glob(f"*/{CHECKPOINT_NAME}")):
         behavior = behavior_dir.name
@@ -46,8 +48,9 @@ def keep_source(run_dir: Path, keep_dir: Path) -> Path:
             if (behavior_dir / name).is_file():
                 shutil.copy2(behavior_dir / name, target / name)
         shutil.copy2(run_dir / f"{behavior}.onnx", kept / f"{behavior}.onnx")
-        steps = status[behavior]["final_checkpoint"]["steps"]
-        kept_status[behavior] = {"final_checkpoint": {"steps": steps}}
+        final = status.get(behavior, {}).get("final_checkpoint", {})
+        if "steps" in final:  # without it the grid trusts the .onnx, as for the original
+            kept_status[behavior] = {"final_checkpoint": {"steps": final["steps"]}}
     (kept / _STATUS).parent.mkdir(parents=True, exist_ok=True)
     (kept / _STATUS).write_text(json.dumps(kept_status, indent=4) + "\n")
     return kept

@@ -75,3 +75,13 @@ def test_a_restored_source_counts_as_finished_and_a_run_already_there_is_left_al
     assert not restore_source(keep_dir, "HalfCheetah-source-s0", started_here)
     assert list((started_here / "HalfCheetah-source-s0").rglob("*.pt")) == []
     assert not restore_source(keep_dir, "HalfCheetah-source-s1", elsewhere)  # none kept
+
+
+def test_a_source_without_a_training_status_is_kept_and_trusted_by_its_onnx(
+    tmp_path: Path,
+) -> None:
+    run_dir = _finished_source(tmp_path / "results")
+    (run_dir / "run_logs" / "training_status.json").unlink()  # a run from elsewhere
+    keep_source(run_dir, tmp_path / "kept")
+    assert restore_source(tmp_path / "kept", run_dir.name, tmp_path / "elsewhere")
+    assert finished(tmp_path / "elsewhere", _spec()) == finished(run_dir.parent, _spec())
