@@ -1,9 +1,9 @@
 # halfcheetah -> halfcheetah more-sensor at the paper's 200k report point (issue 9): transfer
 # and single, 3 seeds, 300k-step sources (the paper states no source length; see
-# docs/results/mujoco/authors-code-review.md), 200k-step targets. About 23 hours of training
-# alone on a 2-core CPU machine, 15-18 hours two at a time (projected: a source measured on
-# 2026-12-18 at 510 s per 10k steps once its updates run, so 4.3 h per 300k source; targets at
-# about 250-300 s per 10k, benchmarks/RESULTS.md, so 1.5-2 h per 200k): run the same command again
+# docs/results/mujoco/authors-code-review.md), 200k-step targets. About 20 hours two at a
+# time on a 2-core CPU machine (measured on 2026-12-18 two at a time: a 300k source 4.3 h at
+# 500-525 s per 10k steps once its updates run, a target about 470 s per 10k, so 2.6 h per
+# 200k): run the same command again
 # to go on (finished runs are skipped, a stopped one resumes from its last checkpoint; the
 # replay buffers are saved with each checkpoint and when a run is stopped, so a resumed run goes
 # on with its data).
