@@ -27,6 +27,7 @@ from mlagents.trainers.torch_entities.model_serialization import (
 )
 from mlagents_envs.logging_util import get_logger
 
+from mlagents_modelreg.atomic_write import replaced_atomically
 from mlagents_modelreg.checkpoint import describe_actions
 from mlagents_modelreg.networks import eval_mode
 from mlagents_modelreg.resume import check_resume
@@ -83,7 +84,8 @@ def describe_run(trainer_settings: TrainerSettings, policy: Optional[TorchPolicy
 
 
 class ModelRegModelSaver(TorchModelSaver):
-    """TorchModelSaver whose exporter is LegacyOnnxSerializer and whose resume is strict.
+    """TorchModelSaver whose exporter is LegacyOnnxSerializer, whose resume is strict and
+    whose checkpoints a kill cannot truncate.
 
     ML-Agents loads a resumed checkpoint module by module and re-initialises what does not
     fit; this saver first checks that every registered module fits the file
@@ -102,6 +104,25 @@ class ModelRegModelSaver(TorchModelSaver):
         super().register(module)
         if not had_exporter and self.exporter is not None:
             self.exporter = LegacyOnnxSerializer(self.policy)
+
+    def save_checkpoint(self, behavior_name: str, step: int) -> tuple[str, list[str]]:
+        """TorchModelSaver.save_checkpoint with each `.pt` file written whole or not at all.
+
+        ML-Agents `torch.save`s in place; a run killed during the write of `checkpoint.pt`,
+        the file `--resume` reads, could not be resumed at all.
+
+        Returns:
+            The step's `.onnx` path and, as auxiliary file, its `.pt` path (as ML-Agents).
+        """
+        os.makedirs(self.model_path, exist_ok=True)
+        checkpoint_path = os.path.join(self.model_path, f"{behavior_name}-{step}")
+        state_dict = {name: module.state_dict() for name, module in self.modules.items()}
+        step_checkpoint = f"{checkpoint_path}.pt"
+        for path in (step_checkpoint, os.path.join(self.model_path, DEFAULT_CHECKPOINT_NAME)):
+            with replaced_atomically(path) as file:
+                torch.save(state_dict, file)
+        self.export(checkpoint_path, behavior_name)
+        return f"{checkpoint_path}.onnx", [step_checkpoint]
 
     def initialize_or_load(self, policy: Optional[TorchPolicy] = None) -> None:
         """As TorchModelSaver, after checking a resumed checkpoint fits every module.

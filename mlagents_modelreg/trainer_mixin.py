@@ -21,6 +21,7 @@ from mlagents.trainers.trajectory import ObsUtil
 from mlagents_envs.base_env import BehaviorSpec
 from mlagents_envs.logging_util import get_logger
 
+from mlagents_modelreg.atomic_write import replaced_atomically
 from mlagents_modelreg.counts import SavedCount, update_steps_at
 from mlagents_modelreg.episode_log import EpisodeLog
 from mlagents_modelreg.export import ModelRegModelSaver
@@ -93,6 +94,7 @@ class ModelRegTrainerMixin:
         super().__init__(*args, **kwargs)
         self.update_buffer = MirroredAgentBuffer(self.replay_capacity)
         self._advancing = threading.RLock()
+        self._replay_buffer_saved_at: tuple[int, int] | None = None
 
     def advance(self) -> None:
         """ML-Agents' advance (trajectories in, updates, checkpoints), never beside a save."""
@@ -124,6 +126,26 @@ class ModelRegTrainerMixin:
                 "gives. Set save_replay_buffer: true for runs that may be resumed."
             )
         super().maybe_load_replay_buffer()  # type: ignore[misc]
+
+    def save_replay_buffer(self) -> None:
+        """ML-Agents' own file, written whole or not at all, and once per state.
+
+        ML-Agents writes it in place (a kill during the write leaves a truncated file, which
+        the resume cannot read) and, at the end of a run, twice: OffPolicyTrainer.save_model
+        saves it in `_checkpoint` and again after it (seconds for a HalfCheetah run, minutes
+        for a large pixel buffer). A buffer unchanged since the last save (same step, same
+        size) is not written again.
+        """
+        state = (int(self._step), self.update_buffer.num_experiences)
+        filename = os.path.join(self.artifact_path, "last_replay_buffer.hdf5")
+        if state == self._replay_buffer_saved_at and os.path.isfile(filename):
+            logger.debug(f"Experience Replay Buffer unchanged since its last save: {filename}")
+            return
+        logger.info(f"Saving Experience Replay Buffer to {filename}...")
+        with replaced_atomically(filename) as file:
+            self.update_buffer.save_to_file(file)
+        logger.info(f"Saved Experience Replay Buffer ({os.path.getsize(filename)} bytes).")
+        self._replay_buffer_saved_at = state
 
     def actor_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of `actor_class` besides ML-Agents' own four."""

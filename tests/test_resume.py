@@ -371,3 +371,67 @@ def test_a_checkpoint_without_the_entropy_coefficient_resumes_with_a_warning(
     assert resumed._log_ent_coef.continuous.exp().item() == pytest.approx(0.2)
     assert f"has no '{ENTROPY_COEFFICIENT_MODULE}'" in caplog.text
     assert "starts again at init_entcoef" in caplog.text
+
+
+def _write_half_then_stop(file) -> None:
+    """Stands for a save killed half-way: some bytes written, then the stop."""
+    if isinstance(file, (str, Path)):  # torch.save's own open(path, "wb")
+        Path(file).write_bytes(b"PK\x03\x04 half of a file")
+    else:
+        file.write(b"PK\x03\x04 half of a file")
+    raise KeyboardInterrupt
+
+
+def test_a_stop_while_the_checkpoint_is_written_leaves_the_last_one(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    trainer = _started_trainer("sac_modelreg", tmp_path / "B", load=False)
+    _checkpoint(trainer, 50)
+    save, calls = torch.save, []
+
+    def stopped_in_the_second_file(state, file) -> None:  # the step's .pt, then checkpoint.pt
+        calls.append(file)
+        if len(calls) == 2:
+            _write_half_then_stop(file)
+        save(state, file)
+
+    with monkeypatch.context() as patched:
+        patched.setattr(torch, "save", stopped_in_the_second_file)
+        with pytest.raises(KeyboardInterrupt):
+            _checkpoint(trainer, 60)
+    resumed = _started_trainer("sac_modelreg", tmp_path / "B", load=True)
+    assert resumed._step == 50
+
+
+@pytest.mark.parametrize("trainer_type", ["sac_modelreg", "dqn_modelreg"])
+def test_the_replay_buffer_is_written_once_per_save_and_never_half(
+    trainer_type: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    trainer = _started_trainer(trainer_type, tmp_path / "B", load=False, save_replay_buffer=True)
+    trainer.policy.set_step(50)
+    trainer._step = 50
+    writes: list[int] = []
+    save_to_file = trainer.update_buffer.save_to_file
+
+    def counted(file) -> None:
+        writes.append(1)
+        save_to_file(file)
+
+    monkeypatch.setattr(trainer.update_buffer, "save_to_file", counted)
+    trainer.save_model()  # OffPolicyTrainer.save_model asks for the buffer twice
+    assert len(writes) == 1
+    trainer._append_to_update_buffer(make_batch(trainer.policy.behavior_spec, size=8))
+    trainer._step = 58
+    trainer.save_replay_buffer()  # a changed buffer is written again
+    assert len(writes) == 2
+
+    monkeypatch.setattr(trainer.update_buffer, "save_to_file", _write_half_then_stop)
+    trainer._append_to_update_buffer(make_batch(trainer.policy.behavior_spec, size=8))
+    trainer._step = 66
+    with pytest.raises(KeyboardInterrupt):
+        trainer.save_replay_buffer()
+    resumed = _started_trainer(
+        trainer_type, tmp_path / "B", load=True, transitions=0, save_replay_buffer=True
+    )
+    resumed.maybe_load_replay_buffer()
+    assert resumed.update_buffer.num_experiences == 72  # the buffer of the last whole save
