@@ -141,6 +141,7 @@ def test_ctrl_c_writes_checkpoint_and_onnx(tmp_path: Path) -> None:
         process.wait(timeout=120)
     finally:
         process.kill()
+    assert process.returncode == 0, log.read_text()[-2000:]
     checkpoint = tmp_path / "interrupted" / "3DBall" / "checkpoint.pt"
     assert checkpoint.is_file(), log.read_text()[-2000:]
     assert DYNAMICS_MODULE in torch.load(checkpoint, weights_only=True)

@@ -105,6 +105,7 @@ def test_resume_of_transfer_run_whose_source_moved_leaves_the_run_as_it_was(runs
         (runs / "source-moved").rename(runs / "source")
     assert completed.returncode != 0
     assert "transfer_from" in _output(completed)
+    assert "set-up did not finish; nothing saved" in _output(completed)
     assert _digests(run) == before
 
 
@@ -141,7 +142,7 @@ def test_sigterm_saves_like_ctrl_c_and_leaves_no_process(tmp_path: Path) -> None
         process.wait(timeout=120)
     finally:
         process.kill()
-    assert process.returncode in (0, 143), log.read_text()[-2000:]
+    assert process.returncode == 0, log.read_text()[-2000:]
     checkpoint = tmp_path / "terminated" / "3DBall" / "checkpoint.pt"
     assert DYNAMICS_MODULE in torch.load(checkpoint, weights_only=True)
     assert (tmp_path / "terminated" / "3DBall.onnx").is_file()

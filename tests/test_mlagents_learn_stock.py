@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import onnx
 import onnxruntime
 import pytest
 import yaml
@@ -52,6 +53,7 @@ CASES = {
 
 
 def _check_onnx(path: Path, expected_outputs: set[str]) -> None:
+    assert [opset.version for opset in onnx.load(str(path)).opset_import] == [9]
     session = onnxruntime.InferenceSession(str(path))
     names = {output.name for output in session.get_outputs()}
     assert COMMON_OUTPUTS | expected_outputs <= names, names

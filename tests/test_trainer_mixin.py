@@ -155,3 +155,24 @@ def test_a_save_waits_for_the_trainer_threads_advance() -> None:
     assert events == ["advance ended", "saved"]
     trainer.save_model()  # not threaded: the lock is free again
     assert events[-1] == "saved"
+
+
+def test_a_trainer_whose_set_up_failed_saves_nothing(caplog: pytest.LogCaptureFixture) -> None:
+    # ML-Agents saves every trainer in a `finally:`, also one whose optimizer never got built.
+    from mlagents_modelreg.trainer_mixin import ModelRegTrainerMixin
+
+    saved: list[str] = []
+
+    class Base:
+        def save_model(self) -> None:
+            saved.append("saved")
+
+    class Trainer(ModelRegTrainerMixin, Base):
+        brain_name = "3DBall"
+
+    trainer = object.__new__(Trainer)
+    trainer.policies = {}
+    with caplog.at_level("WARNING"):
+        trainer.save_model()
+    assert saved == []
+    assert "3DBall: set-up did not finish; nothing saved" in caplog.text
