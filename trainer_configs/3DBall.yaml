@@ -9,8 +9,9 @@
 # encoders) while the encoders learn from SAC's losses alone: regularizer_weight 0. The
 # paper's Algorithm 1 also regularises the source encoder; set regularizer_weight > 0 for
 # that. max_steps is 120k instead of the fork's 300k: the stand-in's source is at the
-# maximum return by about 70k steps. From ML-Agents' own config/sac/3DBall.yaml: learning
-# rate 3e-4 constant, tau 0.005, gamma 0.99.
+# maximum return by 60-72k steps (5 seeds, docs/results/3dball/runs/3DBall-source-s*.csv).
+# From ML-Agents' own config/sac/3DBall.yaml: learning rate 3e-4 constant, tau 0.005,
+# gamma 0.99.
 behaviors:
   3DBall:
     trainer_type: sac_modelreg

@@ -1,6 +1,6 @@
 # 3DBall -> 3DBallHard (broken sensor) at the budget of the paper's figure: the target for 300k
 # steps, every method, 10 seeds (the paper averages 10). Sources: 120k steps (the stand-in's
-# source is at the top by ~60k; see trainer_configs/3DBall.yaml).
+# source is at the top by 60-72k; see trainer_configs/3DBall.yaml).
 #   mlagents-modelreg experiment trainer_configs/grids/3dball.yaml
 name: 3dball
 workers: 2

@@ -1,5 +1,5 @@
 # Acrobot -> Acrobot pixels (vec-to-pixel, DQN) at the paper's budget: 500k target steps,
-# transfer, single and auxiliary, 10 seeds.
+# transfer, single, auxiliary and time-aligned, 10 seeds.
 #   mlagents-modelreg experiment trainer_configs/grids/acrobot.yaml
 name: acrobot
 workers: 2

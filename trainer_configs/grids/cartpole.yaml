@@ -1,5 +1,5 @@
 # CartPole -> CartPole pixels (vec-to-pixel, DQN) as the paper's figure: 200 episodes of
-# CartPole-v0, transfer, single and auxiliary, 10 seeds; sources also 200 episodes (the
+# CartPole-v0, transfer, single, auxiliary and time-aligned, 10 seeds; sources also 200 episodes (the
 # authors' pixel_cart.sh).
 #   mlagents-modelreg experiment trainer_configs/grids/cartpole.yaml
 name: cartpole

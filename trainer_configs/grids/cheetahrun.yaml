@@ -1,5 +1,6 @@
 # cheetah-run -> cheetah-run pixels (vec-to-pixel, SAC) at the paper's budget: 125k steps
-# (500k environment steps with action repeat 4), transfer, single and auxiliary, 10 seeds.
+# (500k environment steps with action repeat 4), transfer, single, auxiliary and
+# time-aligned, 10 seeds.
 #   mlagents-modelreg experiment trainer_configs/grids/cheetahrun.yaml
 name: cheetahrun
 workers: 2
