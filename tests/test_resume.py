@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import logging
-import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 from trainer_helpers import (
+    RunsCodeWhenUnpickled,
     behavior_spec,
     dqn_settings,
     make_batch,
@@ -110,21 +110,11 @@ def test_truncated_or_foreign_file_is_refused_whole(tmp_path: Path, content: byt
     assert path.read_bytes() == content
 
 
-class _RunsCode:
-    """Pickles to a call of os.makedirs(marker): code that runs when the file is unpickled."""
-
-    def __init__(self, marker: str) -> None:
-        self.marker = marker
-
-    def __reduce__(self):
-        return (os.makedirs, (self.marker,))
-
-
 def test_a_checkpoint_with_code_in_it_is_refused_and_nothing_runs(tmp_path: Path) -> None:
     spec = behavior_spec((8,))
     path = save_checkpoint(make_optimizer(spec, trainer_settings()), tmp_path / "R")
     marker = tmp_path / "code-ran"
-    torch.save({DYNAMICS_MODULE: _RunsCode(str(marker))}, path)
+    torch.save({DYNAMICS_MODULE: RunsCodeWhenUnpickled(str(marker))}, path)
     content = path.read_bytes()
     with pytest.raises(ResumeCheckpointError) as error:
         _resume(make_optimizer(spec, trainer_settings()), path.parent)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import contextlib
 import copy
-import os
 import pickle
 from pathlib import Path
 
@@ -13,6 +12,7 @@ import torch
 from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.sac.optimizer_torch import TorchSACOptimizer
 from trainer_helpers import (
+    RunsCodeWhenUnpickled,
     behavior_spec,
     make_batch,
     make_optimizer,
@@ -262,19 +262,11 @@ def test_file_that_is_not_a_checkpoint_is_refused(tmp_path: Path) -> None:
         make_optimizer(behavior_spec((45,)), settings)
 
 
-class _Exploit:
-    def __init__(self, marker: str) -> None:
-        self.marker = marker
-
-    def __reduce__(self):
-        return (os.makedirs, (self.marker,))
-
-
 def test_loading_a_source_never_runs_code_from_it(tmp_path: Path) -> None:
     marker = tmp_path / "code-ran"
     evil = tmp_path / "evil.pt"
     with open(evil, "wb") as file:
-        pickle.dump({DYNAMICS_MODULE: _Exploit(str(marker))}, file)
+        pickle.dump({DYNAMICS_MODULE: RunsCodeWhenUnpickled(str(marker))}, file)
     settings = trainer_settings(mode="transfer", transfer_from=str(evil))
     with pytest.raises(SourceCheckpointError, match="cannot be read safely"):
         make_optimizer(behavior_spec((45,)), settings)
@@ -425,7 +417,7 @@ def test_transfer_with_regularized_critic_keeps_the_source_model_frozen(tmp_path
 
 def test_unsafe_source_is_reported_whole_and_as_not_executed(tmp_path: Path) -> None:
     evil = tmp_path / "evil.pt"
-    torch.save({DYNAMICS_MODULE: _Exploit(str(tmp_path / "code-ran"))}, evil)
+    torch.save({DYNAMICS_MODULE: RunsCodeWhenUnpickled(str(tmp_path / "code-ran"))}, evil)
     settings = trainer_settings(mode="transfer", transfer_from=str(evil))
     with pytest.raises(SourceCheckpointError) as error:
         make_optimizer(behavior_spec((45,)), settings)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -199,3 +200,13 @@ def save_checkpoint(optimizer: Any, folder: Path, step: int = 10) -> Path:
     saver.register(optimizer)
     saver.save_checkpoint("Source", step)
     return folder / "checkpoint.pt"
+
+
+class RunsCodeWhenUnpickled:
+    """Pickles to a call of os.makedirs(marker): a file that runs code when it is unpickled."""
+
+    def __init__(self, marker: str) -> None:
+        self.marker = marker
+
+    def __reduce__(self) -> tuple[Any, tuple[str]]:
+        return (os.makedirs, (self.marker,))
