@@ -5,6 +5,8 @@ from __future__ import annotations
 import os
 from typing import TextIO
 
+from mlagents_modelreg.atomic_write import replaced_atomically
+
 #: The file's name in the behaviour's folder.
 EPISODES_FILE = "episodes.csv"
 
@@ -39,13 +41,41 @@ class EpisodeLog:
         self._file.write(f"{step},{episode_return:.6g}\n")
         self._file.flush()
 
+    def forget_after(self, step: int) -> int:
+        """Drops the episodes logged after `step`, the step a resumed run goes on from.
+
+        A run stopped without a save (SIGKILL, a machine that went away) logged episodes
+        after its last checkpoint; resumed from that checkpoint it plays those steps again,
+        and the file would hold two histories, the second starting below the first's end.
+        Call before the first `record` of a resumed run.
+
+        Returns:
+            How many episodes were dropped (0 after a stop that saved).
+        """
+        if not os.path.exists(self.path):
+            return 0
+        with open(self.path, encoding="utf-8") as file:
+            lines = file.readlines()
+        kept = [line for line in lines if not (_step_of(line) > step)]
+        if len(kept) < len(lines):
+            with replaced_atomically(self.path) as file:
+                file.write("".join(kept).encode("utf-8"))
+        return len(lines) - len(kept)
+
+
+def _step_of(line: str) -> int:
+    """The step of a row of episodes.csv; -1 for the header or a line that is no row."""
+    step = line.partition(",")[0].strip()
+    return int(step) if step.isdigit() else -1
+
 
 def read_episode_returns(behavior_dir: str) -> list[float]:
     """The returns of a run's episodes in the order they ended (empty if none logged).
 
-    Steps only grow within a run and its resumptions; if the file still holds an older run
-    (written before new runs started new files), only the rows after the last drop in step
-    are returned.
+    Steps only grow within a run and its resumptions (a resumed run first forgets the
+    episodes after its checkpoint, EpisodeLog.forget_after); if the file still holds an older
+    run (written before new runs started new files), only the rows after the last drop in
+    step are returned.
     """
     path = os.path.join(behavior_dir, EPISODES_FILE)
     if not os.path.exists(path):
@@ -53,9 +83,9 @@ def read_episode_returns(behavior_dir: str) -> list[float]:
     rows: list[tuple[int, float]] = []
     with open(path, encoding="utf-8") as file:
         for line in file:
-            step, _, value = line.strip().partition(",")
-            if step.isdigit():
-                if rows and int(step) < rows[-1][0]:
+            step = _step_of(line)
+            if step >= 0:
+                if rows and step < rows[-1][0]:
                     rows = []
-                rows.append((int(step), float(value)))
+                rows.append((step, float(line.partition(",")[2])))
     return [value for _, value in rows]

@@ -197,11 +197,22 @@ class ModelRegTrainerMixin:
         try:
             super().add_policy(parsed_behavior_id, policy)  # type: ignore[misc]
             self._count_updates_made_before()
+            if self.load:
+                self._forget_episodes_after_the_checkpoint()
             if self.hyperparameters.parsed_mode.spec.pretrains_on_pairs and not self.load:
                 self._pretrain_time_aligned(policy)
         except BaseException:
             self.policies.clear()
             raise
+
+    def _forget_episodes_after_the_checkpoint(self) -> None:
+        dropped = self.episode_log.forget_after(self._step)
+        if dropped:
+            logger.warning(
+                f"{self.brain_name}: resumed from the checkpoint at step {self._step}; the "
+                f"{dropped} episodes logged after it (the run stopped without saving) are "
+                "dropped from episodes.csv and played again"
+            )
 
     def _count_updates_made_before(self) -> None:
         """Sets ML-Agents' update counters to the updates this run has made so far.

@@ -28,3 +28,21 @@ def test_reading_runs_and_reports_needs_no_mlagents_trainers() -> None:
         "sys.exit(any(m.startswith('mlagents.') for m in sys.modules))"
     )
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+def test_a_run_resumed_after_a_kill_forgets_the_episodes_after_its_checkpoint(tmp_path) -> None:
+    killed = EpisodeLog(str(tmp_path), resume=False)
+    for step in range(1000, 36000, 1000):  # killed at 35000, last checkpoint at 20000
+        killed.record(step, step / 1000)
+    resumed = EpisodeLog(str(tmp_path), resume=True)
+    assert resumed.forget_after(20000) == 15
+    for step in range(21000, 23000, 1000):
+        resumed.record(step, -step / 1000)
+    assert read_episode_returns(str(tmp_path)) == [
+        *(float(n) for n in range(1, 21)),
+        -21.0,
+        -22.0,
+    ]
+    # A run that saved at its stop has nothing after its checkpoint.
+    assert EpisodeLog(str(tmp_path), resume=True).forget_after(22000) == 0
+    assert (tmp_path / "episodes.csv").read_text().startswith("step,return\n1000,1\n")

@@ -449,3 +449,21 @@ def test_the_replay_buffer_is_written_once_per_save_and_never_half(
     )
     resumed.maybe_load_replay_buffer()
     assert resumed.update_buffer.num_experiences == 72  # the buffer of the last whole save
+
+
+def test_a_run_resumed_after_a_kill_logs_each_episode_once(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    import os
+
+    from mlagents_modelreg.episode_log import read_episode_returns
+
+    trainer = _started_trainer("dqn_modelreg", tmp_path / "B", load=False)
+    _checkpoint(trainer, 50)
+    for step in (20, 40, 60, 80):  # 60 and 80 after the checkpoint, then the kill
+        trainer.episode_log.record(step, float(step))
+    with caplog.at_level(logging.WARNING):
+        resumed = _started_trainer("dqn_modelreg", tmp_path / "B", load=True)
+    assert "2 episodes logged after it" in caplog.text
+    resumed.episode_log.record(70, 7.0)
+    assert read_episode_returns(os.path.dirname(resumed.episode_log.path)) == [20.0, 40.0, 7.0]

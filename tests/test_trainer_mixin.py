@@ -47,7 +47,7 @@ class _Trainer:
     ],
 )
 def test_the_time_aligned_pretraining_runs_in_new_runs_only(
-    mode: str, resumed: bool, pretrains: bool
+    mode: str, resumed: bool, pretrains: bool, tmp_path
 ) -> None:
     from types import SimpleNamespace
 
@@ -60,6 +60,7 @@ def test_the_time_aligned_pretraining_runs_in_new_runs_only(
 
     trainer = object.__new__(Trainer)  # no ML-Agents set-up: only add_policy is exercised
     trainer.policies, trainer.pretrained, trainer.load = {}, [], resumed
+    trainer.artifact_path = str(tmp_path)
     trainer.hyperparameters = SimpleNamespace(parsed_mode=Mode(mode), buffer_init_steps=0)
     trainer.add_policy("3DBallHard", "policy")
     assert trainer.pretrained == (["policy"] if pretrains else [])
