@@ -45,7 +45,8 @@ def read_curve(behavior_dir: str, tag: str = RETURN_TAG) -> Curve:
         tag: The scalar's TensorBoard tag.
 
     Returns:
-        The curve; empty if the run wrote no such scalar yet.
+        The curve, one value per step; empty if the run wrote no such scalar yet. Where a
+        resumed run wrote steps again (after a stop without a save), its values are kept.
     """
     if not glob.glob(os.path.join(behavior_dir, "events.out.tfevents.*")):
         return Curve((), ())
@@ -53,5 +54,12 @@ def read_curve(behavior_dir: str, tag: str = RETURN_TAG) -> Curve:
     accumulator.Reload()
     if tag not in accumulator.Tags().get("scalars", []):
         return Curve((), ())
-    events = sorted(accumulator.Scalars(tag), key=lambda event: event.step)
-    return Curve(tuple(e.step for e in events), tuple(float(e.value) for e in events))
+    history: list[tuple[int, float]] = []
+    # In the order written: a run resumed after a stop that did not save (SIGKILL) writes
+    # again the steps after its last checkpoint, in a new file; the steps it goes back over
+    # are replaced, not kept twice (TensorBoard's own purge does not see across files).
+    for event in sorted(accumulator.Scalars(tag), key=lambda event: event.wall_time):
+        while history and history[-1][0] >= event.step:
+            history.pop()
+        history.append((event.step, float(event.value)))
+    return Curve(tuple(step for step, _ in history), tuple(value for _, value in history))

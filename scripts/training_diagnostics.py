@@ -17,6 +17,7 @@ import argparse
 import math
 from pathlib import Path
 
+from mlagents_modelreg.curves import read_curve
 from mlagents_modelreg.episode_log import EPISODES_FILE, read_episode_returns
 from mlagents_modelreg.report import RunCurve, value_at
 
@@ -30,15 +31,10 @@ TAGS = {
 
 def first_and_last(behavior_dir: Path) -> dict[str, tuple[float, float] | None]:
     """(first, last) value of each of TAGS in the folder's event files; None where absent."""
-    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
-
-    events = EventAccumulator(str(behavior_dir), size_guidance={"scalars": 0})
-    events.Reload()
-    logged = set(events.Tags()["scalars"])
     values: dict[str, tuple[float, float] | None] = {}
     for name, tag in TAGS.items():
-        scalars = events.Scalars(tag) if tag in logged else []
-        values[name] = (scalars[0].value, scalars[-1].value) if scalars else None
+        curve = read_curve(str(behavior_dir), tag)
+        values[name] = (curve.values[0], curve.values[-1]) if curve.values else None
     return values
 
 
