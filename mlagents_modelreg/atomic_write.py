@@ -27,7 +27,8 @@ def replaced_atomically(path: str | os.PathLike[str]) -> Iterator[BinaryIO]:
     The new version goes to `<path>.partial` in the same folder (same file system, so the
     rename is atomic), is flushed to disk, and only then renamed over `path`. If the write
     raises, `path` is left as it was and the partial file is removed; if the process is
-    killed, `path` is left as it was and the partial file is overwritten by the next save.
+    killed, `path` is left as it was and the partial file stays until the next save of the
+    same path writes over it (callers whose paths change remove old partial files).
 
     Args:
         path: The file to replace (or create).

@@ -37,29 +37,43 @@ class Curve:
         return earlier[-1] if earlier else float("nan")
 
 
+def _step(point: tuple[int, float]) -> int:
+    return point[0]
+
+
 def read_curve(behavior_dir: str, tag: str = RETURN_TAG) -> Curve:
     """Reads one scalar from `results/<run-id>/<behaviour>/events.out.tfevents.*`.
+
+    Each mlagents-learn process (a run, each of its resumptions) writes its own event file.
+    A run resumed after a stop that did not save (SIGKILL) goes on from its last checkpoint
+    and writes again the steps after it; the files are therefore put in the order of the
+    first step each holds (of any scalar, as a tag may be missing from a summary), and a
+    file replaces what earlier files hold from its first step on. No clock is involved.
 
     Args:
         behavior_dir: The behaviour's results folder.
         tag: The scalar's TensorBoard tag.
 
     Returns:
-        The curve, one value per step; empty if the run wrote no such scalar yet. Where a
-        resumed run wrote steps again (after a stop without a save), its values are kept.
+        The curve, one value per step; empty if the run wrote no such scalar yet.
     """
-    if not glob.glob(os.path.join(behavior_dir, "events.out.tfevents.*")):
-        return Curve((), ())
-    accumulator = EventAccumulator(behavior_dir, size_guidance={"scalars": 0})
-    accumulator.Reload()
-    if tag not in accumulator.Tags().get("scalars", []):
-        return Curve((), ())
+    pieces: list[tuple[int, int, list[tuple[int, float]]]] = []
+    for index, path in enumerate(
+        sorted(glob.glob(os.path.join(behavior_dir, "events.out.tfevents.*")))
+    ):
+        accumulator = EventAccumulator(path, size_guidance={"scalars": 0})
+        accumulator.Reload()
+        tags = accumulator.Tags().get("scalars", [])
+        if not tags:
+            continue
+        first_step = min(event.step for name in tags for event in accumulator.Scalars(name))
+        values = (
+            sorted(((e.step, float(e.value)) for e in accumulator.Scalars(tag)), key=_step)
+            if tag in tags
+            else []
+        )
+        pieces.append((first_step, index, values))
     history: list[tuple[int, float]] = []
-    # In the order written: a run resumed after a stop that did not save (SIGKILL) writes
-    # again the steps after its last checkpoint, in a new file; the steps it goes back over
-    # are replaced, not kept twice (TensorBoard's own purge does not see across files).
-    for event in sorted(accumulator.Scalars(tag), key=lambda event: event.wall_time):
-        while history and history[-1][0] >= event.step:
-            history.pop()
-        history.append((event.step, float(event.value)))
+    for first_step, _, values in sorted(pieces, key=lambda piece: (piece[0], piece[1])):
+        history = [point for point in history if point[0] < first_step] + values
     return Curve(tuple(step for step, _ in history), tuple(value for _, value in history))

@@ -47,26 +47,37 @@ class EpisodeLog:
         A run stopped without a save (SIGKILL, a machine that went away) logged episodes
         after its last checkpoint; resumed from that checkpoint it plays those steps again,
         and the file would hold two histories, the second starting below the first's end.
-        Call before the first `record` of a resumed run.
+        A last line cut off by the kill is dropped too. Only before this log's first
+        `record` (later the file is open for appending and is left alone).
 
         Returns:
-            How many episodes were dropped (0 after a stop that saved).
+            How many rows were dropped (0 after a stop that saved).
         """
-        if not os.path.exists(self.path):
+        if self._file is not None or not os.path.exists(self.path):
             return 0
         with open(self.path, encoding="utf-8") as file:
             lines = file.readlines()
-        kept = [line for line in lines if not (_step_of(line) > step)]
+        kept = [line for line in lines if line.endswith("\n") and not _logged_after(line, step)]
         if len(kept) < len(lines):
             with replaced_atomically(self.path) as file:
                 file.write("".join(kept).encode("utf-8"))
         return len(lines) - len(kept)
 
 
-def _step_of(line: str) -> int:
-    """The step of a row of episodes.csv; -1 for the header or a line that is no row."""
-    step = line.partition(",")[0].strip()
-    return int(step) if step.isdigit() else -1
+def _row(line: str) -> tuple[int, float] | None:
+    """(step, return) of a line of episodes.csv; None for the header or a line cut off."""
+    step, _, value = line.strip().partition(",")
+    if not step.isdigit():
+        return None
+    try:
+        return int(step), float(value)
+    except ValueError:
+        return None
+
+
+def _logged_after(line: str, step: int) -> bool:
+    row = _row(line)
+    return row is not None and row[0] > step
 
 
 def read_episode_returns(behavior_dir: str) -> list[float]:
@@ -75,7 +86,8 @@ def read_episode_returns(behavior_dir: str) -> list[float]:
     Steps only grow within a run and its resumptions (a resumed run first forgets the
     episodes after its checkpoint, EpisodeLog.forget_after); if the file still holds an older
     run (written before new runs started new files), only the rows after the last drop in
-    step are returned.
+    step are returned. A last line without its newline (cut off, or being written) is left
+    out.
     """
     path = os.path.join(behavior_dir, EPISODES_FILE)
     if not os.path.exists(path):
@@ -83,9 +95,9 @@ def read_episode_returns(behavior_dir: str) -> list[float]:
     rows: list[tuple[int, float]] = []
     with open(path, encoding="utf-8") as file:
         for line in file:
-            step = _step_of(line)
-            if step >= 0:
-                if rows and step < rows[-1][0]:
+            row = _row(line) if line.endswith("\n") else None
+            if row is not None:
+                if rows and row[0] < rows[-1][0]:
                     rows = []
-                rows.append((step, float(line.partition(",")[2])))
+                rows.append(row)
     return [value for _, value in rows]

@@ -10,6 +10,7 @@ exporter at ML-Agents' opset 9, as ML-Agents intended.
 
 from __future__ import annotations
 
+import glob
 import os
 from typing import Optional, Union
 
@@ -115,6 +116,10 @@ class ModelRegModelSaver(TorchModelSaver):
             The step's `.onnx` path and, as auxiliary file, its `.pt` path (as ML-Agents).
         """
         os.makedirs(self.model_path, exist_ok=True)
+        # A step file's partial copy left by a kill is never written over (its name has the
+        # step); checkpoint.pt's is, by the next save.
+        for stale in glob.glob(os.path.join(self.model_path, f"{behavior_name}-*.pt.partial")):
+            os.remove(stale)
         checkpoint_path = os.path.join(self.model_path, f"{behavior_name}-{step}")
         state_dict = {name: module.state_dict() for name, module in self.modules.items()}
         step_checkpoint = f"{checkpoint_path}.pt"

@@ -35,6 +35,8 @@ from mlagents_modelreg.replay_storage import NextObservationField, ObservationFi
 from mlagents_modelreg.system_memory import available_memory_bytes
 
 DEFAULT_CAPACITY = 1_000_000
+#: HDF5 attribute of a saved replay buffer: the trainer step it was saved at.
+SAVED_AT_STEP = "mlagents_modelreg_saved_at_step"
 _LIST_ENTRY_OVERHEAD = 112  # bytes of a small numpy array object in ML-Agents' list fields
 
 
@@ -111,6 +113,9 @@ class MirroredAgentBuffer(AgentBuffer):
         self._mirrors: dict[Any, _FieldMirror] = {}
         self.capacity = capacity
         self._memory_checked_for: Optional[tuple[int, ...]] = None
+        #: The trainer step the loaded file was saved at (None: not loaded, or a file
+        #: written before 2026-12-18 or by ML-Agents' own buffer).
+        self.saved_at_step: Optional[int] = None
 
     def __getitem__(self, key: AgentBufferKey) -> AgentBufferField:
         if key not in self._fields and isinstance(key, tuple):
@@ -185,9 +190,17 @@ class MirroredAgentBuffer(AgentBuffer):
         super().reset_agent()
         self._mirrors.clear()
 
-    def save_to_file(self, file_object: BinaryIO) -> None:
-        """AgentBuffer.save_to_file: the same HDF5 layout (float32 per field)."""
+    def save_to_file(self, file_object: BinaryIO, *, step: Optional[int] = None) -> None:
+        """AgentBuffer.save_to_file: the same HDF5 layout (float32 per field).
+
+        Args:
+            file_object: The open file.
+            step: The trainer step the buffer is saved at, kept as the file's attribute
+                `SAVED_AT_STEP` (ML-Agents' loader ignores it).
+        """
         with h5py.File(file_object, "w") as write_file:
+            if step is not None:
+                write_file.attrs[SAVED_AT_STEP] = step
             for key, field in self.items():
                 write_file.create_dataset(
                     self._encode_key(key),
@@ -200,6 +213,8 @@ class MirroredAgentBuffer(AgentBuffer):
         """AgentBuffer.load_from_file, into compact observation fields."""
         self._mirrors.clear()
         with h5py.File(file_object, "r") as read_file:
+            saved_at = read_file.attrs.get(SAVED_AT_STEP)
+            self.saved_at_step = None if saved_at is None else int(saved_at)
             keys = {encoded: self._decode_key(encoded) for encoded in read_file}
             for key in keys.values():  # replaced, as ML-Agents replaces them
                 self._fields.pop(key, None)

@@ -143,7 +143,7 @@ class ModelRegTrainerMixin:
             return
         logger.info(f"Saving Experience Replay Buffer to {filename}...")
         with replaced_atomically(filename) as file:
-            self.update_buffer.save_to_file(file)
+            self.update_buffer.save_to_file(file, step=state[0])
         logger.info(f"Saved Experience Replay Buffer ({os.path.getsize(filename)} bytes).")
         self._replay_buffer_saved_at = state
 
@@ -199,6 +199,7 @@ class ModelRegTrainerMixin:
             self._count_updates_made_before()
             if self.load:
                 self._forget_episodes_after_the_checkpoint()
+                self._check_the_replay_buffer_step()
             if self.hyperparameters.parsed_mode.spec.pretrains_on_pairs and not self.load:
                 self._pretrain_time_aligned(policy)
         except BaseException:
@@ -212,6 +213,18 @@ class ModelRegTrainerMixin:
                 f"{self.brain_name}: resumed from the checkpoint at step {self._step}; the "
                 f"{dropped} episodes logged after it (the run stopped without saving) are "
                 "dropped from episodes.csv and played again"
+            )
+
+    def _check_the_replay_buffer_step(self) -> None:
+        # ML-Agents writes the checkpoint and then the replay buffer: a run killed between
+        # the two goes on from the new checkpoint with the previous save's buffer.
+        saved_at = self.update_buffer.saved_at_step
+        if self.checkpoint_replay_buffer and saved_at is not None and saved_at != self._step:
+            logger.warning(
+                f"{self.brain_name}: the replay buffer was saved at step {saved_at}, the "
+                f"checkpoint at step {self._step} (the run was stopped between the two "
+                "saves); training goes on with that buffer, so the rest of this run's curve "
+                "is not what an uninterrupted run gives"
             )
 
     def _count_updates_made_before(self) -> None:

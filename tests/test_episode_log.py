@@ -46,3 +46,21 @@ def test_a_run_resumed_after_a_kill_forgets_the_episodes_after_its_checkpoint(tm
     # A run that saved at its stop has nothing after its checkpoint.
     assert EpisodeLog(str(tmp_path), resume=True).forget_after(22000) == 0
     assert (tmp_path / "episodes.csv").read_text().startswith("step,return\n1000,1\n")
+
+
+def test_a_row_cut_off_by_a_kill_is_left_out_and_dropped_on_resume(tmp_path) -> None:
+    (tmp_path / "episodes.csv").write_text("step,return\n1000,1\n2000,2\n3")
+    assert read_episode_returns(str(tmp_path)) == [1.0, 2.0]
+    resumed = EpisodeLog(str(tmp_path), resume=True)
+    assert resumed.forget_after(2000) == 1
+    resumed.record(3000, 3.0)
+    assert read_episode_returns(str(tmp_path)) == [1.0, 2.0, 3.0]
+
+
+def test_an_open_log_is_not_rewritten(tmp_path) -> None:
+    log = EpisodeLog(str(tmp_path), resume=False)
+    log.record(1000, 1.0)
+    log.record(2000, 2.0)
+    assert log.forget_after(1000) == 0  # a second add_policy in the middle of a run
+    log.record(3000, 3.0)
+    assert read_episode_returns(str(tmp_path)) == [1.0, 2.0, 3.0]

@@ -387,7 +387,7 @@ def test_a_checkpoint_without_the_entropy_coefficient_resumes_with_a_warning(
     assert "starts again at init_entcoef" in caplog.text
 
 
-def _write_half_then_stop(file) -> None:
+def _write_half_then_stop(file, **kwargs) -> None:
     """Stands for a save killed half-way: some bytes written, then the stop."""
     if isinstance(file, (str, Path)):  # torch.save's own open(path, "wb")
         Path(file).write_bytes(b"PK\x03\x04 half of a file")
@@ -427,9 +427,9 @@ def test_the_replay_buffer_is_written_once_per_save_and_never_half(
     writes: list[int] = []
     save_to_file = trainer.update_buffer.save_to_file
 
-    def counted(file) -> None:
+    def counted(file, **kwargs) -> None:
         writes.append(1)
-        save_to_file(file)
+        save_to_file(file, **kwargs)
 
     monkeypatch.setattr(trainer.update_buffer, "save_to_file", counted)
     trainer.save_model()  # OffPolicyTrainer.save_model asks for the buffer twice
@@ -467,3 +467,25 @@ def test_a_run_resumed_after_a_kill_logs_each_episode_once(
     assert "2 episodes logged after it" in caplog.text
     resumed.episode_log.record(70, 7.0)
     assert read_episode_returns(os.path.dirname(resumed.episode_log.path)) == [20.0, 40.0, 7.0]
+
+
+def test_a_stop_between_checkpoint_and_replay_buffer_is_said_on_resume(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    trainer = _started_trainer("sac_modelreg", tmp_path / "B", load=False, save_replay_buffer=True)
+    trainer._step = 50
+    _checkpoint(trainer, 50)
+    trainer.save_replay_buffer()
+    with caplog.at_level(logging.WARNING):
+        _started_trainer("sac_modelreg", tmp_path / "B", load=True, save_replay_buffer=True)
+    assert "replay buffer was saved at step" not in caplog.text
+    _checkpoint(trainer, 60)  # and killed before ML-Agents writes the buffer
+    (Path(trainer.model_saver.model_path) / "B-60.pt.partial").write_bytes(b"cut off")
+    _checkpoint(trainer, 70)
+    assert not list(Path(trainer.model_saver.model_path).glob("*.partial"))
+    with caplog.at_level(logging.WARNING):
+        resumed = _started_trainer(
+            "sac_modelreg", tmp_path / "B", load=True, save_replay_buffer=True
+        )
+    assert resumed.update_buffer.saved_at_step == 50
+    assert "replay buffer was saved at step 50, the checkpoint at step 70" in caplog.text

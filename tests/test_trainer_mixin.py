@@ -33,7 +33,7 @@ class _Trainer:
             reward_signal_update_count=counts["reward signal updates"],
             get_modules=lambda: counts,
         )
-        self.update_buffer = SimpleNamespace(num_experiences=0)
+        self.update_buffer = SimpleNamespace(num_experiences=0, saved_at_step=None)
         self._step = 0
         self.steps_per_update = self.reward_signal_steps_per_update = 1.0
 
@@ -60,7 +60,7 @@ def test_the_time_aligned_pretraining_runs_in_new_runs_only(
 
     trainer = object.__new__(Trainer)  # no ML-Agents set-up: only add_policy is exercised
     trainer.policies, trainer.pretrained, trainer.load = {}, [], resumed
-    trainer.artifact_path = str(tmp_path)
+    trainer.artifact_path, trainer.checkpoint_replay_buffer = str(tmp_path), False
     trainer.hyperparameters = SimpleNamespace(parsed_mode=Mode(mode), buffer_init_steps=0)
     trainer.add_policy("3DBallHard", "policy")
     assert trainer.pretrained == (["policy"] if pretrains else [])
