@@ -4,7 +4,7 @@
     mlagents-modelreg align SOURCE --source-env envs/3DBall --target-env envs/3DBallHard --out F
     mlagents-modelreg report RESULTS_DIR [--out DIR] [--at 120000 240000] [--threshold 50]
     mlagents-modelreg experiment GRID.yaml [--results-dir DIR] [--curves-dir DIR]
-        [--keep-sources DIR] [--base-port 5600] [--ray ADDR]
+        [--keep-runs DIR] [--only PATTERN ...] [--workers N] [--base-port 5600] [--ray ADDR]
 
 `inspect` says what a source run is and, given its environment, how well its dynamics model
 predicts fresh rollouts of its own policy (see mlagents_modelreg.inspect_source). `align`
@@ -18,6 +18,7 @@ mlagents_modelreg.experiment).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -84,11 +85,27 @@ def _parser() -> argparse.ArgumentParser:
         help="also write each finished run's curve here as <run id>.csv (to commit)",
     )
     grid.add_argument(
-        "--keep-sources",
+        "--keep-runs",
+        "--keep-sources",  # its name until 2026-12-18, when only sources were kept
+        dest="keep_runs",
         type=Path,
         metavar="DIR",
-        help="keep each finished source here, small enough to commit, and take the finished "
-        "sources the results folder lacks from here (a grid moved to another machine)",
+        help="keep each finished run here, small enough to commit (a source's model for its "
+        "targets, every run's final .onnx and curve), and take the finished runs the results "
+        "folder lacks from here (a grid moved to another machine)",
+    )
+    grid.add_argument(
+        "--only",
+        nargs="+",
+        metavar="PATTERN",
+        help="run only the runs whose ids match one of these shell-style patterns, e.g. "
+        "'HalfCheetahMoreSensor-*-s0' (the runs a machine's remaining hours can finish)",
+    )
+    grid.add_argument(
+        "--workers",
+        type=_positive_int,
+        metavar="N",
+        help="runs at once (default: the grid file's workers)",
     )
     grid.add_argument(
         "--ray",
@@ -97,6 +114,16 @@ def _parser() -> argparse.ArgumentParser:
         "(needs pip install 'mlagents-modelreg[ray]')",
     )
     return parser
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
 
 
 def _experiment(args: argparse.Namespace) -> int:
@@ -111,6 +138,8 @@ def _experiment(args: argparse.Namespace) -> int:
 
     try:
         grid = load_grid(args.grid)
+        if args.workers is not None:
+            grid = dataclasses.replace(grid, workers=args.workers)
         print(describe(grid), flush=True)
         failures = run_grid(
             grid,
@@ -119,7 +148,8 @@ def _experiment(args: argparse.Namespace) -> int:
             print_line=lambda line: print(line, flush=True),
             ray_address=args.ray,
             curves_dir=args.curves_dir,
-            keep_sources=args.keep_sources,
+            keep_runs=args.keep_runs,
+            only=args.only,
         )
     except (GridError, RayUnavailableError) as error:
         print(f"mlagents-modelreg experiment: {error}", file=sys.stderr)

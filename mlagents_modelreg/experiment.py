@@ -29,19 +29,23 @@ go to ``RESULTS/<scenario>/<run id>``; a finished run (its final .onnx) is skipp
 interrupted one resumed from its checkpoint. A failed run's log is kept and listed in
 ``RESULTS/failed.txt``. When all have ended, each scenario is reported
 (mlagents_modelreg.report) into ``RESULTS/<scenario>/report``. A results folder remembers its
-grid (``RESULTS/grid.yaml``) and refuses another. With ``--keep-sources DIR`` each finished
-source is also kept, small enough to commit, in ``DIR/<scenario>/<run id>``, and a results
-folder that lacks a kept source takes it from there instead of training it again
-(mlagents_modelreg.kept_sources): a grid longer than one machine's life goes on elsewhere.
+grid (``RESULTS/grid.yaml``) and refuses another. With ``--keep-runs DIR`` each finished
+run is also kept, small enough to commit, in ``DIR/<scenario>/<run id>``, and a results
+folder that lacks a kept run takes it from there instead of training it again
+(mlagents_modelreg.kept_runs): a grid longer than one machine's life goes on elsewhere.
+``--only PATTERN`` runs only the runs whose ids match (shell-style), so that a machine that
+lives a few hours takes the runs it can finish; a selected target whose source is neither
+finished nor selected is refused before anything starts.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import fnmatch
 import functools
 import json
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional
@@ -50,7 +54,7 @@ import attr
 import yaml
 
 from mlagents_modelreg.episode_log import read_episode_returns
-from mlagents_modelreg.kept_sources import keep_source, restore_source
+from mlagents_modelreg.kept_runs import keep_run, restore_run
 from mlagents_modelreg.paths import CONFIG_DIR, ENV_DIR
 from mlagents_modelreg.report import read_run, report, write_curve_file
 from mlagents_modelreg.runs import NOT_STARTED, RunResult, RunSpec, run_parallel
@@ -611,22 +615,68 @@ def _run_finished(
     print_line: Callable[[str], None],
     spec: RunSpec,
 ) -> None:
-    """What a grid does as each run finishes: export its curve, keep it if a source."""
+    """What a grid does as each run finishes: export its curve, keep it."""
     if curves_dir is not None:
         _export_one(folder, curves_dir, by_episode, spec)
-    if keep_dir is not None and spec.run_id in source_ids and finished(folder, spec):
-        print_line(f"{spec.run_id}: kept in {keep_source(folder / spec.run_id, keep_dir)}")
+    if keep_dir is not None and finished(folder, spec):
+        kept = keep_run(folder / spec.run_id, keep_dir, is_source=spec.run_id in source_ids)
+        print_line(f"{spec.run_id}: kept in {kept}")
 
 
-def _take_kept_sources(
-    folder: Path, sources: list[RunSpec], keep_dir: Path, print_line: Callable[[str], None]
+def _take_kept_runs(
+    folder: Path,
+    specs: list[RunSpec],
+    source_ids: set[str],
+    keep_dir: Path,
+    print_line: Callable[[str], None],
 ) -> None:
-    """Restores the kept sources this folder lacks; keeps the finished ones not kept yet."""
-    for spec in sources:
-        if restore_source(keep_dir, spec.run_id, folder):
+    """Restores the kept runs this folder lacks; keeps the finished ones not kept yet."""
+    for spec in specs:
+        if restore_run(keep_dir, spec.run_id, folder):
             print_line(f"{spec.run_id}: taken from {keep_dir / spec.run_id} (finished before)")
         elif finished(folder, spec) and not (keep_dir / spec.run_id).is_dir():
-            print_line(f"{spec.run_id}: kept in {keep_source(folder / spec.run_id, keep_dir)}")
+            kept = keep_run(folder / spec.run_id, keep_dir, is_source=spec.run_id in source_ids)
+            print_line(f"{spec.run_id}: kept in {kept}")
+
+
+def _select(
+    planned: list[tuple[ScenarioPlan, list[RunSpec], list[RunSpec]]],
+    only: Sequence[str],
+    results_dir: Path,
+) -> list[tuple[ScenarioPlan, list[RunSpec], list[RunSpec]]]:
+    """The runs of `planned` whose ids match a pattern of `only`, checked.
+
+    Raises:
+        GridError: A pattern matches no run of the grid, or a selected run waits for a source
+            that is neither finished nor selected.
+    """
+    every = [spec.run_id for _, sources, targets in planned for spec in sources + targets]
+    for pattern in only:
+        if not fnmatch.filter(every, pattern):
+            raise GridError(
+                f"--only: expected a pattern matching run ids of this grid ({', '.join(every)}),"
+                f" got {pattern!r}"
+            )
+
+    def chosen(spec: RunSpec) -> bool:
+        return any(fnmatch.fnmatchcase(spec.run_id, pattern) for pattern in only)
+
+    selected = []
+    for plan, sources, targets in planned:
+        picked_sources = [s for s in sources if chosen(s)]
+        picked_targets = [t for t in targets if chosen(t)]
+        ready = {s.run_id for s in sources if finished(results_dir / plan.name, s)}
+        for target in picked_targets:
+            if target.after is not None and target.after not in ready | {
+                s.run_id for s in picked_sources
+            }:
+                raise GridError(
+                    f"--only: {target.run_id} needs its source {target.after}, which is neither"
+                    f" finished in {results_dir / plan.name} nor selected; expected it among"
+                    " the patterns too"
+                )
+        selected.append((plan, picked_sources, picked_targets))
+    return selected
 
 
 def _claim(results_dir: Path, grid: Grid) -> None:
@@ -651,7 +701,8 @@ def run_grid(
     run_reports: bool = True,
     ray_address: Optional[str] = None,
     curves_dir: Optional[Path] = None,
-    keep_sources: Optional[Path] = None,
+    keep_runs: Optional[Path] = None,
+    only: Optional[Sequence[str]] = None,
 ) -> list[RunResult]:
     """Runs every scenario of a grid; returns the runs that failed after their retries.
 
@@ -665,9 +716,15 @@ def run_grid(
             started on this machine); None runs them here (mlagents_modelreg.runs).
         curves_dir: Also write each finished run's curve here as `<run id>.csv` (small
             enough to commit; `mlagents-modelreg report` reads such files).
-        keep_sources: Keep each finished source in `keep_sources/<scenario>/<run id>`
-            (small enough to commit) and take from there the finished sources the results
-            folder lacks (mlagents_modelreg.kept_sources).
+        keep_runs: Keep each finished run in `keep_runs/<scenario>/<run id>` (small enough
+            to commit) and take from there the finished runs the results folder lacks
+            (mlagents_modelreg.kept_runs).
+        only: Run only the runs whose ids match one of these shell-style patterns (all when
+            None); the report still covers every finished run of the folder.
+
+    Raises:
+        GridError: The folder holds another grid, or `only` selects no run or a target
+            without its source; raised before any run starts.
     """
     _claim(results_dir, grid)
     disconnect: Optional[Callable[[], None]] = None
@@ -684,7 +741,8 @@ def run_grid(
             run_reports,
             ray_address,
             curves_dir,
-            keep_sources,
+            keep_runs,
+            only,
         )
     finally:
         if disconnect is not None:
@@ -699,21 +757,37 @@ def _run_scenarios(
     run_reports: bool,
     ray_address: Optional[str],
     curves_dir: Optional[Path],
-    keep_sources: Optional[Path],
+    keep_runs: Optional[Path],
+    only: Optional[Sequence[str]],
 ) -> list[RunResult]:
     planned = [(plan, *plan_runs(plan)) for plan in grid.scenarios]
+    if keep_runs is not None:  # before --only looks at what is finished
+        for plan, sources, targets in planned:
+            (results_dir / plan.name).mkdir(parents=True, exist_ok=True)
+            _take_kept_runs(
+                results_dir / plan.name,
+                sources + targets,
+                {spec.run_id for spec in sources},
+                keep_runs / plan.name,
+                print_line,
+            )
+    all_planned = planned
+    if only is not None:
+        planned = _select(planned, only, results_dir)
     total = sum(len(sources) + len(targets) for _, sources, targets in planned)
     progress = Progress(total, grid.workers, print_line)
-    print_line(f"grid {grid.name!r}: {total} runs, {grid.workers} at a time, in {results_dir}")
+    chosen = "" if only is None else f" (--only {' '.join(only)})"
+    print_line(
+        f"grid {grid.name!r}: {total} runs{chosen}, {grid.workers} at a time, in {results_dir}"
+    )
     failures: list[RunResult] = []
-    for index, (plan, sources, targets) in enumerate(planned):
+    for index, ((plan, every_source, _), (_, sources, targets)) in enumerate(
+        zip(all_planned, planned, strict=True)
+    ):
         folder = results_dir / plan.name
         port = base_port + 1000 * index
-        keep_dir = keep_sources / plan.name if keep_sources is not None else None
-        if keep_dir is not None:
-            folder.mkdir(parents=True, exist_ok=True)
-            _take_kept_sources(folder, sources, keep_dir, print_line)
-        # Each run's curve (and kept source) as soon as it finishes: a grid stopped half-way
+        keep_dir = keep_runs / plan.name if keep_runs is not None else None
+        # Each run's curve (and kept copy) as soon as it finishes: a grid stopped half-way
         # keeps them.
         on_finished = functools.partial(
             _run_finished,
@@ -727,7 +801,7 @@ def _run_scenarios(
         targets = _with_alignment_files(folder, targets)
         # One pool for sources and targets: a target starts once its own source is done.
         prepare = functools.partial(
-            _prepare_alignment, plan, folder, sources, print_line=print_line
+            _prepare_alignment, plan, folder, every_source, print_line=print_line
         )
         failures += _run_with_retries(
             sources + targets, folder, grid, port, progress, ray_address, on_finished, prepare
@@ -738,7 +812,7 @@ def _run_scenarios(
         "".join(f"{r.spec.run_id}\t{r.log_path}\n" for r in failures)
     )
     if run_reports:
-        for plan, _, _ in planned:
+        for plan, _, _ in all_planned:
             folder = results_dir / plan.name
             try:
                 paths = report(

@@ -401,7 +401,7 @@ def test_a_target_not_started_because_its_source_failed_keeps_its_own_retries(
     assert lines[-1].startswith("[6/6 done, 0 failed]")
 
 
-def test_kept_sources_let_a_grid_go_on_in_another_results_folder(tmp_path, monkeypatch) -> None:
+def test_kept_runs_let_a_grid_go_on_in_another_results_folder(tmp_path, monkeypatch) -> None:
     import json
 
     import torch
@@ -425,28 +425,31 @@ def test_kept_sources_let_a_grid_go_on_in_another_results_folder(tmp_path, monke
             (run_dir / "run_logs" / "training_status.json").write_text(json.dumps(status))
             return result
 
-    grid = load_grid(_grid(tmp_path, GOOD))
-    fake = RunsWithStatus({}).install(monkeypatch)
+    grid = load_grid(_grid(tmp_path, GOOD))  # retries: 1, so two failures give a run up
+    seed_1_fails = {"3DBallHard-transfer-s1": 2, "3DBallHard-single-s1": 2}
+    fake = RunsWithStatus(seed_1_fails).install(monkeypatch)
     keep, lines = tmp_path / "kept", []
-    run_grid(
-        grid, tmp_path / "first", print_line=lines.append, run_reports=False, keep_sources=keep
-    )
+    run_grid(grid, tmp_path / "first", print_line=lines.append, run_reports=False, keep_runs=keep)
     kept = sorted(p.name for p in (keep / "3dball").iterdir())
-    assert kept == ["3DBall-source-s0", "3DBall-source-s1"]
+    assert kept == [
+        "3DBall-source-s0",
+        "3DBall-source-s1",
+        "3DBallHard-single-s0",
+        "3DBallHard-transfer-s0",
+    ]
     assert any(line.startswith("3DBall-source-s0: kept in ") for line in lines)
+    assert any(line.startswith("3DBallHard-transfer-s0: kept in ") for line in lines)
+    target = keep / "3dball" / "3DBallHard-transfer-s0"
+    assert (target / "3DBallHard.onnx").is_file()
+    assert not (target / "3DBallHard" / "checkpoint.pt").exists()  # only sources keep a model
+    assert (keep / "3dball" / "3DBall-source-s0" / "3DBall" / "checkpoint.pt").is_file()
 
     fake.started.clear()
     lines.clear()
-    run_grid(
-        grid, tmp_path / "second", print_line=lines.append, run_reports=False, keep_sources=keep
-    )
-    assert sorted(fake.started) == [
-        "3DBallHard-single-s0",
-        "3DBallHard-single-s1",
-        "3DBallHard-transfer-s0",
-        "3DBallHard-transfer-s1",
-    ]
+    run_grid(grid, tmp_path / "second", print_line=lines.append, run_reports=False, keep_runs=keep)
+    assert sorted(fake.started) == ["3DBallHard-single-s1", "3DBallHard-transfer-s1"]
     assert any(line.startswith("3DBall-source-s1: taken from ") for line in lines)
+    assert any(line.startswith("3DBallHard-single-s0: taken from ") for line in lines)
     assert (tmp_path / "second" / "3dball" / "3DBall-source-s0" / "3DBall.onnx").is_file()
 
 
@@ -469,6 +472,99 @@ def test_finished_sources_of_an_earlier_invocation_are_kept_when_asked(
     (source / "run_logs" / "training_status.json").write_text(json.dumps(status))
     fake = FakeRuns({}).install(monkeypatch)
     keep = tmp_path / "kept"
-    run_grid(grid, tmp_path / "results", print_line=lambda _: None, keep_sources=keep)
+    run_grid(grid, tmp_path / "results", print_line=lambda _: None, keep_runs=keep)
     assert "3DBall-source-s0" not in fake.started
     assert (keep / "3dball" / "3DBall-source-s0" / "3DBall" / "checkpoint.pt").is_file()
+
+
+def test_only_runs_the_matching_runs_and_their_targets_wait_for_selected_sources(
+    tmp_path, monkeypatch
+) -> None:
+    grid = load_grid(_grid(tmp_path, GOOD))
+    fake = FakeRuns({}).install(monkeypatch)
+    lines: list[str] = []
+    run_grid(
+        grid,
+        tmp_path / "results",
+        print_line=lines.append,
+        run_reports=False,
+        only=["3DBall-source-s0", "3DBallHard-*-s0"],
+    )
+    assert sorted(fake.started) == [
+        "3DBall-source-s0",
+        "3DBallHard-single-s0",
+        "3DBallHard-transfer-s0",
+    ]
+    assert fake.started.index("3DBall-source-s0") < fake.started.index("3DBallHard-transfer-s0")
+    assert "3 runs (--only 3DBall-source-s0 3DBallHard-*-s0)" in lines[0]
+
+    fake.started.clear()  # seed 0's source is finished now: its targets may run without it
+    (tmp_path / "results" / "3dball" / "3DBallHard-transfer-s0" / "3DBallHard.onnx").unlink()
+    run_grid(
+        grid,
+        tmp_path / "results",
+        print_line=lambda _: None,
+        run_reports=False,
+        only=["3DBallHard-transfer-s0"],
+    )
+    assert fake.started == ["3DBallHard-transfer-s0"]
+
+
+@pytest.mark.parametrize(
+    ("only", "message"),
+    [
+        (["3DBallHard-tranfser-*"], "--only: expected a pattern matching run ids of this grid"),
+        (
+            ["3DBallHard-transfer-s1"],
+            "--only: 3DBallHard-transfer-s1 needs its source 3DBall-source-s1, which is neither",
+        ),
+    ],
+)
+def test_only_refuses_patterns_that_select_nothing_or_a_target_without_its_source(
+    tmp_path, monkeypatch, only: list[str], message: str
+) -> None:
+    grid = load_grid(_grid(tmp_path, GOOD))
+    fake = FakeRuns({}).install(monkeypatch)
+    with pytest.raises(GridError, match=message):
+        run_grid(grid, tmp_path / "results", print_line=lambda _: None, only=only)
+    assert fake.started == []
+
+
+def test_only_leaves_a_single_target_free_of_any_source(tmp_path, monkeypatch) -> None:
+    grid = load_grid(_grid(tmp_path, GOOD))
+    fake = FakeRuns({}).install(monkeypatch)
+    run_grid(
+        grid,
+        tmp_path / "results",
+        print_line=lambda _: None,
+        run_reports=False,
+        only=["3DBallHard-single-s1"],
+    )
+    assert fake.started == ["3DBallHard-single-s1"]
+
+
+def test_the_command_passes_workers_only_and_kept_runs_and_refuses_bad_workers(
+    tmp_path, monkeypatch, capsys
+) -> None:
+    from mlagents_modelreg import cli
+
+    calls: list[dict[str, Any]] = []
+
+    def fake_run_grid(grid: Any, results_dir: Path, **kwargs: Any) -> list[RunResult]:
+        calls.append({"workers": grid.workers, "results_dir": results_dir, **kwargs})
+        return []
+
+    monkeypatch.setattr(experiment, "run_grid", fake_run_grid)
+    path = str(_grid(tmp_path, GOOD))
+    common = ["experiment", path, "--results-dir", str(tmp_path / "r")]
+    only = ["--only", "3DBallHard-*-s0", "3DBall-source-s0"]
+    assert cli.main([*common, "--workers", "1", "--keep-runs", "kept", *only]) == 0
+    assert calls[-1]["workers"] == 1 and calls[-1]["keep_runs"] == Path("kept")
+    assert calls[-1]["only"] == ["3DBallHard-*-s0", "3DBall-source-s0"]
+    assert cli.main([*common, "--keep-sources", "older"]) == 0  # the flag's earlier name
+    assert calls[-1]["workers"] == 2 and calls[-1]["keep_runs"] == Path("older")
+    assert calls[-1]["only"] is None
+    for bad in ("0", "two"):
+        with pytest.raises(SystemExit):
+            cli.main([*common, "--workers", bad])
+        assert f"--workers: expected a positive integer, got '{bad}'" in capsys.readouterr().err

@@ -3,12 +3,15 @@
 # docs/results/mujoco/authors-code-review.md), 200k-step targets. About 20 hours two at a
 # time on a 2-core CPU machine (measured on 2026-12-18 two at a time: a 300k source 4.3 h at
 # 500-525 s per 10k steps once its updates run, a target about 470 s per 10k, so 2.6 h per
-# 200k): run the same command again
-# to go on (finished runs are skipped, a stopped one resumes from its last checkpoint; the
-# replay buffers are saved with each checkpoint and when a run is stopped, so a resumed run goes
-# on with its data).
+# 200k). Run the same command again to go on (finished runs are skipped, a stopped one
+# resumes from its last checkpoint; the replay buffers are saved with each checkpoint and
+# when a run is stopped, so a resumed run goes on with its data):
 #   mlagents-modelreg experiment trainer_configs/grids/halfcheetah_200k.yaml --results-dir <dir> \
-#       --curves-dir docs/results/mujoco/runs --keep-sources docs/results/mujoco/sources
+#       --curves-dir docs/results/mujoco/runs --keep-runs docs/results/mujoco/kept
+# Finished runs are kept in docs/results/mujoco/kept (commit them), so a fresh machine goes on
+# with the rest; a run it does not finish starts from zero there. On a machine that lives
+# about 3 hours, run one target at a time, which finishes (add `--workers 1 --only
+# HalfCheetahMoreSensor-single-s0`, say); a source needs a machine that lives 4-5 hours.
 name: halfcheetah-200k
 workers: 2
 retries: 1

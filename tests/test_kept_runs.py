@@ -1,4 +1,4 @@
-"""Kept sources: a finished source small enough to commit, restored where a grid goes on."""
+"""Kept runs: a finished run small enough to commit, restored where a grid goes on."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from trainer_helpers import behavior_spec, make_optimizer, save_checkpoint, trai
 
 from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, POLICY_MODULE, load_source
 from mlagents_modelreg.experiment import finished
-from mlagents_modelreg.kept_sources import keep_source, restore_source
+from mlagents_modelreg.kept_runs import keep_run, restore_run
 from mlagents_modelreg.runs import RunSpec
 
 
@@ -39,7 +39,7 @@ def test_a_kept_source_holds_what_targets_load_and_nothing_of_this_machine(
     tmp_path: Path,
 ) -> None:
     run_dir = _finished_source(tmp_path / "results")
-    kept = keep_source(run_dir, tmp_path / "kept")
+    kept = keep_run(run_dir, tmp_path / "kept", is_source=True)
     assert kept == tmp_path / "kept" / "HalfCheetah-source-s0"
     assert sorted(str(p.relative_to(kept)) for p in kept.rglob("*") if p.is_file()) == [
         "HalfCheetah.onnx",
@@ -63,18 +63,18 @@ def test_a_restored_source_counts_as_finished_and_a_run_already_there_is_left_al
     tmp_path: Path,
 ) -> None:
     keep_dir = tmp_path / "kept"
-    keep_source(_finished_source(tmp_path / "first"), keep_dir)
+    keep_run(_finished_source(tmp_path / "first"), keep_dir, is_source=True)
     elsewhere = tmp_path / "elsewhere"
     assert not finished(elsewhere, _spec())
-    assert restore_source(keep_dir, "HalfCheetah-source-s0", elsewhere)
+    assert restore_run(keep_dir, "HalfCheetah-source-s0", elsewhere)
     assert finished(elsewhere, _spec())
     assert not finished(elsewhere, _spec(max_steps=2000))  # kept at 1000 steps only
 
     started_here = tmp_path / "started"
     (started_here / "HalfCheetah-source-s0" / "HalfCheetah").mkdir(parents=True)
-    assert not restore_source(keep_dir, "HalfCheetah-source-s0", started_here)
+    assert not restore_run(keep_dir, "HalfCheetah-source-s0", started_here)
     assert list((started_here / "HalfCheetah-source-s0").rglob("*.pt")) == []
-    assert not restore_source(keep_dir, "HalfCheetah-source-s1", elsewhere)  # none kept
+    assert not restore_run(keep_dir, "HalfCheetah-source-s1", elsewhere)  # none kept
 
 
 def test_a_source_without_a_training_status_is_kept_and_trusted_by_its_onnx(
@@ -82,6 +82,19 @@ def test_a_source_without_a_training_status_is_kept_and_trusted_by_its_onnx(
 ) -> None:
     run_dir = _finished_source(tmp_path / "results")
     (run_dir / "run_logs" / "training_status.json").unlink()  # a run from elsewhere
-    keep_source(run_dir, tmp_path / "kept")
-    assert restore_source(tmp_path / "kept", run_dir.name, tmp_path / "elsewhere")
+    keep_run(run_dir, tmp_path / "kept", is_source=True)
+    assert restore_run(tmp_path / "kept", run_dir.name, tmp_path / "elsewhere")
     assert finished(tmp_path / "elsewhere", _spec()) == finished(run_dir.parent, _spec())
+
+
+def test_a_kept_target_holds_its_onnx_and_curve_but_no_model(tmp_path: Path) -> None:
+    run_dir = _finished_source(tmp_path / "results")  # the same files a target leaves
+    kept = keep_run(run_dir, tmp_path / "kept", is_source=False)
+    assert sorted(str(p.relative_to(kept)) for p in kept.rglob("*") if p.is_file()) == [
+        "HalfCheetah.onnx",
+        "HalfCheetah/episodes.csv",
+        "HalfCheetah/events.out.tfevents.1.vm.1.0",
+        "run_logs/training_status.json",
+    ]
+    assert restore_run(tmp_path / "kept", run_dir.name, tmp_path / "elsewhere")
+    assert finished(tmp_path / "elsewhere", _spec())
