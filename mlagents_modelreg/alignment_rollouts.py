@@ -17,7 +17,6 @@ the source's training; this is written down in the README.
 
 from __future__ import annotations
 
-import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -260,9 +259,7 @@ def write_alignment(
         target_seed=target_seed,
     )
     out.parent.mkdir(parents=True, exist_ok=True)
-    partial = out.with_name(out.name + ".partial")
-    data.save(partial)
-    os.replace(partial, out)
+    data.save(out)
     meta = data.meta
     return "\n".join(
         [

@@ -29,6 +29,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from mlagents_modelreg.atomic_write import replaced_atomically
 from mlagents_modelreg.regularizer import alignment_loss
 from mlagents_modelreg.replay_storage import CODECS, smallest_exact_encoding
 
@@ -85,7 +86,7 @@ class AlignmentData:
         return int(self.source_latents.shape[1])
 
     def save(self, path: str | Path) -> None:
-        """Writes the pairs to a compressed `.npz` (the parent folder must exist)."""
+        """Writes the pairs to a compressed `.npz`, whole or not at all (the folder must exist)."""
         arrays: dict[str, np.ndarray] = {
             _LATENT_KEY: np.asarray(self.source_latents, dtype=np.float32)
         }
@@ -93,7 +94,7 @@ class AlignmentData:
             _, arrays[_observation_key(index)] = smallest_exact_encoding(observation)
         meta = {**self.meta, "format_version": FORMAT_VERSION, "pairs": self.pairs}
         arrays[_META_KEY] = np.array(json.dumps(meta))
-        with open(path, "wb") as file:
+        with replaced_atomically(path) as file:
             np.savez_compressed(file, **arrays)
 
     @staticmethod

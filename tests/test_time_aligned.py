@@ -64,6 +64,23 @@ def test_pairs_come_back_bit_for_bit_with_frames_stored_as_uint8(tmp_path: Path)
     assert loaded.meta["seed"] == 3 and loaded.meta["pairs"] == 6
 
 
+def test_a_save_that_fails_half_way_leaves_the_earlier_pairs_whole(tmp_path: Path, monkeypatch):
+    path = tmp_path / "pairs.npz"
+    AlignmentData([np.ones((3, 2), np.float32)], np.ones((3, 4), np.float32)).save(path)
+    real_savez = np.savez_compressed
+
+    def savez_then_fail(file, **arrays):
+        real_savez(file, **arrays)
+        file.truncate(10)  # what a kill in the middle of the write leaves
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(np, "savez_compressed", savez_then_fail)
+    with pytest.raises(KeyboardInterrupt):
+        AlignmentData([np.zeros((5, 2), np.float32)], np.zeros((5, 4), np.float32)).save(path)
+    assert AlignmentData.load(path).pairs == 3
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pairs.npz"]
+
+
 def test_rows_that_do_not_match_the_latents_are_refused():
     with pytest.raises(ValueError, match=r"observations\[0\]: expected 3 rows .* got 2"):
         AlignmentData([np.zeros((2, 4), np.float32)], np.zeros((3, 2), np.float32))
