@@ -99,7 +99,8 @@ def _parser() -> argparse.ArgumentParser:
         nargs="+",
         metavar="PATTERN",
         help="run only the runs whose ids match one of these shell-style patterns, e.g. "
-        "'HalfCheetahMoreSensor-*-s0' (the runs a machine's remaining hours can finish)",
+        "'HalfCheetahMoreSensor-*-s0' (the runs a machine's remaining hours can finish); "
+        "give it after GRID",
     )
     grid.add_argument(
         "--workers",

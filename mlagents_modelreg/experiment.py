@@ -54,7 +54,7 @@ import attr
 import yaml
 
 from mlagents_modelreg.episode_log import read_episode_returns
-from mlagents_modelreg.kept_runs import keep_run, restore_run
+from mlagents_modelreg.kept_runs import is_kept, keep_run, restore_run
 from mlagents_modelreg.paths import CONFIG_DIR, ENV_DIR
 from mlagents_modelreg.report import read_run, report, write_curve_file
 from mlagents_modelreg.runs import NOT_STARTED, RunResult, RunSpec, run_parallel
@@ -558,9 +558,10 @@ def _run_with_retries(
         if on_finished is not None and result.returncode == 0:
             try:
                 on_finished(result.spec)
-            except Exception as error:  # the scenario's end exports again; the grid goes on
+            except Exception as error:  # one failed copy must not stop the grid
                 progress.print_line(
-                    f"{result.spec.run_id}: curve or kept source not written yet ({error})"
+                    f"{result.spec.run_id}: curve or kept copy not written ({error}); the"
+                    " scenario's end writes the curve again, the next invocation the copy"
                 )
 
     todo = [s for s in specs if not finished(results_dir, s)]
@@ -634,7 +635,7 @@ def _take_kept_runs(
     for spec in specs:
         if restore_run(keep_dir, spec.run_id, folder):
             print_line(f"{spec.run_id}: taken from {keep_dir / spec.run_id} (finished before)")
-        elif finished(folder, spec) and not (keep_dir / spec.run_id).is_dir():
+        elif finished(folder, spec) and not is_kept(keep_dir, spec.run_id):
             kept = keep_run(folder / spec.run_id, keep_dir, is_source=spec.run_id in source_ids)
             print_line(f"{spec.run_id}: kept in {kept}")
 
@@ -652,7 +653,7 @@ def _select(
     """
     every = [spec.run_id for _, sources, targets in planned for spec in sources + targets]
     for pattern in only:
-        if not fnmatch.filter(every, pattern):
+        if not any(fnmatch.fnmatchcase(run_id, pattern) for run_id in every):
             raise GridError(
                 f"--only: expected a pattern matching run ids of this grid ({', '.join(every)}),"
                 f" got {pattern!r}"
@@ -665,16 +666,16 @@ def _select(
     for plan, sources, targets in planned:
         picked_sources = [s for s in sources if chosen(s)]
         picked_targets = [t for t in targets if chosen(t)]
-        ready = {s.run_id for s in sources if finished(results_dir / plan.name, s)}
+        folder = results_dir / plan.name
+        ready = {s.run_id for s in sources if finished(folder, s) or chosen(s)}
         for target in picked_targets:
-            if target.after is not None and target.after not in ready | {
-                s.run_id for s in picked_sources
-            }:
-                raise GridError(
-                    f"--only: {target.run_id} needs its source {target.after}, which is neither"
-                    f" finished in {results_dir / plan.name} nor selected; expected it among"
-                    " the patterns too"
-                )
+            if target.after in ready or target.after is None or finished(folder, target):
+                continue
+            raise GridError(
+                f"--only: {target.run_id} needs its source {target.after}, which is neither"
+                f" finished in {folder} (nor kept in --keep-runs) nor selected; expected it"
+                " among the patterns too"
+            )
         selected.append((plan, picked_sources, picked_targets))
     return selected
 
@@ -720,7 +721,8 @@ def run_grid(
             to commit) and take from there the finished runs the results folder lacks
             (mlagents_modelreg.kept_runs).
         only: Run only the runs whose ids match one of these shell-style patterns (all when
-            None); the report still covers every finished run of the folder.
+            None); the curves exported still cover every finished run of its scenarios, and
+            the report every run folder with a curve.
 
     Raises:
         GridError: The folder holds another grid, or `only` selects no run or a target
@@ -781,7 +783,7 @@ def _run_scenarios(
         f"grid {grid.name!r}: {total} runs{chosen}, {grid.workers} at a time, in {results_dir}"
     )
     failures: list[RunResult] = []
-    for index, ((plan, every_source, _), (_, sources, targets)) in enumerate(
+    for index, ((plan, every_source, every_target), (_, sources, targets)) in enumerate(
         zip(all_planned, planned, strict=True)
     ):
         folder = results_dir / plan.name
@@ -806,8 +808,8 @@ def _run_scenarios(
         failures += _run_with_retries(
             sources + targets, folder, grid, port, progress, ray_address, on_finished, prepare
         )
-        if curves_dir is not None:
-            export_curves(folder, sources + targets, curves_dir, plan.scenario.by_episode)
+        if curves_dir is not None:  # every finished run, restored ones too
+            export_curves(folder, every_source + every_target, curves_dir, plan.scenario.by_episode)
     (results_dir / "failed.txt").write_text(
         "".join(f"{r.spec.run_id}\t{r.log_path}\n" for r in failures)
     )

@@ -6,7 +6,7 @@ results folder, which a fresh machine does not have. `mlagents-modelreg experime
 the final `.onnx`, the episode log and the TensorBoard events (the run's curve), and the final
 step in `run_logs/training_status.json`; a source also keeps a `checkpoint.pt` with only what
 targets load from it (the dynamics model and the policy; no critic, optimizer states or
-replay buffer: about 1.2 MB for HalfCheetah, not 8). A grid started where its results folder
+replay buffer: about 1.4 MB for HalfCheetah, not 8). A grid started where its results folder
 lacks a finished run takes the kept one instead of training it again; a target's curve and
 report come from its kept events. A kept run cannot be resumed (`--resume` needs what was
 left out); to train a run longer, keep its whole run folder.
@@ -28,36 +28,70 @@ KEPT_MODULES = (DYNAMICS_MODULE, POLICY_MODULE)
 _STATUS = Path("run_logs") / "training_status.json"
 
 
+def _behaviors(run_dir: Path) -> list[str]:
+    """The behaviours a finished run folder holds: a `<behaviour>.onnx` beside its folder."""
+    return sorted(p.stem for p in run_dir.glob("*.onnx") if (run_dir / p.stem).is_dir())
+
+
+def is_kept(keep_dir: Path, run_id: str) -> bool:
+    """Whether `keep_dir` holds a whole kept copy of the run (its status is written last)."""
+    return (keep_dir / run_id / _STATUS).is_file()
+
+
 def keep_run(run_dir: Path, keep_dir: Path, *, is_source: bool) -> Path:
     """Writes the kept copy of the finished run `run_dir`; returns its folder.
 
+    The copy is built beside its place and renamed into it once whole, replacing an earlier
+    copy of the same run: a kill leaves the earlier copy or none, never half of one.
+
     Args:
-        run_dir: A finished run folder (``RESULTS/<scenario>/<run id>``).
+        run_dir: A finished run folder (``RESULTS/<scenario>/<run id>``), or a kept copy
+            restored into a results folder.
         keep_dir: Where the scenario's kept runs go; the copy is ``keep_dir/<run id>``.
         is_source: Also keep what targets load from the run (a slim `checkpoint.pt`).
+
+    Raises:
+        ValueError: `run_dir` holds no `<behaviour>.onnx` beside a `<behaviour>/` folder, or
+            a source's behaviour folder has no `checkpoint.pt`.
     """
+    behaviors = _behaviors(run_dir)
+    if not behaviors:
+        raise ValueError(
+            f"{run_dir}: expected a finished run (<behaviour>.onnx beside <behaviour>/), got "
+            f"{sorted(p.name for p in run_dir.iterdir()) if run_dir.is_dir() else 'no folder'}"
+        )
     kept = keep_dir / run_dir.name
+    building = keep_dir / f"{run_dir.name}.partial"
+    shutil.rmtree(building, ignore_errors=True)  # left by a kill during an earlier keep
     status_file = run_dir / _STATUS
     status = json.loads(status_file.read_text()) if status_file.is_file() else {}
     kept_status: dict[str, object] = {"metadata": status.get("metadata", {})}
-    for behavior_dir in sorted(p.parent for p in run_dir.glob(f"*/{CHECKPOINT_NAME}")):
-        behavior = behavior_dir.name
-        target = kept / behavior
-        target.mkdir(parents=True, exist_ok=True)
+    for behavior in behaviors:
+        behavior_dir, target = run_dir / behavior, building / behavior
+        target.mkdir(parents=True)
         if is_source:
-            saved = torch.load(
-                behavior_dir / CHECKPOINT_NAME, map_location="cpu", weights_only=True
-            )
+            checkpoint = behavior_dir / CHECKPOINT_NAME
+            if not checkpoint.is_file():
+                raise ValueError(f"{checkpoint}: expected the source's checkpoint, got none")
+            saved = torch.load(checkpoint, map_location="cpu", weights_only=True)
             torch.save({k: saved[k] for k in KEPT_MODULES if k in saved}, target / CHECKPOINT_NAME)
         for name in [EPISODES_FILE, *(p.name for p in behavior_dir.glob("events.out.tfevents.*"))]:
             if (behavior_dir / name).is_file():
                 shutil.copy2(behavior_dir / name, target / name)
-        shutil.copy2(run_dir / f"{behavior}.onnx", kept / f"{behavior}.onnx")
+        shutil.copy2(run_dir / f"{behavior}.onnx", building / f"{behavior}.onnx")
         final = status.get(behavior, {}).get("final_checkpoint", {})
         if "steps" in final:  # without it the grid trusts the .onnx, as for the original
             kept_status[behavior] = {"final_checkpoint": {"steps": final["steps"]}}
-    (kept / _STATUS).parent.mkdir(parents=True, exist_ok=True)
-    (kept / _STATUS).write_text(json.dumps(kept_status, indent=4) + "\n")
+    (building / _STATUS).parent.mkdir(parents=True, exist_ok=True)
+    (building / _STATUS).write_text(json.dumps(kept_status, indent=4) + "\n")
+    if kept.exists():
+        replaced = keep_dir / f"{run_dir.name}.replaced"
+        shutil.rmtree(replaced, ignore_errors=True)
+        kept.rename(replaced)
+        building.rename(kept)
+        shutil.rmtree(replaced)
+    else:
+        building.rename(kept)
     return kept
 
 
@@ -70,7 +104,7 @@ def restore_run(keep_dir: Path, run_id: str, results_folder: Path) -> bool:
         Whether it was copied.
     """
     kept, run_dir = keep_dir / run_id, results_folder / run_id
-    if not (kept / _STATUS).is_file() or run_dir.exists():
+    if not is_kept(keep_dir, run_id) or run_dir.exists():
         return False
     shutil.copytree(kept, run_dir)
     return True

@@ -401,30 +401,34 @@ def test_a_target_not_started_because_its_source_failed_keeps_its_own_retries(
     assert lines[-1].startswith("[6/6 done, 0 failed]")
 
 
+class RunsWithStatus(FakeRuns):
+    """FakeRuns whose runs leave what a finished mlagents-learn run leaves for kept_runs."""
+
+    def run(self, spec: RunSpec, *, results_dir: Path, **kwargs: Any) -> RunResult:
+        import json
+
+        import torch
+
+        from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, POLICY_MODULE
+
+        result = super().run(spec, results_dir=results_dir, **kwargs)
+        run_dir = results_dir / spec.run_id
+        torch.save(
+            {
+                DYNAMICS_MODULE: {"transition.weight": torch.ones(4, 4)},
+                POLICY_MODULE: {"w": torch.ones(2)},
+                "Optimizer:value_optimizer": {"state": torch.ones(100)},
+            },
+            run_dir / spec.env / "checkpoint.pt",
+        )
+        (run_dir / spec.env / "events.out.tfevents.1.vm.1.0").write_bytes(b"")
+        status = {spec.env: {"final_checkpoint": {"steps": spec.max_steps}}}
+        (run_dir / "run_logs").mkdir(exist_ok=True)
+        (run_dir / "run_logs" / "training_status.json").write_text(json.dumps(status))
+        return result
+
+
 def test_kept_runs_let_a_grid_go_on_in_another_results_folder(tmp_path, monkeypatch) -> None:
-    import json
-
-    import torch
-
-    from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, POLICY_MODULE
-
-    class RunsWithStatus(FakeRuns):
-        def run(self, spec: RunSpec, *, results_dir: Path, **kwargs: Any) -> RunResult:
-            result = super().run(spec, results_dir=results_dir, **kwargs)
-            run_dir = results_dir / spec.run_id
-            torch.save(
-                {
-                    DYNAMICS_MODULE: {"transition.weight": torch.ones(4, 4)},
-                    POLICY_MODULE: {"w": torch.ones(2)},
-                    "Optimizer:value_optimizer": {"state": torch.ones(100)},
-                },
-                run_dir / spec.env / "checkpoint.pt",
-            )
-            status = {spec.env: {"final_checkpoint": {"steps": spec.max_steps}}}
-            (run_dir / "run_logs").mkdir(exist_ok=True)
-            (run_dir / "run_logs" / "training_status.json").write_text(json.dumps(status))
-            return result
-
     grid = load_grid(_grid(tmp_path, GOOD))  # retries: 1, so two failures give a run up
     seed_1_fails = {"3DBallHard-transfer-s1": 2, "3DBallHard-single-s1": 2}
     fake = RunsWithStatus(seed_1_fails).install(monkeypatch)
@@ -568,3 +572,109 @@ def test_the_command_passes_workers_only_and_kept_runs_and_refuses_bad_workers(
         with pytest.raises(SystemExit):
             cli.main([*common, "--workers", bad])
         assert f"--workers: expected a positive integer, got '{bad}'" in capsys.readouterr().err
+
+
+def test_a_restored_run_kept_again_elsewhere_is_whole(tmp_path, monkeypatch) -> None:
+    grid = load_grid(_grid(tmp_path, GOOD))
+    fake = RunsWithStatus({}).install(monkeypatch)
+    quiet: dict[str, Any] = {"print_line": lambda _: None, "run_reports": False}
+    run_grid(grid, tmp_path / "a", keep_runs=tmp_path / "k1", **quiet)
+    run_grid(grid, tmp_path / "b", keep_runs=tmp_path / "k1", **quiet)  # all restored
+    run_grid(grid, tmp_path / "b", keep_runs=tmp_path / "k2", **quiet)  # the folder moved
+    target = tmp_path / "k2" / "3dball" / "3DBallHard-transfer-s0"
+    assert sorted(str(p.relative_to(target)) for p in target.rglob("*") if p.is_file()) == [
+        "3DBallHard.onnx",
+        "3DBallHard/events.out.tfevents.1.vm.1.0",
+        "run_logs/training_status.json",
+    ]
+    fake.started.clear()
+    run_grid(grid, tmp_path / "c", keep_runs=tmp_path / "k2", **quiet)
+    assert fake.started == []
+
+
+def test_a_keep_that_failed_is_done_by_the_next_invocation(tmp_path, monkeypatch) -> None:
+    grid = load_grid(_grid(tmp_path, GOOD))
+    fake = RunsWithStatus({}).install(monkeypatch)
+    keep, lines, failures = tmp_path / "kept", [], []
+    real_keep = experiment.keep_run
+
+    def fails_once(run_dir: Path, keep_dir: Path, *, is_source: bool) -> Path:
+        if run_dir.name == "3DBall-source-s0" and not failures:
+            failures.append(run_dir.name)
+            (keep_dir / run_dir.name / "3DBall").mkdir(parents=True)  # an older, partial copy
+            raise OSError("No space left on device")
+        return real_keep(run_dir, keep_dir, is_source=is_source)
+
+    monkeypatch.setattr(experiment, "keep_run", fails_once)
+    run_grid(grid, tmp_path / "a", print_line=lines.append, run_reports=False, keep_runs=keep)
+    assert any(
+        "3DBall-source-s0: curve or kept copy not written (No space left" in line for line in lines
+    )
+    lines.clear()
+    run_grid(grid, tmp_path / "a", print_line=lines.append, run_reports=False, keep_runs=keep)
+    assert any(line.startswith("3DBall-source-s0: kept in ") for line in lines)
+    fake.started.clear()
+    run_grid(grid, tmp_path / "fresh", print_line=lambda _: None, run_reports=False, keep_runs=keep)
+    assert fake.started == []
+
+
+def test_only_gives_a_time_aligned_target_its_finished_unselected_source(
+    tmp_path, monkeypatch
+) -> None:
+    from mlagents_modelreg import alignment_rollouts
+
+    grid = load_grid(_grid(tmp_path, GOOD.replace("[transfer, single]", "[time_aligned]")))
+    fake = FakeRuns({}).install(monkeypatch)
+    seeds: list[int] = []
+
+    def write_alignment(source: str, *, out: Path, seed: int, **_: Any) -> str:
+        out.write_bytes(b"pairs")
+        seeds.append(seed)
+        return "pairs written"
+
+    monkeypatch.setattr(alignment_rollouts, "write_alignment", write_alignment)
+    quiet: dict[str, Any] = {"print_line": lambda _: None, "run_reports": False}
+    run_grid(grid, tmp_path / "r", only=["3DBall-source-s0"], **quiet)
+    run_grid(grid, tmp_path / "r", only=["3DBallHard-time_aligned-s0"], **quiet)
+    assert seeds == [0]
+    assert fake.started == ["3DBall-source-s0", "3DBallHard-time_aligned-s0"]
+
+
+def test_only_on_a_fresh_folder_takes_the_kept_source_and_counts_the_selected_runs(
+    tmp_path, monkeypatch
+) -> None:
+    grid = load_grid(_grid(tmp_path, GOOD))
+    fake = RunsWithStatus({}).install(monkeypatch)
+    keep = tmp_path / "kept"
+    quiet: dict[str, Any] = {"print_line": lambda _: None, "run_reports": False}
+    run_grid(grid, tmp_path / "a", keep_runs=keep, only=["3DBall-source-s0"], **quiet)
+    fake.started.clear()
+    lines: list[str] = []
+    run_grid(
+        grid,
+        tmp_path / "b",
+        print_line=lines.append,
+        run_reports=False,
+        keep_runs=keep,
+        only=["3DBallHard-*-s0"],
+    )
+    assert sorted(fake.started) == ["3DBallHard-single-s0", "3DBallHard-transfer-s0"]
+    assert "3DBall-source-s0: taken from " in lines[0]
+    assert [line[:15] for line in lines if line.startswith("[")] == [
+        "[1/2 done, 0 fa",
+        "[2/2 done, 0 fa",
+    ]
+
+
+def test_only_accepts_a_finished_target_whose_source_is_gone(tmp_path, monkeypatch) -> None:
+    grid = load_grid(_grid(tmp_path, GOOD))
+    fake = RunsWithStatus({}).install(monkeypatch)
+    keep = tmp_path / "kept"
+    quiet: dict[str, Any] = {"print_line": lambda _: None, "run_reports": False}
+    run_grid(grid, tmp_path / "a", keep_runs=keep, only=["*-s0"], **quiet)
+    import shutil
+
+    shutil.rmtree(keep / "3dball" / "3DBall-source-s0")  # kept targets, source lost
+    fake.started.clear()
+    run_grid(grid, tmp_path / "b", keep_runs=keep, only=["3DBallHard-*-s0"], **quiet)
+    assert fake.started == []

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import pytest
 import torch
 from trainer_helpers import behavior_spec, make_optimizer, save_checkpoint, trainer_settings
 
@@ -96,5 +97,36 @@ def test_a_kept_target_holds_its_onnx_and_curve_but_no_model(tmp_path: Path) -> 
         "HalfCheetah/events.out.tfevents.1.vm.1.0",
         "run_logs/training_status.json",
     ]
+    assert restore_run(tmp_path / "kept", run_dir.name, tmp_path / "elsewhere")
+    assert finished(tmp_path / "elsewhere", _spec())
+
+
+def test_a_run_without_its_onnx_is_refused_and_nothing_is_kept(tmp_path: Path) -> None:
+    run_dir = _finished_source(tmp_path / "results")
+    (run_dir / "HalfCheetah.onnx").unlink()
+    with pytest.raises(ValueError, match=r"expected a finished run \(<behaviour>.onnx beside"):
+        keep_run(run_dir, tmp_path / "kept", is_source=True)
+    assert not (tmp_path / "kept").exists()
+
+
+def test_keeping_again_replaces_the_earlier_copy_whole(tmp_path: Path) -> None:
+    run_dir = _finished_source(tmp_path / "results")
+    keep_run(run_dir, tmp_path / "kept", is_source=True)
+    old_events = run_dir / "HalfCheetah" / "events.out.tfevents.1.vm.1.0"
+    old_events.rename(run_dir / "HalfCheetah" / "events.out.tfevents.2.vm.2.0")
+    kept = keep_run(run_dir, tmp_path / "kept", is_source=True)
+    assert sorted(p.name for p in (kept / "HalfCheetah").glob("events.*")) == [
+        "events.out.tfevents.2.vm.2.0"
+    ]
+    assert sorted(p.name for p in (tmp_path / "kept").iterdir()) == ["HalfCheetah-source-s0"]
+
+
+def test_a_keep_that_fails_half_way_leaves_the_earlier_copy(tmp_path: Path, monkeypatch) -> None:
+    run_dir = _finished_source(tmp_path / "results")
+    kept = keep_run(run_dir, tmp_path / "kept", is_source=True)
+    monkeypatch.setattr(torch, "save", lambda *_, **__: (_ for _ in ()).throw(OSError("full")))
+    with pytest.raises(OSError, match="full"):
+        keep_run(run_dir, tmp_path / "kept", is_source=True)
+    assert (kept / "run_logs" / "training_status.json").is_file()
     assert restore_run(tmp_path / "kept", run_dir.name, tmp_path / "elsewhere")
     assert finished(tmp_path / "elsewhere", _spec())
