@@ -29,6 +29,10 @@ scenarios:
 """
 
 
+#: run_grid's keyword arguments for a test that reads neither its lines nor its report.
+QUIET: dict[str, Any] = {"print_line": lambda _: None, "run_reports": False}
+
+
 def _grid(tmp_path: Path, text: str) -> Path:
     path = tmp_path / "grid.yaml"
     path.write_text(text)
@@ -504,13 +508,7 @@ def test_only_runs_the_matching_runs_and_their_targets_wait_for_selected_sources
 
     fake.started.clear()  # seed 0's source is finished now: its targets may run without it
     (tmp_path / "results" / "3dball" / "3DBallHard-transfer-s0" / "3DBallHard.onnx").unlink()
-    run_grid(
-        grid,
-        tmp_path / "results",
-        print_line=lambda _: None,
-        run_reports=False,
-        only=["3DBallHard-transfer-s0"],
-    )
+    run_grid(grid, tmp_path / "results", only=["3DBallHard-transfer-s0"], **QUIET)
     assert fake.started == ["3DBallHard-transfer-s0"]
 
 
@@ -537,13 +535,7 @@ def test_only_refuses_patterns_that_select_nothing_or_a_target_without_its_sourc
 def test_only_leaves_a_single_target_free_of_any_source(tmp_path, monkeypatch) -> None:
     grid = load_grid(_grid(tmp_path, GOOD))
     fake = FakeRuns({}).install(monkeypatch)
-    run_grid(
-        grid,
-        tmp_path / "results",
-        print_line=lambda _: None,
-        run_reports=False,
-        only=["3DBallHard-single-s1"],
-    )
+    run_grid(grid, tmp_path / "results", only=["3DBallHard-single-s1"], **QUIET)
     assert fake.started == ["3DBallHard-single-s1"]
 
 
@@ -577,10 +569,9 @@ def test_the_command_passes_workers_only_and_kept_runs_and_refuses_bad_workers(
 def test_a_restored_run_kept_again_elsewhere_is_whole(tmp_path, monkeypatch) -> None:
     grid = load_grid(_grid(tmp_path, GOOD))
     fake = RunsWithStatus({}).install(monkeypatch)
-    quiet: dict[str, Any] = {"print_line": lambda _: None, "run_reports": False}
-    run_grid(grid, tmp_path / "a", keep_runs=tmp_path / "k1", **quiet)
-    run_grid(grid, tmp_path / "b", keep_runs=tmp_path / "k1", **quiet)  # all restored
-    run_grid(grid, tmp_path / "b", keep_runs=tmp_path / "k2", **quiet)  # the folder moved
+    run_grid(grid, tmp_path / "a", keep_runs=tmp_path / "k1", **QUIET)
+    run_grid(grid, tmp_path / "b", keep_runs=tmp_path / "k1", **QUIET)  # all restored
+    run_grid(grid, tmp_path / "b", keep_runs=tmp_path / "k2", **QUIET)  # the folder moved
     target = tmp_path / "k2" / "3dball" / "3DBallHard-transfer-s0"
     assert sorted(str(p.relative_to(target)) for p in target.rglob("*") if p.is_file()) == [
         "3DBallHard.onnx",
@@ -588,7 +579,7 @@ def test_a_restored_run_kept_again_elsewhere_is_whole(tmp_path, monkeypatch) -> 
         "run_logs/training_status.json",
     ]
     fake.started.clear()
-    run_grid(grid, tmp_path / "c", keep_runs=tmp_path / "k2", **quiet)
+    run_grid(grid, tmp_path / "c", keep_runs=tmp_path / "k2", **QUIET)
     assert fake.started == []
 
 
@@ -633,9 +624,8 @@ def test_only_gives_a_time_aligned_target_its_finished_unselected_source(
         return "pairs written"
 
     monkeypatch.setattr(alignment_rollouts, "write_alignment", write_alignment)
-    quiet: dict[str, Any] = {"print_line": lambda _: None, "run_reports": False}
-    run_grid(grid, tmp_path / "r", only=["3DBall-source-s0"], **quiet)
-    run_grid(grid, tmp_path / "r", only=["3DBallHard-time_aligned-s0"], **quiet)
+    run_grid(grid, tmp_path / "r", only=["3DBall-source-s0"], **QUIET)
+    run_grid(grid, tmp_path / "r", only=["3DBallHard-time_aligned-s0"], **QUIET)
     assert seeds == [0]
     assert fake.started == ["3DBall-source-s0", "3DBallHard-time_aligned-s0"]
 
@@ -646,8 +636,7 @@ def test_only_on_a_fresh_folder_takes_the_kept_source_and_counts_the_selected_ru
     grid = load_grid(_grid(tmp_path, GOOD))
     fake = RunsWithStatus({}).install(monkeypatch)
     keep = tmp_path / "kept"
-    quiet: dict[str, Any] = {"print_line": lambda _: None, "run_reports": False}
-    run_grid(grid, tmp_path / "a", keep_runs=keep, only=["3DBall-source-s0"], **quiet)
+    run_grid(grid, tmp_path / "a", keep_runs=keep, only=["3DBall-source-s0"], **QUIET)
     fake.started.clear()
     lines: list[str] = []
     run_grid(
@@ -670,11 +659,10 @@ def test_only_accepts_a_finished_target_whose_source_is_gone(tmp_path, monkeypat
     grid = load_grid(_grid(tmp_path, GOOD))
     fake = RunsWithStatus({}).install(monkeypatch)
     keep = tmp_path / "kept"
-    quiet: dict[str, Any] = {"print_line": lambda _: None, "run_reports": False}
-    run_grid(grid, tmp_path / "a", keep_runs=keep, only=["*-s0"], **quiet)
+    run_grid(grid, tmp_path / "a", keep_runs=keep, only=["*-s0"], **QUIET)
     import shutil
 
     shutil.rmtree(keep / "3dball" / "3DBall-source-s0")  # kept targets, source lost
     fake.started.clear()
-    run_grid(grid, tmp_path / "b", keep_runs=keep, only=["3DBallHard-*-s0"], **quiet)
+    run_grid(grid, tmp_path / "b", keep_runs=keep, only=["3DBallHard-*-s0"], **QUIET)
     assert fake.started == []
