@@ -8,8 +8,10 @@ episode's return from episodes.csv. Runs are grouped by their run id without its
 - ``curves.csv``: every run's curve (group, seed, run id, x, return);
 - ``summary.md``: per group, the return at fixed budgets, the mean return over training (the
   area under the curve divided by its length), the steps to a threshold, each as the mean and
-  95% Student-t interval over seeds, and a one-sided Mann-Whitney test of each group against
-  the baseline group (``...-single`` unless told);
+  95% Student-t interval over seeds (a group of one seed gets no interval), a one-sided
+  Mann-Whitney test of each group against the baseline group (``...-single`` unless told),
+  and the ratio of each group's mean to the baseline's (the paper's gains compare with ours
+  only as ratios where the returns are measured differently);
 - ``curves.png``: mean and shaded 95% interval per group, sources dashed, as the paper's
   figures.
 """
@@ -225,6 +227,18 @@ def summarize(
                     f"{rank_test_greater(values[c], metrics[baseline][c]):.3f}" for c in compared
                 ]
                 lines.append(f"| {group} | " + " | ".join(cells) + " |")
+        lines += [
+            "",
+            f"Ratio of the group's mean to {baseline}'s mean (n/a where that mean is not"
+            " positive):",
+            "",
+            "| group | " + " | ".join(compared) + " |",
+            "|---|" + "---|" * len(compared),
+        ]
+        for group, values in metrics.items():
+            if group != baseline and "source" not in group:
+                cells = [_ratio_cell(values[c], metrics[baseline][c]) for c in compared]
+                lines.append(f"| {group} | " + " | ".join(cells) + " |")
     lines += ["", "Per seed:", "", "| group | seed | " + " | ".join(columns) + " |"]
     lines.append("|---|---|" + "---|" * len(columns))
     for group, runs in groups.items():
@@ -232,6 +246,14 @@ def summarize(
             cells = [f"{metrics[group][c][index]:.1f}" for c in columns]
             lines.append(f"| {group} | {run.seed} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _ratio_cell(treated: Sequence[float], baseline: Sequence[float]) -> str:
+    """The ratio of the two means, as the paper's gains compare across return scales."""
+    treated_mean, baseline_mean = mean_interval(treated).mean, mean_interval(baseline).mean
+    if math.isnan(treated_mean) or math.isnan(baseline_mean) or baseline_mean <= 0:
+        return "n/a"
+    return f"{treated_mean / baseline_mean:.2f}"
 
 
 def write_csv(curves: Sequence[RunCurve], path: Path, *, by_episode: bool = False) -> None:

@@ -18,7 +18,8 @@ class Interval:
 
     Attributes:
         mean: Sample mean (NaN when there are no values).
-        low: Lower end of the interval (the mean itself for a single value).
+        low: Lower end of the interval (the mean itself for a single value, which prints
+            without an interval).
         high: Upper end of the interval.
         count: How many values (NaNs are left out).
     """
@@ -31,6 +32,8 @@ class Interval:
     def __str__(self) -> str:
         if self.count == 0:
             return "n/a"
+        if self.count == 1:  # an interval of zero width would read as certainty
+            return f"{self.mean:.1f} (1 seed)"
         return f"{self.mean:.1f} [{self.low:.1f}, {self.high:.1f}]"
 
 

@@ -62,6 +62,9 @@ def test_per_episode_statistics_have_the_known_answers(tmp_path: Path) -> None:
     # Every transfer seed above every single seed: the smallest p of 3 against 3 is 1/20
     # (at 20 episodes the single seeds tie, and the test falls back to its normal form).
     assert "| Env-transfer | 0.050 | 0.032 | 0.050 |" in summary
+    # Ratios of means to single's: 11 / 1, 11 / 5, 11 / 3 (mean over training).
+    ratios = summary.split("Ratio of the group's mean to Env-single's mean")[1]
+    assert "| Env-transfer | 11.00 | 2.20 | 3.67 |" in ratios
     # transfer reaches 8 at its first full 10-episode window; single never does.
     transfer = next(c for c in curves if c.group == "Env-transfer")
     single = next(c for c in curves if c.group == "Env-single")
@@ -82,6 +85,18 @@ def test_step_curves_come_from_tensorboard_and_the_outputs_are_written(tmp_path:
     assert "| 3DBallHard-transfer | 2 | 5.0 [5.0, 5.0] | 9.0 [9.0, 9.0] |" in summary
     rows = paths[0].read_text().splitlines()
     assert rows[0] == "group,seed,run_id,step,return" and len(rows) == 1 + 8
+
+
+def test_one_seed_gets_no_interval_and_a_ratio_needs_a_positive_baseline(
+    tmp_path: Path,
+) -> None:
+    _steps(tmp_path, "3DBallHard-single-s0", [(1000, -2.0), (2000, 4.0)])
+    _steps(tmp_path, "3DBallHard-transfer-s0", [(1000, 1.0), (2000, 6.0)])
+    summary = summarize(discover(tmp_path), [1000, 2000])
+    assert "| 3DBallHard-transfer | 1 | 1.0 (1 seed) | 6.0 (1 seed) |" in summary
+    assert "[1.0, 1.0]" not in summary
+    ratios = summary.split("Ratio of the group's mean")[1]
+    assert "| 3DBallHard-transfer | n/a | 1.50 |" in ratios
 
 
 def test_value_at_reads_the_last_summary_at_or_before_the_step() -> None:

@@ -21,6 +21,7 @@ def test_interval_leaves_out_nan_and_handles_one_or_no_value() -> None:
     assert mean_interval([5.0, math.nan]).count == 1
     single = mean_interval([5.0])
     assert (single.low, single.mean, single.high) == (5.0, 5.0, 5.0)
+    assert str(single) == "5.0 (1 seed)"
     empty = mean_interval([math.nan])
     assert empty.count == 0 and math.isnan(empty.mean) and str(empty) == "n/a"
 
