@@ -27,11 +27,11 @@ of them (a launcher of the same name under envs/, written with ``make_launcher -
 target that needs a source loads its seed's and starts as soon as that source is done. Runs
 go to ``RESULTS/<scenario>/<run id>``; a finished run (its final .onnx) is skipped, an
 interrupted one resumed from its checkpoint. A failed run's log is kept and listed in
-``RESULTS/failed.txt``. When all have ended, each scenario is reported
-(mlagents_modelreg.report) into ``RESULTS/<scenario>/report``. A results folder remembers its
-grid (``RESULTS/grid.yaml``) and refuses another. With ``--keep-runs DIR`` each finished
-run is also kept, small enough to commit, in ``DIR/<scenario>/<run id>``, and a results
-folder that lacks a kept run takes it from there instead of training it again
+``RESULTS/failed.txt`` (until a later invocation runs it again). When all have ended, each
+scenario is reported (mlagents_modelreg.report) into ``RESULTS/<scenario>/report``. A results
+folder remembers its grid (``RESULTS/grid.yaml``) and refuses another. With ``--keep-runs
+DIR`` each finished run is also kept, small enough to commit, in ``DIR/<scenario>/<run id>``,
+and a results folder that lacks a kept run takes it from there instead of training it again
 (mlagents_modelreg.kept_runs): a grid longer than one machine's life goes on elsewhere.
 ``--only PATTERN`` runs only the runs whose ids match (shell-style), so that a machine that
 lives a few hours takes the runs it can finish; a selected target whose source is neither
@@ -763,13 +763,14 @@ def _run_scenarios(
     only: Optional[Sequence[str]],
 ) -> list[RunResult]:
     planned = [(plan, *plan_runs(plan)) for plan in grid.scenarios]
+    source_ids = {spec.run_id for _, sources, _ in planned for spec in sources}
     if keep_runs is not None:  # before --only looks at what is finished
         for plan, sources, targets in planned:
             (results_dir / plan.name).mkdir(parents=True, exist_ok=True)
             _take_kept_runs(
                 results_dir / plan.name,
                 sources + targets,
-                {spec.run_id for spec in sources},
+                source_ids,
                 keep_runs / plan.name,
                 print_line,
             )
@@ -797,7 +798,7 @@ def _run_scenarios(
             curves_dir,
             plan.scenario.by_episode,
             keep_dir,
-            {spec.run_id for spec in sources},
+            source_ids,
             print_line,
         )
         targets = _with_alignment_files(folder, targets)
@@ -810,9 +811,7 @@ def _run_scenarios(
         )
         if curves_dir is not None:  # every finished run, restored ones too
             export_curves(folder, every_source + every_target, curves_dir, plan.scenario.by_episode)
-    (results_dir / "failed.txt").write_text(
-        "".join(f"{r.spec.run_id}\t{r.log_path}\n" for r in failures)
-    )
+    _record_failures(results_dir, all_planned, planned, failures)
     if run_reports:
         for plan, _, _ in all_planned:
             folder = results_dir / plan.name
@@ -825,6 +824,34 @@ def _run_scenarios(
                 continue
             print_line(f"{plan.name}: report in {paths[1]}")
     return failures
+
+
+def _record_failures(
+    results_dir: Path,
+    all_planned: list[tuple[ScenarioPlan, list[RunSpec], list[RunSpec]]],
+    planned: list[tuple[ScenarioPlan, list[RunSpec], list[RunSpec]]],
+    failures: list[RunResult],
+) -> None:
+    """Writes ``failed.txt``: this invocation's failures, and the earlier ones it did not run.
+
+    An earlier failure stays listed while its run was not selected this time (``--only``) and
+    has not finished since; a run this invocation ran is listed only if it failed again.
+    """
+    path = results_dir / "failed.txt"
+    selected = {spec.run_id for _, sources, targets in planned for spec in sources + targets}
+    unfinished = {
+        spec.run_id
+        for plan, sources, targets in all_planned
+        for spec in sources + targets
+        if not finished(results_dir / plan.name, spec)
+    }
+    earlier = path.read_text().splitlines(keepends=True) if path.is_file() else []
+    kept = [
+        line
+        for line in earlier
+        if (run_id := line.split("\t", 1)[0]) not in selected and run_id in unfinished
+    ]
+    path.write_text("".join(kept) + "".join(f"{r.spec.run_id}\t{r.log_path}\n" for r in failures))
 
 
 def default_results_dir(grid: Grid) -> Path:

@@ -159,6 +159,30 @@ def test_a_failed_run_is_retried_resumed_then_recorded(tmp_path, monkeypatch) ->
     assert any("retrying" in line for line in lines)
 
 
+def test_failed_txt_keeps_earlier_failures_of_runs_not_run_again(tmp_path, monkeypatch) -> None:
+    grid = load_grid(_grid(tmp_path, GOOD.replace("retries: 1", "retries: 0")))
+    results = tmp_path / "results"
+    FakeRuns({"3DBallHard-single-s0": 1, "3DBallHard-single-s1": 2}).install(monkeypatch)
+    run_grid(grid, results, **QUIET)
+    listed = (results / "failed.txt").read_text().splitlines()
+    assert [line.split("\t")[0] for line in listed] == [
+        "3DBallHard-single-s0",
+        "3DBallHard-single-s1",
+    ]
+    # Runs only single-s1, which fails again: single-s0's failure, not run, stays listed.
+    run_grid(grid, results, only=["3DBallHard-single-s1"], **QUIET)
+    listed = (results / "failed.txt").read_text().splitlines()
+    assert [line.split("\t")[0] for line in listed] == [
+        "3DBallHard-single-s0",
+        "3DBallHard-single-s1",
+    ]
+    # single-s1 succeeds now and leaves the list; single-s0 still waits.
+    run_grid(grid, results, only=["3DBallHard-single-s1"], **QUIET)
+    assert (results / "failed.txt").read_text().split("\t")[0] == "3DBallHard-single-s0"
+    run_grid(grid, results, **QUIET)  # everything finished: nothing listed
+    assert (results / "failed.txt").read_text() == ""
+
+
 def test_a_results_folder_of_another_grid_is_refused(tmp_path, monkeypatch) -> None:
     FakeRuns({}).install(monkeypatch)
     results = tmp_path / "results"
