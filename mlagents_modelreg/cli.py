@@ -5,6 +5,7 @@
     mlagents-modelreg report RESULTS_DIR [--out DIR] [--at 120000 240000] [--threshold 50]
     mlagents-modelreg experiment GRID.yaml [--results-dir DIR] [--curves-dir DIR]
         [--keep-runs DIR] [--only PATTERN ...] [--workers N] [--base-port 5600] [--ray ADDR]
+        [--status]
 
 `inspect` says what a source run is and, given its environment, how well its dynamics model
 predicts fresh rollouts of its own policy (see mlagents_modelreg.inspect_source). `align`
@@ -109,6 +110,12 @@ def _parser() -> argparse.ArgumentParser:
         help="runs at once (default: the grid file's workers)",
     )
     grid.add_argument(
+        "--status",
+        action="store_true",
+        help="start nothing: print where each run of the grid stands in the results folder "
+        "(finished, kept, stopped part-way and at which step, failed, not started)",
+    )
+    grid.add_argument(
         "--ray",
         metavar="ADDRESS",
         help="run each run as a Ray task on this cluster, or 'local' for a Ray instance here "
@@ -141,10 +148,16 @@ def _experiment(args: argparse.Namespace) -> int:
         grid = load_grid(args.grid)
         if args.workers is not None:
             grid = dataclasses.replace(grid, workers=args.workers)
+        results_dir = args.results_dir or default_results_dir(grid)
+        if args.status:
+            from mlagents_modelreg.grid_status import format_status, grid_status
+
+            print(format_status(grid_status(grid, results_dir, args.keep_runs), results_dir))
+            return 0
         print(describe(grid), flush=True)
         failures = run_grid(
             grid,
-            args.results_dir or default_results_dir(grid),
+            results_dir,
             base_port=args.base_port,
             print_line=lambda line: print(line, flush=True),
             ray_address=args.ray,

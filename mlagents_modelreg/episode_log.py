@@ -83,6 +83,14 @@ def _logged_after(line: str, step: int) -> bool:
 def read_episode_returns(behavior_dir: str) -> list[float]:
     """The returns of a run's episodes in the order they ended (empty if none logged).
 
+    The returns of :func:`read_episode_rows`.
+    """
+    return [value for _, value in read_episode_rows(behavior_dir)]
+
+
+def read_episode_rows(behavior_dir: str) -> list[tuple[int, float]]:
+    """(step, return) of a run's episodes in the order they ended (empty if none logged).
+
     Steps only grow within a run and its resumptions (a resumed run first forgets the
     episodes after its checkpoint, EpisodeLog.forget_after); if the file still holds an older
     run (written before new runs started new files), only the rows after the last drop in
@@ -100,4 +108,4 @@ def read_episode_returns(behavior_dir: str) -> list[float]:
                 if rows and row[0] < rows[-1][0]:
                     rows = []
                 rows.append(row)
-    return [value for _, value in rows]
+    return rows

@@ -680,17 +680,23 @@ def _select(
     return selected
 
 
-def _claim(results_dir: Path, grid: Grid) -> None:
+def grid_name_in(results_dir: Path) -> Optional[str]:
+    """The name of the grid whose runs a results folder holds (None: none yet)."""
     copy = results_dir / GRID_COPY
-    if copy.is_file():
-        other = yaml.safe_load(copy.read_text()) or {}
-        if other.get("name") != grid.name:
-            raise GridError(
-                f"{results_dir}: holds the runs of grid {other.get('name')!r}, not {grid.name!r}; "
-                "give this grid its own results folder"
-            )
+    if not copy.is_file():
+        return None
+    return str((yaml.safe_load(copy.read_text()) or {}).get("name"))
+
+
+def _claim(results_dir: Path, grid: Grid) -> None:
+    other = grid_name_in(results_dir)
+    if other is not None and other != grid.name:
+        raise GridError(
+            f"{results_dir}: holds the runs of grid {other!r}, not {grid.name!r}; "
+            "give this grid its own results folder"
+        )
     results_dir.mkdir(parents=True, exist_ok=True)
-    copy.write_text(grid.text)
+    (results_dir / GRID_COPY).write_text(grid.text)
 
 
 def run_grid(

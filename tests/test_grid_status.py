@@ -1,0 +1,128 @@
+"""`mlagents-modelreg experiment --status`: each run's state read from a results folder."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from mlagents_modelreg import cli
+from mlagents_modelreg.experiment import GridError, load_grid
+from mlagents_modelreg.grid_status import RunState, format_status, grid_status
+
+GRID = """\
+name: small
+workers: 2
+scenarios:
+  3dball:
+    methods: [transfer, single]
+    seeds: [0, 1]
+    source_steps: 1000
+    target_steps: 2000
+"""
+
+
+def _episodes(run_dir: Path, behavior: str, rows: list[tuple[int, float]]) -> None:
+    (run_dir / behavior).mkdir(parents=True, exist_ok=True)
+    lines = ["step,return"] + [f"{step},{value}" for step, value in rows]
+    (run_dir / behavior / "episodes.csv").write_text("\n".join(lines) + "\n")
+
+
+def _status_file(run_dir: Path, behavior: str, **entry: object) -> None:
+    (run_dir / "run_logs").mkdir(parents=True, exist_ok=True)
+    (run_dir / "run_logs" / "training_status.json").write_text(json.dumps({behavior: entry}))
+
+
+def _finished(run_dir: Path, behavior: str, steps: int) -> None:
+    _episodes(run_dir, behavior, [(steps, 50.0)])
+    (run_dir / f"{behavior}.onnx").write_bytes(b"")
+    _status_file(run_dir, behavior, final_checkpoint={"steps": steps})
+
+
+@pytest.fixture
+def folders(tmp_path: Path) -> tuple[Path, Path, Path]:
+    grid_file = tmp_path / "grid.yaml"
+    grid_file.write_text(GRID)
+    results, keep = tmp_path / "results", tmp_path / "kept"
+    scenario = results / "3dball"
+    _finished(scenario / "3DBall-source-s0", "3DBall", 1000)
+    _finished(keep / "3dball" / "3DBall-source-s1", "3DBall", 1000)  # kept only
+    started = scenario / "3DBallHard-transfer-s0"
+    _episodes(started, "3DBallHard", [(100 * i, float(i)) for i in range(1, 13)])
+    (started / "3DBallHard" / "checkpoint.pt").write_bytes(b"")
+    _status_file(started, "3DBallHard", checkpoints=[{"steps": 1000}, {"steps": 1100}])
+    _episodes(scenario / "3DBallHard-single-s0", "3DBallHard", [(300, -1.0)])
+    (results / "failed.txt").write_text("3DBallHard-single-s0\tsome.log\n")
+    return grid_file, results, keep
+
+
+def test_each_state_is_read_from_the_folder(folders: tuple[Path, Path, Path]) -> None:
+    grid_file, results, keep = folders
+    statuses = {s.spec.run_id: s for s in grid_status(load_grid(grid_file), results, keep)}
+    assert {run_id: s.state for run_id, s in statuses.items()} == {
+        "3DBall-source-s0": RunState.FINISHED,
+        "3DBall-source-s1": RunState.KEPT,
+        "3DBallHard-transfer-s0": RunState.STARTED,
+        "3DBallHard-single-s0": RunState.FAILED,
+        "3DBallHard-transfer-s1": RunState.NOT_STARTED,
+        "3DBallHard-single-s1": RunState.NOT_STARTED,
+    }
+    started = statuses["3DBallHard-transfer-s0"]
+    # The last 10 of 12 episodes: returns 3..12, mean 7.5; last logged step 1200.
+    assert (started.last_step, started.episodes, started.last_mean) == (1200, 12, 7.5)
+    assert started.checkpoint_step == 1100
+    assert statuses["3DBallHard-single-s0"].checkpoint_step is None
+    assert statuses["3DBall-source-s1"].last_mean == 50.0  # read from the kept copy
+    assert not statuses["3DBall-source-s0"].kept
+
+
+def test_the_printed_lines_say_where_each_run_stands(folders: tuple[Path, Path, Path]) -> None:
+    grid_file, results, keep = folders
+    text = format_status(grid_status(load_grid(grid_file), results, keep), results)
+    assert "3DBall-source-s0: finished; 1000 of 1000 steps; mean return of the last 1" in text
+    assert "3DBallHard-transfer-s0: started, not finished (running, or stopped); 1200 of" in text
+    assert "resumes from its checkpoint at step 1100; mean return of the last 10 episodes 7.5" in (
+        text
+    )
+    assert "3DBallHard-single-s0: failed (in failed.txt); 300 of 2000 steps; no checkpoint yet" in (
+        text
+    )
+    assert "3DBallHard-transfer-s1: not started; after 3DBall-source-s1" in text
+    assert text.splitlines()[-1] == (
+        "2 of 6 runs finished (1 of them only kept), 1 started and not finished, 1 failed,"
+        " 2 not started"
+    )
+
+
+def test_a_checkpoint_without_a_status_file_still_counts(tmp_path: Path) -> None:
+    grid_file = tmp_path / "grid.yaml"
+    grid_file.write_text(GRID)
+    behavior = tmp_path / "results" / "3dball" / "3DBall-source-s0" / "3DBall"
+    behavior.mkdir(parents=True)
+    (behavior / "checkpoint.pt").write_bytes(b"")  # a kill left no training_status.json
+    statuses = grid_status(load_grid(grid_file), tmp_path / "results")
+    status = next(s for s in statuses if s.spec.run_id == "3DBall-source-s0")
+    assert status.state is RunState.STARTED and status.checkpoint_step == -1
+    assert "resumes from its checkpoint; 0 of 1000" not in format_status([status], tmp_path)
+    assert "0 of 1000 steps; resumes from its checkpoint" in format_status([status], tmp_path)
+
+
+def test_a_folder_of_another_grid_is_refused(folders: tuple[Path, Path, Path]) -> None:
+    grid_file, results, _ = folders
+    (results / "grid.yaml").write_text("name: other\n")
+    with pytest.raises(GridError, match="holds the runs of grid 'other', not 'small'"):
+        grid_status(load_grid(grid_file), results)
+
+
+def test_the_command_prints_the_status_and_starts_nothing(
+    folders: tuple[Path, Path, Path], capsys: pytest.CaptureFixture[str]
+) -> None:
+    grid_file, results, keep = folders
+    before = sorted(p.relative_to(results) for p in results.rglob("*"))
+    argv = ["experiment", str(grid_file), "--results-dir", str(results), "--keep-runs", str(keep)]
+    assert cli.main([*argv, "--status"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"3dball ({results / '3dball'}):")
+    assert "2 of 6 runs finished" in out
+    assert sorted(p.relative_to(results) for p in results.rglob("*")) == before
