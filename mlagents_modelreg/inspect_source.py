@@ -13,6 +13,7 @@ them with both references (see :func:`verdict`).
 
 from __future__ import annotations
 
+import json
 import os
 import tempfile
 from dataclasses import dataclass
@@ -104,6 +105,15 @@ def _read_checkpoint(path: str) -> dict[str, Any]:
     return saved
 
 
+def _final_step(run_dir: Path, behavior: str) -> int:
+    """The final step ML-Agents recorded for a run's behaviour (0 when none is recorded)."""
+    try:
+        status = json.loads((run_dir / "run_logs" / "training_status.json").read_text())
+        return int(status[behavior]["final_checkpoint"]["steps"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return 0
+
+
 def load_source_run(source: str, results_dir: str = "results") -> SourceRun:
     """Finds and reads a source run.
 
@@ -129,8 +139,11 @@ def load_source_run(source: str, results_dir: str = "results") -> SourceRun:
     except SourceCheckpointError as error:
         raise InspectError(str(error)) from error
     step = saved.get("global_step", {})
-    steps = int(next(iter(step.values())).item()) if isinstance(step, dict) and step else 0
     behavior_dir = Path(path).parent
+    if isinstance(step, dict) and step:
+        steps = int(next(iter(step.values())).item())
+    else:  # a kept source's slim checkpoint (mlagents_modelreg.kept_runs): its final step
+        steps = _final_step(behavior_dir.parent, behavior_dir.name)
     configuration = behavior_dir.parent / "configuration.yaml"
     config: dict[str, Any] = {}
     if configuration.is_file():

@@ -6,10 +6,13 @@ results folder, which a fresh machine does not have. `mlagents-modelreg experime
 the final `.onnx`, the episode log and the TensorBoard events (the run's curve), and the final
 step in `run_logs/training_status.json`; a source also keeps a `checkpoint.pt` with only what
 targets load from it (the dynamics model and the policy; no critic, optimizer states or
-replay buffer: about 1.4 MB for HalfCheetah, not 8). A grid started where its results folder
-lacks a finished run takes the kept one instead of training it again; a target's curve and
-report come from its kept events. A kept run cannot be resumed (`--resume` needs what was
-left out); to train a run longer, keep its whole run folder.
+replay buffer: about 1.4 MB for HalfCheetah, not 8) and the `behaviors` section of its
+`configuration.yaml`, which rebuilds its policy (`mlagents-modelreg inspect`, the
+time-aligned baseline's rollouts); the rest of that file holds this machine's paths. A grid
+started where its results folder lacks a finished run takes the kept one instead of training
+it again; a target's curve and report come from its kept events. A kept run cannot be
+resumed (`--resume` needs what was left out); to train a run longer, keep its whole run
+folder.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ import shutil
 from pathlib import Path
 
 import torch
+import yaml
 
 from mlagents_modelreg.checkpoint import CHECKPOINT_NAME, DYNAMICS_MODULE, POLICY_MODULE
 from mlagents_modelreg.episode_log import EPISODES_FILE
@@ -26,11 +30,22 @@ from mlagents_modelreg.episode_log import EPISODES_FILE
 #: The modules of a source checkpoint that its targets read (mlagents_modelreg.checkpoint).
 KEPT_MODULES = (DYNAMICS_MODULE, POLICY_MODULE)
 _STATUS = Path("run_logs") / "training_status.json"
+#: ML-Agents' record of a run's options, beside its behaviour folders.
+CONFIGURATION = "configuration.yaml"
 
 
 def _behaviors(run_dir: Path) -> list[str]:
     """The behaviours a finished run folder holds: a `<behaviour>.onnx` beside its folder."""
     return sorted(p.stem for p in run_dir.glob("*.onnx") if (run_dir / p.stem).is_dir())
+
+
+def _keep_behavior_settings(configuration: Path, kept: Path, behaviors: list[str]) -> None:
+    """Writes the `behaviors` entries of a run's configuration.yaml, if it has one."""
+    if not configuration.is_file():
+        return
+    settings = (yaml.safe_load(configuration.read_text()) or {}).get("behaviors") or {}
+    kept_settings = {name: settings[name] for name in behaviors if name in settings}
+    kept.write_text(yaml.safe_dump({"behaviors": kept_settings}, sort_keys=False))
 
 
 def is_kept(keep_dir: Path, run_id: str) -> bool:
@@ -82,6 +97,8 @@ def keep_run(run_dir: Path, keep_dir: Path, *, is_source: bool) -> Path:
         final = status.get(behavior, {}).get("final_checkpoint", {})
         if "steps" in final:  # without it the grid trusts the .onnx, as for the original
             kept_status[behavior] = {"final_checkpoint": {"steps": final["steps"]}}
+    if is_source:
+        _keep_behavior_settings(run_dir / CONFIGURATION, building / CONFIGURATION, behaviors)
     (building / _STATUS).parent.mkdir(parents=True, exist_ok=True)
     (building / _STATUS).write_text(json.dumps(kept_status, indent=4) + "\n")
     if kept.exists():

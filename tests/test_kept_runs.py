@@ -7,10 +7,12 @@ from pathlib import Path
 
 import pytest
 import torch
+import yaml
 from trainer_helpers import behavior_spec, make_optimizer, save_checkpoint, trainer_settings
 
 from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, POLICY_MODULE, load_source
 from mlagents_modelreg.experiment import finished
+from mlagents_modelreg.inspect_source import load_source_run
 from mlagents_modelreg.kept_runs import keep_run, restore_run
 from mlagents_modelreg.runs import RunSpec
 
@@ -29,6 +31,12 @@ def _finished_source(results: Path, steps: int = 1000) -> Path:
     status["metadata"] = {"mlagents_version": "1.1.0"}  # type: ignore[assignment]
     (run_dir / "run_logs").mkdir()
     (run_dir / "run_logs" / "training_status.json").write_text(json.dumps(status))
+    options = {
+        "behaviors": {"HalfCheetah": {"trainer_type": "sac_modelreg", "max_steps": steps}},
+        "env_settings": {"env_path": str(results.parent / "envs" / "HalfCheetah")},
+        "checkpoint_settings": {"results_dir": str(results)},
+    }
+    (run_dir / "configuration.yaml").write_text(yaml.safe_dump(options))
     return run_dir
 
 
@@ -47,8 +55,15 @@ def test_a_kept_source_holds_what_targets_load_and_nothing_of_this_machine(
         "HalfCheetah/checkpoint.pt",
         "HalfCheetah/episodes.csv",
         "HalfCheetah/events.out.tfevents.1.vm.1.0",
+        "configuration.yaml",
         "run_logs/training_status.json",
     ]
+    # Only the behaviour settings, which rebuild the policy; the paths are left behind.
+    assert yaml.safe_load((kept / "configuration.yaml").read_text()) == {
+        "behaviors": {"HalfCheetah": {"trainer_type": "sac_modelreg", "max_steps": 1000}}
+    }
+    described = load_source_run(str(kept))  # what `mlagents-modelreg inspect` reads
+    assert (described.trainer_type, described.steps) == ("sac_modelreg", 1000)
     original = torch.load(run_dir / "HalfCheetah" / "checkpoint.pt", weights_only=True)
     slim = torch.load(kept / "HalfCheetah" / "checkpoint.pt", weights_only=True)
     assert set(slim) == {DYNAMICS_MODULE, POLICY_MODULE} < set(original)
@@ -56,7 +71,7 @@ def test_a_kept_source_holds_what_targets_load_and_nothing_of_this_machine(
     for key, value in original[DYNAMICS_MODULE].items():
         assert torch.equal(source.dynamics_state[key], value), key
     for path in kept.rglob("*"):
-        if path.is_file() and path.suffix in {".json", ".csv"}:
+        if path.is_file() and path.suffix in {".json", ".csv", ".yaml"}:
             assert str(tmp_path) not in path.read_text(), path
 
 
