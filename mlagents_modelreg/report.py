@@ -10,8 +10,9 @@ episode's return from episodes.csv. Runs are grouped by their run id without its
   area under the curve divided by its length), the steps to a threshold, each as the mean and
   95% Student-t interval over seeds (a group of one seed gets no interval), a one-sided
   Mann-Whitney test of each group against the baseline group (``...-single`` unless told),
-  and the ratio of each group's mean to the baseline's (the paper's gains compare with ours
-  only as ratios where the returns are measured differently);
+  and the ratio of each group's mean to the baseline's (a ratio is free of the return's
+  scale, not of an offset: where the paper measures returns otherwise, e.g. on test
+  episodes, its ratios are a rough comparison, its absolute values none);
 - ``curves.png``: mean and shaded 95% interval per group, sources dashed, as the paper's
   figures.
 """
@@ -140,14 +141,29 @@ def discover(results_dir: Path, *, by_episode: bool = False) -> list[RunCurve]:
 
 
 def value_at(curve: RunCurve, x: int, by_episode: bool) -> float:
-    """The return at x: the last summary at or before x, or the mean of the 10 episodes to x."""
+    """The return at x: the last summary at or before x, or the mean of the 10 episodes to x.
+
+    NaN where the curve has no value yet, and past its end by more than its last summary
+    interval: a run still going (or stopped) has no return at budgets it has not reached.
+    """
     if by_episode:
         window = [
             y for xi, y in zip(curve.xs, curve.ys, strict=True) if x - EPISODE_WINDOW < xi <= x
         ]
         return statistics.mean(window) if len(window) == EPISODE_WINDOW else math.nan
     earlier = [y for xi, y in zip(curve.xs, curve.ys, strict=True) if xi <= x]
-    return earlier[-1] if earlier else math.nan
+    if not earlier or x > curve.xs[-1] + _last_interval(curve):
+        return math.nan
+    return earlier[-1]
+
+
+def _last_interval(curve: RunCurve) -> int:
+    return curve.xs[-1] - curve.xs[-2] if len(curve.xs) > 1 else 0
+
+
+def _ended_short(curve: RunCurve, horizon: int) -> bool:
+    """Whether a curve ends more than its last summary interval before `horizon`."""
+    return curve.xs[-1] + _last_interval(curve) < horizon
 
 
 def mean_over_training(curve: RunCurve) -> float:
@@ -190,9 +206,17 @@ def summarize(
     baseline = baseline or default_baseline(list(groups))
     unit = "episodes" if by_episode else "steps"
     metrics: dict[str, dict[str, list[float]]] = {}
+    # The area under a shorter curve is not comparable: a target run still going (or
+    # stopped) gets no mean over training while another target has gone further.
+    horizon = max((c.xs[-1] for c in curves if "source" not in c.group), default=0)
     for group, runs in groups.items():
         metrics[group] = {f"@{x} {unit}": [value_at(r, x, by_episode) for r in runs] for x in at}
-        metrics[group]["mean over training"] = [mean_over_training(r) for r in runs]
+        metrics[group]["mean over training"] = [
+            math.nan
+            if "source" not in group and _ended_short(r, horizon)
+            else mean_over_training(r)
+            for r in runs
+        ]
         if threshold is not None:
             metrics[group][f"{unit} to {threshold:g}"] = [
                 steps_to(r, threshold, by_episode) for r in runs
@@ -204,7 +228,8 @@ def summarize(
         else "TensorBoard 'Environment/Cumulative Reward', last summary at or before the step"
     )
     lines = [
-        f"Return: {how}. Mean [95% interval] over seeds; n = seeds with a value.",
+        f"Return: {how}. Mean [95% interval] over seeds; n = seeds with a value (none past"
+        " a run's end; no mean over training for a target run shorter than the longest).",
         "",
         "| group | seeds | " + " | ".join(columns) + " |",
         "|---|---|" + "---|" * len(columns),
@@ -229,8 +254,8 @@ def summarize(
                 lines.append(f"| {group} | " + " | ".join(cells) + " |")
         lines += [
             "",
-            f"Ratio of the group's mean to {baseline}'s mean (n/a where that mean is not"
-            " positive):",
+            f"Ratio of the group's mean to {baseline}'s mean (n/a where {baseline}'s mean is"
+            " not positive or either has no value):",
             "",
             "| group | " + " | ".join(compared) + " |",
             "|---|" + "---|" * len(compared),
@@ -249,7 +274,7 @@ def summarize(
 
 
 def _ratio_cell(treated: Sequence[float], baseline: Sequence[float]) -> str:
-    """The ratio of the two means, as the paper's gains compare across return scales."""
+    """The ratio of the two means (free of the return's scale, not of an offset)."""
     treated_mean, baseline_mean = mean_interval(treated).mean, mean_interval(baseline).mean
     if math.isnan(treated_mean) or math.isnan(baseline_mean) or baseline_mean <= 0:
         return "n/a"

@@ -99,6 +99,26 @@ def test_one_seed_gets_no_interval_and_a_ratio_needs_a_positive_baseline(
     assert "| 3DBallHard-transfer | n/a | 1.50 |" in ratios
 
 
+def test_a_run_that_ended_early_has_no_value_past_its_end(tmp_path: Path) -> None:
+    # single-s1 is still going at 2000 steps: no value at 4000, no mean over training, and
+    # the ratios use single-s0 alone where s1 has no value.
+    _steps(tmp_path, "3DBallHard-single-s0", [(1000, 1.0), (2000, 2.0), (3000, 3.0), (4000, 4.0)])
+    _steps(tmp_path, "3DBallHard-single-s1", [(1000, 3.0), (2000, 6.0)])
+    _steps(
+        tmp_path, "3DBallHard-transfer-s0", [(1000, -1.0), (2000, 4.0), (3000, 6.0), (4000, 8.0)]
+    )
+    curves = discover(tmp_path)
+    short = next(c for c in curves if c.run_id == "3DBallHard-single-s1")
+    assert value_at(short, 3000, by_episode=False) == 6.0  # within one summary interval
+    assert math.isnan(value_at(short, 4000, by_episode=False))
+    summary = summarize(curves, [2000, 4000])
+    assert "| 3DBallHard-single | 2 | 4.0 [-21.4, 29.4] | 4.0 (1 seed) | 2.5 (1 seed) |" in summary
+    assert "| 3DBallHard-single | 1 | 6.0 | nan | nan |" in summary
+    ratios = summary.split("Ratio of the group's mean")[1].split("Per seed")[0]
+    # transfer 4 / single 4 at 2000, 8 / 4 at 4000, mean over training 4.25 / 2.5.
+    assert "| 3DBallHard-transfer | 1.00 | 2.00 | 1.70 |" in ratios
+
+
 def test_value_at_reads_the_last_summary_at_or_before_the_step() -> None:
     curve = RunCurve("r", "g", 0, (100, 200, 300), (1.0, 2.0, 3.0))
     assert value_at(curve, 250, by_episode=False) == 2.0
