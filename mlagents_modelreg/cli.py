@@ -20,11 +20,16 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import fnmatch
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Optional
 
 from mlagents_modelreg.inspect_source import InspectError, inspect
+
+if TYPE_CHECKING:
+    from mlagents_modelreg.experiment import Grid
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -113,7 +118,8 @@ def _parser() -> argparse.ArgumentParser:
         "--status",
         action="store_true",
         help="start nothing: print where each run of the grid stands in the results folder "
-        "(finished, kept, stopped part-way and at which step, failed, not started)",
+        "(finished, kept, started and at which step, failed, not started); with --only, "
+        "those runs",
     )
     grid.add_argument(
         "--ray",
@@ -134,6 +140,26 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _print_status(
+    grid: Grid, results_dir: Path, keep_runs: Optional[Path], only: Optional[Sequence[str]]
+) -> int:
+    """Prints where each (selected) run of the grid stands; returns the exit status."""
+    from mlagents_modelreg.grid_status import format_status, grid_status
+
+    statuses = grid_status(grid, results_dir, keep_runs)
+    if only is not None:
+        statuses = [s for s in statuses if any(fnmatch.fnmatchcase(s.spec.run_id, p) for p in only)]
+        if not statuses:
+            print(
+                f"mlagents-modelreg experiment: --only: expected patterns matching run ids of"
+                f" this grid, got {' '.join(only)!r}",
+                file=sys.stderr,
+            )
+            return 1
+    print(format_status(statuses, results_dir, keep_runs))
+    return 0
+
+
 def _experiment(args: argparse.Namespace) -> int:
     from mlagents_modelreg.experiment import (
         GridError,
@@ -150,10 +176,7 @@ def _experiment(args: argparse.Namespace) -> int:
             grid = dataclasses.replace(grid, workers=args.workers)
         results_dir = args.results_dir or default_results_dir(grid)
         if args.status:
-            from mlagents_modelreg.grid_status import format_status, grid_status
-
-            print(format_status(grid_status(grid, results_dir, args.keep_runs), results_dir))
-            return 0
+            return _print_status(grid, results_dir, args.keep_runs, args.only)
         print(describe(grid), flush=True)
         failures = run_grid(
             grid,

@@ -43,7 +43,6 @@ from __future__ import annotations
 import dataclasses
 import fnmatch
 import functools
-import json
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -57,11 +56,14 @@ from mlagents_modelreg.episode_log import read_episode_returns
 from mlagents_modelreg.kept_runs import is_kept, keep_run, restore_run
 from mlagents_modelreg.paths import CONFIG_DIR, ENV_DIR
 from mlagents_modelreg.report import read_run, report, write_curve_file
+from mlagents_modelreg.run_folder import final_step
 from mlagents_modelreg.runs import NOT_STARTED, RunResult, RunSpec, run_parallel
 from mlagents_modelreg.scenarios import METHOD_MODES, METHODS_WITH_SOURCE, SCENARIOS, Scenario
 from mlagents_modelreg.settings import DQNModelRegSettings, SACModelRegSettings
 
 GRID_COPY = "grid.yaml"
+#: The runs that failed after their retries, one per line: run id, tab, log path.
+FAILED_FILE = "failed.txt"
 _TOP_KEYS = {"name", "workers", "retries", "scenarios"}
 _SCENARIO_KEYS = {
     "methods",
@@ -477,10 +479,8 @@ def finished(results_dir: Path, spec: RunSpec) -> bool:
         episodes = len(read_episode_returns(str(run_dir / spec.env)))
         if episodes >= spec.stop_after_episodes:
             return True
-    try:
-        status = json.loads((run_dir / "run_logs" / "training_status.json").read_text())
-        steps = int(status[spec.env]["final_checkpoint"]["steps"])
-    except (OSError, ValueError, KeyError, TypeError):
+    steps = final_step(run_dir, spec.env)
+    if steps is None:
         return True  # no status to check (a run from elsewhere): trust the .onnx
     return steps >= spec.max_steps
 
@@ -680,21 +680,26 @@ def _select(
     return selected
 
 
-def grid_name_in(results_dir: Path) -> Optional[str]:
-    """The name of the grid whose runs a results folder holds (None: none yet)."""
+def check_folder_holds(results_dir: Path, grid: Grid) -> None:
+    """Refuses a results folder that holds the runs of another grid (its ``grid.yaml``).
+
+    Raises:
+        GridError: The folder's grid copy names another grid, or none.
+    """
     copy = results_dir / GRID_COPY
     if not copy.is_file():
-        return None
-    return str((yaml.safe_load(copy.read_text()) or {}).get("name"))
+        return
+    loaded = yaml.safe_load(copy.read_text())
+    other = loaded.get("name") if isinstance(loaded, dict) else None
+    if other != grid.name:
+        raise GridError(
+            f"{results_dir}: holds the runs of grid {other!r}, not {grid.name!r} ({copy}); "
+            "give this grid its own results folder"
+        )
 
 
 def _claim(results_dir: Path, grid: Grid) -> None:
-    other = grid_name_in(results_dir)
-    if other is not None and other != grid.name:
-        raise GridError(
-            f"{results_dir}: holds the runs of grid {other!r}, not {grid.name!r}; "
-            "give this grid its own results folder"
-        )
+    check_folder_holds(results_dir, grid)
     results_dir.mkdir(parents=True, exist_ok=True)
     (results_dir / GRID_COPY).write_text(grid.text)
 
@@ -843,7 +848,7 @@ def _record_failures(
     An earlier failure stays listed while its run was not selected this time (``--only``) and
     has not finished since; a run this invocation ran is listed only if it failed again.
     """
-    path = results_dir / "failed.txt"
+    path = results_dir / FAILED_FILE
     selected = {spec.run_id for _, sources, targets in planned for spec in sources + targets}
     unfinished = {
         spec.run_id
@@ -851,13 +856,26 @@ def _record_failures(
         for spec in sources + targets
         if not finished(results_dir / plan.name, spec)
     }
-    earlier = path.read_text().splitlines(keepends=True) if path.is_file() else []
     kept = [
-        line
-        for line in earlier
-        if (run_id := line.split("\t", 1)[0]) not in selected and run_id in unfinished
+        (run_id, log)
+        for run_id, log in read_failed(results_dir)
+        if run_id not in selected and run_id in unfinished
     ]
-    path.write_text("".join(kept) + "".join(f"{r.spec.run_id}\t{r.log_path}\n" for r in failures))
+    kept += [(r.spec.run_id, str(r.log_path)) for r in failures]
+    path.write_text("".join(f"{run_id}\t{log}\n" for run_id, log in kept))
+
+
+def read_failed(results_dir: Path) -> list[tuple[str, str]]:
+    """(run id, log path) of each run a results folder's ``failed.txt`` lists (none: [])."""
+    path = results_dir / FAILED_FILE
+    if not path.is_file():
+        return []
+    rows = []
+    for line in path.read_text().splitlines():
+        run_id, _, log = line.strip().partition("\t")
+        if run_id:
+            rows.append((run_id, log))
+    return rows
 
 
 def default_results_dir(grid: Grid) -> Path:

@@ -2,16 +2,16 @@
 
 `mlagents-modelreg experiment GRID --status` prints one line per run: finished, kept (taken
 from ``--keep-runs`` by the next invocation), started and not finished (running now, or
-stopped: its last logged step and the step of the checkpoint it would resume from), failed
-(listed in ``failed.txt``) or not started, with the mean return of its last episodes. A grid
-that runs for days across machines is checked this way before choosing which runs the next
-invocation takes (``--only``).
+stopped: its last logged step, when its files were last written, and the step of the
+checkpoint it would resume from), failed (listed in ``failed.txt``) or not started, with the
+mean return of its last episodes. A grid that runs for days across machines is checked this
+way before choosing which runs the next invocation takes (``--only``).
 """
 
 from __future__ import annotations
 
 import enum
-import json
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -19,14 +19,14 @@ from typing import Optional
 
 from mlagents_modelreg.episode_log import read_episode_rows
 from mlagents_modelreg.experiment import (
-    GRID_COPY,
     Grid,
-    GridError,
+    check_folder_holds,
     finished,
-    grid_name_in,
     plan_runs,
+    read_failed,
 )
 from mlagents_modelreg.kept_runs import is_kept
+from mlagents_modelreg.run_folder import checkpoint_step, final_step
 from mlagents_modelreg.runs import RunSpec
 
 #: How many of the last episodes the mean return is taken over.
@@ -45,46 +45,37 @@ class RunState(enum.Enum):
 
 @dataclass(frozen=True)
 class RunStatus:
-    """One run of the grid as its results folder holds it.
+    """One run of the grid as its results folder (or its kept copy) holds it.
 
     Attributes:
         scenario: The scenario's name (its results subfolder).
         spec: The planned run.
         state: Its state.
-        last_step: The step of its last logged episode (None when none is logged).
+        steps: The step it ended at (finished or kept), else of its last logged episode
+            (None when it logged none).
         episodes: How many episodes it logged.
         last_mean: Mean return of its last LAST_EPISODES episodes (None when none).
-        checkpoint_step: The step of the checkpoint a started or failed run would resume
-            from (-1: a checkpoint whose step is not recorded; None: no checkpoint).
-        kept: A whole copy of it is in the keep folder.
+        has_checkpoint: A started or failed run has a `checkpoint.pt` to resume from.
+        checkpoint_step: The step of its newest saved checkpoint, where one is named.
+        idle_seconds: Seconds since a started or failed run last wrote a file.
+        kept: A whole copy of the finished run is in the keep folder.
     """
 
     scenario: str
     spec: RunSpec
     state: RunState
-    last_step: Optional[int]
+    steps: Optional[int]
     episodes: int
     last_mean: Optional[float]
+    has_checkpoint: bool
     checkpoint_step: Optional[int]
+    idle_seconds: Optional[float]
     kept: bool
 
 
-def _failed_ids(results_dir: Path) -> set[str]:
-    path = results_dir / "failed.txt"
-    if not path.is_file():
-        return set()
-    return {line.split("\t", 1)[0] for line in path.read_text().splitlines() if line}
-
-
-def _checkpoint_step(run_dir: Path, behavior: str) -> Optional[int]:
-    """The step of a run's checkpoint.pt, from ML-Agents' training_status.json where it is."""
-    if not (run_dir / behavior / "checkpoint.pt").is_file():
-        return None
-    try:
-        status = json.loads((run_dir / "run_logs" / "training_status.json").read_text())
-        return int(status[behavior]["checkpoints"][-1]["steps"])
-    except (OSError, ValueError, KeyError, IndexError, TypeError):
-        return -1  # written before a kill that left no status, or by another version
+def _last_written(folder: Path) -> Optional[float]:
+    times = [p.stat().st_mtime for p in folder.rglob("*") if p.is_file()]
+    return max(times, default=None)
 
 
 def _status(
@@ -93,98 +84,135 @@ def _status(
     spec: RunSpec,
     keep_dir: Optional[Path],
     failed_ids: set[str],
+    now: float,
 ) -> RunStatus:
-    rows = read_episode_rows(str(folder / spec.run_id / spec.env))
-    last = [value for _, value in rows[-LAST_EPISODES:]]
-    kept = keep_dir is not None and is_kept(keep_dir, spec.run_id)
-    checkpoint = _checkpoint_step(folder / spec.run_id, spec.env)
+    run_dir = folder / spec.run_id
+    kept = keep_dir is not None and is_kept(keep_dir, spec.run_id) and finished(keep_dir, spec)
     if finished(folder, spec):
         state = RunState.FINISHED
-    elif kept:
-        state = RunState.KEPT
-        # Its numbers come from the kept copy, which the next invocation restores.
+    elif kept and not run_dir.exists():  # a kept copy only fills a missing run folder
         assert keep_dir is not None
-        rows = read_episode_rows(str(keep_dir / spec.run_id / spec.env))
-        last = [value for _, value in rows[-LAST_EPISODES:]]
+        state, run_dir = RunState.KEPT, keep_dir / spec.run_id
     elif spec.run_id in failed_ids:
         state = RunState.FAILED
-    elif rows or checkpoint is not None:
+    elif run_dir.exists():
         state = RunState.STARTED
     else:
         state = RunState.NOT_STARTED
+    rows = read_episode_rows(str(run_dir / spec.env))
+    last = [value for _, value in rows[-LAST_EPISODES:]]
+    steps = rows[-1][0] if rows else None
+    if state in (RunState.FINISHED, RunState.KEPT):
+        steps = final_step(run_dir, spec.env) or steps
+    going = state in (RunState.STARTED, RunState.FAILED)
+    written = _last_written(run_dir) if going and run_dir.exists() else None
     return RunStatus(
         scenario=scenario,
         spec=spec,
         state=state,
-        last_step=rows[-1][0] if rows else None,
+        steps=steps,
         episodes=len(rows),
         last_mean=sum(last) / len(last) if last else None,
-        checkpoint_step=checkpoint if state in (RunState.STARTED, RunState.FAILED) else None,
+        has_checkpoint=going and (run_dir / spec.env / "checkpoint.pt").is_file(),
+        checkpoint_step=checkpoint_step(run_dir, spec.env) if going else None,
+        idle_seconds=None if written is None else max(0.0, now - written),
         kept=kept,
     )
 
 
-def grid_status(grid: Grid, results_dir: Path, keep_runs: Optional[Path] = None) -> list[RunStatus]:
+def grid_status(
+    grid: Grid,
+    results_dir: Path,
+    keep_runs: Optional[Path] = None,
+    *,
+    now: Optional[float] = None,
+) -> list[RunStatus]:
     """The status of every run the grid plans, sources before targets, per scenario.
 
     Args:
         grid: The parsed grid.
         results_dir: Its results folder (it need not exist yet).
         keep_runs: The folder given to ``--keep-runs``, if any.
+        now: The time the idle seconds count to (default: now).
+
+    Returns:
+        One status per planned run.
 
     Raises:
         GridError: The folder holds the runs of another grid.
     """
-    other = grid_name_in(results_dir)
-    if other is not None and other != grid.name:
-        raise GridError(
-            f"{results_dir}: holds the runs of grid {other!r}, not {grid.name!r}"
-            f" ({results_dir / GRID_COPY})"
-        )
-    failed_ids = _failed_ids(results_dir)
+    check_folder_holds(results_dir, grid)
+    failed_ids = {run_id for run_id, _ in read_failed(results_dir)}
+    now = time.time() if now is None else now
     statuses = []
     for plan in grid.scenarios:
         sources, targets = plan_runs(plan)
         keep_dir = keep_runs / plan.name if keep_runs is not None else None
         for spec in sources + targets:
-            statuses.append(_status(plan.name, results_dir / plan.name, spec, keep_dir, failed_ids))
+            statuses.append(
+                _status(plan.name, results_dir / plan.name, spec, keep_dir, failed_ids, now)
+            )
     return statuses
 
 
-def _line(status: RunStatus) -> str:
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+def _line(status: RunStatus, done: set[str]) -> str:
     spec = status.spec
     if spec.stop_after_episodes is not None:
         progress = f"{status.episodes} of {spec.stop_after_episodes} episodes"
-    elif status.last_step is None:
-        progress = f"0 of {spec.max_steps} steps"
     else:
-        progress = f"{status.last_step} of {spec.max_steps} steps"
+        progress = f"{status.steps or 0} of {spec.max_steps} steps"
     words = [status.state.value]
     if status.state is RunState.FINISHED and status.kept:
         words.append("kept")
-    if status.state is not RunState.NOT_STARTED or status.last_step is not None:
+    if status.state is not RunState.NOT_STARTED:
         words.append(progress)
-    if status.checkpoint_step is not None:
-        at = "" if status.checkpoint_step < 0 else f" at step {status.checkpoint_step}"
+    if status.idle_seconds is not None:
+        words.append(f"last written {_duration(status.idle_seconds)} ago")
+    if status.has_checkpoint:
+        at = "" if status.checkpoint_step is None else f" at step {status.checkpoint_step}"
         words.append(f"resumes from its checkpoint{at}")
     elif status.state in (RunState.STARTED, RunState.FAILED):
-        words.append("no checkpoint yet (a stop by SIGTERM or Ctrl-C writes one)")
+        words.append("no checkpoint yet: starts again from zero")
+    if status.state in (RunState.STARTED, RunState.FAILED) and status.kept:
+        words.append("a kept copy exists, but the run here goes on")
     if status.last_mean is not None:
-        words.append(
-            f"mean return of the last {min(status.episodes, LAST_EPISODES)} episodes"
-            f" {status.last_mean:.1f}"
-        )
-    if spec.after is not None and status.state is RunState.NOT_STARTED:
-        words.append(f"after {spec.after}")
+        shown = min(status.episodes, LAST_EPISODES)
+        words.append(f"mean return of the last {shown} episodes {status.last_mean:.1f}")
+    if spec.after is not None and spec.after not in done and status.state is RunState.NOT_STARTED:
+        words.append(f"waits for {spec.after}")
     return f"{spec.run_id}: " + "; ".join(words)
 
 
-def format_status(statuses: Sequence[RunStatus], results_dir: Path) -> str:
-    """The lines `--status` prints: one per run, per scenario, and a count of each state."""
+def format_status(
+    statuses: Sequence[RunStatus], results_dir: Path, keep_runs: Optional[Path] = None
+) -> str:
+    """The lines `--status` prints.
+
+    Args:
+        statuses: What :func:`grid_status` returned (or some of it).
+        results_dir: The results folder they were read from.
+        keep_runs: The keep folder they were read with, if any.
+
+    Returns:
+        Notes on missing folders, one line per run under its scenario, and a count per state.
+    """
     lines: list[str] = []
+    if not results_dir.is_dir():
+        lines.append(f"(no results folder {results_dir}: nothing has run there)")
+    if keep_runs is not None and not keep_runs.is_dir():
+        lines.append(f"(no kept runs folder {keep_runs}: nothing is kept there)")
+    done = {s.spec.run_id for s in statuses if s.state in (RunState.FINISHED, RunState.KEPT)}
     for scenario in dict.fromkeys(s.scenario for s in statuses):
         lines.append(f"{scenario} ({results_dir / scenario}):")
-        lines += [f"  {_line(s)}" for s in statuses if s.scenario == scenario]
+        lines += [f"  {_line(s, done)}" for s in statuses if s.scenario == scenario]
     counts = {state: sum(s.state is state for s in statuses) for state in RunState}
     lines.append(
         f"{counts[RunState.FINISHED] + counts[RunState.KEPT]} of {len(statuses)} runs finished"

@@ -13,7 +13,6 @@ them with both references (see :func:`verdict`).
 
 from __future__ import annotations
 
-import json
 import os
 import tempfile
 from dataclasses import dataclass
@@ -36,6 +35,7 @@ from mlagents_modelreg.checkpoint import (
 )
 from mlagents_modelreg.regularizer import LatentDynamicsModel
 from mlagents_modelreg.rollouts import behavior_named, rebuild_policy, step_through
+from mlagents_modelreg.run_folder import final_step
 
 GOOD_RATIO = 0.1  # at most a tenth of a random model's transition error ...
 POOR_RATIO = 0.5  # ... and at most half of predicting no change: a good source
@@ -105,15 +105,6 @@ def _read_checkpoint(path: str) -> dict[str, Any]:
     return saved
 
 
-def _final_step(run_dir: Path, behavior: str) -> int:
-    """The final step ML-Agents recorded for a run's behaviour (0 when none is recorded)."""
-    try:
-        status = json.loads((run_dir / "run_logs" / "training_status.json").read_text())
-        return int(status[behavior]["final_checkpoint"]["steps"])
-    except (OSError, ValueError, KeyError, TypeError):
-        return 0
-
-
 def load_source_run(source: str, results_dir: str = "results") -> SourceRun:
     """Finds and reads a source run.
 
@@ -143,7 +134,7 @@ def load_source_run(source: str, results_dir: str = "results") -> SourceRun:
     if isinstance(step, dict) and step:
         steps = int(next(iter(step.values())).item())
     else:  # a kept source's slim checkpoint (mlagents_modelreg.kept_runs): its final step
-        steps = _final_step(behavior_dir.parent, behavior_dir.name)
+        steps = final_step(behavior_dir.parent, behavior_dir.name) or 0
     configuration = behavior_dir.parent / "configuration.yaml"
     config: dict[str, Any] = {}
     if configuration.is_file():

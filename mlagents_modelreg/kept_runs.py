@@ -26,10 +26,10 @@ import yaml
 
 from mlagents_modelreg.checkpoint import CHECKPOINT_NAME, DYNAMICS_MODULE, POLICY_MODULE
 from mlagents_modelreg.episode_log import EPISODES_FILE
+from mlagents_modelreg.run_folder import TRAINING_STATUS
 
 #: The modules of a source checkpoint that its targets read (mlagents_modelreg.checkpoint).
 KEPT_MODULES = (DYNAMICS_MODULE, POLICY_MODULE)
-_STATUS = Path("run_logs") / "training_status.json"
 #: ML-Agents' record of a run's options, beside its behaviour folders.
 CONFIGURATION = "configuration.yaml"
 
@@ -50,7 +50,7 @@ def _keep_behavior_settings(configuration: Path, kept: Path, behaviors: list[str
 
 def is_kept(keep_dir: Path, run_id: str) -> bool:
     """Whether `keep_dir` holds a whole kept copy of the run (its status is written last)."""
-    return (keep_dir / run_id / _STATUS).is_file()
+    return (keep_dir / run_id / TRAINING_STATUS).is_file()
 
 
 def keep_run(run_dir: Path, keep_dir: Path, *, is_source: bool) -> Path:
@@ -78,7 +78,7 @@ def keep_run(run_dir: Path, keep_dir: Path, *, is_source: bool) -> Path:
     kept = keep_dir / run_dir.name
     building = keep_dir / f"{run_dir.name}.partial"
     shutil.rmtree(building, ignore_errors=True)  # left by a kill during an earlier keep
-    status_file = run_dir / _STATUS
+    status_file = run_dir / TRAINING_STATUS
     status = json.loads(status_file.read_text()) if status_file.is_file() else {}
     kept_status: dict[str, object] = {"metadata": status.get("metadata", {})}
     for behavior in behaviors:
@@ -99,8 +99,8 @@ def keep_run(run_dir: Path, keep_dir: Path, *, is_source: bool) -> Path:
             kept_status[behavior] = {"final_checkpoint": {"steps": final["steps"]}}
     if is_source:
         _keep_behavior_settings(run_dir / CONFIGURATION, building / CONFIGURATION, behaviors)
-    (building / _STATUS).parent.mkdir(parents=True, exist_ok=True)
-    (building / _STATUS).write_text(json.dumps(kept_status, indent=4) + "\n")
+    (building / TRAINING_STATUS).parent.mkdir(parents=True, exist_ok=True)
+    (building / TRAINING_STATUS).write_text(json.dumps(kept_status, indent=4) + "\n")
     if kept.exists():
         replaced = keep_dir / f"{run_dir.name}.replaced"
         shutil.rmtree(replaced, ignore_errors=True)

@@ -183,6 +183,19 @@ def test_failed_txt_keeps_earlier_failures_of_runs_not_run_again(tmp_path, monke
     assert (results / "failed.txt").read_text() == ""
 
 
+def test_failed_txt_edited_by_hand_is_read_line_by_line(tmp_path, monkeypatch) -> None:
+    grid = load_grid(_grid(tmp_path, GOOD.replace("retries: 1", "retries: 0")))
+    results = tmp_path / "results"
+    results.mkdir()
+    # No newline at the end, a blank line, a line without a log.
+    (results / "failed.txt").write_text("\n3DBallHard-single-s0\nunknown-run\tx.log")
+    FakeRuns({"3DBallHard-single-s1": 1}).install(monkeypatch)
+    run_grid(grid, results, only=["3DBallHard-single-s1"], **QUIET)
+    rows = [line.split("\t")[0] for line in (results / "failed.txt").read_text().splitlines()]
+    # single-s0 was not run and is not finished: kept; a run the grid lacks is dropped.
+    assert rows == ["3DBallHard-single-s0", "3DBallHard-single-s1"]
+
+
 def test_a_results_folder_of_another_grid_is_refused(tmp_path, monkeypatch) -> None:
     FakeRuns({}).install(monkeypatch)
     results = tmp_path / "results"

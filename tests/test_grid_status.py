@@ -51,9 +51,12 @@ def folders(tmp_path: Path) -> tuple[Path, Path, Path]:
     started = scenario / "3DBallHard-transfer-s0"
     _episodes(started, "3DBallHard", [(100 * i, float(i)) for i in range(1, 13)])
     (started / "3DBallHard" / "checkpoint.pt").write_bytes(b"")
-    _status_file(started, "3DBallHard", checkpoints=[{"steps": 1000}, {"steps": 1100}])
+    (started / "3DBallHard" / "3DBallHard-1100.pt").write_bytes(b"")
+    (started / "3DBallHard" / "3DBallHard-600.pt").write_bytes(b"")
+    # Written at an earlier exit: older than the checkpoints since.
+    _status_file(started, "3DBallHard", checkpoints=[{"steps": 600}])
     _episodes(scenario / "3DBallHard-single-s0", "3DBallHard", [(300, -1.0)])
-    (results / "failed.txt").write_text("3DBallHard-single-s0\tsome.log\n")
+    (results / "failed.txt").write_text("\n3DBallHard-single-s0\tsome.log\n  \n")
     return grid_file, results, keep
 
 
@@ -70,9 +73,10 @@ def test_each_state_is_read_from_the_folder(folders: tuple[Path, Path, Path]) ->
     }
     started = statuses["3DBallHard-transfer-s0"]
     # The last 10 of 12 episodes: returns 3..12, mean 7.5; last logged step 1200.
-    assert (started.last_step, started.episodes, started.last_mean) == (1200, 12, 7.5)
-    assert started.checkpoint_step == 1100
-    assert statuses["3DBallHard-single-s0"].checkpoint_step is None
+    assert (started.steps, started.episodes, started.last_mean) == (1200, 12, 7.5)
+    assert started.has_checkpoint and started.checkpoint_step == 1100
+    assert started.idle_seconds is not None and started.idle_seconds < 600
+    assert not statuses["3DBallHard-single-s0"].has_checkpoint
     assert statuses["3DBall-source-s1"].last_mean == 50.0  # read from the kept copy
     assert not statuses["3DBall-source-s0"].kept
 
@@ -85,10 +89,10 @@ def test_the_printed_lines_say_where_each_run_stands(folders: tuple[Path, Path, 
     assert "resumes from its checkpoint at step 1100; mean return of the last 10 episodes 7.5" in (
         text
     )
-    assert "3DBallHard-single-s0: failed (in failed.txt); 300 of 2000 steps; no checkpoint yet" in (
-        text
-    )
-    assert "3DBallHard-transfer-s1: not started; after 3DBall-source-s1" in text
+    assert "3DBallHard-single-s0: failed (in failed.txt); 300 of 2000 steps; last written" in text
+    assert "no checkpoint yet: starts again from zero" in text
+    # Its source is kept (finished): nothing to wait for.
+    assert "3DBallHard-transfer-s1: not started\n" in text
     assert text.splitlines()[-1] == (
         "2 of 6 runs finished (1 of them only kept), 1 started and not finished, 1 failed,"
         " 2 not started"
@@ -103,9 +107,62 @@ def test_a_checkpoint_without_a_status_file_still_counts(tmp_path: Path) -> None
     (behavior / "checkpoint.pt").write_bytes(b"")  # a kill left no training_status.json
     statuses = grid_status(load_grid(grid_file), tmp_path / "results")
     status = next(s for s in statuses if s.spec.run_id == "3DBall-source-s0")
-    assert status.state is RunState.STARTED and status.checkpoint_step == -1
-    assert "resumes from its checkpoint; 0 of 1000" not in format_status([status], tmp_path)
-    assert "0 of 1000 steps; resumes from its checkpoint" in format_status([status], tmp_path)
+    assert status.state is RunState.STARTED and status.has_checkpoint
+    assert status.checkpoint_step is None  # no <behaviour>-<step>.pt names its step
+    assert "0 of 1000 steps; last written " in format_status([status], tmp_path)
+    assert "ago; resumes from its checkpoint; " not in format_status([status], tmp_path)
+    assert format_status([status], tmp_path).splitlines()[1].endswith("resumes from its checkpoint")
+    target = next(s for s in statuses if s.spec.run_id == "3DBallHard-transfer-s0")
+    assert "waits for 3DBall-source-s0" in format_status([target], tmp_path)
+
+
+def test_a_kept_copy_counts_only_where_the_run_folder_is_missing_and_at_the_budget(
+    folders: tuple[Path, Path, Path],
+) -> None:
+    grid_file, results, keep = folders
+    # Kept short of this grid's budget: not finished.
+    _finished(keep / "3dball" / "3DBallHard-single-s1", "3DBallHard", 1500)
+    # Kept, but a run folder of its own is here: the grid goes on with the one here.
+    _finished(keep / "3dball" / "3DBallHard-transfer-s0", "3DBallHard", 2000)
+    statuses = {s.spec.run_id: s for s in grid_status(load_grid(grid_file), results, keep)}
+    assert statuses["3DBallHard-single-s1"].state is RunState.NOT_STARTED
+    assert statuses["3DBallHard-transfer-s0"].state is RunState.STARTED
+    text = format_status(list(statuses.values()), results, keep)
+    assert "a kept copy exists, but the run here goes on" in text
+    _finished(results / "3dball" / "3DBallHard-transfer-s1", "3DBallHard", 2000)
+    keep_run_status = grid_status(load_grid(grid_file), results, keep)
+    (finished_here,) = [s for s in keep_run_status if s.spec.run_id == "3DBallHard-transfer-s1"]
+    assert finished_here.state is RunState.FINISHED and not finished_here.kept
+    assert "3DBall-source-s0: finished; 1000 of 1000 steps" in text
+
+
+def test_runs_that_stop_after_episodes_count_episodes(tmp_path: Path) -> None:
+    grid_file = tmp_path / "grid.yaml"
+    grid_file.write_text(
+        "name: pixels\nscenarios:\n  cartpole:\n    methods: [single]\n    seeds: [0]\n"
+        "    report_at: [50, 100]\n"
+    )
+    grid = load_grid(grid_file)
+    run_dir = tmp_path / "r" / "cartpole" / "CartPolePixelsV0-single-s0"
+    _episodes(run_dir, "CartPolePixelsV0", [(200 * i, 1.0) for i in range(1, 6)])
+    (single,) = grid_status(grid, tmp_path / "r")
+    assert single.spec.stop_after_episodes == 100
+    assert "CartPolePixelsV0-single-s0: started, not finished (running, or stopped); 5 of 100" in (
+        format_status([single], tmp_path / "r")
+    )
+
+
+def test_missing_folders_are_said(tmp_path: Path) -> None:
+    grid_file = tmp_path / "grid.yaml"
+    grid_file.write_text(GRID)
+    results, keep = tmp_path / "typo", tmp_path / "nokept"
+    text = format_status(grid_status(load_grid(grid_file), results, keep), results, keep)
+    assert text.startswith(f"(no results folder {results}: nothing has run there)\n")
+    assert f"(no kept runs folder {keep}: nothing is kept there)" in text
+    assert text.endswith(
+        "0 of 6 runs finished (0 of them only kept), 0 started and not"
+        " finished, 0 failed, 6 not started"
+    )
 
 
 def test_a_folder_of_another_grid_is_refused(folders: tuple[Path, Path, Path]) -> None:
@@ -119,10 +176,24 @@ def test_the_command_prints_the_status_and_starts_nothing(
     folders: tuple[Path, Path, Path], capsys: pytest.CaptureFixture[str]
 ) -> None:
     grid_file, results, keep = folders
-    before = sorted(p.relative_to(results) for p in results.rglob("*"))
+
+    def files() -> list[tuple[Path, int, int]]:
+        return sorted(
+            (p.relative_to(tmp), p.stat().st_mtime_ns, p.stat().st_size)
+            for tmp in (results, keep)
+            for p in tmp.rglob("*")
+        )
+
+    before = files()
     argv = ["experiment", str(grid_file), "--results-dir", str(results), "--keep-runs", str(keep)]
     assert cli.main([*argv, "--status"]) == 0
     out = capsys.readouterr().out
     assert out.startswith(f"3dball ({results / '3dball'}):")
     assert "2 of 6 runs finished" in out
-    assert sorted(p.relative_to(results) for p in results.rglob("*")) == before
+    assert files() == before
+    assert cli.main([*argv, "--status", "--only", "3DBallHard-*-s0"]) == 0
+    only = capsys.readouterr().out
+    assert "3DBallHard-transfer-s0:" in only and "3DBall-source-s0:" not in only
+    assert only.splitlines()[-1].startswith("0 of 2 runs finished")
+    assert cli.main([*argv, "--status", "--only", "nothing-*"]) == 1
+    assert "--only: expected patterns matching run ids" in capsys.readouterr().err
