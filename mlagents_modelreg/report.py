@@ -23,7 +23,7 @@ import csv
 import math
 import re
 import statistics
-from collections.abc import Collection, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional
@@ -239,31 +239,21 @@ def summarize(
         lines.append(f"| {group} | {len(groups[group])} | " + " | ".join(cells) + " |")
     if baseline in metrics:
         compared = [c for c in columns if " to " not in c]
-        lines += [
-            "",
+        lines += _against_baseline(
             f"One-sided Mann-Whitney U test, group > {baseline} (p-value):",
-            "",
-            "| group | " + " | ".join(compared) + " |",
-            "|---|" + "---|" * len(compared),
-        ]
-        for group, values in metrics.items():
-            if group != baseline and "source" not in group:
-                cells = [
-                    f"{rank_test_greater(values[c], metrics[baseline][c]):.3f}" for c in compared
-                ]
-                lines.append(f"| {group} | " + " | ".join(cells) + " |")
-        lines += [
-            "",
+            metrics,
+            baseline,
+            compared,
+            lambda treated, base: f"{rank_test_greater(treated, base):.3f}",
+        )
+        lines += _against_baseline(
             f"Ratio of the group's mean to {baseline}'s mean (n/a where {baseline}'s mean is"
             " not positive or either has no value):",
-            "",
-            "| group | " + " | ".join(compared) + " |",
-            "|---|" + "---|" * len(compared),
-        ]
-        for group, values in metrics.items():
-            if group != baseline and "source" not in group:
-                cells = [_ratio_cell(values[c], metrics[baseline][c]) for c in compared]
-                lines.append(f"| {group} | " + " | ".join(cells) + " |")
+            metrics,
+            baseline,
+            compared,
+            _ratio_cell,
+        )
     lines += ["", "Per seed:", "", "| group | seed | " + " | ".join(columns) + " |"]
     lines.append("|---|---|" + "---|" * len(columns))
     for group, runs in groups.items():
@@ -271,6 +261,23 @@ def summarize(
             cells = [f"{metrics[group][c][index]:.1f}" for c in columns]
             lines.append(f"| {group} | {run.seed} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _against_baseline(
+    title: str,
+    metrics: dict[str, dict[str, list[float]]],
+    baseline: str,
+    columns: Sequence[str],
+    cell: Callable[[list[float], list[float]], str],
+) -> list[str]:
+    """A table with a row per target group: `cell(group's values, baseline's)` per column."""
+    lines = ["", title, "", "| group | " + " | ".join(columns) + " |"]
+    lines.append("|---|" + "---|" * len(columns))
+    for group, values in metrics.items():
+        if group != baseline and "source" not in group:
+            cells = [cell(values[c], metrics[baseline][c]) for c in columns]
+            lines.append(f"| {group} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def _ratio_cell(treated: Sequence[float], baseline: Sequence[float]) -> str:
