@@ -6,21 +6,11 @@ import json
 from pathlib import Path
 
 import pytest
+from test_experiment import GOOD as GRID
 
 from mlagents_modelreg import cli
 from mlagents_modelreg.experiment import GridError, load_grid
 from mlagents_modelreg.grid_status import RunState, format_status, grid_status
-
-GRID = """\
-name: small
-workers: 2
-scenarios:
-  3dball:
-    methods: [transfer, single]
-    seeds: [0, 1]
-    source_steps: 1000
-    target_steps: 2000
-"""
 
 
 def _episodes(run_dir: Path, behavior: str, rows: list[tuple[int, float]]) -> None:
