@@ -3,6 +3,7 @@
     mlagents-modelreg inspect SOURCE [--env envs/3DBall] [--steps 2000] [--results-dir results]
     mlagents-modelreg align SOURCE --source-env envs/3DBall --target-env envs/3DBallHard --out F
     mlagents-modelreg report RESULTS_DIR [--out DIR] [--at 120000 240000] [--threshold 50]
+    mlagents-modelreg evaluate RUN/BEHAVIOUR.onnx --env envs/NAME [--episodes 10] [--stochastic]
     mlagents-modelreg experiment GRID.yaml [--results-dir DIR] [--curves-dir DIR]
         [--keep-runs DIR] [--only PATTERN ...] [--workers N] [--base-port 5600] [--ray ADDR]
         [--status]
@@ -12,6 +13,7 @@ predicts fresh rollouts of its own policy (see mlagents_modelreg.inspect_source)
 writes the time-aligned baseline's pairs: the source's episodes replayed with the same actions
 and seeds in the target environment (see mlagents_modelreg.alignment_rollouts). `report`
 compares the learning curves of a results folder over seeds (see mlagents_modelreg.report).
+`evaluate` runs test episodes of an exported policy (see mlagents_modelreg.evaluate).
 `experiment` runs a grid of scenarios x methods x seeds, resumably, and reports it (see
 mlagents_modelreg.experiment).
 """
@@ -79,6 +81,15 @@ def _parser() -> argparse.ArgumentParser:
         help="only these groups (run ids without -s<seed>, e.g. CartPolePixelsV0-transfer); "
         "the rank tests need the baseline among them",
     )
+    test = commands.add_parser(
+        "evaluate",
+        help="test episodes of an exported .onnx policy, deterministic as the paper's",
+    )
+    test.add_argument("policy", type=Path, help="the .onnx a run exported (RUN/BEHAVIOUR.onnx)")
+    test.add_argument("--env", required=True, type=Path, help="envs/NAME or a Unity build")
+    test.add_argument("--episodes", type=_positive_int, default=10, help="episodes to run")
+    test.add_argument("--seed", type=int, default=0, help="the environment's seed")
+    test.add_argument("--stochastic", action="store_true", help="sample actions as in training")
     grid = commands.add_parser(
         "experiment", help="run a grid of scenarios x methods x seeds, resumably, and report it"
     )
@@ -243,6 +254,21 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 1
     elif args.command == "experiment":
         return _experiment(args)
+    elif args.command == "evaluate":
+        from mlagents_modelreg.evaluate import EvaluateError, evaluate
+
+        try:
+            result = evaluate(
+                args.policy,
+                args.env,
+                episodes=args.episodes,
+                seed=args.seed,
+                deterministic=not args.stochastic,
+            )
+        except EvaluateError as error:
+            print(f"mlagents-modelreg evaluate: {error}", file=sys.stderr)
+            return 1
+        print(result.summary())
     elif args.command == "report":
         from mlagents_modelreg.report import UnknownGroupsError, report
 

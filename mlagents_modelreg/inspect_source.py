@@ -292,7 +292,12 @@ def rollout_errors(
 
     require_config(run)
     records: list[tuple[list[np.ndarray], np.ndarray, float, list[np.ndarray], bool]] = []
-    with tempfile.TemporaryDirectory() as logs, started_via_host(launcher, logs, seed=seed) as env:
+    with (
+        torch.random.fork_rng(),
+        tempfile.TemporaryDirectory() as logs,
+        started_via_host(launcher, logs, seed=seed) as env,
+    ):
+        torch.manual_seed(seed)  # the policy samples its actions: the same rollout each time
         env.reset()
         name = find_behavior(env, run.behavior, launcher)
         spec = env.behavior_specs[name]
