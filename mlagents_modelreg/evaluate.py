@@ -16,7 +16,7 @@ import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
 import numpy as np
 
@@ -46,6 +46,7 @@ class Evaluation:
         deterministic: Whether the actions were the policy's deterministic ones.
         returns: One return per episode, in the order the episodes ended.
         steps: Environment steps taken.
+        largest_action: The largest magnitude of a continuous action given (None: discrete).
     """
 
     policy: Path
@@ -54,6 +55,7 @@ class Evaluation:
     deterministic: bool
     returns: tuple[float, ...]
     steps: int
+    largest_action: Optional[float] = None
 
     def summary(self) -> str:
         """The lines `mlagents-modelreg evaluate` prints."""
@@ -64,8 +66,21 @@ class Evaluation:
                 f"policy: {self.policy} ({self.behavior}), {mode} actions, in {self.launcher}",
                 f"{len(self.returns)} episodes in {self.steps} steps: "
                 + ", ".join(f"{value:.1f}" for value in self.returns),
-                f"mean return {interval} (95% interval over episodes)",
+                f"mean return {interval} (95% interval over episodes)"
+                if len(self.returns) > 1
+                else f"return {self.returns[0]:.1f} (one episode: no interval)",
             ]
+            + (
+                [
+                    f"warning: continuous actions up to {self.largest_action:.2f}, outside"
+                    " [-1, 1]: this file's deterministic output is the unsquashed mean (ML-Agents"
+                    " 1.1.0's SAC export, also sac_modelreg's before 2026-12-18), not the"
+                    " action the policy was trained to take; export it again from its checkpoint"
+                    " (scripts/export_policy.py) or use --stochastic"
+                ]
+                if self.deterministic and (self.largest_action or 0.0) > 1.0 + 1e-6
+                else []
+            )
         )
 
 
@@ -99,6 +114,7 @@ class OnnxPolicy:
         except Exception as error:  # onnxruntime raises its own types for every bad file
             raise EvaluateError(f"{path}: expected an ONNX policy, got {error}") from error
         self.path = path
+        self.largest_action: Optional[float] = None
         self.inputs = [i for i in self.session.get_inputs() if i.name.startswith("obs_")]
         self.has_masks = any(i.name == "action_masks" for i in self.session.get_inputs())
         outputs = {o.name for o in self.session.get_outputs()}
@@ -157,7 +173,10 @@ class OnnxPolicy:
         values = dict(zip(names, self.session.run(names, feed), strict=True))
         action = ActionTuple()
         if spec.action_spec.continuous_size:
-            action.add_continuous(np.asarray(values[self.outputs["continuous"]], np.float32))
+            continuous = np.asarray(values[self.outputs["continuous"]], np.float32)
+            largest = float(np.abs(continuous).max(initial=0.0))
+            self.largest_action = max(largest, self.largest_action or 0.0)
+            action.add_continuous(continuous)
         if spec.action_spec.discrete_size:
             action.add_discrete(np.asarray(values[self.outputs["discrete"]]).astype(np.int32))
         return action
@@ -223,5 +242,11 @@ def evaluate(
     if not returns:
         raise EvaluateError(f"{launcher}: no episode ended in {max_steps} steps")
     return Evaluation(
-        policy, launcher, name.split("?")[0], deterministic, tuple(returns[:episodes]), steps
+        policy,
+        launcher,
+        name.split("?")[0],
+        deterministic,
+        tuple(returns[:episodes]),
+        steps,
+        actor.largest_action,
     )

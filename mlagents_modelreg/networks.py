@@ -18,6 +18,10 @@ from mlagents.trainers.settings import EncoderType, NetworkSettings
 from mlagents.trainers.torch_entities.action_model import ActionModel
 from mlagents.trainers.torch_entities.agent_action import AgentAction
 from mlagents.trainers.torch_entities.decoders import ValueHeads
+from mlagents.trainers.torch_entities.distributions import (
+    GaussianDistribution,
+    TanhGaussianDistInstance,
+)
 from mlagents.trainers.torch_entities.layers import LinearEncoder, linear_layer
 from mlagents.trainers.torch_entities.networks import NetworkBody, SimpleActor, ValueNetwork
 from mlagents_envs.base_env import ActionSpec, ObservationSpec
@@ -314,6 +318,45 @@ def latent_value_network(
     return network
 
 
+class SquashedGaussianDistInstance(TanhGaussianDistInstance):
+    """TanhGaussianDistInstance whose deterministic action is squashed as its samples are.
+
+    ML-Agents 1.1.0's TanhGaussianDistInstance inherits GaussianDistInstance's
+    deterministic_sample, the unsquashed mean: SAC's exported `deterministic_continuous_actions`
+    (what Unity runs with "deterministic inference") and `mlagents-learn --inference` act with
+    values outside [-1, 1] that training never produced. On HalfCheetahMoreSensor (transfer,
+    seed 0, 200k steps) that cost 7284 against 7845 for the stochastic training episodes,
+    through a control cost paid on the raw values. Training only samples, so it is unchanged.
+    """
+
+    def deterministic_sample(self) -> torch.Tensor:
+        """tanh(mean): the squashed distribution's most probable action, as SB3 and CleanRL."""
+        return torch.tanh(self.mean)
+
+
+class SquashedGaussianDistribution(GaussianDistribution):
+    """GaussianDistribution giving SquashedGaussianDistInstance where it gave the tanh one."""
+
+    def forward(self, inputs: torch.Tensor) -> Any:
+        """As GaussianDistribution.forward, with the deterministic action squashed."""
+        dist = super().forward(inputs)
+        if isinstance(dist, TanhGaussianDistInstance):
+            return SquashedGaussianDistInstance(dist.mean, dist.std)
+        return dist
+
+
+def squash_deterministic_actions(action_model: ActionModel) -> None:
+    """Makes a tanh-squashed action model's deterministic action tanh(mean) (see above).
+
+    The distribution module's class is swapped in place, so no parameter is made again: the
+    weights, their initialisation (and the random draws it took) and checkpoints stay as
+    they are.
+    """
+    distribution = action_model._continuous_distribution
+    if isinstance(distribution, GaussianDistribution) and distribution.tanh_squash:
+        distribution.__class__ = SquashedGaussianDistribution
+
+
 class ModelRegActor(SimpleActor):
     """SimpleActor whose body is a LatentNetworkBody.
 
@@ -366,6 +409,7 @@ class ModelRegActor(SimpleActor):
                 tanh_squash=tanh_squash,
                 deterministic=network_settings.deterministic,
             )
+        squash_deterministic_actions(self.action_model)
 
     def encode(self, inputs: list[torch.Tensor]) -> torch.Tensor:
         """phi(o): unit-norm latents of a batch of observations."""

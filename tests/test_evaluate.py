@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+import torch
 from trainer_helpers import behavior_spec, make_policy, trainer_settings
 
 from mlagents_modelreg import cli
@@ -24,6 +25,8 @@ def policy_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_the_episodes_are_counted_and_deterministic_actions_repeat(policy_file: Path) -> None:
     first = evaluate(policy_file, ENV_DIR / "3DBall", episodes=3, seed=1)
+    assert first.largest_action is not None and first.largest_action <= 1.0
+    assert "warning" not in first.summary()
     again = evaluate(policy_file, ENV_DIR / "3DBall", episodes=3, seed=1)
     assert first.behavior == "3DBall" and first.deterministic
     assert len(first.returns) == 3 and first.steps > 0
@@ -31,6 +34,24 @@ def test_the_episodes_are_counted_and_deterministic_actions_repeat(policy_file: 
     assert all(-1.0 <= value < 100.0 for value in first.returns)
     assert first.returns == again.returns
     assert "3 episodes in" in first.summary() and "mean return" in first.summary()
+
+
+def test_an_unsquashed_deterministic_output_is_warned_about(tmp_path: Path) -> None:
+    # As ML-Agents 1.1.0 exports SAC: the deterministic action is the mean before tanh.
+    from mlagents.trainers.torch_entities.distributions import GaussianDistribution
+
+    policy = make_policy(behavior_spec((8,), 2), trainer_settings())
+    distribution = policy.actor.action_model._continuous_distribution
+    distribution.__class__ = GaussianDistribution
+    with torch.no_grad():
+        distribution.mu.bias.fill_(2.0)
+    LegacyOnnxSerializer(policy).export_policy_model(str(tmp_path / "3DBall"))
+    result = evaluate(tmp_path / "3DBall.onnx", ENV_DIR / "3DBall", episodes=1)
+    assert result.largest_action is not None and result.largest_action > 1.5
+    assert "warning: continuous actions up to" in result.summary()
+    assert "(one episode: no interval)" in result.summary()
+    stochastic = evaluate(tmp_path / "3DBall.onnx", ENV_DIR / "3DBall", deterministic=False)
+    assert "warning" not in stochastic.summary()  # samples are squashed: nothing to say
 
 
 def test_a_policy_for_other_observations_is_refused_before_any_episode(

@@ -62,6 +62,42 @@ def test_onnx_actions_match_the_torch_actor(tmp_path: Path) -> None:
     assert outputs[1][0] == 3
 
 
+def test_the_deterministic_action_is_the_squashed_mean(tmp_path: Path) -> None:
+    # ML-Agents 1.1.0 exports SAC's unsquashed mean as its deterministic action; ours is
+    # tanh(mean), inside the action range, as the training samples are.
+    policy = make_policy(behavior_spec((8,)), trainer_settings())
+    with torch.no_grad():  # means well outside [-1, 1], as a trained policy's can be
+        policy.actor.action_model._continuous_distribution.mu.bias.fill_(2.0)
+    LegacyOnnxSerializer(policy).export_policy_model(str(tmp_path / "policy"))
+    path = tmp_path / "policy.onnx"
+    obs = np.random.default_rng(1).normal(size=(64, 8)).astype(np.float32)
+    session = onnxruntime.InferenceSession(str(path), providers=["CPUExecutionProvider"])
+    (deterministic,) = session.run(["deterministic_continuous_actions"], {"obs_0": obs})
+    with torch.no_grad():
+        encoding, _ = policy.actor.network_body([torch.as_tensor(obs)])
+        dist = policy.actor.action_model._continuous_distribution(encoding)
+    assert dist.mean.min() > 1.5
+    np.testing.assert_allclose(deterministic, torch.tanh(dist.mean).numpy(), atol=1e-5)
+    assert np.abs(deterministic).max() <= 1.0
+    assert torch.allclose(dist.deterministic_sample(), torch.tanh(dist.mean))
+
+
+def test_squashing_the_deterministic_action_changes_no_weight_and_draws_nothing() -> None:
+    from mlagents.trainers.torch_entities.action_model import ActionModel
+
+    from mlagents_modelreg.networks import squash_deterministic_actions
+
+    model = ActionModel(16, behavior_spec((8,), 2).action_spec, tanh_squash=True)
+    weights = {k: v.clone() for k, v in model.state_dict().items()}
+    state = torch.random.get_rng_state()
+    squash_deterministic_actions(model)
+    assert torch.equal(torch.random.get_rng_state(), state)
+    assert all(torch.equal(model.state_dict()[k], v) for k, v in weights.items())
+    unsquashed = ActionModel(16, behavior_spec((8,), 2).action_spec, tanh_squash=False)
+    squash_deterministic_actions(unsquashed)  # PPO-style clipped actions are left alone
+    assert type(unsquashed._continuous_distribution).__name__ == "GaussianDistribution"
+
+
 @pytest.mark.parametrize("trainer_type", ["sac_modelreg", "dqn_modelreg"])
 def test_export_leaves_the_random_state_as_it_was(tmp_path: Path, trainer_type: str) -> None:
     # Tracing samples actions; without the forked state, how often a run saves (its
