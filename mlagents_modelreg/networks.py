@@ -326,7 +326,9 @@ class SquashedGaussianDistInstance(TanhGaussianDistInstance):
     (what Unity runs with "deterministic inference") and `mlagents-learn --inference` act with
     values outside [-1, 1] that training never produced. On HalfCheetahMoreSensor (transfer,
     seed 0, 200k steps) that cost 7284 against 7845 for the stochastic training episodes,
-    through a control cost paid on the raw values. Training only samples, so it is unchanged.
+    through a control cost paid on the raw values. Training samples (with ML-Agents' default
+    `network_settings.deterministic: false`), so it is unchanged: the same actions and
+    log-probabilities bit for bit.
     """
 
     def deterministic_sample(self) -> torch.Tensor:
