@@ -3,7 +3,8 @@
     mlagents-modelreg inspect SOURCE [--env envs/3DBall] [--steps 2000] [--results-dir results]
     mlagents-modelreg align SOURCE --source-env envs/3DBall --target-env envs/3DBallHard --out F
     mlagents-modelreg report RESULTS_DIR [--out DIR] [--at 120000 240000] [--threshold 50]
-    mlagents-modelreg evaluate RUN/BEHAVIOUR.onnx --env envs/NAME [--episodes 10] [--stochastic]
+    mlagents-modelreg evaluate RUN/BEHAVIOUR.onnx --env envs/NAME [--episodes 10] [--seed 0]
+        [--behavior NAME] [--stochastic]
     mlagents-modelreg experiment GRID.yaml [--results-dir DIR] [--curves-dir DIR]
         [--keep-runs DIR] [--only PATTERN ...] [--workers N] [--base-port 5600] [--ray ADDR]
         [--status]
@@ -81,15 +82,24 @@ def _parser() -> argparse.ArgumentParser:
         help="only these groups (run ids without -s<seed>, e.g. CartPolePixelsV0-transfer); "
         "the rank tests need the baseline among them",
     )
-    test = commands.add_parser(
+    evaluation = commands.add_parser(
         "evaluate",
         help="test episodes of an exported .onnx policy, deterministic as the paper's",
     )
-    test.add_argument("policy", type=Path, help="the .onnx a run exported (RUN/BEHAVIOUR.onnx)")
-    test.add_argument("--env", required=True, type=Path, help="envs/NAME or a Unity build")
-    test.add_argument("--episodes", type=_positive_int, default=10, help="episodes to run")
-    test.add_argument("--seed", type=int, default=0, help="the environment's seed")
-    test.add_argument("--stochastic", action="store_true", help="sample actions as in training")
+    evaluation.add_argument(
+        "policy", type=Path, help="the .onnx a run exported (RUN/BEHAVIOUR.onnx)"
+    )
+    evaluation.add_argument("--env", required=True, type=Path, help="envs/NAME or a Unity build")
+    evaluation.add_argument("--episodes", type=_positive_int, default=10, help="episodes to run")
+    evaluation.add_argument(
+        "--seed", type=int, default=0, help="the environment's seed (and the sampling's)"
+    )
+    evaluation.add_argument(
+        "--behavior", help="the behaviour to act for (default: the file's name, or the only one)"
+    )
+    evaluation.add_argument(
+        "--stochastic", action="store_true", help="sample actions as in training"
+    )
     grid = commands.add_parser(
         "experiment", help="run a grid of scenarios x methods x seeds, resumably, and report it"
     )
@@ -264,6 +274,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 episodes=args.episodes,
                 seed=args.seed,
                 deterministic=not args.stochastic,
+                behavior=args.behavior,
             )
         except EvaluateError as error:
             print(f"mlagents-modelreg evaluate: {error}", file=sys.stderr)

@@ -21,6 +21,9 @@ from mlagents_modelreg.export import LegacyOnnxSerializer
 from mlagents_modelreg.launchers.via_host import started_via_host
 from mlagents_modelreg.rollouts import behavior_named, rebuild_policy
 
+#: The trainers whose policies this checkout exports with the squashed deterministic action.
+PLUGIN_TRAINERS = ("sac_modelreg", "dqn_modelreg")
+
 
 def main() -> int:
     """Writes the .onnx; returns the exit status."""
@@ -43,6 +46,15 @@ def main() -> int:
         name = behavior_named(env, args.behavior)
         spec = env.behavior_specs[name]
     behavior = name.split("?")[0]
+    trainer_type = (config.get("behaviors") or {}).get(behavior, {}).get("trainer_type")
+    if trainer_type not in PLUGIN_TRAINERS:
+        print(
+            f"{configuration}: expected a run of {' or '.join(PLUGIN_TRAINERS)}, got trainer"
+            f" {trainer_type!r} for {behavior} (a stock trainer's policy exports as ML-Agents"
+            " has it, its deterministic action unsquashed)",
+            file=sys.stderr,
+        )
+        return 1
     checkpoint = args.run_dir / behavior / "checkpoint.pt"
     if not checkpoint.is_file():
         print(f"{checkpoint}: expected the run's checkpoint, got none", file=sys.stderr)

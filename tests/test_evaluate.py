@@ -3,13 +3,19 @@
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
-import torch
-from trainer_helpers import behavior_spec, make_policy, trainer_settings
+from trainer_helpers import (
+    behavior_spec,
+    dqn_settings,
+    make_dqn_optimizer,
+    make_policy,
+    trainer_settings,
+)
 
 from mlagents_modelreg import cli
-from mlagents_modelreg.evaluate import EvaluateError, evaluate
+from mlagents_modelreg.evaluate import EvaluateError, episode_returns, evaluate
 from mlagents_modelreg.export import LegacyOnnxSerializer
 from mlagents_modelreg.paths import ENV_DIR
 
@@ -23,17 +29,42 @@ def policy_file(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return folder / "3DBall.onnx"
 
 
+def _steps(*rows: tuple[dict[int, float], dict[int, float]]) -> list:
+    """(decision steps, terminal steps) with the agent ids and rewards given."""
+
+    def batch(rewards: dict[int, float]) -> SimpleNamespace:
+        return SimpleNamespace(agent_id=list(rewards), reward=list(rewards.values()))
+
+    return [(batch(decided), batch(ended)) for decided, ended in rows]
+
+
+def test_the_first_episodes_to_start_are_taken_whole() -> None:
+    # Agents 1 and 2 start together; 2 ends first, then starts again (not counted: two
+    # episodes asked); 1 ends last. The first decision's reward is not the episode's.
+    steps = _steps(
+        ({1: 5.0, 2: 5.0}, {}),
+        ({1: 1.0}, {2: -1.0}),
+        ({1: 1.0, 2: 0.0}, {}),
+        ({2: 3.0}, {1: 2.0}),
+        ({1: 9.0, 2: 9.0}, {}),
+    )
+    returns, lengths = episode_returns(steps, episodes=2)
+    assert (returns, lengths) == ([4.0, -1.0], [3, 1])
+    assert episode_returns(steps[:2], episodes=2) == ([-1.0], [1])  # agent 1 never ended
+
+
 def test_the_episodes_are_counted_and_deterministic_actions_repeat(policy_file: Path) -> None:
     first = evaluate(policy_file, ENV_DIR / "3DBall", episodes=3, seed=1)
-    assert first.largest_action is not None and first.largest_action <= 1.0
-    assert "warning" not in first.summary()
     again = evaluate(policy_file, ENV_DIR / "3DBall", episodes=3, seed=1)
-    assert first.behavior == "3DBall" and first.deterministic
-    assert len(first.returns) == 3 and first.steps > 0
-    # 3DBall pays 0.1 per step the ball stays up and -1 when it falls.
-    assert all(-1.0 <= value < 100.0 for value in first.returns)
+    assert first.behavior == "3DBall" and first.deterministic and not first.unsquashed
+    assert len(first.returns) == len(first.lengths) == 3 and min(first.lengths) > 0
+    # 3DBall pays 0.1 per decision while the ball stays up and -1 when it falls.
+    for value, length in zip(first.returns, first.lengths, strict=True):
+        assert value == pytest.approx(0.1 * (length - 1) - 1, abs=1e-4) or value == pytest.approx(
+            0.1 * length, abs=1e-4
+        )
     assert first.returns == again.returns
-    assert "3 episodes in" in first.summary() and "mean return" in first.summary()
+    assert "3 episodes of" in first.summary() and "warning" not in first.summary()
 
 
 def test_an_unsquashed_deterministic_output_is_warned_about(tmp_path: Path) -> None:
@@ -41,24 +72,44 @@ def test_an_unsquashed_deterministic_output_is_warned_about(tmp_path: Path) -> N
     from mlagents.trainers.torch_entities.distributions import GaussianDistribution
 
     policy = make_policy(behavior_spec((8,), 2), trainer_settings())
-    distribution = policy.actor.action_model._continuous_distribution
-    distribution.__class__ = GaussianDistribution
-    with torch.no_grad():
-        distribution.mu.bias.fill_(2.0)
-    LegacyOnnxSerializer(policy).export_policy_model(str(tmp_path / "3DBall"))
-    result = evaluate(tmp_path / "3DBall.onnx", ENV_DIR / "3DBall", episodes=1)
-    assert result.largest_action is not None and result.largest_action > 1.5
-    assert "warning: continuous actions up to" in result.summary()
+    policy.actor.action_model._continuous_distribution.__class__ = GaussianDistribution
+    LegacyOnnxSerializer(policy).export_policy_model(str(tmp_path / "3DBall-5000"))
+    result = evaluate(tmp_path / "3DBall-5000.onnx", ENV_DIR / "3DBall", episodes=1)
+    assert result.unsquashed and result.behavior == "3DBall"
+    assert "warning: this file's deterministic action is the mean before" in result.summary()
     assert "(one episode: no interval)" in result.summary()
-    stochastic = evaluate(tmp_path / "3DBall.onnx", ENV_DIR / "3DBall", deterministic=False)
+    stochastic = evaluate(tmp_path / "3DBall-5000.onnx", ENV_DIR / "3DBall", deterministic=False)
     assert "warning" not in stochastic.summary()  # samples are squashed: nothing to say
 
 
-def test_a_policy_for_other_observations_is_refused_before_any_episode(
-    policy_file: Path,
+def test_a_discrete_policy_acts_with_its_masks(tmp_path: Path) -> None:
+    spec = behavior_spec((4,), discrete_branches=(2,))
+    policy = make_dqn_optimizer(spec, dqn_settings()).policy
+    LegacyOnnxSerializer(policy).export_policy_model(str(tmp_path / "CartPole"))
+    result = evaluate(tmp_path / "CartPole.onnx", ENV_DIR / "CartPole", episodes=2)
+    # CartPole pays 1 per step: a return is its episode's length.
+    assert result.returns == tuple(float(n) for n in result.lengths)
+
+
+@pytest.mark.parametrize(
+    ("env", "message"),
+    [
+        ("3DBallHard", r"expected observations of shapes \[\(8,\)\]"),
+        ("HalfCheetah", None),
+    ],
+)
+def test_a_policy_for_other_observations_or_actions_is_refused_before_any_episode(
+    tmp_path: Path, policy_file: Path, env: str, message: str | None
 ) -> None:
-    with pytest.raises(EvaluateError, match=r"expected observations of shapes \[\(8,\)\]"):
-        evaluate(policy_file, ENV_DIR / "3DBallHard", episodes=1)
+    if message is None:  # 17 observations and 6 actions: a policy of 17 and 2 is refused
+        policy = make_policy(behavior_spec((17,), 2), trainer_settings())
+        LegacyOnnxSerializer(policy).export_policy_model(str(tmp_path / "HalfCheetah"))
+        policy_file, message = (
+            tmp_path / "HalfCheetah.onnx",
+            r"expected actions \{'continuous': 2\}",
+        )
+    with pytest.raises(EvaluateError, match=message):
+        evaluate(policy_file, ENV_DIR / env, episodes=1)
 
 
 @pytest.mark.parametrize(
@@ -85,9 +136,12 @@ def test_the_command_prints_the_returns_and_refuses_bad_input(
 ) -> None:
     args = ["evaluate", str(policy_file), "--env", str(ENV_DIR / "3DBall"), "--episodes", "2"]
     assert cli.main(args) == 0
-    assert "2 episodes in" in capsys.readouterr().out
+    assert "2 episodes of" in capsys.readouterr().out
     assert cli.main([*args[:3], str(tmp_path / "nothing"), "--episodes", "2"]) == 1
     assert "expected a launcher or build, got none" in capsys.readouterr().err
+    not_executable = _write(tmp_path / "build", b"")
+    assert cli.main([*args[:3], str(not_executable)]) == 1
+    assert "expected an executable launcher or build" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         cli.main([*args[:-1], "0"])
     assert "expected a positive integer, got '0'" in capsys.readouterr().err
