@@ -12,7 +12,6 @@ also checks that what a game ships acts as the training run did.
 
 from __future__ import annotations
 
-import os
 import re
 import tempfile
 from collections.abc import Iterable
@@ -122,14 +121,6 @@ def episode_returns(
             break
     done = sorted(i for i in returns if i not in current.values())
     return [returns[i] for i in done], [lengths[i] for i in done]
-
-
-def _launcher_error(launcher: Path) -> Optional[str]:
-    if not launcher.exists():
-        return f"{launcher}: expected a launcher or build, got none"
-    if launcher.is_file() and not os.access(launcher, os.X_OK):
-        return f"{launcher}: expected an executable launcher or build, got a file it cannot run"
-    return None
 
 
 class OnnxPolicy:
@@ -295,13 +286,13 @@ def evaluate(
     from mlagents_envs.exception import UnityException
 
     from mlagents_modelreg.launchers.via_host import started_via_host
-    from mlagents_modelreg.rollouts import behavior_named, step_through
+    from mlagents_modelreg.rollouts import behavior_named, launcher_problem, step_through
 
     if episodes < 1:
         raise EvaluateError(f"--episodes: expected a positive integer, got {episodes}")
     if not policy.is_file():
         raise EvaluateError(f"{policy}: expected an .onnx file, got none")
-    problem = _launcher_error(launcher)
+    problem = launcher_problem(launcher)
     if problem is not None:
         raise EvaluateError(problem)
     actor = OnnxPolicy(policy, deterministic=deterministic, seed=seed)

@@ -87,12 +87,16 @@ def _status(
     now: float,
 ) -> RunStatus:
     run_dir = folder / spec.run_id
-    kept = keep_dir is not None and is_kept(keep_dir, spec.run_id) and finished(keep_dir, spec)
+    kept_dir = (
+        keep_dir
+        if keep_dir is not None and is_kept(keep_dir, spec.run_id) and finished(keep_dir, spec)
+        else None
+    )
+    kept = kept_dir is not None
     if finished(folder, spec):
         state = RunState.FINISHED
-    elif kept and not run_dir.exists():  # a kept copy only fills a missing run folder
-        assert keep_dir is not None
-        state, run_dir = RunState.KEPT, keep_dir / spec.run_id
+    elif kept_dir is not None and not run_dir.exists():  # a kept copy only fills a missing one
+        state, run_dir = RunState.KEPT, kept_dir / spec.run_id
     elif spec.run_id in failed_ids:
         state = RunState.FAILED
     elif run_dir.exists():

@@ -13,7 +13,6 @@ them with both references (see :func:`verdict`).
 
 from __future__ import annotations
 
-import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,7 +33,12 @@ from mlagents_modelreg.checkpoint import (
     resolve_source,
 )
 from mlagents_modelreg.regularizer import LatentDynamicsModel
-from mlagents_modelreg.rollouts import behavior_named, rebuild_policy, step_through
+from mlagents_modelreg.rollouts import (
+    behavior_named,
+    launcher_problem,
+    rebuild_policy,
+    step_through,
+)
 from mlagents_modelreg.run_folder import final_step
 
 GOOD_RATIO = 0.1  # at most a tenth of a random model's transition error ...
@@ -261,8 +265,9 @@ def require_config(run: SourceRun) -> None:
 def checked_launcher(flag: str, env: str) -> Path:
     """The launcher or build `env` named by option `flag`; InspectError if not executable."""
     launcher = Path(env)
-    if not launcher.exists() or not os.access(launcher, os.X_OK):
-        raise InspectError(f"{flag} {env}: expected an executable launcher or build, got none")
+    problem = launcher_problem(launcher)
+    if problem is not None:
+        raise InspectError(f"{flag} {problem}")
     return launcher
 
 

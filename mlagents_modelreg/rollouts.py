@@ -6,8 +6,10 @@ Used by `mlagents-modelreg inspect` (fresh transitions for the model's held-out 
 
 from __future__ import annotations
 
+import os
 import tempfile
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import torch
@@ -48,6 +50,15 @@ def rebuild_policy(checkpoint_path: str, config: dict[str, Any], behavior: str, 
     policy.actor.load_state_dict(saved[POLICY_MODULE])
     policy.actor.eval()
     return policy
+
+
+def launcher_problem(launcher: Path) -> str | None:
+    """What is wrong with `launcher` (envs/NAME or a Unity build) as a thing to start, or None."""
+    if not launcher.exists():
+        return f"{launcher}: expected a launcher or build, got none"
+    if launcher.is_file() and not os.access(launcher, os.X_OK):
+        return f"{launcher}: expected an executable launcher or build, got a file it cannot run"
+    return None
 
 
 def behavior_named(env: Any, behavior: str | None) -> str:

@@ -12,6 +12,7 @@ from mlagents_modelreg import cli
 from mlagents_modelreg.inspect_source import (
     InspectError,
     ModelErrors,
+    checked_launcher,
     inspect,
     load_source_run,
     model_errors,
@@ -86,6 +87,20 @@ def test_the_command_reports_bad_input_without_a_traceback(tmp_path: Path, capsy
     error = capsys.readouterr().err
     assert error.startswith("mlagents-modelreg inspect: ") and "Traceback" not in error
     assert cli.main(["inspect", str(DQN_SOURCE), "--steps", "0"]) == 1
+
+
+def test_a_launcher_that_cannot_start_is_named_with_its_option(tmp_path: Path) -> None:
+    with pytest.raises(
+        InspectError, match=r"^--env .*nothing: expected a launcher or build, got none"
+    ):
+        checked_launcher("--env", str(tmp_path / "nothing"))
+    build = tmp_path / "build"
+    build.write_bytes(b"")
+    with pytest.raises(InspectError, match=r"^--source-env .*got a file it cannot run"):
+        checked_launcher("--source-env", str(build))
+    build.chmod(0o755)
+    assert checked_launcher("--env", str(build)) == build
+    assert checked_launcher("--env", str(REPO / "envs" / "3DBall")) == REPO / "envs" / "3DBall"
 
 
 @pytest.mark.e2e
