@@ -2,14 +2,17 @@
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import os
 import re
 import signal
 import socket
 import subprocess
 import sys
+import tempfile
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass
 from pathlib import Path
@@ -185,17 +188,70 @@ def first_free_port(preferred: int, *, tries: int = 10) -> int:
         RuntimeError: None of the `tries` ports is free.
     """
     for port in range(preferred, min(preferred + tries, 65536)):
-        with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
-            probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-            try:
-                probe.bind(("localhost", port))
-            except OSError:
-                continue
-            return port
-    raise RuntimeError(
+        if _listened_on(port):
+            continue
+        return port
+    raise _no_free_port(preferred, tries)
+
+
+def _listened_on(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
+        probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        try:
+            probe.bind(("localhost", port))
+        except OSError:
+            return True
+        return False
+
+
+def _no_free_port(preferred: int, tries: int) -> RuntimeError:
+    return RuntimeError(
         f"base port: expected a free port in {preferred}-{preferred + tries - 1}, got none "
         "(choose another --base-port)"
     )
+
+
+#: Where runs of this package, in any process of this machine's user, hold their ports' locks.
+PORT_LOCK_DIR = Path(tempfile.gettempdir()) / f"mlagents-modelreg-ports-{os.getuid()}"
+
+
+@contextlib.contextmanager
+def port_reserved(preferred: int, *, tries: int = 10) -> Iterator[int]:
+    """A free port as :func:`first_free_port` finds it, held for this package's other runs.
+
+    The bind probe alone cannot see a port that another run has chosen and its mlagents-learn
+    has not bound yet: two grids started in the same second took the same port, and the
+    second failed. Each port chosen here is locked (flock on a file in :data:`PORT_LOCK_DIR`)
+    until the block exits; runs in other processes and threads skip locked ports. The lock
+    goes with the process that holds it, so a killed grid leaves nothing to clean up.
+
+    Args:
+        preferred: The port to try first.
+        tries: How many ports to try.
+
+    Yields:
+        The port, reserved until the block exits.
+
+    Raises:
+        RuntimeError: None of the `tries` ports is both unlocked and free.
+    """
+    PORT_LOCK_DIR.mkdir(parents=True, exist_ok=True)
+    for port in range(preferred, min(preferred + tries, 65536)):
+        lock = open(PORT_LOCK_DIR / f"{port}.lock", "w")  # noqa: SIM115 (held past this loop)
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            lock.close()
+            continue
+        if _listened_on(port):
+            lock.close()
+            continue
+        try:
+            yield port
+        finally:
+            lock.close()
+        return
+    raise _no_free_port(preferred, tries)
 
 
 def run(
@@ -211,8 +267,8 @@ def run(
     Args:
         spec: The run.
         results_dir: `--results-dir`.
-        base_port: `--base-port`, or the first free port after it
-            (:func:`first_free_port`); give parallel runs ports at least 10 apart.
+        base_port: `--base-port`, or the first free port after it that no other run of this
+            package holds (:func:`port_reserved`); give parallel runs ports at least 10 apart.
         quiet: Send the console output to a log file only.
         on_progress: Called with (step, mean return) of each summary mlagents-learn prints
             (needs `quiet`: the summaries are read from the log).
@@ -225,7 +281,19 @@ def run(
     log_path.parent.mkdir(parents=True, exist_ok=True)
     if on_progress is not None and not quiet:
         raise ValueError("on_progress: expected quiet=True (progress is read from the log)")
-    base_port = first_free_port(base_port)
+    with port_reserved(base_port) as port:
+        return _run_on_port(spec, results_dir, port, config_path, log_path, quiet, on_progress)
+
+
+def _run_on_port(
+    spec: RunSpec,
+    results_dir: Path,
+    base_port: int,
+    config_path: Path,
+    log_path: Path,
+    quiet: bool,
+    on_progress: Optional[ProgressCallback],
+) -> RunResult:
     command = [
         *mlagents_learn_command(),
         str(config_path),

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import signal
 import socket
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -12,7 +14,13 @@ import yaml
 from mlagents_learn_helpers import free_port
 
 from mlagents_modelreg.episode_log import read_episode_returns
-from mlagents_modelreg.runs import RunResult, RunSpec, first_free_port, run_parallel
+from mlagents_modelreg.runs import (
+    RunResult,
+    RunSpec,
+    first_free_port,
+    port_reserved,
+    run_parallel,
+)
 
 #: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
 #: leaves them out; `make test` and CI run them).
@@ -84,6 +92,46 @@ def test_a_port_in_use_is_skipped_and_a_free_one_kept() -> None:
         assert first_free_port(moved) == moved
         with pytest.raises(RuntimeError, match=f"expected a free port in {port}-{port}, got none"):
             first_free_port(port, tries=1)
+
+
+def test_a_reserved_port_is_skipped_until_its_holder_lets_go() -> None:
+    """Two grids started in the same second chose the same port: the bind probe cannot see it."""
+    port = free_port()
+    with port_reserved(port) as first:
+        assert first == port
+        with port_reserved(port) as second:
+            assert second == port + 1
+        none_left = f"expected a free port in {port}-{port}, got none"
+        with pytest.raises(RuntimeError, match=none_left), port_reserved(port, tries=1):
+            pass
+    with port_reserved(port) as again:
+        assert again == port
+
+
+def test_a_port_held_by_another_process_is_skipped_and_freed_when_it_dies() -> None:
+    port = free_port()
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys, time\n"
+            "from mlagents_modelreg.runs import port_reserved\n"
+            f"with port_reserved({port}) as p:\n"
+            "    print(p, flush=True)\n"
+            "    time.sleep(60)\n",
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert holder.stdout is not None and int(holder.stdout.readline()) == port
+        with port_reserved(port) as moved:
+            assert moved == port + 1
+    finally:
+        holder.kill()
+        holder.wait()
+    with port_reserved(port) as freed:
+        assert freed == port
 
 
 @end_to_end
