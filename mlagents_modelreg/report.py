@@ -30,7 +30,7 @@ from typing import Any, Optional
 
 from mlagents_modelreg.curves import read_curve
 from mlagents_modelreg.episode_log import EPISODES_FILE, read_episode_returns
-from mlagents_modelreg.seed_stats import mean_interval, rank_test_greater
+from mlagents_modelreg.seed_stats import mean_interval, rank_test_greater, smallest_rank_test_p
 
 _SEED_SUFFIX = re.compile(r"^(?P<group>.+?)[-_](?:s|seed)(?P<seed>\d+)$")
 EPISODE_WINDOW = 10  # per-episode returns are read as the mean of the last 10 episodes
@@ -240,11 +240,12 @@ def summarize(
     if baseline in metrics:
         compared = [c for c in columns if " to " not in c]
         lines += _against_baseline(
-            f"One-sided Mann-Whitney U test, group > {baseline} (p-value):",
+            f"One-sided Mann-Whitney U test, group > {baseline} (p-value; (>= x): the smallest"
+            " p-value these numbers of seeds allow, shown where it is above 0.05):",
             metrics,
             baseline,
             compared,
-            lambda treated, base: f"{rank_test_greater(treated, base):.3f}",
+            _rank_test_cell,
         )
         lines += _against_baseline(
             f"Ratio of the group's mean to {baseline}'s mean (n/a where {baseline}'s mean is"
@@ -261,6 +262,12 @@ def summarize(
             cells = [f"{metrics[group][c][index]:.1f}" for c in columns]
             lines.append(f"| {group} | {run.seed} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _rank_test_cell(treated: list[float], baseline: list[float]) -> str:
+    cell = f"{rank_test_greater(treated, baseline):.3f}"
+    smallest = smallest_rank_test_p(treated, baseline)
+    return f"{cell} (>= {smallest:.3f})" if smallest > 0.05 else cell
 
 
 def _against_baseline(

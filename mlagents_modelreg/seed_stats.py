@@ -78,3 +78,16 @@ def rank_test_greater(treated: Sequence[float], baseline: Sequence[float]) -> fl
     if not treated or not baseline:
         return math.nan
     return float(stats.mannwhitneyu(treated, baseline, alternative="greater").pvalue)
+
+
+def smallest_rank_test_p(treated: Sequence[float], baseline: Sequence[float]) -> float:
+    """The smallest p-value :func:`rank_test_greater` can give with these many seeds.
+
+    Every treated seed above every baseline seed gives 1 / C(n + m, n): with 1 and 1 seeds 0.5,
+    with 3 and 3 0.05, with 5 and 5 0.004. Below 3 seeds a side the test cannot reach 0.05.
+    NaN when a side is empty.
+    """
+    n, m = len(_finite(treated)), len(_finite(baseline))
+    if not n or not m:
+        return math.nan
+    return 1.0 / math.comb(n + m, n)

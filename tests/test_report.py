@@ -97,6 +97,8 @@ def test_one_seed_gets_no_interval_and_a_ratio_needs_a_positive_baseline(
     assert "[1.0, 1.0]" not in summary
     ratios = summary.split("Ratio of the group's mean")[1]
     assert "| 3DBallHard-transfer | n/a | 1.50 |" in ratios
+    tests = summary.split("Mann-Whitney")[1].split("Ratio")[0]
+    assert "| 3DBallHard-transfer | 0.500 (>= 0.500) | 0.500 (>= 0.500) |" in tests
 
 
 def test_a_run_that_ended_early_has_no_value_past_its_end(tmp_path: Path) -> None:

@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from mlagents_modelreg.seed_stats import mean_interval, rank_test_greater
+from mlagents_modelreg.seed_stats import mean_interval, rank_test_greater, smallest_rank_test_p
 
 
 def test_interval_of_known_values() -> None:
@@ -39,3 +39,12 @@ def test_rank_test_of_separated_and_identical_samples() -> None:
     assert rank_test_greater([6, 7, 8, 9, 10], [1, 2, 3, 4, 5]) == pytest.approx(1 / 252)
     assert rank_test_greater([1, 2, 3, 4, 5], [6, 7, 8, 9, 10]) == pytest.approx(1.0)
     assert math.isnan(rank_test_greater([], [1.0]))
+
+
+def test_the_smallest_p_value_is_that_of_fully_separated_samples() -> None:
+    assert smallest_rank_test_p([2.0], [1.0]) == 0.5 == rank_test_greater([2.0], [1.0])
+    separated = rank_test_greater([4.0, 5.0, 6.0], [1.0, 2.0, 3.0])
+    assert smallest_rank_test_p([4.0, 5.0, 6.0], [1.0, 2.0, 3.0]) == pytest.approx(separated)
+    assert smallest_rank_test_p([1.0] * 5, [0.0] * 5) == pytest.approx(1 / 252)
+    assert smallest_rank_test_p([1.0, math.nan], [0.0]) == 0.5
+    assert math.isnan(smallest_rank_test_p([], [1.0]))
