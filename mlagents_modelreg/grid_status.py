@@ -97,7 +97,8 @@ def _status(
         state = RunState.FINISHED
     elif kept_dir is not None and not run_dir.exists():  # a kept copy only fills a missing one
         state, run_dir = RunState.KEPT, kept_dir / spec.run_id
-    elif spec.run_id in failed_ids:
+    elif spec.run_id in failed_ids and (run_dir.exists() or spec.after not in failed_ids):
+        # A target whose source failed is listed in failed.txt, but it never started.
         state = RunState.FAILED
     elif run_dir.exists():
         state = RunState.STARTED
@@ -167,7 +168,7 @@ def _duration(seconds: float) -> str:
     return f"{seconds / 3600:.1f} h"
 
 
-def _line(status: RunStatus, done: set[str]) -> str:
+def _line(status: RunStatus, done: set[str], failed: set[str]) -> str:
     spec = status.spec
     if spec.stop_after_episodes is not None:
         progress = f"{status.episodes} of {spec.stop_after_episodes} episodes"
@@ -191,7 +192,7 @@ def _line(status: RunStatus, done: set[str]) -> str:
         shown = min(status.episodes, LAST_EPISODES)
         words.append(f"mean return of the last {shown} episodes {status.last_mean:.1f}")
     if spec.after is not None and spec.after not in done and status.state is RunState.NOT_STARTED:
-        words.append(f"waits for {spec.after}")
+        words.append(f"waits for {spec.after}" + (", which failed" if spec.after in failed else ""))
     return f"{spec.run_id}: " + "; ".join(words)
 
 
@@ -214,9 +215,10 @@ def format_status(
     if keep_runs is not None and not keep_runs.is_dir():
         lines.append(f"(no kept runs folder {keep_runs}: nothing is kept there)")
     done = {s.spec.run_id for s in statuses if s.state in (RunState.FINISHED, RunState.KEPT)}
+    failed = {s.spec.run_id for s in statuses if s.state is RunState.FAILED}
     for scenario in dict.fromkeys(s.scenario for s in statuses):
         lines.append(f"{scenario} ({results_dir / scenario}):")
-        lines += [f"  {_line(s, done)}" for s in statuses if s.scenario == scenario]
+        lines += [f"  {_line(s, done, failed)}" for s in statuses if s.scenario == scenario]
     counts = {state: sum(s.state is state for s in statuses) for state in RunState}
     lines.append(
         f"{counts[RunState.FINISHED] + counts[RunState.KEPT]} of {len(statuses)} runs finished"

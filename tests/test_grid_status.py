@@ -89,6 +89,23 @@ def test_the_printed_lines_say_where_each_run_stands(folders: tuple[Path, Path, 
     )
 
 
+def test_a_target_whose_source_failed_is_listed_as_not_started(tmp_path: Path) -> None:
+    """failed.txt lists such a target too, but it never ran: "failed" would send one to its log."""
+    grid_file = tmp_path / "grid.yaml"
+    grid_file.write_text(GRID)
+    results = tmp_path / "results"
+    _episodes(results / "3dball" / "3DBall-source-s0", "3DBall", [(300, -1.0)])
+    results.joinpath("failed.txt").write_text(
+        "3DBall-source-s0\ta.log\n3DBallHard-transfer-s0\tb.log\n"
+    )
+    statuses = grid_status(load_grid(grid_file), results)
+    states = {s.spec.run_id: s.state for s in statuses}
+    assert states["3DBall-source-s0"] is RunState.FAILED
+    assert states["3DBallHard-transfer-s0"] is RunState.NOT_STARTED
+    text = format_status(statuses, results)
+    assert "3DBallHard-transfer-s0: not started; waits for 3DBall-source-s0, which failed" in text
+
+
 def test_a_checkpoint_without_a_status_file_still_counts(tmp_path: Path) -> None:
     grid_file = tmp_path / "grid.yaml"
     grid_file.write_text(GRID)
