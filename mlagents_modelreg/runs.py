@@ -188,13 +188,14 @@ def first_free_port(preferred: int, *, tries: int = 10) -> int:
         RuntimeError: None of the `tries` ports is free.
     """
     for port in range(preferred, min(preferred + tries, 65536)):
-        if _listened_on(port):
+        if port_in_use(port):
             continue
         return port
     raise _no_free_port(preferred, tries)
 
 
-def _listened_on(port: int) -> bool:
+def port_in_use(port: int) -> bool:
+    """Whether something on this machine holds `port` (ML-Agents' own bind test)."""
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as probe:
         probe.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         try:
@@ -243,7 +244,7 @@ def port_reserved(preferred: int, *, tries: int = 10) -> Iterator[int]:
         except BlockingIOError:
             lock.close()
             continue
-        if _listened_on(port):
+        if port_in_use(port):
             lock.close()
             continue
         try:

@@ -5,7 +5,6 @@ from __future__ import annotations
 import hashlib
 import shutil
 import signal
-import socket
 import subprocess
 from pathlib import Path
 
@@ -21,6 +20,7 @@ from mlagents_learn_helpers import (
 )
 
 from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
+from mlagents_modelreg.runs import port_in_use
 
 #: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
 #: leaves them out; `make test` and CI run them).
@@ -115,16 +115,6 @@ def _processes_of(folder: Path) -> list[str]:
     return found.stdout.split()
 
 
-def _port_is_free(port: int) -> bool:
-    with socket.socket() as sock:
-        sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        try:
-            sock.bind(("localhost", port))
-        except OSError:
-            return False
-        return True
-
-
 def _start_long_run(tmp_path: Path, run_id: str) -> tuple[subprocess.Popen, Path, int]:
     config = tiny_config("3DBall.yaml", tmp_path / "long.yaml", max_steps=10**7)
     log = tmp_path / "learn.log"
@@ -147,7 +137,7 @@ def test_sigterm_saves_like_ctrl_c_and_leaves_no_process(tmp_path: Path) -> None
     assert DYNAMICS_MODULE in torch.load(checkpoint, weights_only=True)
     assert (tmp_path / "terminated" / "3DBall.onnx").is_file()
     assert wait_for(lambda: not _processes_of(tmp_path), 10), _processes_of(tmp_path)
-    assert wait_for(lambda: _port_is_free(port), 10)
+    assert wait_for(lambda: not port_in_use(port), 10)
 
 
 def test_sigkill_of_the_trainer_leaves_no_worker_or_host(tmp_path: Path) -> None:
@@ -156,7 +146,7 @@ def test_sigkill_of_the_trainer_leaves_no_worker_or_host(tmp_path: Path) -> None
     process.kill()
     process.wait(timeout=10)
     assert wait_for(lambda: not _processes_of(tmp_path), 15), _processes_of(tmp_path)
-    assert wait_for(lambda: _port_is_free(port), 10)
+    assert wait_for(lambda: not port_in_use(port), 10)
 
 
 def test_trainer_port_listens_on_localhost_only(tmp_path: Path) -> None:
