@@ -9,6 +9,12 @@ states left out) and the reward error mean((R(phi(o), a) - r)^2), each next to t
 errors of a randomly initialised model of the same shape and of predicting no change. The
 paper's theory says transfer helps when the model's errors are small; the verdict compares
 them with both references (see :func:`verdict`).
+
+Given a target run instead (modes transfer, transfer_transition, transfer_reward, random),
+the same measures say how far the target's new encoder agrees with the frozen model it was
+regularised with (:func:`target_verdict`): a source's encoder is trained together with its
+model, a target's only pulled towards it, so the two shares tell how strongly the
+regulariser bound.
 """
 
 from __future__ import annotations
@@ -32,6 +38,7 @@ from mlagents_modelreg.checkpoint import (
     refusal_reason,
     resolve_source,
 )
+from mlagents_modelreg.modes import Mode
 from mlagents_modelreg.regularizer import LatentDynamicsModel
 from mlagents_modelreg.rollouts import (
     behavior_named,
@@ -71,12 +78,14 @@ class ModelErrors:
         reward: mean((R(phi(o), a) - r)^2).
         transitions: Transitions measured.
         no_change: mean((phi(o) - phi(o'))^2): the error of predicting no change.
+        mean_reward: mean((mean(r) - r)^2): the error of predicting the mean reward.
     """
 
     transition: float
     reward: float
     transitions: int
     no_change: float
+    mean_reward: float = float("nan")
 
 
 def _read_checkpoint(path: str) -> dict[str, Any]:
@@ -160,7 +169,7 @@ def describe(run: SourceRun) -> list[str]:
     """What the checkpoint and its run folder say, one fact per line."""
     checkpoint = run.checkpoint
     return [
-        f"source: {checkpoint.path}",
+        f"{'target' if is_target(run.mode) else 'source'}: {checkpoint.path}",
         f"behaviour: {run.behavior} (trainer {run.trainer_type}, mode {run.mode})",
         f"steps trained: {run.steps}",
         f"latent size: {checkpoint.latent_size}; actions: {checkpoint.describe_actions()}",
@@ -211,7 +220,10 @@ def model_errors(
         transition = ((predicted_next - next_latent) ** 2)[keep].mean()
         reward_error = ((predicted_reward - reward) ** 2).mean()
         no_change = ((latent - next_latent) ** 2)[keep].mean()
-    return ModelErrors(float(transition), float(reward_error), len(latent), float(no_change))
+        mean_reward = ((reward - reward.mean()) ** 2).mean()
+    return ModelErrors(
+        float(transition), float(reward_error), len(latent), float(no_change), float(mean_reward)
+    )
 
 
 def verdict(
@@ -249,6 +261,30 @@ def verdict(
         f"weak source: its model explains {100 * explained:.0f}% of the change from phi(o) "
         f"to phi(o') ({100 * versus_random:.0f}% of a random model's error); transfer may "
         f"help less than the paper reports. {advice}"
+    )
+
+
+def is_target(mode: str) -> bool:
+    """Whether a run of `mode` is regularised by a frozen model (a target, or the ablation)."""
+    known = {m.value: m for m in Mode}
+    return mode in known and bool(known[mode].spec.frozen) and known[mode].spec.regularizes
+
+
+def target_verdict(trained: ModelErrors, mode: str) -> str:
+    """A plain sentence on how far a target run's encoder agrees with its frozen model.
+
+    Args:
+        trained: The frozen model's errors on the target's own encoder and rollouts.
+        mode: The target's mode (one for which :func:`is_target` holds).
+    """
+    explained = 1.0 - trained.transition / max(trained.no_change, 1e-12)
+    reward_part = 1.0 - trained.reward / max(trained.mean_reward, 1e-12)
+    return (
+        f"target run (mode {mode}): the model it is regularised with explains "
+        f"{100 * explained:.0f}% of this encoder's change from phi(o) to phi(o') and "
+        f"{100 * reward_part:.1f}% of the reward's variance (the parts not frozen were learned "
+        "here); compare with `inspect` on the source, whose encoder was trained with the "
+        "model: a much lower share here means the regulariser bound the new encoder weakly."
     )
 
 
@@ -357,6 +393,17 @@ def rollout_errors(
     return trained, random
 
 
+def _verdict_of(run: SourceRun, trained: ModelErrors, random: ModelErrors) -> str:
+    if is_target(run.mode):
+        return target_verdict(trained, run.mode)
+    if run.mode != Mode.LEARN.value:
+        return (
+            f"none: in mode {run.mode} the model in this checkpoint did not shape the "
+            "encoder, so its errors say nothing about this run"
+        )
+    return verdict(trained, random, run.regularizer_weight)
+
+
 def inspect(source: str, *, env: Optional[str], steps: int, results_dir: str) -> str:
     """The report `mlagents-modelreg inspect` prints."""
     run = load_source_run(source, results_dir)
@@ -367,12 +414,12 @@ def inspect(source: str, *, env: Optional[str], steps: int, results_dir: str) ->
     launcher = checked_launcher("--env", env)
     trained, random = rollout_errors(run, launcher, steps)
     lines += [
-        f"held-out transitions: {trained.transitions} ({steps} steps of the source policy "
-        f"in {env})",
+        f"held-out transitions: {trained.transitions} ({steps} steps of the run's policy in {env})",
         f"transition error: {trained.transition:.5f} (random model of the same shape: "
         f"{random.transition:.5f})",
         f"reward error: {trained.reward:.5f} (random model: {random.reward:.5f})",
-        f"for scale, predicting no change (phi(o') = phi(o)): {trained.no_change:.5f}",
-        f"verdict: {verdict(trained, random, run.regularizer_weight)}",
+        f"for scale, predicting no change (phi(o') = phi(o)): {trained.no_change:.5f}; "
+        f"predicting the mean reward: {trained.mean_reward:.5f}",
+        f"verdict: {_verdict_of(run, trained, random)}",
     ]
     return "\n".join(lines)

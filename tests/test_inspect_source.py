@@ -14,8 +14,10 @@ from mlagents_modelreg.inspect_source import (
     ModelErrors,
     checked_launcher,
     inspect,
+    is_target,
     load_source_run,
     model_errors,
+    target_verdict,
     verdict,
 )
 from mlagents_modelreg.regularizer import LatentDynamicsModel, normalize_latent
@@ -65,6 +67,7 @@ def test_model_errors_are_zero_for_a_perfect_model_and_skip_terminal_rows() -> N
     done[:5] = 1.0
     errors = model_errors(model, latent, action, wrong, reward, done)
     assert errors.transition == 0.0 and errors.reward == 0.0 and errors.transitions == 32
+    assert errors.mean_reward == pytest.approx(float(reward.var(unbiased=False)))
 
 
 @pytest.mark.parametrize(
@@ -78,6 +81,19 @@ def test_model_errors_are_zero_for_a_perfect_model_and_skip_terminal_rows() -> N
 def test_the_verdict_weighs_both_references(trained: ModelErrors, word: str) -> None:
     random = ModelErrors(0.13, 0.2, 100, 0.02)
     assert verdict(trained, random).startswith(word)
+
+
+def test_targets_are_told_from_sources_by_their_mode() -> None:
+    assert [is_target(m) for m in ("transfer", "transfer_transition", "random")] == [True] * 3
+    assert not any(is_target(m) for m in ("learn", "single", "finetune", "unknown"))
+
+
+def test_a_target_is_told_how_much_of_its_change_the_frozen_model_explains() -> None:
+    # HalfCheetahMoreSensor transfer-s1 at 200k: transition 0.00316 against no change 0.00354.
+    said = target_verdict(ModelErrors(0.00316, 0.0159, 1998, 0.00354, 4.074), "transfer")
+    assert said.startswith("target run (mode transfer): the model it is regularised with")
+    assert "explains 11% of this encoder's change" in said
+    assert "99.6% of the reward's variance" in said
 
 
 def test_the_command_reports_bad_input_without_a_traceback(tmp_path: Path, capsys) -> None:
@@ -120,3 +136,16 @@ def test_a_trained_source_is_measured_on_fresh_rollouts(tmp_path: Path) -> None:
     assert inspect(
         "src", env=str(REPO / "envs" / "3DBall"), steps=30, results_dir=str(tmp_path)
     ) == (report)
+    # A target trained from it: the frozen model measured on the target's own encoder.
+    config = tiny_config(
+        "3DBallHard_transfer.yaml", tmp_path / "target.yaml", max_steps=600, transfer_from="src"
+    )
+    run = mlagents_learn(config, REPO / "envs" / "3DBallHard", "tgt", tmp_path)
+    assert run.returncode == 0, run.stdout[-2000:] + run.stderr[-2000:]
+    report = inspect(
+        "tgt", env=str(REPO / "envs" / "3DBallHard"), steps=30, results_dir=str(tmp_path)
+    )
+    lines = dict(line.split(": ", 1) for line in report.splitlines())
+    assert lines["behaviour"] == "3DBallHard (trainer sac_modelreg, mode transfer)"
+    assert "target" in lines and "source" not in lines
+    assert lines["verdict"].startswith("target run (mode transfer): the model it is")
