@@ -27,7 +27,7 @@ from mlagents_modelreg.experiment import (
 )
 from mlagents_modelreg.kept_runs import is_kept
 from mlagents_modelreg.run_folder import checkpoint_step, final_step
-from mlagents_modelreg.runs import RunSpec
+from mlagents_modelreg.runs import RunSpec, never_started
 
 #: How many of the last episodes the mean return is taken over.
 LAST_EPISODES = 10
@@ -97,8 +97,8 @@ def _status(
         state = RunState.FINISHED
     elif kept_dir is not None and not run_dir.exists():  # a kept copy only fills a missing one
         state, run_dir = RunState.KEPT, kept_dir / spec.run_id
-    elif spec.run_id in failed_ids and (run_dir.exists() or spec.after not in failed_ids):
-        # A target whose source failed is listed in failed.txt, but it never started.
+    elif spec.run_id in failed_ids and not never_started(spec, folder):
+        # failed.txt also lists a target that never started because its source failed.
         state = RunState.FAILED
     elif run_dir.exists():
         state = RunState.STARTED

@@ -19,6 +19,7 @@ regulariser bound.
 
 from __future__ import annotations
 
+import math
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
@@ -38,7 +39,7 @@ from mlagents_modelreg.checkpoint import (
     refusal_reason,
     resolve_source,
 )
-from mlagents_modelreg.modes import Mode
+from mlagents_modelreg.modes import REWARD, TRANSITION, Mode
 from mlagents_modelreg.regularizer import LatentDynamicsModel
 from mlagents_modelreg.rollouts import (
     behavior_named,
@@ -165,11 +166,17 @@ def load_source_run(source: str, results_dir: str = "results") -> SourceRun:
     )
 
 
+def _role(mode: str) -> str:
+    if is_target(mode):
+        return "target"
+    return "run" if mode in {m.value for m in Mode} and mode != Mode.LEARN.value else "source"
+
+
 def describe(run: SourceRun) -> list[str]:
     """What the checkpoint and its run folder say, one fact per line."""
     checkpoint = run.checkpoint
     return [
-        f"{'target' if is_target(run.mode) else 'source'}: {checkpoint.path}",
+        f"{_role(run.mode)}: {checkpoint.path}",
         f"behaviour: {run.behavior} (trainer {run.trainer_type}, mode {run.mode})",
         f"steps trained: {run.steps}",
         f"latent size: {checkpoint.latent_size}; actions: {checkpoint.describe_actions()}",
@@ -271,21 +278,50 @@ def is_target(mode: str) -> bool:
 
 
 def target_verdict(trained: ModelErrors, mode: str) -> str:
-    """A plain sentence on how far a target run's encoder agrees with its frozen model.
+    """A plain sentence on how far a target run's encoder agrees with the model it was trained with.
+
+    Only a frozen part can say how strongly the regulariser bound the new encoder: a part the
+    run learned (P in transfer_reward, R in transfer_transition) fits this encoder by
+    construction, and is said to be learned.
 
     Args:
-        trained: The frozen model's errors on the target's own encoder and rollouts.
+        trained: The model's errors on the target's own encoder and rollouts.
         mode: The target's mode (one for which :func:`is_target` holds).
+
+    Returns:
+        The sentence.
     """
-    explained = 1.0 - trained.transition / max(trained.no_change, 1e-12)
-    reward_part = 1.0 - trained.reward / max(trained.mean_reward, 1e-12)
-    return (
-        f"target run (mode {mode}): the model it is regularised with explains "
-        f"{100 * explained:.0f}% of this encoder's change from phi(o) to phi(o') and "
-        f"{100 * reward_part:.1f}% of the reward's variance (the parts not frozen were learned "
-        "here); compare with `inspect` on the source, whose encoder was trained with the "
-        "model: a much lower share here means the regulariser bound the new encoder weakly."
+    frozen = Mode(mode).spec.frozen
+    origin = "random" if mode == Mode.RANDOM.value else "source"
+
+    def whose(part: str, letter: str) -> str:
+        return f"the frozen {origin} {letter}" if part in frozen else f"{letter} (learned here)"
+
+    if trained.transition >= trained.no_change:
+        transition = (
+            f"{whose(TRANSITION, 'P')} predicts this encoder's next latent no better than "
+            f"assuming nothing changes ({trained.transition:.5f} vs {trained.no_change:.5f})"
+        )
+    else:
+        explained = 1.0 - trained.transition / trained.no_change
+        transition = (
+            f"{whose(TRANSITION, 'P')} explains {100 * explained:.0f}% of this encoder's "
+            "change from phi(o) to phi(o')"
+        )
+    if not math.isfinite(trained.mean_reward):
+        reward = "the reward's variance was not measured"
+    elif trained.mean_reward < 1e-10:
+        reward = "the reward is constant in these rollouts, so R's fit says nothing"
+    else:
+        share = 1.0 - trained.reward / trained.mean_reward
+        reward = f"{whose(REWARD, 'R')} explains {100 * share:.1f}% of the reward's variance"
+    advice = (
+        "compare with `inspect` on the source, whose encoder was trained with the model: a "
+        "much lower share here means the regulariser bound the new encoder weakly"
+        if origin == "source"
+        else "a random model has no source to compare with (the ablation's control)"
     )
+    return f"target run (mode {mode}): {transition}; {reward}; {advice}."
 
 
 def require_config(run: SourceRun) -> None:
@@ -318,10 +354,10 @@ def find_behavior(env: Any, behavior: Optional[str], launcher: Path) -> str:
 def rollout_errors(
     run: SourceRun, launcher: Path, steps: int, seed: int = 0
 ) -> tuple[ModelErrors, ModelErrors]:
-    """Rolls the source policy out in a launcher and measures the model against a random one.
+    """Rolls the run's policy out in a launcher and measures its model against a random one.
 
     Args:
-        run: The source run.
+        run: The run (a source, or a target with a model in its checkpoint).
         launcher: The environment's launcher (envs/NAME) or Unity build.
         steps: Environment steps to collect.
         seed: Environment seed.

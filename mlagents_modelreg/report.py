@@ -241,7 +241,8 @@ def summarize(
         compared = [c for c in columns if " to " not in c]
         lines += _against_baseline(
             f"One-sided Mann-Whitney U test, group > {baseline} (p-value; (>= x): the smallest"
-            " p-value these numbers of seeds allow, shown where it is above 0.05):",
+            " p-value these seeds' values allow, shown where it is 0.05 or more, so that the"
+            " test cannot reach 0.05):",
             metrics,
             baseline,
             compared,
@@ -267,7 +268,7 @@ def summarize(
 def _rank_test_cell(treated: list[float], baseline: list[float]) -> str:
     cell = f"{rank_test_greater(treated, baseline):.3f}"
     smallest = smallest_rank_test_p(treated, baseline)
-    return f"{cell} (>= {smallest:.3f})" if smallest > 0.05 else cell
+    return f"{cell} (>= {smallest:.3f})" if smallest >= 0.05 else cell
 
 
 def _against_baseline(

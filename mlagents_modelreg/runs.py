@@ -8,6 +8,7 @@ import os
 import re
 import signal
 import socket
+import stat
 import subprocess
 import sys
 import tempfile
@@ -216,43 +217,68 @@ def _no_free_port(preferred: int, tries: int) -> RuntimeError:
 PORT_LOCK_DIR = Path(tempfile.gettempdir()) / f"mlagents-modelreg-ports-{os.getuid()}"
 
 
+def _own_folder(folder: Path) -> Path:
+    """`folder`, made private to this user if new; refused if a link or another user's."""
+    folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+    status = folder.lstat()
+    if stat.S_ISLNK(status.st_mode) or status.st_uid != os.getuid():
+        raise RuntimeError(
+            f"port locks: expected a folder of this user at {folder}, got "
+            + ("a link" if stat.S_ISLNK(status.st_mode) else f"one of user {status.st_uid}")
+        )
+    return folder
+
+
 @contextlib.contextmanager
-def port_reserved(preferred: int, *, tries: int = 10) -> Iterator[int]:
+def port_reserved(
+    preferred: int, *, tries: int = 10, lock_dir: Optional[Path] = None
+) -> Iterator[int]:
     """A free port as :func:`first_free_port` finds it, held for this package's other runs.
 
     The bind probe alone cannot see a port that another run has chosen and its mlagents-learn
     has not bound yet: two grids started in the same second took the same port, and the
     second failed. Each port chosen here is locked (flock on a file in :data:`PORT_LOCK_DIR`)
     until the block exits; runs in other processes and threads skip locked ports. The lock
-    goes with the process that holds it, so a killed grid leaves nothing to clean up.
+    goes with the process that holds it, so a killed grid leaves nothing to clean up. Only
+    the base port is locked (a run with `--num-envs` N binds N ports from it; the grid's runs
+    are 10 apart).
 
     Args:
         preferred: The port to try first.
         tries: How many ports to try.
+        lock_dir: Where the lock files are (default :data:`PORT_LOCK_DIR`).
 
     Yields:
         The port, reserved until the block exits.
 
     Raises:
-        RuntimeError: None of the `tries` ports is both unlocked and free.
+        RuntimeError: None of the `tries` ports is both unlocked and free, or the lock folder
+            is not this user's.
     """
-    PORT_LOCK_DIR.mkdir(parents=True, exist_ok=True)
+    folder = _own_folder(PORT_LOCK_DIR if lock_dir is None else lock_dir)
     for port in range(preferred, min(preferred + tries, 65536)):
-        lock = open(PORT_LOCK_DIR / f"{port}.lock", "w")  # noqa: SIM115 (held past this loop)
+        flags = os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC
+        lock = os.open(folder / f"{port}.lock", flags, 0o600)
         try:
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            held = not port_in_use(port)
         except BlockingIOError:
-            lock.close()
-            continue
-        if port_in_use(port):
-            lock.close()
+            held = False
+        except BaseException:
+            os.close(lock)
+            raise
+        if not held:
+            os.close(lock)
             continue
         try:
             yield port
         finally:
-            lock.close()
+            os.close(lock)
         return
-    raise _no_free_port(preferred, tries)
+    raise RuntimeError(
+        f"base port: expected a free port in {preferred}-{preferred + tries - 1} that no other"
+        " run of this package holds, got none (choose another --base-port)"
+    )
 
 
 def run(
@@ -322,6 +348,7 @@ def _run_on_port(
         finally:
             if process.poll() is None:
                 process.kill()
+                process.wait(timeout=30)  # its port is free before the lock is let go
     return RunResult(
         spec=spec,
         returncode=returncode,
@@ -390,11 +417,24 @@ class Schedule:
         return blocked
 
 
+#: How the log of a run that did not start because the run it waits for failed ends.
+NOT_STARTED_NOTE = "not started: it waits for "
+
+
 def not_started(spec: RunSpec, failed: RunSpec, results_dir: Path) -> RunResult:
     """The result of `spec`, which did not start because `failed` (the run it waits for) failed."""
     return _noted(
-        spec, NOT_STARTED, f"not started: it waits for {failed.run_id}, which failed", results_dir
+        spec, NOT_STARTED, f"{NOT_STARTED_NOTE}{failed.run_id}, which failed", results_dir
     )
+
+
+def never_started(spec: RunSpec, results_dir: Path) -> bool:
+    """Whether `spec` has no run folder and its log says it did not start (see not_started)."""
+    if (results_dir / spec.run_id).exists():
+        return False
+    log_path = results_dir / "logs" / f"{spec.run_id}.log"
+    lines = log_path.read_text().splitlines() if log_path.is_file() else []
+    return bool(lines) and lines[-1].startswith(NOT_STARTED_NOTE)
 
 
 def _noted(spec: RunSpec, returncode: int, note: str, results_dir: Path) -> RunResult:

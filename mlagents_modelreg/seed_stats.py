@@ -81,13 +81,21 @@ def rank_test_greater(treated: Sequence[float], baseline: Sequence[float]) -> fl
 
 
 def smallest_rank_test_p(treated: Sequence[float], baseline: Sequence[float]) -> float:
-    """The smallest p-value :func:`rank_test_greater` can give with these many seeds.
+    """The smallest p-value :func:`rank_test_greater` can give for these seeds' values.
 
-    Every treated seed above every baseline seed gives 1 / C(n + m, n): with 1 and 1 seeds 0.5,
-    with 3 and 3 0.05, with 5 and 5 0.004. Below 3 seeds a side the test cannot reach 0.05.
-    NaN when a side is empty.
+    It is the p-value of the most extreme arrangement of the pooled values: the largest ones
+    all treated. Without ties that is 1 / C(n + m, n) (1 and 1 seeds: 0.5; 3 and 3: 0.05; 5 and
+    5: 0.004); with ties scipy's tie-corrected test applies, and its floor is lower.
+
+    Args:
+        treated: One value per seed of the method under test.
+        baseline: One value per seed of the baseline.
+
+    Returns:
+        The smallest attainable p-value; NaN when a side is empty.
     """
-    n, m = len(_finite(treated)), len(_finite(baseline))
-    if not n or not m:
+    treated, baseline = _finite(treated), _finite(baseline)
+    if not treated or not baseline:
         return math.nan
-    return 1.0 / math.comb(n + m, n)
+    pooled = sorted(treated + baseline)
+    return rank_test_greater(pooled[len(baseline) :], pooled[: len(baseline)])

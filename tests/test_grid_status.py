@@ -11,6 +11,7 @@ from test_experiment import GOOD as GRID
 from mlagents_modelreg import cli
 from mlagents_modelreg.experiment import GridError, load_grid
 from mlagents_modelreg.grid_status import RunState, format_status, grid_status
+from mlagents_modelreg.runs import RunSpec, not_started
 
 
 def _episodes(run_dir: Path, behavior: str, rows: list[tuple[int, float]]) -> None:
@@ -94,7 +95,11 @@ def test_a_target_whose_source_failed_is_listed_as_not_started(tmp_path: Path) -
     grid_file = tmp_path / "grid.yaml"
     grid_file.write_text(GRID)
     results = tmp_path / "results"
-    _episodes(results / "3dball" / "3DBall-source-s0", "3DBall", [(300, -1.0)])
+    scenario = results / "3dball"
+    _episodes(scenario / "3DBall-source-s0", "3DBall", [(300, -1.0)])
+    source = RunSpec("3DBall.yaml", "3DBall", "3DBall-source-s0", max_steps=1000)
+    target = RunSpec("3DBallHard_transfer.yaml", "3DBallHard", "3DBallHard-transfer-s0", 2000)
+    not_started(target, source, scenario)
     results.joinpath("failed.txt").write_text(
         "3DBall-source-s0\ta.log\n3DBallHard-transfer-s0\tb.log\n"
     )
@@ -104,6 +109,16 @@ def test_a_target_whose_source_failed_is_listed_as_not_started(tmp_path: Path) -
     assert states["3DBallHard-transfer-s0"] is RunState.NOT_STARTED
     text = format_status(statuses, results)
     assert "3DBallHard-transfer-s0: not started; waits for 3DBall-source-s0, which failed" in text
+    # The source run again (--only) and finished: the target stays in failed.txt, not started.
+    _finished(scenario / "3DBall-source-s0", "3DBall", 1000)
+    results.joinpath("failed.txt").write_text("3DBallHard-transfer-s0\tb.log\n")
+    states = {s.spec.run_id: s.state for s in grid_status(load_grid(grid_file), results)}
+    assert states["3DBall-source-s0"] is RunState.FINISHED
+    assert states["3DBallHard-transfer-s0"] is RunState.NOT_STARTED
+    # A run that did start and failed is failed, whatever its log ends with.
+    (scenario / "3DBallHard-transfer-s0").mkdir()
+    states = {s.spec.run_id: s.state for s in grid_status(load_grid(grid_file), results)}
+    assert states["3DBallHard-transfer-s0"] is RunState.FAILED
 
 
 def test_a_checkpoint_without_a_status_file_still_counts(tmp_path: Path) -> None:

@@ -84,16 +84,43 @@ def test_the_verdict_weighs_both_references(trained: ModelErrors, word: str) -> 
 
 
 def test_targets_are_told_from_sources_by_their_mode() -> None:
-    assert [is_target(m) for m in ("transfer", "transfer_transition", "random")] == [True] * 3
-    assert not any(is_target(m) for m in ("learn", "single", "finetune", "unknown"))
+    targets = ("transfer", "transfer_transition", "transfer_reward", "random")
+    assert all(is_target(mode) for mode in targets)
+    others = ("learn", "single", "finetune", "time_aligned", "unknown")
+    assert not any(is_target(mode) for mode in others)
 
 
 def test_a_target_is_told_how_much_of_its_change_the_frozen_model_explains() -> None:
     # HalfCheetahMoreSensor transfer-s1 at 200k: transition 0.00316 against no change 0.00354.
     said = target_verdict(ModelErrors(0.00316, 0.0159, 1998, 0.00354, 4.074), "transfer")
-    assert said.startswith("target run (mode transfer): the model it is regularised with")
-    assert "explains 11% of this encoder's change" in said
-    assert "99.6% of the reward's variance" in said
+    assert said.startswith("target run (mode transfer): the frozen source P explains 11% of")
+    assert "the frozen source R explains 99.6% of the reward's variance" in said
+    assert "compare with `inspect` on the source" in said
+
+
+def test_a_part_learned_in_the_target_is_said_to_be_learned() -> None:
+    errors = ModelErrors(0.001, 0.5, 100, 0.01, 1.0)
+    said = target_verdict(errors, "transfer_reward")
+    assert "P (learned here) explains 90%" in said and "the frozen source R explains 50.0%" in said
+    said = target_verdict(errors, "transfer_transition")
+    assert "the frozen source P explains 90%" in said and "R (learned here) explains" in said
+    said = target_verdict(errors, "random")
+    assert "the frozen random P" in said and "no source to compare with" in said
+
+
+@pytest.mark.parametrize(
+    ("errors", "expected"),
+    [
+        (ModelErrors(0.03, 0.1, 100, 0.02, 1.0), "no better than assuming nothing changes"),
+        (ModelErrors(0.01, 0.0, 100, 0.02, 0.0), "the reward is constant in these rollouts"),
+        (ModelErrors(0.01, 0.1, 100, 0.02), "the reward's variance was not measured"),
+    ],
+)
+def test_a_target_verdict_never_prints_a_meaningless_share(
+    errors: ModelErrors, expected: str
+) -> None:
+    said = target_verdict(errors, "transfer")
+    assert expected in said and "nan" not in said and "-" not in said.split(":", 1)[1]
 
 
 def test_the_command_reports_bad_input_without_a_traceback(tmp_path: Path, capsys) -> None:
@@ -148,4 +175,4 @@ def test_a_trained_source_is_measured_on_fresh_rollouts(tmp_path: Path) -> None:
     lines = dict(line.split(": ", 1) for line in report.splitlines())
     assert lines["behaviour"] == "3DBallHard (trainer sac_modelreg, mode transfer)"
     assert "target" in lines and "source" not in lines
-    assert lines["verdict"].startswith("target run (mode transfer): the model it is")
+    assert lines["verdict"].startswith("target run (mode transfer): the frozen source P ")

@@ -59,9 +59,10 @@ def test_per_episode_statistics_have_the_known_answers(tmp_path: Path) -> None:
     # transfer: 10, 11, 12 -> mean 11; single at 10: 0, 1, 2 -> mean 1, at 20: 5.
     assert "| Env-transfer | 3 | 11.0 [" in summary
     assert "| Env-single | 3 | 1.0 [-1.5, 3.5] | 5.0 [5.0, 5.0] | 3.0 [1.8, 4.2] | n/a |" in summary
-    # Every transfer seed above every single seed: the smallest p of 3 against 3 is 1/20
-    # (at 20 episodes the single seeds tie, and the test falls back to its normal form).
-    assert "| Env-transfer | 0.050 | 0.032 | 0.050 |" in summary
+    # Every transfer seed above every single seed: the smallest p of 3 against 3 is 1/20, so
+    # the cell says the test could not go lower (at 20 episodes the single seeds tie, and the
+    # tie-corrected test can: 0.032, unmarked).
+    assert "| Env-transfer | 0.050 (>= 0.050) | 0.032 | 0.050 (>= 0.050) |" in summary
     # Ratios of means to single's: 11 / 1, 11 / 5, 11 / 3 (mean over training).
     ratios = summary.split("Ratio of the group's mean to Env-single's mean")[1]
     assert "| Env-transfer | 11.00 | 2.20 | 3.67 |" in ratios

@@ -13,6 +13,7 @@ import torch
 import yaml
 from mlagents_learn_helpers import free_port
 
+from mlagents_modelreg import runs
 from mlagents_modelreg.episode_log import read_episode_returns
 from mlagents_modelreg.runs import (
     RunResult,
@@ -94,29 +95,42 @@ def test_a_port_in_use_is_skipped_and_a_free_one_kept() -> None:
             first_free_port(port, tries=1)
 
 
-def test_a_reserved_port_is_skipped_until_its_holder_lets_go() -> None:
+def _beside(port: int, found: int) -> bool:
+    # Another program may hold the next port: the reservation moves past it, within the tries.
+    return port < found < port + 10
+
+
+def test_a_reserved_port_is_skipped_until_its_holder_lets_go(tmp_path: Path) -> None:
     """Two grids started in the same second chose the same port: the bind probe cannot see it."""
     port = free_port()
-    with port_reserved(port) as first:
+    with port_reserved(port, lock_dir=tmp_path) as first:
         assert first == port
-        with port_reserved(port) as second:
-            assert second == port + 1
-        none_left = f"expected a free port in {port}-{port}, got none"
-        with pytest.raises(RuntimeError, match=none_left), port_reserved(port, tries=1):
+        with port_reserved(port, lock_dir=tmp_path) as second:
+            assert _beside(port, second)
+        none_left = f"expected a free port in {port}-{port} that no other run of this package"
+        with (
+            pytest.raises(RuntimeError, match=none_left),
+            port_reserved(port, tries=1, lock_dir=tmp_path),
+        ):
             pass
-    with port_reserved(port) as again:
+    with port_reserved(port, lock_dir=tmp_path) as again:
         assert again == port
+    with pytest.raises(ValueError), port_reserved(port, lock_dir=tmp_path):
+        raise ValueError("the run failed")
+    with port_reserved(port, lock_dir=tmp_path) as after_a_failure:
+        assert after_a_failure == port
 
 
-def test_a_port_held_by_another_process_is_skipped_and_freed_when_it_dies() -> None:
+def test_a_port_held_by_another_process_is_skipped_and_freed_when_it_dies(tmp_path: Path) -> None:
     port = free_port()
     holder = subprocess.Popen(
         [
             sys.executable,
             "-c",
             "import sys, time\n"
+            "from pathlib import Path\n"
             "from mlagents_modelreg.runs import port_reserved\n"
-            f"with port_reserved({port}) as p:\n"
+            f"with port_reserved({port}, lock_dir=Path({str(tmp_path)!r})) as p:\n"
             "    print(p, flush=True)\n"
             "    time.sleep(60)\n",
         ],
@@ -125,13 +139,45 @@ def test_a_port_held_by_another_process_is_skipped_and_freed_when_it_dies() -> N
     )
     try:
         assert holder.stdout is not None and int(holder.stdout.readline()) == port
-        with port_reserved(port) as moved:
-            assert moved == port + 1
+        with port_reserved(port, lock_dir=tmp_path) as moved:
+            assert _beside(port, moved)
     finally:
         holder.kill()
         holder.wait()
-    with port_reserved(port) as freed:
+    with port_reserved(port, lock_dir=tmp_path) as freed:
         assert freed == port
+
+
+def test_a_run_holds_its_port_while_mlagents_learn_runs(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(runs, "PORT_LOCK_DIR", tmp_path / "locks")
+    port = free_port()
+    seen: list[int] = []
+
+    def fake_run(spec: RunSpec, results_dir: Path, base_port: int, *_: object) -> RunResult:
+        seen.append(base_port)
+        taken = "no other run of this package holds"
+        with pytest.raises(RuntimeError, match=taken), port_reserved(base_port, tries=1):
+            pass
+        return RunResult(spec, 0, 0.0, results_dir / spec.run_id, results_dir / "x.log")
+
+    monkeypatch.setattr(runs, "_run_on_port", fake_run)
+    spec = RunSpec("CartPole.yaml", "CartPoleV0", "held", max_steps=100)
+    assert runs.run(spec, results_dir=tmp_path, base_port=port).returncode == 0
+    assert seen == [port]
+    with port_reserved(port) as free_again:
+        assert free_again == port
+
+
+def test_a_lock_folder_that_is_a_link_is_refused(tmp_path: Path) -> None:
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / "locks").symlink_to(tmp_path / "elsewhere")
+    with (
+        pytest.raises(RuntimeError, match=r"expected a folder of this user at .*locks, got a link"),
+        port_reserved(free_port(), lock_dir=tmp_path / "locks"),
+    ):
+        pass
 
 
 @end_to_end

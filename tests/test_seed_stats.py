@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 
 from mlagents_modelreg.seed_stats import mean_interval, rank_test_greater, smallest_rank_test_p
@@ -43,8 +44,25 @@ def test_rank_test_of_separated_and_identical_samples() -> None:
 
 def test_the_smallest_p_value_is_that_of_fully_separated_samples() -> None:
     assert smallest_rank_test_p([2.0], [1.0]) == 0.5 == rank_test_greater([2.0], [1.0])
-    separated = rank_test_greater([4.0, 5.0, 6.0], [1.0, 2.0, 3.0])
-    assert smallest_rank_test_p([4.0, 5.0, 6.0], [1.0, 2.0, 3.0]) == pytest.approx(separated)
-    assert smallest_rank_test_p([1.0] * 5, [0.0] * 5) == pytest.approx(1 / 252)
+    assert smallest_rank_test_p([1.0, 2.0, 3.0], [4.0, 5.0, 6.0]) == pytest.approx(1 / 20)
+    assert smallest_rank_test_p(
+        [1.0, 1.1, 1.2, 1.3, 1.4], [0.5, 0.6, 0.7, 0.8, 0.9]
+    ) == pytest.approx(1 / 252)
+    assert smallest_rank_test_p([9.0, 8.0], [1.0, 2.0, 3.0, 4.0, 5.0]) == pytest.approx(1 / 21)
     assert smallest_rank_test_p([1.0, math.nan], [0.0]) == 0.5
     assert math.isnan(smallest_rank_test_p([], [1.0]))
+
+
+def test_with_ties_the_smallest_p_value_is_never_above_the_observed_one() -> None:
+    # Returns capped at a task's maximum tie; scipy's tie-corrected test then goes below
+    # 1 / C(n + m, n) (here 1/6).
+    observed = rank_test_greater([1.0, 1.0], [0.0, 0.0])
+    assert observed < 1 / 6
+    assert smallest_rank_test_p([1.0, 1.0], [0.0, 0.0]) == pytest.approx(observed)
+    assert smallest_rank_test_p([0.0, 1.0], [1.0, 0.0]) == pytest.approx(observed)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        treated = list(rng.integers(0, 3, rng.integers(1, 6)).astype(float))
+        baseline = list(rng.integers(0, 3, rng.integers(1, 6)).astype(float))
+        floor = smallest_rank_test_p(treated, baseline)
+        assert floor <= rank_test_greater(treated, baseline) + 1e-12
