@@ -10,7 +10,8 @@
         [--status]
 
 `inspect` says what a source run is and, given its environment, how well its dynamics model
-predicts fresh rollouts of its own policy (see mlagents_modelreg.inspect_source). `align`
+predicts fresh rollouts of its own policy; given a transfer target instead, how far the target's
+new encoder agrees with the frozen model (see mlagents_modelreg.inspect_source). `align`
 writes the time-aligned baseline's pairs: the source's episodes replayed with the same actions
 and seeds in the target environment (see mlagents_modelreg.alignment_rollouts). `report`
 compares the learning curves of a results folder over seeds (see mlagents_modelreg.report).
@@ -42,11 +43,12 @@ def _parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command", required=True)
     check = commands.add_parser(
         "inspect",
-        help="what a source run is, and whether its dynamics model is worth transferring",
+        help="what a source run is, and whether its dynamics model is worth transferring "
+        "(or, for a target run, how far its encoder agrees with the frozen model)",
         description=__doc__.split("\n\n")[2].strip() if __doc__ else None,
     )
     check.add_argument("source", help="run id, run or behaviour folder, or checkpoint.pt")
-    check.add_argument("--env", help="the source's launcher (envs/NAME) or Unity build")
+    check.add_argument("--env", help="the run's launcher (envs/NAME) or Unity build")
     check.add_argument("--steps", type=int, default=2000, help="environment steps to roll out")
     check.add_argument("--results-dir", default="results", help="where run ids are looked up")
     pair = commands.add_parser(
