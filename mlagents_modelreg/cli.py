@@ -1,6 +1,7 @@
 """The `mlagents-modelreg` command: tools around mlagents-learn runs of this package.
 
-    mlagents-modelreg inspect SOURCE [--env envs/3DBall] [--steps 2000] [--results-dir results]
+    mlagents-modelreg inspect RUN [--env envs/3DBall] [--steps 2000] [--results-dir results]
+        [--model SOURCE]
     mlagents-modelreg align SOURCE --source-env envs/3DBall --target-env envs/3DBallHard --out F
     mlagents-modelreg report RESULTS_DIR [--out DIR] [--at 120000 240000] [--threshold 50]
     mlagents-modelreg evaluate RUN/BEHAVIOUR.onnx --env envs/NAME [--episodes 10] [--seed 0]
@@ -51,6 +52,11 @@ def _parser() -> argparse.ArgumentParser:
     check.add_argument("--env", help="the run's launcher (envs/NAME) or Unity build")
     check.add_argument("--steps", type=int, default=2000, help="environment steps to roll out")
     check.add_argument("--results-dir", default="results", help="where run ids are looked up")
+    check.add_argument(
+        "--model",
+        help="measure this source run's model on the run's encoder instead of its own (e.g. on "
+        "a single run: the control for a transfer target)",
+    )
     pair = commands.add_parser(
         "align",
         help="pairs of target observations and source latents for mode time_aligned",
@@ -234,7 +240,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 1
         try:
             print(
-                inspect(args.source, env=args.env, steps=args.steps, results_dir=args.results_dir)
+                inspect(
+                    args.source,
+                    env=args.env,
+                    steps=args.steps,
+                    results_dir=args.results_dir,
+                    model=args.model,
+                )
             )
         except InspectError as error:
             print(f"mlagents-modelreg inspect: {error}", file=sys.stderr)

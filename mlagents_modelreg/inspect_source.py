@@ -19,6 +19,7 @@ regulariser bound.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tempfile
 from dataclasses import dataclass
@@ -68,6 +69,7 @@ class SourceRun:
     steps: int
     config: dict[str, Any]
     regularizer_weight: Optional[float] = None
+    model_path: Optional[str] = None  # where the model came from, when not this checkpoint
 
 
 @dataclass(frozen=True)
@@ -89,7 +91,7 @@ class ModelErrors:
     mean_reward: float = float("nan")
 
 
-def _read_checkpoint(path: str) -> dict[str, Any]:
+def _read_checkpoint(path: str, *, need_model: bool = True) -> dict[str, Any]:
     try:
         saved = torch.load(path, map_location="cpu", weights_only=True)
     except FileNotFoundError as error:
@@ -103,7 +105,12 @@ def _read_checkpoint(path: str) -> dict[str, Any]:
         raise InspectError(
             f"{path}: expected a checkpoint holding a dict of modules, got a {type(saved).__name__}"
         )
-    if DYNAMICS_MODULE not in saved:
+    if POLICY_MODULE not in saved:
+        raise InspectError(
+            f"{path}: expected an ML-Agents checkpoint with module {POLICY_MODULE!r}, got "
+            f"{', '.join(sorted(saved)) or 'none'}"
+        )
+    if need_model and DYNAMICS_MODULE not in saved:
         modules = ", ".join(sorted(saved)) or "none"
         what = (
             "an ML-Agents checkpoint of a stock trainer (ppo, sac, poca)"
@@ -114,37 +121,26 @@ def _read_checkpoint(path: str) -> dict[str, Any]:
             f"{path}: this is {what}: it holds the modules {modules} but no latent dynamics "
             f"model ({DYNAMICS_MODULE!r}), which only sac_modelreg and dqn_modelreg runs in "
             "modes learn, transfer* and finetune save. Train the source with trainer_type "
-            "sac_modelreg or dqn_modelreg, mode learn."
+            "sac_modelreg or dqn_modelreg, mode learn; or, to measure a source's model on "
+            "this run's encoder, give --model SOURCE."
         )
     return saved
 
 
-def load_source_run(source: str, results_dir: str = "results") -> SourceRun:
-    """Finds and reads a source run.
-
-    Args:
-        source: A run id (under results_dir), a run or behaviour folder, or a checkpoint.pt.
-        results_dir: Where run ids are looked up.
-
-    Returns:
-        The source run.
-
-    Raises:
-        InspectError: Nothing is found, or what is found is not a model-regularised checkpoint.
-    """
+def _find_checkpoint(source: str, results_dir: str) -> str:
     path = resolve_source(source, results_dir)
     if path is None:
         raise InspectError(
             f"{source!r}: no {CHECKPOINT_NAME} found (looked for a file, a run or behaviour "
             f"folder, and a run id under {results_dir!r})"
         )
-    saved = _read_checkpoint(path)
-    try:
-        checkpoint = load_source(path)
-    except SourceCheckpointError as error:
-        raise InspectError(str(error)) from error
+    return path
+
+
+def _run_of(checkpoint: SourceCheckpoint, saved: dict[str, Any]) -> SourceRun:
+    """A SourceRun of the run whose checkpoint is `checkpoint.path`, from its run folder."""
     step = saved.get("global_step", {})
-    behavior_dir = Path(path).parent
+    behavior_dir = Path(checkpoint.path).parent
     if isinstance(step, dict) and step:
         steps = int(next(iter(step.values())).item())
     else:  # a kept source's slim checkpoint (mlagents_modelreg.kept_runs): its final step
@@ -166,6 +162,62 @@ def load_source_run(source: str, results_dir: str = "results") -> SourceRun:
     )
 
 
+def load_source_run(source: str, results_dir: str = "results") -> SourceRun:
+    """Finds and reads a source run.
+
+    Args:
+        source: A run id (under results_dir), a run or behaviour folder, or a checkpoint.pt.
+        results_dir: Where run ids are looked up.
+
+    Returns:
+        The source run.
+
+    Raises:
+        InspectError: Nothing is found, or what is found is not a model-regularised checkpoint.
+    """
+    path = _find_checkpoint(source, results_dir)
+    saved = _read_checkpoint(path)
+    try:
+        checkpoint = load_source(path)
+    except SourceCheckpointError as error:
+        raise InspectError(str(error)) from error
+    return _run_of(checkpoint, saved)
+
+
+def load_run_with_model(run: str, model: str, results_dir: str = "results") -> SourceRun:
+    """A run (any sac_modelreg or dqn_modelreg run, single too) paired with another's model.
+
+    Its policy and encoder act and encode; the model of `model` (a source) is measured on
+    them, e.g. a source's model on a single run's encoder, the control for a transfer target.
+
+    Args:
+        run: The run whose policy is rolled out: run id, folder or checkpoint.pt.
+        model: The run whose dynamics model is measured (a source).
+        results_dir: Where run ids are looked up.
+
+    Returns:
+        The run, its checkpoint's model replaced by `model`'s.
+
+    Raises:
+        InspectError: Either is not found or unreadable, or their latent sizes differ.
+    """
+    modelled = load_source_run(model, results_dir)
+    path = _find_checkpoint(run, results_dir)
+    paired = _run_of(
+        dataclasses.replace(modelled.checkpoint, path=path),
+        _read_checkpoint(path, need_model=False),
+    )
+    behaviors = paired.config.get("behaviors") or {}
+    hyperparameters = (behaviors.get(paired.behavior) or {}).get("hyperparameters") or {}
+    latent = hyperparameters.get("latent_size")
+    if latent is not None and int(latent) != modelled.checkpoint.latent_size:
+        raise InspectError(
+            f"--model {model}: expected a model of this run's latent_size {latent}, got "
+            f"{modelled.checkpoint.latent_size}"
+        )
+    return dataclasses.replace(paired, model_path=modelled.checkpoint.path)
+
+
 def _role(mode: str) -> str:
     if is_target(mode):
         return "target"
@@ -177,6 +229,7 @@ def describe(run: SourceRun) -> list[str]:
     checkpoint = run.checkpoint
     return [
         f"{_role(run.mode)}: {checkpoint.path}",
+        *([] if run.model_path is None else [f"model measured: {run.model_path}"]),
         f"behaviour: {run.behavior} (trainer {run.trainer_type}, mode {run.mode})",
         f"steps trained: {run.steps}",
         f"latent size: {checkpoint.latent_size}; actions: {checkpoint.describe_actions()}",
@@ -277,6 +330,52 @@ def is_target(mode: str) -> bool:
     return mode in known and bool(known[mode].spec.frozen) and known[mode].spec.regularizes
 
 
+def _shares(trained: ModelErrors, transition_model: str, reward_model: str) -> tuple[str, str]:
+    """What the transition and the reward model explain, in words (no meaningless shares)."""
+    if trained.transition >= trained.no_change:
+        transition = (
+            f"{transition_model} predicts this encoder's next latent no better than "
+            f"assuming nothing changes ({trained.transition:.5f} vs {trained.no_change:.5f})"
+        )
+    else:
+        explained = 1.0 - trained.transition / trained.no_change
+        transition = (
+            f"{transition_model} explains {100 * explained:.0f}% of this encoder's change "
+            "from phi(o) to phi(o')"
+        )
+    if not math.isfinite(trained.mean_reward):
+        reward = "the reward's variance was not measured"
+    elif trained.mean_reward < 1e-10:
+        reward = "the reward is constant in these rollouts, so R's fit says nothing"
+    elif trained.reward >= trained.mean_reward:
+        reward = (
+            f"{reward_model} predicts the reward no better than its mean "
+            f"({trained.reward:.5f} vs {trained.mean_reward:.5f})"
+        )
+    else:
+        share = 1.0 - trained.reward / trained.mean_reward
+        reward = f"{reward_model} explains {100 * share:.1f}% of the reward's variance"
+    return transition, reward
+
+
+def paired_verdict(trained: ModelErrors, mode: str, model: str) -> str:
+    """A plain sentence on another run's model measured on this run's encoder (`--model`).
+
+    Args:
+        trained: The errors of `model`'s dynamics model on this run's encoder and rollouts.
+        mode: This run's mode.
+        model: What `--model` named.
+
+    Returns:
+        The sentence.
+    """
+    transition, reward = _shares(trained, "its P", "its R")
+    return (
+        f"run (mode {mode}) measured with the model of {model}: {transition}; {reward}. A run "
+        "never trained with the model (single) is the control for a target that was."
+    )
+
+
 def target_verdict(trained: ModelErrors, mode: str) -> str:
     """A plain sentence on how far a target run's encoder agrees with the model it was trained with.
 
@@ -297,24 +396,7 @@ def target_verdict(trained: ModelErrors, mode: str) -> str:
     def whose(part: str, letter: str) -> str:
         return f"the frozen {origin} {letter}" if part in frozen else f"{letter} (learned here)"
 
-    if trained.transition >= trained.no_change:
-        transition = (
-            f"{whose(TRANSITION, 'P')} predicts this encoder's next latent no better than "
-            f"assuming nothing changes ({trained.transition:.5f} vs {trained.no_change:.5f})"
-        )
-    else:
-        explained = 1.0 - trained.transition / trained.no_change
-        transition = (
-            f"{whose(TRANSITION, 'P')} explains {100 * explained:.0f}% of this encoder's "
-            "change from phi(o) to phi(o')"
-        )
-    if not math.isfinite(trained.mean_reward):
-        reward = "the reward's variance was not measured"
-    elif trained.mean_reward < 1e-10:
-        reward = "the reward is constant in these rollouts, so R's fit says nothing"
-    else:
-        share = 1.0 - trained.reward / trained.mean_reward
-        reward = f"{whose(REWARD, 'R')} explains {100 * share:.1f}% of the reward's variance"
+    transition, reward = _shares(trained, whose(TRANSITION, "P"), whose(REWARD, "R"))
     advice = (
         "compare with `inspect` on the source, whose encoder was trained with the model: a "
         "much lower share here means the regulariser bound the new encoder weakly"
@@ -440,9 +522,31 @@ def _verdict_of(run: SourceRun, trained: ModelErrors, random: ModelErrors) -> st
     return verdict(trained, random, run.regularizer_weight)
 
 
-def inspect(source: str, *, env: Optional[str], steps: int, results_dir: str) -> str:
-    """The report `mlagents-modelreg inspect` prints."""
-    run = load_source_run(source, results_dir)
+def inspect(
+    source: str,
+    *,
+    env: Optional[str],
+    steps: int,
+    results_dir: str,
+    model: Optional[str] = None,
+) -> str:
+    """The report `mlagents-modelreg inspect` prints.
+
+    Args:
+        source: The run: run id, run or behaviour folder, or checkpoint.pt.
+        env: Its launcher (envs/NAME) or Unity build; None describes the checkpoint only.
+        steps: Environment steps to roll out.
+        results_dir: Where run ids are looked up.
+        model: Measure this run's (a source's) model instead of the run's own, e.g. on a
+            single run as the control for a transfer target (:func:`load_run_with_model`).
+
+    Returns:
+        The report's lines.
+    """
+    if model is None:
+        run = load_source_run(source, results_dir)
+    else:
+        run = load_run_with_model(source, model, results_dir)
     lines = describe(run)
     if env is None:
         lines.append("(give --env to measure the model on fresh rollouts)")
@@ -456,6 +560,11 @@ def inspect(source: str, *, env: Optional[str], steps: int, results_dir: str) ->
         f"reward error: {trained.reward:.5f} (random model: {random.reward:.5f})",
         f"for scale, predicting no change (phi(o') = phi(o)): {trained.no_change:.5f}; "
         f"predicting the mean reward: {trained.mean_reward:.5f}",
-        f"verdict: {_verdict_of(run, trained, random)}",
+        "verdict: "
+        + (
+            paired_verdict(trained, run.mode, model)
+            if model is not None
+            else _verdict_of(run, trained, random)
+        ),
     ]
     return "\n".join(lines)

@@ -6,9 +6,11 @@ from pathlib import Path
 
 import pytest
 import torch
+import yaml
 from mlagents_learn_helpers import REPO, mlagents_learn, tiny_config
 
 from mlagents_modelreg import cli
+from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
 from mlagents_modelreg.inspect_source import (
     InspectError,
     ModelErrors,
@@ -17,6 +19,7 @@ from mlagents_modelreg.inspect_source import (
     is_target,
     load_source_run,
     model_errors,
+    paired_verdict,
     target_verdict,
     verdict,
 )
@@ -108,6 +111,14 @@ def test_a_part_learned_in_the_target_is_said_to_be_learned() -> None:
     assert "the frozen random P" in said and "no source to compare with" in said
 
 
+def test_another_runs_model_is_named_and_read_as_a_control() -> None:
+    # HalfCheetahMoreSensor single-s0 with source s0's model (2026-12-18).
+    said = paired_verdict(ModelErrors(0.00976, 28.1, 1998, 0.00661, 2.95), "single", "src")
+    assert said.startswith("run (mode single) measured with the model of src: its P predicts")
+    assert "no better than assuming nothing changes" in said
+    assert "its R predicts the reward no better than its mean (28.10000 vs 2.95000)" in said
+
+
 @pytest.mark.parametrize(
     ("errors", "expected"),
     [
@@ -176,3 +187,29 @@ def test_a_trained_source_is_measured_on_fresh_rollouts(tmp_path: Path) -> None:
     assert lines["behaviour"] == "3DBallHard (trainer sac_modelreg, mode transfer)"
     assert "target" in lines and "source" not in lines
     assert lines["verdict"].startswith("target run (mode transfer): the frozen source P ")
+    # A run without a model of its own (single), measured with the source's: the control.
+    single = tmp_path / "single"
+    (single / "3DBallHard").mkdir(parents=True)
+    saved = torch.load(tmp_path / "tgt" / "3DBallHard" / "checkpoint.pt", weights_only=True)
+    del saved[DYNAMICS_MODULE]
+    torch.save(saved, single / "3DBallHard" / "checkpoint.pt")
+    config = yaml.safe_load((tmp_path / "tgt" / "configuration.yaml").read_text())
+    hyperparameters = config["behaviors"]["3DBallHard"]["hyperparameters"]
+    hyperparameters.update(mode="single", transfer_from=None)
+    (single / "configuration.yaml").write_text(yaml.safe_dump(config))
+    with pytest.raises(InspectError, match="no latent dynamics model"):
+        inspect(str(single), env=None, steps=30, results_dir=str(tmp_path))
+    report = inspect(
+        str(single),
+        env=str(REPO / "envs" / "3DBallHard"),
+        steps=30,
+        results_dir=str(tmp_path),
+        model="src",
+    )
+    lines = dict(line.split(": ", 1) for line in report.splitlines())
+    assert lines["model measured"].endswith("src/3DBall/checkpoint.pt")
+    assert lines["verdict"].startswith("run (mode single) measured with the model of src: its P")
+    hyperparameters["latent_size"] = 16
+    (single / "configuration.yaml").write_text(yaml.safe_dump(config))
+    with pytest.raises(InspectError, match="expected a model of this run's latent_size 16, got 8"):
+        inspect(str(single), env=None, steps=30, results_dir=str(tmp_path), model="src")
