@@ -207,6 +207,11 @@ def load_run_with_model(run: str, model: str, results_dir: str = "results") -> S
         dataclasses.replace(modelled.checkpoint, path=path),
         _read_checkpoint(path, need_model=False),
     )
+    if paired.trainer_type not in ("sac_modelreg", "dqn_modelreg"):
+        raise InspectError(
+            f"{path}: expected a run of trainer sac_modelreg or dqn_modelreg (their encoders "
+            f"give the latents), got trainer {paired.trainer_type}"
+        )
     behaviors = paired.config.get("behaviors") or {}
     hyperparameters = (behaviors.get(paired.behavior) or {}).get("hyperparameters") or {}
     latent = hyperparameters.get("latent_size")

@@ -209,6 +209,11 @@ def test_a_trained_source_is_measured_on_fresh_rollouts(tmp_path: Path) -> None:
     lines = dict(line.split(": ", 1) for line in report.splitlines())
     assert lines["model measured"].endswith("src/3DBall/checkpoint.pt")
     assert lines["verdict"].startswith("run (mode single) measured with the model of src: its P")
+    config["behaviors"]["3DBallHard"]["trainer_type"] = "sac"
+    (single / "configuration.yaml").write_text(yaml.safe_dump(config))
+    with pytest.raises(InspectError, match=r"sac_modelreg or dqn_modelreg .*got trainer sac$"):
+        inspect(str(single), env=None, steps=30, results_dir=str(tmp_path), model="src")
+    config["behaviors"]["3DBallHard"]["trainer_type"] = "sac_modelreg"
     hyperparameters["latent_size"] = 16
     (single / "configuration.yaml").write_text(yaml.safe_dump(config))
     with pytest.raises(InspectError, match="expected a model of this run's latent_size 16, got 8"):
