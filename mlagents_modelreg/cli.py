@@ -111,7 +111,9 @@ def _parser() -> argparse.ArgumentParser:
     grid = commands.add_parser(
         "experiment", help="run a grid of scenarios x methods x seeds, resumably, and report it"
     )
-    grid.add_argument("grid", type=Path, help="a grid file, e.g. trainer_configs/grids/*.yaml")
+    grid.add_argument(
+        "grid", type=Path, nargs="?", help="a grid file, e.g. trainer_configs/grids/*.yaml"
+    )
     grid.add_argument("--results-dir", type=Path, help="default: results/grids/<grid name>")
     grid.add_argument("--base-port", type=int, default=5600)
     grid.add_argument(
@@ -135,7 +137,7 @@ def _parser() -> argparse.ArgumentParser:
         metavar="PATTERN",
         help="run only the runs whose ids match one of these shell-style patterns, e.g. "
         "'HalfCheetahMoreSensor-*-s0' (the runs a machine's remaining hours can finish); "
-        "give it after GRID",
+        "give it after GRID (it takes every word after it)",
     )
     grid.add_argument(
         "--workers",
@@ -199,6 +201,18 @@ def _experiment(args: argparse.Namespace) -> int:
     )
     from mlagents_modelreg.ray_runs import RayUnavailableError
 
+    if args.grid is None:
+        swallowed = [word for word in args.only or () if word.endswith((".yaml", ".yml"))]
+        where = (
+            f" (--only takes every word after it, and took {swallowed[0]!r}: give GRID first)"
+            if swallowed
+            else ""
+        )
+        print(
+            f"mlagents-modelreg experiment: GRID: expected a grid file, got none{where}",
+            file=sys.stderr,
+        )
+        return 2
     try:
         grid = load_grid(args.grid)
         if args.workers is not None:

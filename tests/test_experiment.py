@@ -601,6 +601,15 @@ def test_the_command_passes_workers_only_and_kept_runs_and_refuses_bad_workers(
         with pytest.raises(SystemExit):
             cli.main([*common, "--workers", bad])
         assert f"--workers: expected a positive integer, got '{bad}'" in capsys.readouterr().err
+    # GRID after --only is taken as a pattern: said, with what to do, before anything runs.
+    count = len(calls)
+    assert cli.main(["experiment", *only, path]) == 2
+    assert f"--only takes every word after it, and took {path!r}: give GRID first" in (
+        capsys.readouterr().err
+    )
+    assert cli.main(["experiment"]) == 2
+    assert "GRID: expected a grid file, got none\n" in capsys.readouterr().err
+    assert len(calls) == count
 
 
 def test_a_restored_run_kept_again_elsewhere_is_whole(tmp_path, monkeypatch) -> None:
