@@ -226,7 +226,7 @@ def load_run_with_model(run: str, model: str, results_dir: str = "results") -> S
 def _role(mode: str) -> str:
     if is_target(mode):
         return "target"
-    return "run" if mode in {m.value for m in Mode} and mode != Mode.LEARN.value else "source"
+    return "run" if _known_mode(mode) not in (None, Mode.LEARN) else "source"
 
 
 def describe(run: SourceRun) -> list[str]:
@@ -331,8 +331,13 @@ def verdict(
 
 def is_target(mode: str) -> bool:
     """Whether a run of `mode` is regularised by a frozen model (a target, or the ablation)."""
-    known = {m.value: m for m in Mode}
-    return mode in known and bool(known[mode].spec.frozen) and known[mode].spec.regularizes
+    known = _known_mode(mode)
+    return known is not None and bool(known.spec.frozen) and known.spec.regularizes
+
+
+def _known_mode(mode: str) -> Optional[Mode]:
+    """The Mode named `mode`, or None for a name this package does not know (an old run's)."""
+    return next((m for m in Mode if m.value == mode), None)
 
 
 def _shares(trained: ModelErrors, transition_model: str, reward_model: str) -> tuple[str, str]:
