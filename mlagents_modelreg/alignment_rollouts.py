@@ -30,12 +30,11 @@ from mlagents_modelreg.inspect_source import (
     InspectError,
     SourceRun,
     checked_launcher,
-    find_behavior,
     load_source_run,
     require_config,
 )
 from mlagents_modelreg.networks import eval_mode
-from mlagents_modelreg.rollouts import rebuild_policy, step_through
+from mlagents_modelreg.rollouts import launcher_behavior, rebuild_policy, step_through
 from mlagents_modelreg.time_aligned import AlignmentData
 
 #: Share of the source's training steps that the paper records as trajectories (N = 10%).
@@ -84,7 +83,7 @@ def _record_source(
     torch.manual_seed(seed)  # the policy's own sampling, so that a seed gives one file
     with tempfile.TemporaryDirectory() as logs, started_via_host(launcher, logs, seed=seed) as env:
         env.reset()
-        name = find_behavior(env, run.behavior, launcher)
+        name = launcher_behavior(env, run.behavior, launcher, InspectError)
         spec = env.behavior_specs[name]
         policy = rebuild_policy(run.checkpoint.path, run.config, run.behavior, spec)
         if spec.action_spec.discrete_size:
@@ -180,7 +179,7 @@ def collect_alignment(
         started_via_host(target_launcher, logs, seed=target_seed) as env,
     ):
         env.reset()
-        name = find_behavior(env, target_behavior, target_launcher)
+        name = launcher_behavior(env, target_behavior, target_launcher, InspectError)
         spec = env.behavior_specs[name]
         if spec.action_spec != source_spec.action_spec:
             raise InspectError(

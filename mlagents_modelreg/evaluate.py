@@ -286,7 +286,7 @@ def evaluate(
     from mlagents_envs.exception import UnityException
 
     from mlagents_modelreg.launchers.via_host import started_via_host
-    from mlagents_modelreg.rollouts import behavior_named, launcher_problem, step_through
+    from mlagents_modelreg.rollouts import launcher_behavior, launcher_problem, step_through
 
     if episodes < 1:
         raise EvaluateError(f"--episodes: expected a positive integer, got {episodes}")
@@ -304,10 +304,7 @@ def evaluate(
             env.reset()
             names = [n.split("?")[0] for n in env.behavior_specs]
             wanted = behavior or (_behavior_of(policy) if _behavior_of(policy) in names else None)
-            try:
-                name = behavior_named(env, wanted)
-            except ValueError as error:
-                raise EvaluateError(f"{launcher}: {error}") from error
+            name = launcher_behavior(env, wanted, launcher, EvaluateError)
             spec = env.behavior_specs[name]
             actor.check(spec, launcher)
 

@@ -43,7 +43,7 @@ from mlagents_modelreg.checkpoint import (
 from mlagents_modelreg.modes import REWARD, TRANSITION, Mode
 from mlagents_modelreg.regularizer import LatentDynamicsModel
 from mlagents_modelreg.rollouts import (
-    behavior_named,
+    launcher_behavior,
     launcher_problem,
     rebuild_policy,
     step_through,
@@ -435,14 +435,6 @@ def checked_launcher(flag: str, env: str) -> Path:
     return launcher
 
 
-def find_behavior(env: Any, behavior: Optional[str], launcher: Path) -> str:
-    """rollouts.behavior_named, its error as an InspectError naming the launcher."""
-    try:
-        return behavior_named(env, behavior)
-    except ValueError as error:
-        raise InspectError(f"{launcher}: {error}") from error
-
-
 def rollout_errors(
     run: SourceRun, launcher: Path, steps: int, seed: int = 0
 ) -> tuple[ModelErrors, ModelErrors]:
@@ -468,7 +460,7 @@ def rollout_errors(
     ):
         torch.manual_seed(seed)  # the policy samples its actions: the same rollout each time
         env.reset()
-        name = find_behavior(env, run.behavior, launcher)
+        name = launcher_behavior(env, run.behavior, launcher, InspectError)
         spec = env.behavior_specs[name]
         policy = rebuild_policy(run.checkpoint.path, run.config, run.behavior, spec)
         pending: dict[int, tuple[list[np.ndarray], np.ndarray]] = {}

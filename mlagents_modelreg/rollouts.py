@@ -78,6 +78,16 @@ def behavior_named(env: Any, behavior: str | None) -> str:
     return found[0]
 
 
+def launcher_behavior(
+    env: Any, behavior: str | None, launcher: Path, error: type[Exception]
+) -> str:
+    """:func:`behavior_named`, its ValueError raised as `error` and naming the launcher."""
+    try:
+        return behavior_named(env, behavior)
+    except ValueError as problem:
+        raise error(f"{launcher}: {problem}") from problem
+
+
 def step_through(
     env: Any, behavior_id: str, steps: int, choose: ActionChooser
 ) -> Iterator[tuple[int, DecisionSteps, TerminalSteps]]:

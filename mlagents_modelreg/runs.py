@@ -229,6 +229,44 @@ def _own_folder(folder: Path) -> Path:
     return folder
 
 
+def _lock_file(path: Path) -> Optional[int]:
+    """A descriptor holding an exclusive flock on `path`, or None if another holds it.
+
+    A holder removes its file when it lets go, so a lock taken on a file that is no longer at
+    `path` (or on one that has since been replaced) guards nothing: it is dropped and taken
+    again on what `path` names now.
+    """
+    flags = os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC
+    while True:
+        lock = os.open(path, flags, 0o600)
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            os.close(lock)
+            return None
+        except BaseException:
+            os.close(lock)
+            raise
+        try:
+            named = os.stat(path, follow_symlinks=False)
+        except FileNotFoundError:
+            named = None
+        held = os.fstat(lock)
+        if named is not None and (named.st_dev, named.st_ino) == (held.st_dev, held.st_ino):
+            return lock
+        os.close(lock)
+
+
+def _let_go(path: Path, lock: int) -> None:
+    """Removes `path` while still holding its lock, then lets go of it.
+
+    A run that opened the file meanwhile sees, once it has the lock, that `path` no longer
+    names its file and starts again (:func:`_lock_file`).
+    """
+    path.unlink(missing_ok=True)
+    os.close(lock)
+
+
 @contextlib.contextmanager
 def port_reserved(
     preferred: int, *, tries: int = 10, lock_dir: Optional[Path] = None
@@ -239,7 +277,8 @@ def port_reserved(
     has not bound yet: two grids started in the same second took the same port, and the
     second failed. Each port chosen here is locked (flock on a file in :data:`PORT_LOCK_DIR`)
     until the block exits; runs in other processes and threads skip locked ports. The lock
-    goes with the process that holds it, so a killed grid leaves nothing to clean up. Only
+    goes with the process that holds it, so a killed grid leaves nothing held; a run that lets
+    go removes its file (a killed one leaves a small file that the next run reuses). Only
     the base port is locked (a run with `--num-envs` N binds N ports from it; the grid's runs
     are 10 apart).
 
@@ -257,23 +296,22 @@ def port_reserved(
     """
     folder = _own_folder(PORT_LOCK_DIR if lock_dir is None else lock_dir)
     for port in range(preferred, min(preferred + tries, 65536)):
-        flags = os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC
-        lock = os.open(folder / f"{port}.lock", flags, 0o600)
+        lock_path = folder / f"{port}.lock"
+        lock = _lock_file(lock_path)
+        if lock is None:
+            continue
         try:
-            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
             held = not port_in_use(port)
-        except BlockingIOError:
-            held = False
         except BaseException:
             os.close(lock)
             raise
         if not held:
-            os.close(lock)
+            _let_go(lock_path, lock)
             continue
         try:
             yield port
         finally:
-            os.close(lock)
+            _let_go(lock_path, lock)
         return
     raise RuntimeError(
         f"base port: expected a free port in {preferred}-{preferred + tries - 1} that no other"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import signal
 import socket
 import subprocess
@@ -119,6 +120,40 @@ def test_a_reserved_port_is_skipped_until_its_holder_lets_go(tmp_path: Path) -> 
         raise ValueError("the run failed")
     with port_reserved(port, lock_dir=tmp_path) as after_a_failure:
         assert after_a_failure == port
+
+
+def test_a_run_that_lets_go_of_its_port_leaves_no_lock_file(tmp_path: Path) -> None:
+    port = free_port()
+    with port_reserved(port, lock_dir=tmp_path) as held:
+        assert (tmp_path / f"{held}.lock").exists()
+    with pytest.raises(ValueError), port_reserved(port, lock_dir=tmp_path):
+        raise ValueError("the run failed")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_lock_on_a_file_removed_meanwhile_is_taken_again_on_the_new_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The holder removed the file between this run's open and its flock: the lock it got
+    guards an unnamed file, so it must start again on the one the path names now."""
+    path = tmp_path / "5005.lock"
+    real_flock = runs.fcntl.flock
+    calls = []
+
+    def flock_while_the_holder_lets_go(descriptor: int, operation: int) -> None:
+        real_flock(descriptor, operation)
+        calls.append(os.fstat(descriptor).st_ino)
+        if len(calls) == 1:
+            path.unlink()  # the holder's _let_go, after this run opened the file
+
+    monkeypatch.setattr(runs.fcntl, "flock", flock_while_the_holder_lets_go)
+    lock = runs._lock_file(path)
+    assert lock is not None
+    try:
+        assert len(calls) == 2
+        assert os.fstat(lock).st_ino == path.stat().st_ino == calls[1]
+    finally:
+        os.close(lock)
 
 
 def test_a_port_held_by_another_process_is_skipped_and_freed_when_it_dies(tmp_path: Path) -> None:
