@@ -90,6 +90,11 @@ def _parser() -> argparse.ArgumentParser:
         help="only these groups (run ids without -s<seed>, e.g. CartPolePixelsV0-transfer); "
         "the rank tests need the baseline among them",
     )
+    compare.add_argument("--title", help="the summary's heading (default: the folder's name)")
+    compare.add_argument(
+        "--name",
+        help="added to each output's name (summary-NAME.md, curves-NAME.png, curves-NAME.csv)",
+    )
     evaluation = commands.add_parser(
         "evaluate",
         help="test episodes of an exported .onnx policy, deterministic as the paper's",
@@ -320,6 +325,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 threshold=args.threshold,
                 baseline=args.baseline,
                 groups=args.groups,
+                title=args.title,
+                name=args.name,
             )
         except (FileNotFoundError, UnknownGroupsError) as error:
             print(f"mlagents-modelreg report: {error}", file=sys.stderr)

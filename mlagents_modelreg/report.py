@@ -391,6 +391,10 @@ def plot(
     plt.close(figure)
 
 
+#: What :func:`report` writes, in its order: the curves, the summary, the plot.
+_OUTPUTS = (("curves", "csv"), ("summary", "md"), ("curves", "png"))
+
+
 def report(
     results_dir: Path,
     out_dir: Path,
@@ -402,12 +406,14 @@ def report(
     run_ids: Optional[Collection[str]] = None,
     title: Optional[str] = None,
     groups: Optional[Collection[str]] = None,
+    name: Optional[str] = None,
 ) -> list[Path]:
     """Writes curves.csv, summary.md and curves.png for a results folder.
 
     `run_ids` keeps only those runs and `groups` only the runs of those groups (run ids
     without their ``-s<seed>``; the others in the folder are left out); `title` heads
-    summary.md (default: the folder's name).
+    summary.md (default: the folder's name); `name` is added to each file's stem
+    (``summary-<name>.md``), so that several reports can share a folder.
 
     Raises:
         FileNotFoundError: The folder does not exist or holds no run with a curve.
@@ -438,7 +444,8 @@ def report(
     if not at:
         last = min(max(c.xs) for c in curves)
         at = [last // 4, last // 2, last]
-    paths = [out_dir / "curves.csv", out_dir / "summary.md", out_dir / "curves.png"]
+    suffix = f"-{name}" if name else ""
+    paths = [out_dir / f"{stem}{suffix}.{ext}" for stem, ext in _OUTPUTS]
     write_csv(curves, paths[0], by_episode=by_episode)
     summary = summarize(curves, at, by_episode=by_episode, threshold=threshold, baseline=baseline)
     paths[1].write_text(f"# {title or results_dir.name}\n\n" + summary)

@@ -172,3 +172,22 @@ def test_groups_keep_only_the_groups_asked_for(tmp_path: Path, capsys) -> None:
     error = capsys.readouterr().err
     assert "groups: expected groups of" in error and "got 'Env-singel'" in error
     assert "Env-single, Env-transfer, Env-variant" in error
+
+
+def test_a_title_and_a_name_let_reports_share_a_folder(tmp_path: Path) -> None:
+    for group, value in (("Env-single", 1.0), ("Env-transfer", 2.0)):
+        _episodes(tmp_path, f"{group}-s0", [value] * 10)
+    out = tmp_path / "docs"
+    args = ["report", str(tmp_path), "--episodes", "--at", "10", "--out", str(out)]
+    assert cli.main([*args, "--title", "Env: transfer", "--name", "transfer"]) == 0
+    assert cli.main(args) == 0
+    assert sorted(p.name for p in out.iterdir()) == [
+        "curves-transfer.csv",
+        "curves-transfer.png",
+        "curves.csv",
+        "curves.png",
+        "summary-transfer.md",
+        "summary.md",
+    ]
+    assert (out / "summary-transfer.md").read_text().startswith("# Env: transfer\n\n")
+    assert (out / "summary.md").read_text().startswith(f"# {tmp_path.name}\n\n")
