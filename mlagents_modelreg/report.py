@@ -242,7 +242,7 @@ def summarize(
         lines += _against_baseline(
             f"One-sided Mann-Whitney U test, group > {baseline} (p-value; (>= x): the smallest"
             " p-value these seeds' values allow, shown where it is 0.05 or more, so that the"
-            " test cannot reach 0.05):",
+            " test cannot go below 0.05):",
             metrics,
             baseline,
             compared,
@@ -260,9 +260,14 @@ def summarize(
     lines.append("|---|---|" + "---|" * len(columns))
     for group, runs in groups.items():
         for index, run in enumerate(runs):
-            cells = [f"{metrics[group][c][index]:.1f}" for c in columns]
+            cells = [_value_cell(metrics[group][c][index]) for c in columns]
             lines.append(f"| {group} | {run.seed} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _value_cell(value: float) -> str:
+    """One seed's value; n/a past its run's end (or where it has none), as in the other tables."""
+    return "n/a" if math.isnan(value) else f"{value:.1f}"
 
 
 def _rank_test_cell(treated: list[float], baseline: list[float]) -> str:

@@ -116,7 +116,7 @@ def test_a_run_that_ended_early_has_no_value_past_its_end(tmp_path: Path) -> Non
     assert math.isnan(value_at(short, 4000, by_episode=False))
     summary = summarize(curves, [2000, 4000])
     assert "| 3DBallHard-single | 2 | 4.0 [-21.4, 29.4] | 4.0 (1 seed) | 2.5 (1 seed) |" in summary
-    assert "| 3DBallHard-single | 1 | 6.0 | nan | nan |" in summary
+    assert "| 3DBallHard-single | 1 | 6.0 | n/a | n/a |" in summary
     ratios = summary.split("Ratio of the group's mean")[1].split("Per seed")[0]
     # transfer 4 / single 4 at 2000, 8 / 4 at 4000, mean over training 4.25 / 2.5.
     assert "| 3DBallHard-transfer | 1.00 | 2.00 | 1.70 |" in ratios
