@@ -27,6 +27,7 @@ from mlagents_modelreg.episode_log import EpisodeLog
 from mlagents_modelreg.export import ModelRegModelSaver
 from mlagents_modelreg.replay import MirroredAgentBuffer
 from mlagents_modelreg.time_aligned import AlignmentData, AlignmentDataError, pretrain_encoders
+from mlagents_modelreg.torch_threads import apply_torch_threads
 
 logger = get_logger(__name__)
 
@@ -91,6 +92,7 @@ class ModelRegTrainerMixin:
     _step: int
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
+        apply_torch_threads()  # here, not at plugin load: ML-Agents swallows errors there
         super().__init__(*args, **kwargs)
         self.update_buffer = MirroredAgentBuffer(self.replay_capacity)
         self._advancing = threading.RLock()

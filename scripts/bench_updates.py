@@ -54,6 +54,7 @@ BEHAVIORS: dict[str, tuple[list[tuple[int, ...]], ActionSpec]] = {
     "Acrobot": ([(6,)], ActionSpec.create_discrete((3,))),
     "AcrobotPixels": ([(3, 40, 40)], ActionSpec.create_discrete((3,))),
     "CheetahRunPixels": ([(9, 84, 84)], ActionSpec.create_continuous(6)),
+    "HalfCheetah": ([(17,)], ActionSpec.create_continuous(6)),
     "HalfCheetahMoreSensor": ([(145,)], ActionSpec.create_continuous(6)),
 }
 
@@ -176,12 +177,21 @@ def main() -> None:
     parser.add_argument("--updates", type=int, default=300)
     parser.add_argument("--rounds", type=int, default=5)
     parser.add_argument("--buffer-size", type=int, default=50000)
+    parser.add_argument(
+        "--threads", type=int, default=1, help="torch threads (1: ML-Agents' choice on 2 cores)"
+    )
     args = parser.parse_args()
+    if args.threads < 1:
+        parser.error(f"--threads: expected a positive integer, got {args.threads}")
     register_trainer_plugins()
-    torch.set_num_threads(1)
+    torch.set_num_threads(args.threads)
 
     options = RunOptions.from_dict(yaml.safe_load((CONFIG_DIR / args.config).read_text()))
     behavior, settings = next(iter(options.behaviors.items()))
+    if behavior not in BEHAVIORS:
+        parser.error(
+            f"--config {args.config}: expected a behaviour of {sorted(BEHAVIORS)}, got {behavior!r}"
+        )
     spec = _spec(behavior)
     if settings.trainer_type == "dqn_modelreg":
         pair = _dqn_pair(settings, spec, behavior)
@@ -215,7 +225,7 @@ def main() -> None:
     print(
         f"config {args.config} (behaviour {behavior}, batch {batch_size}, hidden "
         f"{network.hidden_units}x{network.num_layers}, observations "
-        f"{[s.shape for s in spec.observation_specs]}), 1 torch thread, "
+        f"{[s.shape for s in spec.observation_specs]}), {args.threads} torch thread(s), "
         f"{args.rounds} rounds x {args.updates} updates, buffer of {args.buffer_size}"
     )
     medians = {name: statistics.median(values) for name, values in rates.items()}

@@ -179,3 +179,18 @@ def test_config_error_ends_with_its_message_and_no_traceback(tmp_path: Path) -> 
     debug = mlagents_learn(config, BALL, "abc-debug", tmp_path, "--debug")
     assert debug.returncode == 1
     assert "Traceback" in debug.stderr
+
+
+def test_a_bad_torch_thread_count_stops_the_run_by_name(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Raised where the trainer is made: at plugin load ML-Agents would drop the plugin."""
+    monkeypatch.setenv("MLAGENTS_MODELREG_TORCH_THREADS", "two")
+    config = tiny_config("3DBall.yaml", tmp_path / "threads.yaml")
+    completed = mlagents_learn(config, BALL, "threads", tmp_path)
+    assert completed.returncode == 1
+    assert "Traceback" not in _output(completed)
+    assert _last_lines(completed)[-1] == (
+        "TrainerConfigError: MLAGENTS_MODELREG_TORCH_THREADS: expected a positive integer "
+        "(torch threads per trainer process), got 'two'"
+    )

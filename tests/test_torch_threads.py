@@ -1,0 +1,42 @@
+"""torch_threads: MLAGENTS_MODELREG_TORCH_THREADS in the trainer process."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import pytest
+import torch
+from mlagents.trainers.exception import TrainerConfigError
+
+from mlagents_modelreg.torch_threads import (
+    TORCH_THREADS_VARIABLE,
+    apply_torch_threads,
+    torch_threads,
+)
+
+
+@pytest.fixture
+def threads_restored() -> Iterator[int]:
+    before = torch.get_num_threads()
+    yield before
+    torch.set_num_threads(before)
+
+
+def test_unset_or_empty_leaves_ml_agents_choice(threads_restored: int) -> None:
+    assert torch_threads({}) is None
+    assert torch_threads({TORCH_THREADS_VARIABLE: " "}) is None
+    assert apply_torch_threads({}) == threads_restored == torch.get_num_threads()
+
+
+def test_a_count_is_applied(threads_restored: int) -> None:
+    assert torch_threads({TORCH_THREADS_VARIABLE: "2"}) == 2
+    assert apply_torch_threads({TORCH_THREADS_VARIABLE: "2"}) == 2 == torch.get_num_threads()
+    assert apply_torch_threads({TORCH_THREADS_VARIABLE: "1"}) == 1 == torch.get_num_threads()
+
+
+@pytest.mark.parametrize("text", ["0", "-1", "two", "1.5"])
+def test_a_bad_count_is_refused_by_name(text: str, threads_restored: int) -> None:
+    expected = f"{TORCH_THREADS_VARIABLE}: expected a positive integer .*, got '{text}'"
+    with pytest.raises(TrainerConfigError, match=expected):
+        apply_torch_threads({TORCH_THREADS_VARIABLE: text})
+    assert torch.get_num_threads() == threads_restored
