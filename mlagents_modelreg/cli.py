@@ -314,7 +314,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 1
         print(result.summary())
     elif args.command == "report":
-        from mlagents_modelreg.report import UnknownGroupsError, report
+        from mlagents_modelreg.report import ReportOptionError, report
 
         try:
             paths = report(
@@ -328,7 +328,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 title=args.title,
                 name=args.name,
             )
-        except (FileNotFoundError, UnknownGroupsError) as error:
+        except (FileNotFoundError, ReportOptionError) as error:
             print(f"mlagents-modelreg report: {error}", file=sys.stderr)
             return 1
         print(paths[1].read_text())

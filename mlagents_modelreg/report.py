@@ -55,7 +55,11 @@ class RunCurve:
     ys: tuple[float, ...]
 
 
-class UnknownGroupsError(ValueError):
+class ReportOptionError(ValueError):
+    """An option of :func:`report` that cannot be used, named in the message."""
+
+
+class UnknownGroupsError(ReportOptionError):
     """Groups asked for that a results folder does not hold."""
 
 
@@ -423,7 +427,12 @@ def report(
     Raises:
         FileNotFoundError: The folder does not exist or holds no run with a curve.
         UnknownGroupsError: A group in `groups` has no run in the folder.
+        ReportOptionError: `name` is empty or not a part of a file name.
     """
+    if name is not None and (
+        not name or "/" in name or name != name.strip() or name in {".", ".."}
+    ):
+        raise ReportOptionError(f"name: expected a part of a file name (no '/'), got {name!r}")
     if not results_dir.is_dir():
         raise FileNotFoundError(f"{results_dir}: no such results folder")
     curves = discover(results_dir, by_episode=by_episode)

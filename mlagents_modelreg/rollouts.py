@@ -81,7 +81,12 @@ def behavior_named(env: Any, behavior: str | None) -> str:
 def launcher_behavior(
     env: Any, behavior: str | None, launcher: Path, error: type[Exception]
 ) -> str:
-    """:func:`behavior_named`, its ValueError raised as `error` and naming the launcher."""
+    """:func:`behavior_named`, its ValueError raised as `error` and naming the launcher.
+
+    Raises:
+        error: No such behaviour, or several when None was given; the message starts with
+            the launcher.
+    """
     try:
         return behavior_named(env, behavior)
     except ValueError as problem:

@@ -241,30 +241,41 @@ def _lock_file(path: Path) -> Optional[int]:
         lock = os.open(path, flags, 0o600)
         try:
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            if _names(path, lock):
+                return lock
         except BlockingIOError:
             os.close(lock)
             return None
         except BaseException:
             os.close(lock)
             raise
-        try:
-            named = os.stat(path, follow_symlinks=False)
-        except FileNotFoundError:
-            named = None
-        held = os.fstat(lock)
-        if named is not None and (named.st_dev, named.st_ino) == (held.st_dev, held.st_ino):
-            return lock
         os.close(lock)
 
 
+def _names(path: Path, descriptor: int) -> bool:
+    """Whether `path` is (still) the file open as `descriptor`."""
+    try:
+        named = os.stat(path, follow_symlinks=False)
+    except FileNotFoundError:
+        return False
+    held = os.fstat(descriptor)
+    return (named.st_dev, named.st_ino) == (held.st_dev, held.st_ino)
+
+
 def _let_go(path: Path, lock: int) -> None:
-    """Removes `path` while still holding its lock, then lets go of it.
+    """Removes `path` if it is still the locked file, while locked, then lets go of it.
 
     A run that opened the file meanwhile sees, once it has the lock, that `path` no longer
-    names its file and starts again (:func:`_lock_file`).
+    names its file and starts again (:func:`_lock_file`). A file that is no longer this
+    lock's (the folder was cleaned out from under a run) is another run's and stays.
     """
-    path.unlink(missing_ok=True)
-    os.close(lock)
+    try:
+        if _names(path, lock):
+            path.unlink()
+    except OSError:
+        pass  # a file left behind is reused by the next run; the lock must still go
+    finally:
+        os.close(lock)
 
 
 @contextlib.contextmanager
@@ -303,7 +314,7 @@ def port_reserved(
         try:
             held = not port_in_use(port)
         except BaseException:
-            os.close(lock)
+            _let_go(lock_path, lock)
             raise
         if not held:
             _let_go(lock_path, lock)

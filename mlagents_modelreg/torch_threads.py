@@ -2,12 +2,14 @@
 
 ML-Agents sets torch's thread count when it is imported: half the machine's cores, between
 1 and 4 (`mlagents.torch_utils.cpu_utils`). On the 2-core machines this project trains on
-that is one thread, right for two trainings at a time and wasteful for one alone.
-``MLAGENTS_MODELREG_TORCH_THREADS=N`` sets N instead, in the trainer process, when a trainer
-of this package is created (stock trainers keep ML-Agents' choice). Unset or empty,
-ML-Agents' choice stands. More threads
-change the order of floating-point sums in the CPU kernels, so a run is then not bit-for-bit
-the run it would have been on one thread (as across machines), only the same algorithm.
+that is one thread, right for two trainings at a time and possibly slow for one alone.
+``MLAGENTS_MODELREG_TORCH_THREADS=N`` sets N instead when a trainer of this package is
+created. The setting is the process's: in a run with a sac_modelreg or dqn_modelreg
+behaviour it holds for every behaviour's inference and updates, stock trainers' too; a run
+with stock trainers only is left alone. Unset or empty, ML-Agents' choice stands. More
+threads change the order of floating-point sums in the CPU kernels, so a run is then not bit
+for bit the run it would have been on one thread (as across machines), only the same
+algorithm; the count is logged.
 """
 
 from __future__ import annotations
@@ -18,8 +20,10 @@ from typing import Optional
 
 import torch
 from mlagents.trainers.exception import TrainerConfigError
+from mlagents_envs.logging_util import get_logger
 
 TORCH_THREADS_VARIABLE = "MLAGENTS_MODELREG_TORCH_THREADS"
+logger = get_logger(__name__)
 
 
 def torch_threads(environment: Optional[Mapping[str, str]] = None) -> Optional[int]:
@@ -62,6 +66,7 @@ def apply_torch_threads(environment: Optional[Mapping[str, str]] = None) -> int:
         TrainerConfigError: The variable is not a positive integer.
     """
     count = torch_threads(environment)
-    if count is not None:
+    if count is not None and count != torch.get_num_threads():
         torch.set_num_threads(count)
+        logger.info(f"torch threads: {count} (from {TORCH_THREADS_VARIABLE})")
     return torch.get_num_threads()

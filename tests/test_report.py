@@ -191,3 +191,14 @@ def test_a_title_and_a_name_let_reports_share_a_folder(tmp_path: Path) -> None:
     ]
     assert (out / "summary-transfer.md").read_text().startswith("# Env: transfer\n\n")
     assert (out / "summary.md").read_text().startswith(f"# {tmp_path.name}\n\n")
+
+
+@pytest.mark.parametrize("name", ["", "a/b", ".."])
+def test_a_name_that_is_not_part_of_a_file_name_is_refused(
+    tmp_path: Path, name: str, capsys
+) -> None:
+    _episodes(tmp_path, "Env-single-s0", [1.0] * 10)
+    args = ["report", str(tmp_path), "--episodes", "--at", "10", "--name", name]
+    assert cli.main(args) == 1
+    assert f"name: expected a part of a file name (no '/'), got {name!r}" in capsys.readouterr().err
+    assert not (tmp_path / "report").exists()

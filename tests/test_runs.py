@@ -134,26 +134,40 @@ def test_a_run_that_lets_go_of_its_port_leaves_no_lock_file(tmp_path: Path) -> N
 def test_a_lock_on_a_file_removed_meanwhile_is_taken_again_on_the_new_file(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """The holder removed the file between this run's open and its flock: the lock it got
-    guards an unnamed file, so it must start again on the one the path names now."""
+    """The holder removed the file between this run's open and its flock (and another run
+    made a new one): the lock this run got guards a file no path names, so it must start
+    again on the one the path names now."""
     path = tmp_path / "5005.lock"
     real_flock = runs.fcntl.flock
-    calls = []
+    calls: list[int] = []
 
     def flock_while_the_holder_lets_go(descriptor: int, operation: int) -> None:
         real_flock(descriptor, operation)
         calls.append(os.fstat(descriptor).st_ino)
         if len(calls) == 1:
-            path.unlink()  # the holder's _let_go, after this run opened the file
+            path.unlink()  # the holder's _let_go, after this run opened the file ...
+            path.touch()  # ... and a third run's open, before this run's check
 
     monkeypatch.setattr(runs.fcntl, "flock", flock_while_the_holder_lets_go)
     lock = runs._lock_file(path)
     assert lock is not None
     try:
-        assert len(calls) == 2
+        assert len(calls) == 2 and calls[0] != calls[1]  # the first file was still open
         assert os.fstat(lock).st_ino == path.stat().st_ino == calls[1]
     finally:
         os.close(lock)
+
+
+def test_letting_go_leaves_a_file_that_is_no_longer_this_runs(tmp_path: Path) -> None:
+    """The folder was cleaned out under a running run and another run made a new lock file:
+    the first run's release must not remove the second's."""
+    port = free_port()
+    path = tmp_path / f"{port}.lock"
+    with port_reserved(port, lock_dir=tmp_path):
+        path.unlink()
+        path.touch()  # the other run's file
+        other = path.stat().st_ino
+    assert path.exists() and path.stat().st_ino == other
 
 
 def test_a_port_held_by_another_process_is_skipped_and_freed_when_it_dies(tmp_path: Path) -> None:

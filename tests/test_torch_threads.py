@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterator
+from pathlib import Path
 
 import pytest
 import torch
 from mlagents.trainers.exception import TrainerConfigError
+from trainer_helpers import dqn_settings
 
 from mlagents_modelreg.torch_threads import (
     TORCH_THREADS_VARIABLE,
@@ -36,7 +39,22 @@ def test_a_count_is_applied(threads_restored: int) -> None:
 
 @pytest.mark.parametrize("text", ["0", "-1", "two", "1.5"])
 def test_a_bad_count_is_refused_by_name(text: str, threads_restored: int) -> None:
-    expected = f"{TORCH_THREADS_VARIABLE}: expected a positive integer .*, got '{text}'"
+    got = re.escape(repr(text))
+    expected = f"{TORCH_THREADS_VARIABLE}: expected a positive integer .*, got {got}$"
     with pytest.raises(TrainerConfigError, match=expected):
         apply_torch_threads({TORCH_THREADS_VARIABLE: text})
     assert torch.get_num_threads() == threads_restored
+
+
+def test_a_trainer_of_this_package_applies_it_when_created(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, threads_restored: int
+) -> None:
+    from mlagents.plugins.trainer_type import register_trainer_plugins
+
+    from mlagents_modelreg.dqn.trainer import DQNModelRegTrainer
+
+    register_trainer_plugins()
+    wanted = 2 if threads_restored != 2 else 3
+    monkeypatch.setenv(TORCH_THREADS_VARIABLE, str(wanted))
+    DQNModelRegTrainer("B", 10, dqn_settings(), True, False, 0, str(tmp_path / "B"))
+    assert torch.get_num_threads() == wanted
