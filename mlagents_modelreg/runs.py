@@ -312,18 +312,12 @@ def port_reserved(
         if lock is None:
             continue
         try:
-            held = not port_in_use(port)
-        except BaseException:
-            _let_go(lock_path, lock)
-            raise
-        if not held:
-            _let_go(lock_path, lock)
-            continue
-        try:
+            if port_in_use(port):
+                continue
             yield port
+            return
         finally:
             _let_go(lock_path, lock)
-        return
     raise RuntimeError(
         f"base port: expected a free port in {preferred}-{preferred + tries - 1} that no other"
         " run of this package holds, got none (choose another --base-port)"
