@@ -6,6 +6,7 @@ STAMP := $(VENV)/.installed
 
 .PHONY: install demo test test-unit test-slow lint format bench clean
 
+# The Python check below repeats pyproject.toml's requires-python (>=3.10,<3.12): change both.
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	@$(BIN)/python -c 'import sys; sys.exit(None if (3, 10) <= sys.version_info[:2] < (3, 12) else "$(VENV) has Python " + sys.version.split()[0] + ": mlagents-modelreg needs 3.10 or 3.11 (its lock is tested on 3.11). Remove $(VENV) and run make again with PYTHON=python3.11")'
