@@ -197,6 +197,8 @@ def _print_status(
 
 
 def _experiment(args: argparse.Namespace) -> int:
+    from mlagents.trainers.exception import TrainerConfigError
+
     from mlagents_modelreg.experiment import (
         GridError,
         default_results_dir,
@@ -205,6 +207,7 @@ def _experiment(args: argparse.Namespace) -> int:
         run_grid,
     )
     from mlagents_modelreg.ray_runs import RayUnavailableError
+    from mlagents_modelreg.torch_threads import torch_threads
 
     if args.grid is None:
         swallowed = [word for word in args.only or () if word.endswith((".yaml", ".yml"))]
@@ -225,6 +228,7 @@ def _experiment(args: argparse.Namespace) -> int:
         results_dir = args.results_dir or default_results_dir(grid)
         if args.status:
             return _print_status(grid, results_dir, args.keep_runs, args.only)
+        torch_threads()  # a bad value would fail every run after its retries: refuse it once
         print(describe(grid), flush=True)
         failures = run_grid(
             grid,
@@ -236,7 +240,7 @@ def _experiment(args: argparse.Namespace) -> int:
             keep_runs=args.keep_runs,
             only=args.only,
         )
-    except (GridError, RayUnavailableError) as error:
+    except (GridError, RayUnavailableError, TrainerConfigError) as error:
         print(f"mlagents-modelreg experiment: {error}", file=sys.stderr)
         return 1
     if failures:

@@ -19,6 +19,7 @@ from mlagents.trainers.settings import OffPolicyHyperparamSettings
 
 from mlagents_modelreg.modes import MODE_NAMES, Mode
 from mlagents_modelreg.regularizer import MODEL_LOSSES
+from mlagents_modelreg.torch_threads import torch_threads
 
 #: How lambda changes over a run: fixed, or linear from `regularizer_weight` to 0 at max_steps.
 WEIGHT_SCHEDULES = ("constant", "linear")
@@ -164,6 +165,7 @@ class ModelRegFields:
     )
 
     def __attrs_post_init__(self) -> None:
+        torch_threads()  # refuses a bad MLAGENTS_MODELREG_TORCH_THREADS before the env starts
         mode = Mode(self.mode)
         if mode.spec.pretrains_on_pairs and self.alignment_data is None:
             raise TrainerConfigError(

@@ -9,7 +9,8 @@ behaviour it holds for every behaviour's inference and updates, stock trainers' 
 with stock trainers only is left alone. Unset or empty, ML-Agents' choice stands. More
 threads change the order of floating-point sums in the CPU kernels, so a run is then not bit
 for bit the run it would have been on one thread (as across machines), only the same
-algorithm; the count is logged.
+algorithm; the count is logged. A bad value is refused when a config with such a behaviour
+is parsed (ModelRegFields), before the environment starts.
 """
 
 from __future__ import annotations

@@ -612,6 +612,22 @@ def test_the_command_passes_workers_only_and_kept_runs_and_refuses_bad_workers(
     assert len(calls) == count
 
 
+def test_the_command_refuses_a_bad_torch_thread_count_before_any_run(
+    tmp_path, monkeypatch, capsys
+) -> None:
+    from mlagents_modelreg import cli
+
+    fake = FakeRuns({}).install(monkeypatch)
+    monkeypatch.setenv("MLAGENTS_MODELREG_TORCH_THREADS", "two")
+    path = str(_grid(tmp_path, GOOD))
+    assert cli.main(["experiment", path, "--results-dir", str(tmp_path / "r")]) == 1
+    assert capsys.readouterr().err == (
+        "mlagents-modelreg experiment: MLAGENTS_MODELREG_TORCH_THREADS: expected a positive "
+        "integer (torch threads per trainer process), got 'two'\n"
+    )
+    assert fake.started == []
+
+
 def test_a_restored_run_kept_again_elsewhere_is_whole(tmp_path, monkeypatch) -> None:
     grid = load_grid(_grid(tmp_path, GOOD))
     fake = RunsWithStatus({}).install(monkeypatch)

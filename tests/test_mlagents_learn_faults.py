@@ -184,7 +184,8 @@ def test_config_error_ends_with_its_message_and_no_traceback(tmp_path: Path) -> 
 def test_a_bad_torch_thread_count_stops_the_run_by_name(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """Raised where the trainer is made: at plugin load ML-Agents would drop the plugin."""
+    """Raised when the config is parsed, before the environment starts (not at plugin load,
+    where ML-Agents would drop the plugin)."""
     monkeypatch.setenv("MLAGENTS_MODELREG_TORCH_THREADS", "two")
     config = tiny_config("3DBall.yaml", tmp_path / "threads.yaml")
     completed = mlagents_learn(config, BALL, "threads", tmp_path)
@@ -194,3 +195,4 @@ def test_a_bad_torch_thread_count_stops_the_run_by_name(
         "TrainerConfigError: MLAGENTS_MODELREG_TORCH_THREADS: expected a positive integer "
         "(torch threads per trainer process), got 'two'"
     )
+    assert "Connected to Unity environment" not in _output(completed)

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 import torch
 from mlagents.trainers.exception import TrainerConfigError
+from mlagents.trainers.settings import RunOptions
 from trainer_helpers import dqn_settings
 
 from mlagents_modelreg.torch_threads import (
@@ -58,3 +59,27 @@ def test_a_trainer_of_this_package_applies_it_when_created(
     monkeypatch.setenv(TORCH_THREADS_VARIABLE, str(wanted))
     DQNModelRegTrainer("B", 10, dqn_settings(), True, False, 0, str(tmp_path / "B"))
     assert torch.get_num_threads() == wanted
+
+
+def _behaviour_options(trainer_type: str) -> RunOptions:
+    from mlagents.plugins.trainer_type import register_trainer_plugins
+
+    register_trainer_plugins()
+    return RunOptions.from_dict({"behaviors": {"B": {"trainer_type": trainer_type}}})
+
+
+@pytest.mark.parametrize("trainer_type", ["sac_modelreg", "dqn_modelreg"])
+def test_a_bad_count_is_refused_when_the_config_is_parsed(
+    trainer_type: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """mlagents-learn parses the config before it starts the environment."""
+    monkeypatch.setenv(TORCH_THREADS_VARIABLE, "0")
+    with pytest.raises(TrainerConfigError, match=f"^{TORCH_THREADS_VARIABLE}: expected"):
+        _behaviour_options(trainer_type)
+
+
+def test_a_config_of_stock_trainers_only_ignores_the_variable(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    monkeypatch.setenv(TORCH_THREADS_VARIABLE, "0")
+    assert _behaviour_options("sac").behaviors["B"].trainer_type == "sac"
