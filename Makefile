@@ -10,6 +10,7 @@ STAMP := $(VENV)/.installed
 $(STAMP): requirements.lock pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	@$(BIN)/python -c 'import sys; sys.exit(None if (3, 10) <= sys.version_info[:2] < (3, 12) else "$(VENV) has Python " + sys.version.split()[0] + ": mlagents-modelreg needs 3.10 or 3.11 (its lock is tested on 3.11). Remove $(VENV) and run make again with PYTHON=python3.11")'
+	@$(BIN)/python -m pip --version >/dev/null 2>&1 || { echo "$(VENV) has no pip: the venv module could not install it (on Debian/Ubuntu install python3.11-venv). Remove $(VENV) and run make again" >&2; exit 1; }
 	$(BIN)/python -m pip install -q --upgrade "pip>=23"
 	# torch first, with its own dependencies, so each platform gets its own build.
 	$(BIN)/python -m pip install -q torch==2.13.0
