@@ -8,7 +8,8 @@ stranger's file is treated as data and never runs code.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import torch
 from mlagents.trainers.exception import TrainerConfigError
@@ -25,8 +26,16 @@ ENTROPY_COEFFICIENT_MODULE = "Optimizer:log_entropy_coefficient"
 UPDATE_COUNT_MODULE = "Optimizer:update_count"
 EPISODE_COUNT_MODULE = "Optimizer:episode_count"
 REWARD_SIGNAL_UPDATE_COUNT_MODULE = "Optimizer:reward_signal_update_count"
+#: The running statistics of the latents a learn-mode model was fitted on (regularizer.
+#: LatentStatistics), saved from 2026-12-24 on; what `latent_moment_weight` matches.
+LATENT_STATISTICS_MODULE = "Optimizer:latent_statistics"
+#: SAC's value network and its target (ML-Agents' names), whose heads the reuse modes load.
+VALUE_NETWORK_MODULE = "Optimizer:value_network"
+TARGET_VALUE_NETWORK_MODULE = "Optimizer:target_network"
 #: Keys of the policy's state dict that make up the policy head (kept by fine-tuning).
 POLICY_HEAD_PREFIXES = ("network_body.policy_head.", "action_model.", "q_head.")
+#: Keys of a value network's state dict (with a latent) that make up its head.
+VALUE_HEAD_PREFIXES = ("network_body.policy_head.", "value_heads.")
 
 
 class SourceCheckpointError(TrainerConfigError):
@@ -44,6 +53,8 @@ class SourceCheckpoint:
         latent_size: Size of the source latent.
         continuous_action_size: Continuous action size of the source (0 if discrete).
         num_discrete_actions: Number of discrete actions of the source (0 if continuous).
+        modules: Every module's saved state, by ML-Agents' module name (the value network,
+            the entropy coefficient, the latent statistics, ...).
     """
 
     path: str
@@ -52,18 +63,25 @@ class SourceCheckpoint:
     latent_size: int
     continuous_action_size: int
     num_discrete_actions: int
+    modules: dict[str, Any] = field(default_factory=dict)
+
+    def module_state(self, name: str) -> dict[str, torch.Tensor]:
+        """The saved state of module `name`.
+
+        Raises:
+            SourceCheckpointError: The source holds no such module.
+        """
+        state = self.modules.get(name)
+        if not isinstance(state, dict):
+            raise SourceCheckpointError(
+                f"transfer source {self.path!r}: expected module {name!r}, got only "
+                f"{sorted(self.modules)}"
+            )
+        return state
 
     def describe_actions(self) -> str:
         """A human-readable action space, e.g. '2 continuous actions'."""
         return describe_actions(self.continuous_action_size, self.num_discrete_actions)
-
-    def policy_head_state(self) -> dict[str, torch.Tensor]:
-        """The policy-head entries of the source actor's state dict."""
-        return {
-            key: value
-            for key, value in self.policy_state.items()
-            if key.startswith(POLICY_HEAD_PREFIXES)
-        }
 
 
 def refusal_reason(error: BaseException) -> str:
@@ -180,6 +198,7 @@ def load_source(path: str) -> SourceCheckpoint:
         latent_size=latent_size,
         continuous_action_size=continuous_action_size,
         num_discrete_actions=num_discrete_actions,
+        modules=saved,
     )
 
 
@@ -228,3 +247,43 @@ def check_compatible(
             f"{describe_actions(continuous_action_size, num_discrete_actions)}: "
             "expected the same action space"
         )
+
+
+def matching_head_state(
+    source_path: str,
+    saved: dict[str, torch.Tensor],
+    own: dict[str, torch.Tensor],
+    prefixes: tuple[str, ...],
+    what: str,
+) -> dict[str, torch.Tensor]:
+    """The entries of a saved state dict under `prefixes`, checked against this run's own.
+
+    Args:
+        source_path: The source checkpoint, for the message.
+        saved: The source module's state dict.
+        own: This run's module's state dict.
+        prefixes: The keys that make up the head.
+        what: The head in words ("a policy head", "a value head").
+
+    Returns:
+        The saved head entries, to load with `strict=False`.
+
+    Raises:
+        SourceCheckpointError: An entry is missing on either side or has another shape.
+    """
+    saved_head = {key: value for key, value in saved.items() if key.startswith(prefixes)}
+    own_head = {key: value for key, value in own.items() if key.startswith(prefixes)}
+    mismatched = sorted(
+        key
+        for key in own_head.keys() | saved_head.keys()
+        if key not in own_head
+        or key not in saved_head
+        or tuple(own_head[key].shape) != tuple(saved_head[key].shape)
+    )
+    if mismatched or not own_head:
+        raise SourceCheckpointError(
+            f"transfer source {source_path!r}: expected {what} with the same "
+            "policy_head_layers, hidden_units and action space as this run, but these "
+            f"entries differ: {mismatched[:6] or 'this run has no such head'}"
+        )
+    return saved_head

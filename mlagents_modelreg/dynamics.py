@@ -6,31 +6,36 @@ this module wires it to ML-Agents' buffers, checkpoints and the mode chosen in Y
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Optional
 
 import torch
 from mlagents.trainers.buffer import AgentBuffer, BufferKey
-from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.torch_entities.agent_action import AgentAction
 from mlagents.trainers.torch_entities.utils import ModelUtils
 from mlagents.trainers.trajectory import ObsUtil
 
 from mlagents_modelreg.checkpoint import (
     DYNAMICS_MODULE,
+    LATENT_STATISTICS_MODULE,
     POLICY_HEAD_PREFIXES,
     SourceCheckpoint,
     SourceCheckpointError,
     check_compatible,
     find_and_load_source,
+    matching_head_state,
 )
 from mlagents_modelreg.modes import Mode
 from mlagents_modelreg.networks import PolicyNetwork
 from mlagents_modelreg.regularizer import (
     DynamicsLosses,
     LatentDynamicsModel,
+    LatentStatistics,
+    explained_latent_change,
     latent_dynamics_losses,
     latent_spread,
+    moment_matching_loss,
 )
 from mlagents_modelreg.settings import ModelRegFields
 
@@ -75,26 +80,37 @@ class TransitionBatch:
 
 
 def _check_same_head(source: SourceCheckpoint, actor: PolicyNetwork) -> dict[str, torch.Tensor]:
-    head_state = source.policy_head_state()
-    own_head = {
-        key: value
-        for key, value in actor.state_dict().items()
-        if key.startswith(POLICY_HEAD_PREFIXES)
-    }
-    mismatched = sorted(
-        key
-        for key in own_head.keys() | head_state.keys()
-        if key not in own_head
-        or key not in head_state
-        or own_head[key].shape != head_state[key].shape
+    return matching_head_state(
+        source.path, source.policy_state, actor.state_dict(), POLICY_HEAD_PREFIXES, "a policy head"
     )
-    if mismatched:
-        raise UnityTrainerException(
-            f"transfer source {source.path!r}: expected a policy head with the same "
-            "policy_head_layers, hidden_units and action space as this run, but these "
-            f"entries differ: {mismatched[:6]}"
+
+
+def _source_moments(
+    source: SourceCheckpoint, latent_size: int
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """The mean and covariance of the source's latents, as its learn-mode run saved them.
+
+    Raises:
+        SourceCheckpointError: The source saved none (trained before they were saved, or in
+            a mode that fits no model), or too few.
+    """
+    state = source.modules.get(LATENT_STATISTICS_MODULE)
+    if not isinstance(state, dict):
+        raise SourceCheckpointError(
+            f"transfer source {source.path!r}: hyperparameters.latent_moment_weight expects "
+            f"the source's latent statistics (module {LATENT_STATISTICS_MODULE!r}), which "
+            "sources trained in mode learn save from 2026-12-24 on; got a checkpoint without "
+            "them. Train the source again, or set latent_moment_weight: 0"
         )
-    return head_state
+    statistics = LatentStatistics(latent_size)
+    try:
+        statistics.load_state_dict(state)
+        return statistics.moments()
+    except (RuntimeError, ValueError) as error:
+        raise SourceCheckpointError(
+            f"transfer source {source.path!r}: module {LATENT_STATISTICS_MODULE!r}: expected "
+            f"the statistics of latents of size {latent_size}, got {error}"
+        ) from error
 
 
 class DynamicsRegularizer:
@@ -130,6 +146,8 @@ class DynamicsRegularizer:
             continuous_action_size=continuous_action_size,
             num_discrete_actions=num_discrete_actions,
         )
+        #: The source run's checkpoint, in the modes that load one.
+        self.source: Optional[SourceCheckpoint] = None
         if self.mode.needs_source:
             source = find_and_load_source(hyperparameters.transfer_from or "", results_dir)
             check_compatible(
@@ -140,6 +158,7 @@ class DynamicsRegularizer:
                 num_discrete_actions=num_discrete_actions,
             )
             self._load(source, actor)
+            self.source = source
         self.model.freeze(self.mode.frozen_components)
         trainable = self.model.trainable_parameters()
         self.optimizer: Optional[torch.optim.Optimizer] = None
@@ -147,6 +166,14 @@ class DynamicsRegularizer:
             self.optimizer = torch.optim.Adam(
                 trainable, lr=hyperparameters.effective_model_learning_rate
             )
+        #: What a learned model's latents look like, saved for the targets' moment matching.
+        self.statistics: Optional[LatentStatistics] = None
+        if self.optimizer is not None:
+            self.statistics = LatentStatistics(hyperparameters.latent_size)
+        self.moment_weight = hyperparameters.latent_moment_weight
+        self.source_moments: Optional[tuple[torch.Tensor, torch.Tensor]] = None
+        if self.moment_weight > 0 and self.source is not None:
+            self.source_moments = _source_moments(self.source, hyperparameters.latent_size)
 
     def _load(self, source: SourceCheckpoint, actor: PolicyNetwork) -> None:
         if self.mode.spec.loads_policy_head:
@@ -154,6 +181,8 @@ class DynamicsRegularizer:
             for parameter in actor.head_parameters():
                 parameter.requires_grad_(False)
             return
+        if self.mode.spec.reuses_heads:
+            actor.load_state_dict(_check_same_head(source, actor), strict=False)
         self.model.load_state_dict(self._source_state(source), strict=False)
 
     def _source_state(self, source: SourceCheckpoint) -> dict[str, torch.Tensor]:
@@ -220,6 +249,8 @@ class DynamicsRegularizer:
         """
         if self.optimizer is None:
             return None
+        if self.statistics is not None:
+            self.statistics.add(latent)
         losses = latent_dynamics_losses(
             self.model,
             latent.detach(),
@@ -261,13 +292,32 @@ class DynamicsRegularizer:
             loss=self.model_loss,
             detach_next_latent=detach_next_latent,
             mask=mask,
+            transition_normalization=self.hyperparameters.transition_loss_normalization,
         )
+
+    def moment_loss(self, latent: torch.Tensor) -> Optional[torch.Tensor]:
+        """The moment-matching loss of a batch of the encoder's latents, or None when off."""
+        if self.source_moments is None or latent.shape[0] < 2:
+            return None
+        return moment_matching_loss(latent, *self.source_moments)
+
+    def explained_change(
+        self,
+        latent: torch.Tensor,
+        action: torch.Tensor,
+        next_latent: torch.Tensor,
+        mask: Optional[torch.Tensor] = None,
+    ) -> float:
+        """The share of the latent change (phi(o) -> phi(o')) that the model explains."""
+        return explained_latent_change(self.model, latent, action, next_latent, mask)
 
     def modules(self) -> dict[str, object]:
         """What goes into ML-Agents' checkpoint."""
         modules: dict[str, object] = {DYNAMICS_MODULE: self.model}
         if self.optimizer is not None:
             modules["Optimizer:model_optimizer"] = self.optimizer
+        if self.statistics is not None:
+            modules[LATENT_STATISTICS_MODULE] = self.statistics
         return modules
 
     def stats(
@@ -277,6 +327,8 @@ class DynamicsRegularizer:
         *,
         weight: float,
         latent: Optional[torch.Tensor] = None,
+        explained_change: Optional[float] = None,
+        moment_loss: Optional[torch.Tensor] = None,
     ) -> dict[str, float]:
         """TensorBoard scalars of one update.
 
@@ -285,8 +337,14 @@ class DynamicsRegularizer:
             fit: The model's own fitting losses (learn mode).
             weight: The lambda the update used.
             latent: The batch's latents phi(o), for the spread diagnostics.
+            explained_change: The share of the batch's latent change that the model explains.
+            moment_loss: The moment-matching loss of the batch (latent_moment_weight).
         """
         stats: dict[str, float] = {}
+        if explained_change is not None and math.isfinite(explained_change):
+            stats["Binding/Explained Latent Change"] = explained_change
+        if moment_loss is not None:
+            stats["Losses/Latent Moment Loss"] = moment_loss.item()
         if latent is not None and latent.shape[0] >= 2:
             spread = latent_spread(latent)
             stats["Latent/Mean Squared Distance To Mean"] = spread.mean_squared_distance

@@ -395,7 +395,7 @@ def plan_runs(plan: ScenarioPlan) -> tuple[list[RunSpec], list[RunSpec]]:
 
 
 def _is_time_aligned(spec: RunSpec) -> bool:
-    return spec.config.endswith("_time_aligned.yaml")
+    return spec.config.endswith(("_time_aligned.yaml", "_time_aligned_reuse.yaml"))
 
 
 def alignment_file(folder: Path, spec: RunSpec) -> Path:

@@ -29,6 +29,8 @@ class Mode(str, enum.Enum):
     FINETUNE = "finetune"
     RANDOM = "random"
     TIME_ALIGNED = "time_aligned"
+    TRANSFER_REUSE = "transfer_reuse"
+    TIME_ALIGNED_REUSE = "time_aligned_reuse"
 
     @property
     def spec(self) -> ModeSpec:
@@ -68,6 +70,9 @@ class ModeSpec:
         regularizes: Whether the encoder is trained with lambda * (L_P + L_R).
         loads_policy_head: Whether the source's policy head is loaded (and frozen).
         pretrains_on_pairs: Whether the encoder is first fitted to `alignment_data`.
+        reuses_heads: Whether the source's heads are loaded and trained on: the policy head
+            and action distribution (DQN: the Q head), SAC's tuned entropy coefficient, and
+            V's head where both runs give V a latent (`regularize_critic`).
     """
 
     summary: str
@@ -77,6 +82,7 @@ class ModeSpec:
     regularizes: bool = False
     loads_policy_head: bool = False
     pretrains_on_pairs: bool = False
+    reuses_heads: bool = False
 
     def __post_init__(self) -> None:
         if not set(self.loads) <= set(self.frozen) <= set(COMPONENTS):
@@ -88,7 +94,7 @@ class ModeSpec:
     @property
     def needs_source(self) -> bool:
         """Whether the mode reads the source run's checkpoint."""
-        return bool(self.loads) or self.loads_policy_head
+        return bool(self.loads) or self.loads_policy_head or self.reuses_heads
 
     @property
     def fitted(self) -> tuple[str, ...]:
@@ -145,6 +151,26 @@ MODE_TABLE: dict[Mode, ModeSpec] = {
         "Time-aligned (appendix, after Gupta et al. 2017)",
         pretrains_on_pairs=True,
     ),
+    Mode.TRANSFER_REUSE: ModeSpec(
+        "as `transfer`, and the source's heads (policy, V, entropy coefficient) are loaded and "
+        "trained on; with `binding_warmup_steps` the regulariser alone trains the new "
+        "encoder first, with `critic_warmup_steps` the critics alone learn next",
+        "beyond the paper",
+        loads=_ALL,
+        frozen=_ALL,
+        regularizes=True,
+        reuses_heads=True,
+    ),
+    Mode.TIME_ALIGNED_REUSE: ModeSpec(
+        "as `time_aligned` (the actor's encoder fitted to `alignment_data`), then as "
+        "`transfer_reuse`: heads loaded, frozen model regularising (lambda 0 turns it off)",
+        "beyond the paper",
+        loads=_ALL,
+        frozen=_ALL,
+        regularizes=True,
+        pretrains_on_pairs=True,
+        reuses_heads=True,
+    ),
 }
 MODE_NAMES = tuple(mode.value for mode in Mode)
 
@@ -162,6 +188,8 @@ def markdown_table() -> str:
     ]
     for mode, spec in MODE_TABLE.items():
         loaded = "policy head" if spec.loads_policy_head else _parts(spec.loads)
+        if spec.reuses_heads:
+            loaded += ", heads"
         regulariser = "yes" if spec.regularizes else "no"
         rows.append(
             f"| `{mode.value}` | {spec.summary} | {spec.paper_name} | {loaded} "

@@ -36,6 +36,9 @@ from mlagents_modelreg.modes import COMPONENTS
 
 #: Element-wise losses of L_P and L_R.
 MODEL_LOSSES = ("mse", "huber")
+#: How L_P is scaled: as the paper ("none"), or divided by the error of predicting no change
+#: ("no_change"), so that an encoder whose latents stand still or collapse cannot make it small.
+TRANSITION_NORMALIZATIONS = ("none", "no_change")
 
 
 def normalize_latent(features: torch.Tensor) -> torch.Tensor:
@@ -225,6 +228,11 @@ def _elementwise_loss(prediction: torch.Tensor, target: torch.Tensor, loss: str)
     raise ValueError(f"loss: expected one of {MODEL_LOSSES}, got {loss!r}")
 
 
+#: Added to the no-change error that normalises L_P, so that latents that do not move give a
+#: large, finite loss instead of a division by zero.
+NO_CHANGE_FLOOR = 1e-6
+
+
 def _masked_mean(values: torch.Tensor, mask: torch.Tensor | None) -> torch.Tensor:
     """Mean over every element of `values` (batch, ...) in the rows where `mask` is 1."""
     if mask is None:
@@ -248,6 +256,7 @@ def latent_dynamics_losses(
     loss: str = "mse",
     detach_next_latent: bool = True,
     mask: torch.Tensor | None = None,
+    transition_normalization: str = "none",
 ) -> DynamicsLosses:
     """Computes L_P and L_R (Equation 1 of the paper), averaged over every element.
 
@@ -269,15 +278,26 @@ def latent_dynamics_losses(
             `detach_next: false`).
         mask: Optional (batch,) weights, 1 for the rows that count (e.g. transitions that
             do not end in a terminal state) and 0 for the others.
+        transition_normalization: "none" (the paper's L_P) or "no_change": L_P divided by
+            the same loss of predicting no change, l(phi(o), phi(o')), with the gradient
+            through both (beyond the paper; see TRANSITION_NORMALIZATIONS).
 
     Returns:
         The transition and reward losses.
     """
+    if transition_normalization not in TRANSITION_NORMALIZATIONS:
+        raise ValueError(
+            f"transition_normalization: expected one of {TRANSITION_NORMALIZATIONS}, "
+            f"got {transition_normalization!r}"
+        )
     target_next_latent = next_latent.detach() if detach_next_latent else next_latent
     predicted_next_latent, predicted_reward = model(latent, action, detach_parameters=detach_model)
     transition_loss = _masked_mean(
         _elementwise_loss(predicted_next_latent, target_next_latent, loss), mask
     )
+    if transition_normalization == "no_change":
+        no_change_loss = _masked_mean(_elementwise_loss(latent, target_next_latent, loss), mask)
+        transition_loss = transition_loss / (no_change_loss + NO_CHANGE_FLOOR)
     reward_loss = _masked_mean(
         _elementwise_loss(predicted_reward, reward.reshape(-1).to(predicted_reward.dtype), loss),
         mask,
@@ -322,21 +342,31 @@ def latent_spread(latent: torch.Tensor) -> LatentSpread:
 
 
 def regularized_loss(
-    base_loss: torch.Tensor, dynamics_losses: DynamicsLosses | None, weight: float
+    base_loss: torch.Tensor,
+    dynamics_losses: DynamicsLosses | None,
+    weight: float,
+    *,
+    moment_loss: torch.Tensor | None = None,
+    moment_weight: float = 0.0,
 ) -> torch.Tensor:
-    """L_base + lambda * (L_P + L_R); the base loss alone when there is no regulariser.
+    """L_base + lambda * (L_P + L_R) [+ kappa * L_moments]; the base loss alone without them.
 
     Args:
         base_loss: The base learner's loss (SAC policy loss, DQN TD loss).
         dynamics_losses: The model losses on the same batch, or None.
         weight: lambda, the regularisation weight.
+        moment_loss: The moment-matching loss of the same batch's latents, or None.
+        moment_weight: kappa, its weight (not scaled by lambda or its schedule).
 
     Returns:
         The loss to minimise.
     """
-    if dynamics_losses is None or weight == 0.0:
-        return base_loss
-    return base_loss + weight * dynamics_losses.total
+    loss = base_loss
+    if dynamics_losses is not None and weight != 0.0:
+        loss = loss + weight * dynamics_losses.total
+    if moment_loss is not None and moment_weight != 0.0:
+        loss = loss + moment_weight * moment_loss
+    return loss
 
 
 def alignment_loss(latent: torch.Tensor, source_latent: torch.Tensor) -> torch.Tensor:
@@ -360,3 +390,122 @@ def alignment_loss(latent: torch.Tensor, source_latent: torch.Tensor) -> torch.T
             f"got {tuple(source_latent.shape)}"
         )
     return (latent - source_latent.detach()).pow(2).mean()
+
+
+def explained_latent_change(
+    model: LatentDynamicsModel,
+    latent: torch.Tensor,
+    action: torch.Tensor,
+    next_latent: torch.Tensor,
+    mask: torch.Tensor | None = None,
+) -> float:
+    """The share of the latent change that the model's transition explains.
+
+    1 - mean((P(z, a) - z')^2) / mean((z - z')^2): 1 for a perfect model, 0 for one no better
+    than predicting no change, negative for a worse one. Measured without gradients.
+
+    Args:
+        model: The latent dynamics model.
+        latent: Latents z (batch, latent_size).
+        action: Actions taken.
+        next_latent: Latents z' one step later.
+        mask: Optional (batch,) weights leaving rows out (e.g. transitions into terminal
+            states).
+
+    Returns:
+        The explained share; NaN when the latents do not change at all.
+    """
+    with torch.no_grad():
+        predicted, _ = model(latent, action)
+        error = _masked_mean((predicted - next_latent).pow(2), mask)
+        no_change = _masked_mean((latent - next_latent).pow(2), mask)
+        if no_change.item() == 0.0:
+            return float("nan")
+        return 1.0 - (error / no_change).item()
+
+
+def latent_moments(latent: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Mean (d,) and covariance (d, d) of a batch of latents (batch, d), with gradients."""
+    mean = latent.mean(dim=0)
+    centred = latent - mean
+    covariance = centred.T @ centred / max(latent.shape[0] - 1, 1)
+    return mean, covariance
+
+
+def moment_matching_loss(
+    latent: torch.Tensor, source_mean: torch.Tensor, source_covariance: torch.Tensor
+) -> torch.Tensor:
+    """How far a batch's latent mean and covariance are from the source's (beyond the paper).
+
+    ||mean(z) - mu_s||^2 / d + ||cov(z) - Sigma_s||_F^2 / d^2: both averaged over their
+    elements, as L_P is. Zero when the batch has the source's first two moments; a collapsed
+    encoder (covariance 0) pays the source covariance's full size. The source statistics are
+    fixed targets.
+
+    Args:
+        latent: The target encoder's latents (batch, d).
+        source_mean: The source latents' mean (d,).
+        source_covariance: The source latents' covariance (d, d).
+
+    Returns:
+        The scalar loss.
+    """
+    size = latent.shape[-1]
+    if tuple(source_mean.shape) != (size,) or tuple(source_covariance.shape) != (size, size):
+        raise ValueError(
+            f"source statistics: expected shapes ({size},) and ({size}, {size}), got "
+            f"{tuple(source_mean.shape)} and {tuple(source_covariance.shape)}"
+        )
+    mean, covariance = latent_moments(latent)
+    mean_gap = (mean - source_mean.detach()).pow(2).mean()
+    covariance_gap = (covariance - source_covariance.detach()).pow(2).mean()
+    return mean_gap + covariance_gap
+
+
+class LatentStatistics(nn.Module):
+    """Mean and second moment of the latents a source's model is fitted on, recent ones weighted.
+
+    Saved with the source's checkpoint so that a target can match its latents' first two
+    moments to the source's (`latent_moment_weight`). The source's encoder changes while it
+    trains, so old latents are forgotten: each batch's moments enter with weight
+    max(1 - decay, 1 / batches so far), a plain running mean at first and an exponential
+    average over about 1 / (1 - decay) batches after that.
+
+    Args:
+        latent_size: Size d of the latents.
+        decay: How much of the statistics each batch keeps.
+    """
+
+    batches: torch.Tensor
+    mean: torch.Tensor
+    second_moment: torch.Tensor
+
+    def __init__(self, latent_size: int, *, decay: float = 0.999) -> None:
+        super().__init__()
+        if not 0.0 <= decay < 1.0:
+            raise ValueError(f"decay: expected a number in [0, 1), got {decay}")
+        self.decay = decay
+        self.register_buffer("batches", torch.zeros((), dtype=torch.float64))
+        self.register_buffer("mean", torch.zeros(latent_size, dtype=torch.float64))
+        self.register_buffer(
+            "second_moment", torch.zeros(latent_size, latent_size, dtype=torch.float64)
+        )
+
+    def add(self, latent: torch.Tensor) -> None:
+        """Adds a batch of latents (batch, d) to the statistics."""
+        values = latent.detach().to(torch.float64)
+        self.batches += 1
+        weight = max(1.0 - self.decay, 1.0 / self.batches.item())
+        self.mean.lerp_(values.mean(dim=0), weight)
+        self.second_moment.lerp_(values.T @ values / values.shape[0], weight)
+
+    def moments(self) -> tuple[torch.Tensor, torch.Tensor]:
+        """The mean (d,) and covariance (d, d) of the recent latents (float32).
+
+        Raises:
+            ValueError: No latents were added.
+        """
+        if self.batches.item() < 1:
+            raise ValueError("latent statistics: expected at least one batch of latents, got none")
+        covariance = self.second_moment - torch.outer(self.mean, self.mean)
+        return self.mean.float(), covariance.float()

@@ -23,6 +23,7 @@ from mlagents_modelreg.checkpoint import (
     DYNAMICS_MODULE,
     ENTROPY_COEFFICIENT_MODULE,
     EPISODE_COUNT_MODULE,
+    LATENT_STATISTICS_MODULE,
     POLICY_MODULE,
     REWARD_SIGNAL_UPDATE_COUNT_MODULE,
     UPDATE_COUNT_MODULE,
@@ -43,6 +44,8 @@ OPTIONAL_RESUME_MODULES: dict[str, str] = {
     "target network)",
     REWARD_SIGNAL_UPDATE_COUNT_MODULE: "the reward-signal updates made before are counted "
     "from the step, so those cut short by the stop are not made up",
+    LATENT_STATISTICS_MODULE: "the latent statistics (what targets with latent_moment_weight "
+    "match) hold only the latents seen from now on",
 }
 
 #: How many mismatching tensors an error lists before it says "and N more".

@@ -15,6 +15,8 @@ METHOD_MODES = (
     "transfer_p",
     "transfer_r",
     "time_aligned",
+    "transfer_reuse",
+    "time_aligned_reuse",
 )
 #: The methods whose target runs load the source run (time_aligned: through the pairs that
 #: `mlagents-modelreg align` makes of it).

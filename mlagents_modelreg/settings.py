@@ -18,7 +18,7 @@ from mlagents.trainers.sac.optimizer_torch import SACSettings
 from mlagents.trainers.settings import OffPolicyHyperparamSettings
 
 from mlagents_modelreg.modes import MODE_NAMES, Mode
-from mlagents_modelreg.regularizer import MODEL_LOSSES
+from mlagents_modelreg.regularizer import MODEL_LOSSES, TRANSITION_NORMALIZATIONS
 from mlagents_modelreg.torch_threads import torch_threads
 
 #: How lambda changes over a run: fixed, or linear from `regularizer_weight` to 0 at max_steps.
@@ -29,6 +29,9 @@ EXPLORATION_SCHEDULES = ("linear", "exponential")
 PIXEL_ENCODERS = ("mlagents", "paper")
 #: Policy heads after the latent: ML-Agents' LinearEncoder (Swish), or the authors' ReLU MLP.
 POLICY_HEADS = ("mlagents", "paper")
+#: The phases of a run that reuses a source (SACModelRegSettings.phase_at): the regulariser
+#: alone trains the encoders, then the critics alone learn, then everything learns.
+BINDING_PHASE, CRITIC_WARMUP_PHASE, FULL_PHASE = "binding", "critic_warmup", "full"
 #: What `target_update_interval` counts.
 TARGET_UPDATE_UNITS = ("updates", "episodes")
 
@@ -111,6 +114,16 @@ class ModelRegFields:
             on one batch (paper: 1000).
         alignment_batch_size: Mode time_aligned: pairs per pre-training batch, drawn at
             random (paper: 256).
+        transition_loss_normalization: "none" (the paper's L_P) or "no_change": L_P divided
+            by the error of predicting no change, so that latents which stand still or
+            collapse cannot make it small (beyond the paper; regularised modes only).
+        latent_moment_weight: Weight of a loss that matches the mean and covariance of the
+            new encoder's latents to the source's, which a source saves with its model
+            (beyond the paper; 0 turns it off; modes that load the source's model only).
+        binding_warmup_steps: For the first this many steps the regulariser alone trains
+            the encoders (the base learner's losses are left out), so that the new encoder
+            is bound to the frozen model before it learns from rewards (beyond the paper;
+            regularised modes only; 0 turns it off).
     """
 
     mode: Text = attr.ib(
@@ -163,19 +176,34 @@ class ModelRegFields:
     alignment_batch_size: Integer = attr.ib(
         default=256, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
     )
+    transition_loss_normalization: Text = attr.ib(
+        default="none",
+        validator=_expect(
+            lambda v: v in TRANSITION_NORMALIZATIONS, f"one of {TRANSITION_NORMALIZATIONS}"
+        ),
+    )
+    latent_moment_weight: Number = attr.ib(
+        default=0.0,
+        validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a finite number >= 0"),
+    )
+    binding_warmup_steps: Integer = attr.ib(
+        default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
+    )
 
     def __attrs_post_init__(self) -> None:
         torch_threads()  # refuses a bad MLAGENTS_MODELREG_TORCH_THREADS before the env starts
         mode = Mode(self.mode)
+        self._check_binding_keys(mode)
         if mode.spec.pretrains_on_pairs and self.alignment_data is None:
             raise TrainerConfigError(
                 "hyperparameters.alignment_data: expected the alignment file that "
-                "`mlagents-modelreg align` writes for mode 'time_aligned', got none"
+                f"`mlagents-modelreg align` writes for mode '{mode.value}', got none"
             )
         if not mode.spec.pretrains_on_pairs and self.alignment_data is not None:
             raise TrainerConfigError(
                 "hyperparameters.alignment_data: expected no alignment file for mode "
-                f"'{mode.value}' (only 'time_aligned' reads one), got {self.alignment_data!r}"
+                f"'{mode.value}' (only {[m.value for m in Mode if m.spec.pretrains_on_pairs]} read "
+                f"one), got {self.alignment_data!r}"
             )
         if mode.needs_source and self.transfer_from is None:
             raise TrainerConfigError(
@@ -188,6 +216,42 @@ class ModelRegFields:
                 f"(only {[m.value for m in Mode if m.needs_source]} load one), "
                 f"got {self.transfer_from!r}"
             )
+
+    def _check_binding_keys(self, mode: Mode) -> None:
+        """Refuses the binding keys in modes where they would do nothing."""
+        regularized = [m.value for m in Mode if m.uses_regularizer]
+        if self.transition_loss_normalization != "none" and not mode.uses_regularizer:
+            raise TrainerConfigError(
+                "hyperparameters.transition_loss_normalization: expected 'none' in mode "
+                f"'{mode.value}', which has no regulariser (only {regularized} have one), got "
+                f"{self.transition_loss_normalization!r}"
+            )
+        if self.binding_warmup_steps > 0 and not mode.uses_regularizer:
+            raise TrainerConfigError(
+                f"hyperparameters.binding_warmup_steps: expected 0 in mode '{mode.value}', "
+                f"which has no regulariser to bind with (only {regularized} have one), got "
+                f"{self.binding_warmup_steps!r}"
+            )
+        if self.latent_moment_weight > 0 and not mode.spec.loads:
+            loading = [m.value for m in Mode if m.spec.loads]
+            raise TrainerConfigError(
+                f"hyperparameters.latent_moment_weight: expected 0 in mode '{mode.value}', "
+                f"which loads no source model and so no source latent statistics (only "
+                f"{loading} do), got {self.latent_moment_weight!r}"
+            )
+
+    @property
+    def critic_warmup_length(self) -> int:
+        """Steps in which only the critics learn; none for a trainer without separate critics."""
+        return 0
+
+    def phase_at(self, step: int) -> str:
+        """The training phase at a step: BINDING_PHASE, CRITIC_WARMUP_PHASE or FULL_PHASE."""
+        if step < self.binding_warmup_steps:
+            return BINDING_PHASE
+        if step < self.binding_warmup_steps + self.critic_warmup_length:
+            return CRITIC_WARMUP_PHASE
+        return FULL_PHASE
 
     def network_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of ModelRegActor and ModelRegQNetwork."""
@@ -233,6 +297,14 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
         learn_entropy_coefficient: Tune the entropy coefficient alpha, as ML-Agents' SAC
             always does (true), or keep it at `init_entcoef` (false: the fixed alpha of the
             paper's SAC implementation and of the authors' MuJoCo code, alpha 0.2).
+        critic_warmup_steps: Modes that reuse the source's heads: after
+            `binding_warmup_steps`, for this many steps only the critics (Q1, Q2, V) learn
+            while the loaded policy acts and stays as loaded (its encoder still regularised),
+            so that the policy's first updates follow a critic of that policy, not a random
+            one (beyond the paper; 0 turns it off).
+        reuse_value_head: Modes that reuse the source's heads: also load V's head (and the
+            target V's) where both runs give V a latent (`regularize_critic: true`); false
+            leaves V new. No effect in the other modes.
     """
 
     stable_encoder_interval: Integer = attr.ib(
@@ -247,6 +319,28 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
     learn_entropy_coefficient: Flag = attr.ib(
         default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
     )
+    critic_warmup_steps: Integer = attr.ib(
+        default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
+    )
+    reuse_value_head: Flag = attr.ib(
+        default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+
+    def __attrs_post_init__(self) -> None:
+        ModelRegFields.__attrs_post_init__(self)
+        mode = Mode(self.mode)
+        if self.critic_warmup_steps > 0 and not mode.spec.reuses_heads:
+            reusing = [m.value for m in Mode if m.spec.reuses_heads]
+            raise TrainerConfigError(
+                f"hyperparameters.critic_warmup_steps: expected 0 in mode '{mode.value}', "
+                f"which loads no policy to warm the critics up for (only {reusing} do), got "
+                f"{self.critic_warmup_steps!r}"
+            )
+
+    @property
+    def critic_warmup_length(self) -> int:
+        """Steps of the critic warm-up (`critic_warmup_steps`)."""
+        return self.critic_warmup_steps
 
 
 @attr.s(auto_attribs=True)

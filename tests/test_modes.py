@@ -33,6 +33,9 @@ _EXPECTED = {
     Mode.FINETUNE: (True, False, set(), set()),
     Mode.RANDOM: (False, True, {_PSI, _P, _R}, set()),
     Mode.TIME_ALIGNED: (False, False, set(), set()),
+    # Beyond the paper (2026-12-24): the transfer modes that also reuse the source's heads.
+    Mode.TRANSFER_REUSE: (True, True, {_PSI, _P, _R}, set()),
+    Mode.TIME_ALIGNED_REUSE: (True, True, {_PSI, _P, _R}, set()),
 }
 
 
@@ -50,6 +53,13 @@ def test_the_paper_modes_read_as_the_paper_says() -> None:
     assert Mode.LEARN.spec.fitted == COMPONENTS and not Mode.LEARN.needs_source
     assert not Mode.SINGLE.uses_regularizer and not Mode.SINGLE.needs_source
     assert Mode.RANDOM.frozen_components == COMPONENTS and not Mode.RANDOM.needs_source
+
+
+def test_only_the_reuse_modes_reuse_heads_and_the_paper_modes_stay_as_they_were() -> None:
+    reusing = {mode for mode in Mode if mode.spec.reuses_heads}
+    assert reusing == {Mode.TRANSFER_REUSE, Mode.TIME_ALIGNED_REUSE}
+    assert Mode.TIME_ALIGNED_REUSE.spec.pretrains_on_pairs
+    assert not Mode.FINETUNE.spec.reuses_heads and Mode.FINETUNE.spec.loads_policy_head
 
 
 def test_a_row_cannot_load_what_it_does_not_freeze() -> None:

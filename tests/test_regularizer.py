@@ -6,8 +6,12 @@ from torch import nn
 
 from mlagents_modelreg.regularizer import (
     LatentDynamicsModel,
+    LatentStatistics,
+    explained_latent_change,
     latent_dynamics_losses,
+    latent_moments,
     latent_spread,
+    moment_matching_loss,
     normalize_latent,
     regularized_loss,
 )
@@ -251,3 +255,140 @@ def test_unknown_component_is_refused() -> None:
     model = LatentDynamicsModel(LATENT, continuous_action_size=2)
     with pytest.raises(ValueError, match="expected one of"):
         model.freeze(["policy"])
+
+
+def test_no_change_normalisation_divides_by_the_error_of_standing_still() -> None:
+    model = LatentDynamicsModel(LATENT, continuous_action_size=2)
+    batch = _batch()
+    next_latent = normalize_latent(batch["latent"] + 0.3 * torch.randn(32, LATENT))
+    plain = latent_dynamics_losses(
+        model, batch["latent"], batch["action"], next_latent, batch["reward"]
+    )
+    normalised = latent_dynamics_losses(
+        model,
+        batch["latent"],
+        batch["action"],
+        next_latent,
+        batch["reward"],
+        transition_normalization="no_change",
+    )
+    no_change = (batch["latent"] - next_latent).pow(2).mean()
+    assert normalised.transition.item() == pytest.approx(
+        plain.transition.item() / (no_change.item() + 1e-6), rel=1e-5
+    )
+    assert normalised.reward.item() == pytest.approx(plain.reward.item())
+
+
+def test_no_change_normalisation_cannot_be_satisfied_by_latents_that_stand_still() -> None:
+    """Latents that do not move make the paper's L_P small for a near-identity model, and the
+    normalised one large."""
+    model = LatentDynamicsModel(LATENT, continuous_action_size=2)
+    with torch.no_grad():
+        model.action_encoder.weight.zero_()
+        model.action_encoder.bias.fill_(1.0)
+        model.transition.weight.copy_(torch.eye(LATENT) * 0.99)
+        model.transition.bias.zero_()
+    batch = _batch()
+    still = batch["latent"] + 1e-4 * torch.randn(32, LATENT)
+    plain = latent_dynamics_losses(model, batch["latent"], batch["action"], still, batch["reward"])
+    normalised = latent_dynamics_losses(
+        model,
+        batch["latent"],
+        batch["action"],
+        still,
+        batch["reward"],
+        transition_normalization="no_change",
+    )
+    assert plain.transition.item() < 1e-3
+    assert normalised.transition.item() > 10.0
+
+
+def test_no_change_normalisation_gives_gradient_through_both_latents() -> None:
+    model = LatentDynamicsModel(LATENT, continuous_action_size=2).requires_grad_(False)
+    batch = _batch()
+    latent = batch["latent"].clone().requires_grad_(True)
+    next_latent = normalize_latent(torch.randn(32, LATENT))
+    losses = latent_dynamics_losses(
+        model,
+        latent,
+        batch["action"],
+        next_latent,
+        batch["reward"],
+        transition_normalization="no_change",
+    )
+    losses.transition.backward()
+    assert latent.grad is not None and latent.grad.abs().sum() > 0
+
+
+def test_unknown_transition_normalisation_is_refused() -> None:
+    model = LatentDynamicsModel(LATENT, continuous_action_size=2)
+    batch = _batch()
+    with pytest.raises(ValueError, match="transition_normalization: expected one of"):
+        latent_dynamics_losses(
+            model,
+            batch["latent"],
+            batch["action"],
+            batch["latent"],
+            batch["reward"],
+            transition_normalization="delta",
+        )
+
+
+def test_explained_change_is_one_for_a_perfect_model_and_zero_for_standing_still() -> None:
+    model = LatentDynamicsModel(LATENT, continuous_action_size=2)
+    batch = _batch()
+    with torch.no_grad():
+        predicted, _ = model(batch["latent"], batch["action"])
+    assert explained_latent_change(
+        model, batch["latent"], batch["action"], predicted
+    ) == pytest.approx(1.0)
+    with torch.no_grad():
+        model.action_encoder.weight.zero_()
+        model.action_encoder.bias.fill_(1.0)
+        model.transition.weight.copy_(torch.eye(LATENT))
+        model.transition.bias.zero_()
+    moved = normalize_latent(torch.randn(32, LATENT))
+    assert explained_latent_change(model, batch["latent"], batch["action"], moved) == pytest.approx(
+        0.0, abs=1e-6
+    )
+
+
+def test_moment_matching_is_zero_at_the_source_moments_and_penalises_collapse() -> None:
+    latent = normalize_latent(torch.randn(64, LATENT))
+    mean, covariance = latent_moments(latent)
+    assert moment_matching_loss(latent, mean, covariance).item() == pytest.approx(0.0, abs=1e-12)
+    collapsed = latent[:1].repeat(64, 1)
+    assert moment_matching_loss(collapsed, mean, covariance).item() > 1e-3
+    with pytest.raises(ValueError, match="expected shapes"):
+        moment_matching_loss(latent, mean[:4], covariance)
+
+
+def test_moment_matching_gives_no_gradient_into_the_source_statistics() -> None:
+    latent = normalize_latent(torch.randn(16, LATENT)).requires_grad_(True)
+    mean = torch.zeros(LATENT, requires_grad=True)
+    covariance = torch.eye(LATENT, requires_grad=True)
+    moment_matching_loss(latent, mean, covariance).backward()
+    assert latent.grad is not None and mean.grad is None and covariance.grad is None
+
+
+def test_latent_statistics_follow_the_recent_latents() -> None:
+    statistics = LatentStatistics(LATENT, decay=0.9)
+    with pytest.raises(ValueError, match="at least one batch"):
+        statistics.moments()
+    first = normalize_latent(torch.randn(256, LATENT))
+    statistics.add(first)
+    mean, covariance = statistics.moments()
+    expected_mean, _ = latent_moments(first)
+    assert torch.allclose(mean, expected_mean, atol=1e-6)
+    assert covariance.shape == (LATENT, LATENT)
+    shifted = normalize_latent(torch.randn(256, LATENT) + 3.0)
+    for _ in range(200):
+        statistics.add(shifted)
+    assert torch.allclose(statistics.moments()[0], shifted.mean(dim=0), atol=1e-4)
+
+
+def test_moment_term_is_added_with_its_own_weight() -> None:
+    base = torch.tensor(2.0)
+    moment = torch.tensor(0.5)
+    assert regularized_loss(base, None, 10.0, moment_loss=moment, moment_weight=4.0).item() == 4.0
+    assert regularized_loss(base, None, 10.0, moment_loss=moment, moment_weight=0.0).item() == 2.0

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import pytest
 import torch
-from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.sac.optimizer_torch import TorchSACOptimizer
 from trainer_helpers import (
     RunsCodeWhenUnpickled,
@@ -290,7 +289,7 @@ def test_action_space_mismatch_names_both_sides(tmp_path: Path) -> None:
 def test_finetune_with_other_head_shape_is_refused(tmp_path: Path) -> None:
     _, path = _trained_source(tmp_path)
     settings = trainer_settings(mode="finetune", transfer_from=str(path), policy_head_layers=1)
-    with pytest.raises(UnityTrainerException, match="policy head"):
+    with pytest.raises(SourceCheckpointError, match="policy head"):
         make_optimizer(behavior_spec((45,)), settings)
 
 

@@ -70,6 +70,34 @@ def test_defaults_parse() -> None:
         ({"alignment_epochs": 0}, r"alignment_epochs: expected an integer >= 1, got 0"),
         ({"alignment_batch_size": 2.5}, r"alignment_batch_size: expected an integer >= 1"),
         ({"latent_sise": 8}, r"latent_sise .* is invalid"),
+        (
+            {"transition_loss_normalization": "delta"},
+            r"transition_loss_normalization: expected one of \('none', 'no_change'\), got 'delta'",
+        ),
+        (
+            {"mode": "single", "transition_loss_normalization": "no_change"},
+            r"transition_loss_normalization: expected 'none' in mode 'single'",
+        ),
+        ({"latent_moment_weight": -0.5}, r"latent_moment_weight: expected a finite number >= 0"),
+        (
+            {"mode": "learn", "latent_moment_weight": 1.0},
+            r"latent_moment_weight: expected 0 in mode 'learn', which loads no source model",
+        ),
+        ({"binding_warmup_steps": -1}, r"binding_warmup_steps: expected an integer >= 0, got -1"),
+        (
+            {"mode": "single", "binding_warmup_steps": 100},
+            r"binding_warmup_steps: expected 0 in mode 'single', which has no regulariser",
+        ),
+        ({"critic_warmup_steps": 1.5}, r"critic_warmup_steps: expected an integer >= 0, got 1.5"),
+        (
+            {"mode": "transfer", "transfer_from": "src", "critic_warmup_steps": 100},
+            r"critic_warmup_steps: expected 0 in mode 'transfer', which loads no policy",
+        ),
+        ({"reuse_value_head": "yes"}, r"reuse_value_head: expected true or false, got 'yes'"),
+        (
+            {"mode": "time_aligned_reuse", "transfer_from": "src"},
+            r"alignment_data: expected the alignment file .* mode 'time_aligned_reuse', got none",
+        ),
     ],
 )
 def test_bad_hyperparameters_are_refused(hyperparameters: dict, message: str) -> None:
@@ -80,8 +108,8 @@ def test_bad_hyperparameters_are_refused(hyperparameters: dict, message: str) ->
 def test_every_mode_is_accepted() -> None:
     for mode in MODE_NAMES:
         source = {"transfer_from": "src"} if Mode(mode).needs_source else {}
-        if Mode(mode) is Mode.TIME_ALIGNED:
-            source = {"alignment_data": "pairs.npz"}
+        if Mode(mode).spec.pretrains_on_pairs:
+            source = {**source, "alignment_data": "pairs.npz"}
         assert _run_options(mode=mode, **source).behaviors["3DBall"].hyperparameters.mode == mode
 
 

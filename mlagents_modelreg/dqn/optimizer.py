@@ -26,7 +26,7 @@ from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
 from mlagents_modelreg.networks import LatentNetworkBody, ModelRegQNetwork
 from mlagents_modelreg.regularizer import regularized_loss
 from mlagents_modelreg.replay import PrioritizedMiniBatch
-from mlagents_modelreg.settings import DQNModelRegSettings
+from mlagents_modelreg.settings import BINDING_PHASE, DQNModelRegSettings
 
 
 def _forward_groups(
@@ -117,6 +117,8 @@ class DQNModelRegOptimizer(TorchOptimizer):
             max_steps=trainer_settings.max_steps,
             num_discrete_actions=self.q_network.num_actions,
         )
+        if self.dynamics.mode.spec.reuses_heads:
+            self.copy_to_target()  # the target network bootstraps with the loaded Q head too
         self.q_optimizer = torch.optim.Adam(
             [p for p in self.q_network.parameters() if p.requires_grad],
             lr=self.hyperparameters.learning_rate,
@@ -216,12 +218,26 @@ class DQNModelRegOptimizer(TorchOptimizer):
             td_target = returns + discounts * next_q
         td_loss = self._td_loss(batch, q_taken, td_target)
         encoder_losses = None
+        explained_change = None
         if next_latent is not None:
             encoder_losses = self.dynamics.encoder_losses(
                 latent, actions, next_latent, transitions.rewards, mask=model_mask
             )
-        weight = self.dynamics.weight_at(self.policy.get_current_step())
-        loss = regularized_loss(td_loss, encoder_losses, weight)
+            explained_change = self.dynamics.explained_change(
+                latent, actions, next_latent, model_mask
+            )
+        step = self.policy.get_current_step()
+        weight = self.dynamics.weight_at(step)
+        moment_loss = self.dynamics.moment_loss(latent)
+        binding = self.hyperparameters.phase_at(step) == BINDING_PHASE
+        # While binding, the regulariser alone trains the encoder: the TD loss is left out.
+        loss = regularized_loss(
+            td_loss * 0.0 if binding else td_loss,
+            encoder_losses,
+            weight,
+            moment_loss=moment_loss,
+            moment_weight=self.dynamics.moment_weight,
+        )
 
         learning_rate = self.decay_learning_rate.get_value(self.policy.get_current_step())
         ModelUtils.update_learning_rate(self.q_optimizer, learning_rate)
@@ -254,8 +270,12 @@ class DQNModelRegOptimizer(TorchOptimizer):
                 fit_losses,
                 weight=weight,
                 latent=latent if self.dynamics.mode.uses_regularizer else None,
+                explained_change=explained_change,
+                moment_loss=moment_loss,
             )
         )
+        if self.hyperparameters.binding_warmup_steps > 0:
+            stats["Policy/Binding Phase"] = float(binding)
         return stats
 
     def time_aligned_encoders(self) -> list[LatentNetworkBody]:

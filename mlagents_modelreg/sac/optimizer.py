@@ -26,13 +26,23 @@ from mlagents_envs.timers import timed
 from mlagents_modelreg.checkpoint import (
     ENTROPY_COEFFICIENT_MODULE,
     REWARD_SIGNAL_UPDATE_COUNT_MODULE,
+    TARGET_VALUE_NETWORK_MODULE,
     UPDATE_COUNT_MODULE,
+    VALUE_HEAD_PREFIXES,
+    VALUE_NETWORK_MODULE,
+    SourceCheckpoint,
+    matching_head_state,
 )
 from mlagents_modelreg.counts import SavedCount
 from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
 from mlagents_modelreg.networks import LatentNetworkBody, ModelRegActor, latent_value_network
 from mlagents_modelreg.regularizer import DynamicsLosses, regularized_loss
-from mlagents_modelreg.settings import SACModelRegSettings
+from mlagents_modelreg.settings import (
+    BINDING_PHASE,
+    CRITIC_WARMUP_PHASE,
+    FULL_PHASE,
+    SACModelRegSettings,
+)
 
 
 @dataclass
@@ -42,23 +52,34 @@ class _UpdateState:
     Attributes:
         transitions: The mini-batch's (o, a, r, o') tensors; None where nothing regularises.
         weight: lambda for this update.
+        phase: BINDING_PHASE (the regulariser alone trains), CRITIC_WARMUP_PHASE (the critics
+            and the regulariser) or FULL_PHASE (everything, as SAC).
         forward_latents: Per encoder (by id), the latents of the forward passes SAC's update
             ran through it, as `LatentNetworkBody.keeping_latents` collects them.
         actor_losses: L_P, L_R of the actor's encoder, once computed.
         critic_losses: L_P, L_R of V's encoder, once computed (regularize_critic).
         actor_latent: The actor's phi(o), for the spread diagnostics.
+        actor_next_latent: The actor's phi(o'), for the binding diagnostic.
+        moment_loss: The moment-matching loss of the actor's latents (latent_moment_weight).
         base_policy_loss: SAC's policy loss without the regulariser.
         base_value_loss: SAC's value loss without the regulariser.
     """
 
     transitions: Optional[TransitionBatch]
     weight: float
+    phase: str = FULL_PHASE
     forward_latents: dict[int, list[torch.Tensor]] = field(default_factory=dict)
     actor_losses: Optional[DynamicsLosses] = None
     critic_losses: Optional[DynamicsLosses] = None
     actor_latent: Optional[torch.Tensor] = None
+    actor_next_latent: Optional[torch.Tensor] = None
+    moment_loss: Optional[torch.Tensor] = None
     base_policy_loss: float = 0.0
     base_value_loss: float = 0.0
+
+
+#: The phases as TensorBoard shows them ("Policy/Warm-up Phase").
+_PHASE_NUMBERS = {BINDING_PHASE: 0, CRITIC_WARMUP_PHASE: 1, FULL_PHASE: 2}
 
 
 class SACModelRegOptimizer(TorchSACOptimizer):
@@ -106,6 +127,8 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             max_steps=trainer_settings.max_steps,
             continuous_action_size=action_spec.continuous_size,
         )
+        if self.dynamics.source is not None and self.dynamics.mode.spec.reuses_heads:
+            self._reuse_source_critic(self.dynamics.source)
         self.stable_encoder_interval = hyperparameters.stable_encoder_interval
         self.stable_encoder: Optional[LatentNetworkBody] = None
         if self.dynamics.learns_model:
@@ -136,6 +159,30 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         )
         self._move_to_device(default_device())
 
+    def _reuse_source_critic(self, source: SourceCheckpoint) -> None:
+        """Loads the source's tuned entropy coefficient and, where both have a latent, V's head.
+
+        The policy head is loaded with the dynamics model (DynamicsRegularizer). Q1 and Q2
+        read the raw observations through their own encoders, so nothing of them fits a run
+        with other observations; they learn anew (see `critic_warmup_steps`).
+        """
+        if ENTROPY_COEFFICIENT_MODULE in source.modules:
+            self._log_ent_coef.load_state_dict(source.module_state(ENTROPY_COEFFICIENT_MODULE))
+        if not self.hyperparameters.reuse_value_head or self._critic_body is None:
+            return
+        for name, network in (
+            (VALUE_NETWORK_MODULE, self._critic),
+            (TARGET_VALUE_NETWORK_MODULE, self.target_network),
+        ):
+            head = matching_head_state(
+                source.path,
+                source.module_state(name),
+                network.state_dict(),
+                VALUE_HEAD_PREFIXES,
+                f"a value head in {name!r} (a source trained with regularize_critic: true)",
+            )
+            network.load_state_dict(head, strict=False)
+
     @property
     def latent_dynamics(self) -> torch.nn.Module:
         """The LatentDynamicsModel (P, R and the action encoder)."""
@@ -158,7 +205,11 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         `regularize_critic`); SAC's Q networks keep their own encoders, as there.
         """
         critic = self._critic_body
-        return [self.actor.network_body] + ([critic] if critic is not None else [])
+        if critic is None or self.dynamics.mode.spec.reuses_heads:
+            # A reused V head reads the source's V latents, not the actor's ones the pairs
+            # hold: V's encoder is bound by the regulariser instead.
+            return [self.actor.network_body]
+        return [self.actor.network_body, critic]
 
     def after_encoder_pretraining(self) -> None:
         """The target V network starts from the pre-trained V."""
@@ -192,7 +243,7 @@ class SACModelRegOptimizer(TorchSACOptimizer):
 
     def _encoder_losses(
         self, body: LatentNetworkBody, state: _UpdateState
-    ) -> tuple[DynamicsLosses, torch.Tensor]:
+    ) -> tuple[DynamicsLosses, torch.Tensor, torch.Tensor]:
         """L_P, L_R of one encoder; phi(o) comes from the forward pass SAC has just run."""
         transitions = cast(TransitionBatch, state.transitions)
         batch_size = transitions.observations[0].shape[0]
@@ -216,7 +267,45 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             transitions.rewards,
             detach_next_latent=detach_next,
         )
-        return losses, latent
+        return losses, latent, next_latent
+
+    def _regularized(
+        self,
+        base_loss: torch.Tensor,
+        losses: DynamicsLosses,
+        latent: torch.Tensor,
+        state: _UpdateState,
+        *,
+        base_applies: bool,
+    ) -> tuple[torch.Tensor, Optional[torch.Tensor]]:
+        """An encoder's loss: the base loss (unless left out in this phase) + its regularisers."""
+        moment_loss = self.dynamics.moment_loss(latent)
+        loss = regularized_loss(
+            base_loss if base_applies else base_loss * 0.0,
+            losses,
+            state.weight,
+            moment_loss=moment_loss,
+            moment_weight=self.dynamics.moment_weight,
+        )
+        return loss, moment_loss
+
+    def sac_q_loss(
+        self,
+        q1_out: dict[str, torch.Tensor],
+        q2_out: dict[str, torch.Tensor],
+        target_values: dict[str, torch.Tensor],
+        dones: torch.Tensor,
+        rewards: dict[str, torch.Tensor],
+        loss_masks: torch.Tensor,
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """SAC's Q losses; zero while the regulariser alone binds the encoders."""
+        q1_loss, q2_loss = super().sac_q_loss(
+            q1_out, q2_out, target_values, dones, rewards, loss_masks
+        )
+        state = self._state
+        if state is not None and state.phase == BINDING_PHASE:
+            return q1_loss * 0.0, q2_loss * 0.0
+        return q1_loss, q2_loss
 
     def sac_value_loss(
         self,
@@ -232,8 +321,15 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         if state is None or state.transitions is None or body is None:
             return value_loss
         state.base_value_loss = value_loss.item()
-        state.critic_losses, _ = self._encoder_losses(body, state)
-        return regularized_loss(value_loss, state.critic_losses, state.weight)
+        state.critic_losses, latent, _ = self._encoder_losses(body, state)
+        loss, _ = self._regularized(
+            value_loss,
+            state.critic_losses,
+            latent,
+            state,
+            base_applies=state.phase != BINDING_PHASE,
+        )
+        return loss
 
     def sac_policy_loss(
         self,
@@ -249,19 +345,31 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         state.base_policy_loss = policy_loss.item()
         if state.transitions is None:
             return policy_loss
-        state.actor_losses, state.actor_latent = self._encoder_losses(
+        state.actor_losses, state.actor_latent, state.actor_next_latent = self._encoder_losses(
             self.actor.network_body, state
         )
-        return regularized_loss(policy_loss, state.actor_losses, state.weight)
+        # Before the full phase the loaded policy acts as loaded: only its encoder is trained,
+        # by the regulariser.
+        loss, state.moment_loss = self._regularized(
+            policy_loss,
+            state.actor_losses,
+            state.actor_latent,
+            state,
+            base_applies=state.phase == FULL_PHASE,
+        )
+        return loss
 
     def sac_entropy_loss(self, log_probs: ActionLogProbs, loss_masks: torch.Tensor) -> torch.Tensor:
         """SAC's loss of the entropy coefficient; zero when it is kept fixed.
 
         With `learn_entropy_coefficient: false` the loss is 0 times the coefficient's log, so
         ML-Agents' entropy optimizer (Adam, no weight decay) gets zero gradients and leaves
-        the coefficient at `init_entcoef`.
+        the coefficient at `init_entcoef`. It is kept, too, before the full phase of a run
+        that warms up (a loaded coefficient goes with the loaded policy).
         """
-        if self.hyperparameters.learn_entropy_coefficient:
+        state = self._state
+        warming_up = state is not None and state.phase != FULL_PHASE
+        if self.hyperparameters.learn_entropy_coefficient and not warming_up:
             return super().sac_entropy_loss(log_probs, loss_masks)
         coefficients = self._log_ent_coef
         return 0.0 * (coefficients.continuous.sum() + coefficients.discrete.sum())
@@ -281,9 +389,11 @@ class SACModelRegOptimizer(TorchSACOptimizer):
                 batch, len(self.policy.behavior_spec.observation_specs), discrete=False
             )
         fit_losses = self._fit_dynamics_model(transitions) if transitions is not None else None
+        step = self.policy.get_current_step()
         state = _UpdateState(
             transitions=transitions,
-            weight=self.dynamics.weight_at(self.policy.get_current_step()),
+            weight=self.dynamics.weight_at(step),
+            phase=self.hyperparameters.phase_at(step),
         )
         with self._handing_to_losses(state):
             stats = super().update(batch, num_sequences)
@@ -332,11 +442,27 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             stats["Losses/Value Loss"] = state.base_value_loss
             stats["Losses/Critic Transition Loss"] = state.critic_losses.transition.item()
             stats["Losses/Critic Reward Model Loss"] = state.critic_losses.reward.item()
+        explained_change = None
+        if state.transitions is not None and state.actor_next_latent is not None:
+            explained_change = self.dynamics.explained_change(
+                cast(torch.Tensor, state.actor_latent),
+                state.transitions.actions,
+                state.actor_next_latent,
+                1.0 - state.transitions.dones,
+            )
         stats.update(
             self.dynamics.stats(
-                state.actor_losses, fit_losses, weight=state.weight, latent=state.actor_latent
+                state.actor_losses,
+                fit_losses,
+                weight=state.weight,
+                latent=state.actor_latent,
+                explained_change=explained_change,
+                moment_loss=state.moment_loss,
             )
         )
+        hyperparameters = self.hyperparameters
+        if hyperparameters.binding_warmup_steps + hyperparameters.critic_warmup_steps > 0:
+            stats["Policy/Warm-up Phase"] = float(_PHASE_NUMBERS[state.phase])
         return stats
 
     def get_modules(self) -> dict[str, object]:

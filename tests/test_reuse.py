@@ -1,0 +1,237 @@
+"""The reuse modes (beyond the paper): the source's heads loaded, binding and critic warm-ups."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import pytest
+import torch
+from trainer_helpers import (
+    behavior_spec,
+    dqn_settings,
+    make_batch,
+    make_dqn_optimizer,
+    make_optimizer,
+    save_checkpoint,
+    trainer_settings,
+)
+
+from mlagents_modelreg.checkpoint import LATENT_STATISTICS_MODULE, SourceCheckpointError
+
+SOURCE_SPEC = behavior_spec((8,))
+TARGET_SPEC = behavior_spec((27, 18))
+
+
+def _source(tmp_path: Path, *, updates: int = 3, **hyperparameters: object) -> tuple:
+    """A learn-mode SAC source with a latent V, trained a few updates and saved."""
+    settings = trainer_settings(regularize_critic=True, **hyperparameters)
+    source = make_optimizer(SOURCE_SPEC, settings)
+    for index in range(updates):
+        source.update(make_batch(SOURCE_SPEC, seed=index), 16)
+    return source, save_checkpoint(source, tmp_path / "src" / "Source", 100)
+
+
+def _target(path: Path, **hyperparameters: object):
+    settings = trainer_settings(
+        mode="transfer_reuse",
+        transfer_from=str(path),
+        regularize_critic=True,
+        regularizer_weight=10.0,
+        **hyperparameters,
+    )
+    return make_optimizer(TARGET_SPEC, settings, seed=1)
+
+
+def _snapshot(module: torch.nn.Module) -> dict[str, torch.Tensor]:
+    return {key: value.clone() for key, value in module.state_dict().items()}
+
+
+def _changed(before: dict[str, torch.Tensor], module: torch.nn.Module) -> set[str]:
+    return {
+        key for key, value in module.state_dict().items() if not torch.equal(value, before[key])
+    }
+
+
+def test_transfer_reuse_loads_the_policy_value_heads_and_entropy_coefficient(
+    tmp_path: Path,
+) -> None:
+    source, path = _source(tmp_path)
+    target = _target(path)
+    source_actor = source.actor.state_dict()
+    for key, value in target.actor.state_dict().items():
+        if key.startswith(("network_body.policy_head.", "action_model.")):
+            assert torch.equal(value, source_actor[key]), key
+    for mine, theirs in (
+        (target._critic, source._critic),
+        (target.target_network, source.target_network),
+    ):
+        theirs_state = theirs.state_dict()
+        for key, value in mine.state_dict().items():
+            if key.startswith(("network_body.policy_head.", "value_heads.")):
+                assert torch.equal(value, theirs_state[key]), key
+    assert torch.equal(target._log_ent_coef.continuous, source._log_ent_coef.continuous)
+    # Heads are trained on, unlike finetune's frozen head; the model stays frozen.
+    assert all(p.requires_grad for p in target.actor.head_parameters())
+    assert not any(p.requires_grad for p in target.latent_dynamics.parameters())
+
+
+def test_reuse_without_the_value_head_leaves_v_new(tmp_path: Path) -> None:
+    source, path = _source(tmp_path)
+    target = _target(path, reuse_value_head=False)
+    fresh = make_optimizer(
+        TARGET_SPEC,
+        trainer_settings(mode="transfer_reuse", transfer_from=str(path), regularize_critic=True),
+        seed=1,
+    )
+    assert not torch.equal(
+        target._critic.value_heads.value_heads["extrinsic"].weight,
+        source._critic.value_heads.value_heads["extrinsic"].weight,
+    )
+    assert torch.equal(
+        target.actor.network_body.policy_head.seq_layers[0].weight,
+        fresh.actor.network_body.policy_head.seq_layers[0].weight,
+    )
+
+
+def test_a_source_without_a_latent_value_network_is_refused_naming_the_module(
+    tmp_path: Path,
+) -> None:
+    source = make_optimizer(SOURCE_SPEC, trainer_settings())
+    path = save_checkpoint(source, tmp_path / "src" / "Source", 100)
+    with pytest.raises(SourceCheckpointError, match="Optimizer:value_network"):
+        _target(path)
+
+
+def test_binding_phase_trains_only_the_encoders(tmp_path: Path) -> None:
+    _, path = _source(tmp_path)
+    target = _target(path, binding_warmup_steps=100, critic_warmup_steps=100)
+    heads = [
+        target.actor.network_body.policy_head,
+        target.actor.action_model,
+        target._critic.network_body.policy_head,
+        target._critic.value_heads,
+        target.q_network,
+    ]
+    before = [_snapshot(module) for module in heads]
+    entropy_before = target._log_ent_coef.continuous.clone()
+    encoder_before = target.actor.network_body.latent_layer.weight.clone()
+    critic_encoder_before = target._critic.network_body.latent_layer.weight.clone()
+    stats = {}
+    for index in range(3):
+        stats = target.update(make_batch(TARGET_SPEC, seed=index), 16)
+    for snapshot, module in zip(before, heads, strict=True):
+        assert not _changed(snapshot, module)
+    assert torch.equal(target._log_ent_coef.continuous, entropy_before)
+    assert not torch.equal(encoder_before, target.actor.network_body.latent_layer.weight)
+    assert not torch.equal(critic_encoder_before, target._critic.network_body.latent_layer.weight)
+    assert stats["Policy/Warm-up Phase"] == 0.0
+    assert "Binding/Explained Latent Change" in stats
+
+
+def test_critic_warmup_trains_the_critics_but_not_the_policy_head(tmp_path: Path) -> None:
+    _, path = _source(tmp_path)
+    target = _target(path, binding_warmup_steps=10, critic_warmup_steps=100)
+    target.policy.set_step(20)
+    policy_head = [target.actor.network_body.policy_head, target.actor.action_model]
+    before = [_snapshot(module) for module in policy_head]
+    q_before = _snapshot(target.q_network)
+    entropy_before = target._log_ent_coef.continuous.clone()
+    stats = {}
+    for index in range(3):
+        stats = target.update(make_batch(TARGET_SPEC, seed=index), 16)
+    for snapshot, module in zip(before, policy_head, strict=True):
+        assert not _changed(snapshot, module)
+    assert _changed(q_before, target.q_network)
+    assert torch.equal(target._log_ent_coef.continuous, entropy_before)
+    assert stats["Policy/Warm-up Phase"] == 1.0
+
+
+def test_after_the_warmups_everything_trains(tmp_path: Path) -> None:
+    _, path = _source(tmp_path)
+    target = _target(path, binding_warmup_steps=10, critic_warmup_steps=10)
+    target.policy.set_step(20)
+    head_before = _snapshot(target.actor.network_body.policy_head)
+    entropy_before = target._log_ent_coef.continuous.clone()
+    stats = target.update(make_batch(TARGET_SPEC), 16)
+    assert _changed(head_before, target.actor.network_body.policy_head)
+    assert not torch.equal(target._log_ent_coef.continuous, entropy_before)
+    assert stats["Policy/Warm-up Phase"] == 2.0
+
+
+def test_transfer_reuse_without_warmups_is_sac_from_the_loaded_weights(tmp_path: Path) -> None:
+    """No warm-up: the same update as a transfer run whose heads were set to the source's."""
+    _, path = _source(tmp_path)
+    reuse = _target(path)
+    transfer = make_optimizer(
+        TARGET_SPEC,
+        trainer_settings(
+            mode="transfer",
+            transfer_from=str(path),
+            regularize_critic=True,
+            regularizer_weight=10.0,
+        ),
+        seed=1,
+    )
+    transfer.actor.load_state_dict(reuse.actor.state_dict())
+    transfer._critic.load_state_dict(reuse._critic.state_dict())
+    transfer.target_network.load_state_dict(reuse.target_network.state_dict())
+    transfer.q_network.load_state_dict(reuse.q_network.state_dict())
+    transfer._log_ent_coef.load_state_dict(reuse._log_ent_coef.state_dict())
+    batch = make_batch(TARGET_SPEC)
+    torch.manual_seed(5)  # the same action samples in both updates
+    reuse.update(batch, 16)
+    torch.manual_seed(5)
+    transfer.update(batch, 16)
+    for (key, mine), theirs in zip(
+        reuse.actor.state_dict().items(), transfer.actor.state_dict().values(), strict=True
+    ):
+        assert torch.equal(mine, theirs), key
+
+
+def test_learn_mode_saves_the_latent_statistics_that_moment_matching_reads(
+    tmp_path: Path,
+) -> None:
+    _, path = _source(tmp_path)
+    saved = torch.load(path, weights_only=True)
+    assert saved[LATENT_STATISTICS_MODULE]["batches"].item() == 3
+    target = _target(path, latent_moment_weight=1.0)
+    mean, covariance = target.dynamics.source_moments
+    assert mean.shape == (8,) and covariance.shape == (8, 8)
+    stats = target.update(make_batch(TARGET_SPEC), 16)
+    assert stats["Losses/Latent Moment Loss"] > 0
+
+
+def test_moment_matching_needs_a_source_that_saved_its_statistics(tmp_path: Path) -> None:
+    _, path = _source(tmp_path)
+    saved = torch.load(path, weights_only=True)
+    del saved[LATENT_STATISTICS_MODULE]
+    torch.save(saved, path)
+    with pytest.raises(SourceCheckpointError, match="latent statistics"):
+        _target(path, latent_moment_weight=1.0)
+    _target(path)  # without moment matching the old source is fine
+
+
+def test_dqn_transfer_reuse_loads_the_q_head_into_both_networks(tmp_path: Path) -> None:
+    spec = behavior_spec((4,), discrete_branches=(2,))
+    source = make_dqn_optimizer(spec, dqn_settings())
+    for index in range(3):
+        source.update(make_batch(spec, seed=index), 16)
+    path = save_checkpoint(source, tmp_path / "src" / "Source", 100)
+    target_spec = behavior_spec((12,), discrete_branches=(2,))
+    target = make_dqn_optimizer(
+        target_spec,
+        dqn_settings(mode="transfer_reuse", transfer_from=str(path), binding_warmup_steps=50),
+        seed=1,
+    )
+    for network in (target.q_network, target.target_network):
+        assert torch.equal(network.q_head.weight, source.q_network.q_head.weight)
+    head_before = copy.deepcopy(target.q_network.q_head.state_dict())
+    encoder_before = target.q_network.network_body.latent_layer.weight.clone()
+    stats = target.update(make_batch(target_spec), 16)
+    assert torch.equal(target.q_network.q_head.weight, head_before["weight"])
+    assert not torch.equal(encoder_before, target.q_network.network_body.latent_layer.weight)
+    assert stats["Policy/Binding Phase"] == 1.0
+    target.policy.set_step(60)
+    target.update(make_batch(target_spec, seed=1), 16)
+    assert not torch.equal(target.q_network.q_head.weight, head_before["weight"])
