@@ -57,6 +57,14 @@ def _parser() -> argparse.ArgumentParser:
         help="measure this source run's model on the run's encoder instead of its own (e.g. on "
         "a single run: the control for a transfer target)",
     )
+    check.add_argument(
+        "--jump-start",
+        type=int,
+        default=0,
+        metavar="EPISODES",
+        help="also play this many deterministic test episodes with the source's policy head "
+        "(--model, else the run's transfer_from) on the run's encoder, and with its own head",
+    )
     pair = commands.add_parser(
         "align",
         help="pairs of target observations and source latents for mode time_aligned",
@@ -261,6 +269,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                 file=sys.stderr,
             )
             return 1
+        if args.jump_start < 0:
+            print(
+                "mlagents-modelreg inspect: --jump-start: expected a number of episodes >= 0, "
+                f"got {args.jump_start}",
+                file=sys.stderr,
+            )
+            return 1
         try:
             print(
                 inspect(
@@ -269,6 +284,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     steps=args.steps,
                     results_dir=args.results_dir,
                     model=args.model,
+                    jump_start_episodes=args.jump_start,
                 )
             )
         except InspectError as error:

@@ -531,6 +531,7 @@ def inspect(
     steps: int,
     results_dir: str,
     model: Optional[str] = None,
+    jump_start_episodes: int = 0,
 ) -> str:
     """The report `mlagents-modelreg inspect` prints.
 
@@ -541,6 +542,10 @@ def inspect(
         results_dir: Where run ids are looked up.
         model: Measure this run's (a source's) model instead of the run's own, e.g. on a
             single run as the control for a transfer target (:func:`load_run_with_model`).
+        jump_start_episodes: Also play this many test episodes with the source's policy
+            head on the run's encoder, and with the run's own head
+            (mlagents_modelreg.jump_start); the source is `model`, else the run's
+            `transfer_from`. 0 skips them.
 
     Returns:
         The report's lines.
@@ -569,4 +574,45 @@ def inspect(
             else _verdict_of(run, trained, random)
         ),
     ]
+    if jump_start_episodes > 0:
+        lines += _jump_start_lines(run, launcher, jump_start_episodes, model, results_dir)
     return "\n".join(lines)
+
+
+def _head_source(run: SourceRun, model: Optional[str], results_dir: str) -> SourceCheckpoint:
+    """The source whose policy head the jump start puts on the run's encoder."""
+    behaviors = run.config.get("behaviors") or {}
+    hyperparameters = (behaviors.get(run.behavior) or {}).get("hyperparameters") or {}
+    named = model or hyperparameters.get("transfer_from")
+    if not named:
+        raise InspectError(
+            "--jump-start: expected --model SOURCE or a run with transfer_from in its "
+            f"configuration, got mode {run.mode} without a source"
+        )
+    run_folder = Path(run.checkpoint.path).parent.parent
+    for folder in (results_dir, str(run_folder.parent)):
+        path = resolve_source(str(named), folder)
+        if path is not None:
+            try:
+                return load_source(path)
+            except SourceCheckpointError as error:
+                raise InspectError(str(error)) from error
+    raise InspectError(
+        f"--jump-start: the source {named!r} is not found (looked in {results_dir!r} and "
+        f"{str(run_folder.parent)!r}); give it with --model"
+    )
+
+
+def _jump_start_lines(
+    run: SourceRun, launcher: Path, episodes: int, model: Optional[str], results_dir: str
+) -> list[str]:
+    from mlagents_modelreg.jump_start import JumpStartError, measure_jump_start
+
+    source = _head_source(run, model, results_dir)
+    try:
+        measured = measure_jump_start(
+            run.checkpoint.path, run.config, run.behavior, source, launcher, episodes=episodes
+        )
+    except JumpStartError as error:
+        raise InspectError(str(error)) from error
+    return [f"policy head from: {source.path}", *measured.lines()]
