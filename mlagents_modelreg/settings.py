@@ -305,6 +305,9 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
         reuse_value_head: Modes that reuse the source's heads: also load V's head (and the
             target V's) where both runs give V a latent (`regularize_critic: true`); false
             leaves V new. No effect in the other modes.
+        reuse_entropy_coefficient: Modes that reuse the source's heads: also start from the
+            source's tuned entropy coefficient (true), or from `init_entcoef` (false). No
+            effect in the other modes.
     """
 
     stable_encoder_interval: Integer = attr.ib(
@@ -323,6 +326,9 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
         default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
     )
     reuse_value_head: Flag = attr.ib(
+        default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+    reuse_entropy_coefficient: Flag = attr.ib(
         default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
     )
 

@@ -94,6 +94,13 @@ def test_reuse_without_the_value_head_leaves_v_new(tmp_path: Path) -> None:
     )
 
 
+def test_reuse_without_the_entropy_coefficient_starts_at_init_entcoef(tmp_path: Path) -> None:
+    source, path = _source(tmp_path, updates=30)
+    target = _target(path, reuse_entropy_coefficient=False, init_entcoef=0.7)
+    assert not torch.equal(target._log_ent_coef.continuous, source._log_ent_coef.continuous)
+    assert torch.exp(target._log_ent_coef.continuous).item() == pytest.approx(0.7)
+
+
 def test_a_source_without_a_latent_value_network_is_refused_naming_the_module(
     tmp_path: Path,
 ) -> None:

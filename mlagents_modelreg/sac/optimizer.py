@@ -162,11 +162,14 @@ class SACModelRegOptimizer(TorchSACOptimizer):
     def _reuse_source_critic(self, source: SourceCheckpoint) -> None:
         """Loads the source's tuned entropy coefficient and, where both have a latent, V's head.
 
+        Each as the reuse keys say (`reuse_entropy_coefficient`, `reuse_value_head`).
+
         The policy head is loaded with the dynamics model (DynamicsRegularizer). Q1 and Q2
         read the raw observations through their own encoders, so nothing of them fits a run
         with other observations; they learn anew (see `critic_warmup_steps`).
         """
-        if ENTROPY_COEFFICIENT_MODULE in source.modules:
+        reuse_entropy = self.hyperparameters.reuse_entropy_coefficient
+        if reuse_entropy and ENTROPY_COEFFICIENT_MODULE in source.modules:
             self._log_ent_coef.load_state_dict(source.module_state(ENTROPY_COEFFICIENT_MODULE))
         if not self.hyperparameters.reuse_value_head or self._critic_body is None:
             return
