@@ -89,6 +89,12 @@ def _parser() -> argparse.ArgumentParser:
     compare.add_argument("--out", type=Path, help="where to write (default RESULTS_DIR/report)")
     compare.add_argument("--at", type=int, nargs="*", default=[], help="budgets to report")
     compare.add_argument("--threshold", type=float, help="report the steps to this return")
+    compare.add_argument(
+        "--early",
+        type=float,
+        metavar="FRACTION",
+        help="report the mean return over this first fraction of the budget (the jump start)",
+    )
     compare.add_argument("--episodes", action="store_true", help="per-episode returns")
     compare.add_argument("--baseline", help="group to test against (default: the -single one)")
     compare.add_argument(
@@ -347,6 +353,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 groups=args.groups,
                 title=args.title,
                 name=args.name,
+                early=args.early,
             )
         except (FileNotFoundError, ReportOptionError) as error:
             print(f"mlagents-modelreg report: {error}", file=sys.stderr)

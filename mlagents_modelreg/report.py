@@ -20,6 +20,7 @@ episode's return from episodes.csv. Runs are grouped by their run id without its
 from __future__ import annotations
 
 import csv
+import functools
 import math
 import re
 import statistics
@@ -184,6 +185,12 @@ def steps_to(curve: RunCurve, threshold: float, by_episode: bool) -> float:
     return math.nan
 
 
+def mean_over_first(curve: RunCurve, last_x: float) -> float:
+    """The mean return of the curve's points up to `last_x` (the jump start; nan if none)."""
+    early = [y for x, y in zip(curve.xs, curve.ys, strict=True) if x <= last_x]
+    return statistics.mean(early) if early else math.nan
+
+
 def _groups(curves: Sequence[RunCurve]) -> dict[str, list[RunCurve]]:
     groups: dict[str, list[RunCurve]] = {}
     for curve in curves:
@@ -204,8 +211,13 @@ def summarize(
     by_episode: bool = False,
     threshold: Optional[float] = None,
     baseline: Optional[str] = None,
+    early: Optional[float] = None,
 ) -> str:
-    """The markdown summary (see the module docstring)."""
+    """The markdown summary (see the module docstring).
+
+    `early` (a fraction of the longest target run) adds the mean return over that first part
+    of training, the jump start.
+    """
     groups = _groups(curves)
     baseline = baseline or default_baseline(list(groups))
     unit = "episodes" if by_episode else "steps"
@@ -221,6 +233,10 @@ def summarize(
             else mean_over_training(r)
             for r in runs
         ]
+        if early is not None:
+            metrics[group][f"mean over the first {early:.0%}"] = [
+                mean_over_first(r, early * horizon) for r in runs
+            ]
         if threshold is not None:
             metrics[group][f"{unit} to {threshold:g}"] = [
                 steps_to(r, threshold, by_episode) for r in runs
@@ -252,6 +268,17 @@ def summarize(
             compared,
             _rank_test_cell,
         )
+        reaching = [c for c in columns if " to " in c]
+        if reaching:
+            lines += _against_baseline(
+                f"One-sided Mann-Whitney U test, group reaches {threshold:g} in fewer {unit} "
+                f"than {baseline} (p-value; a run that never reaches it counts as slower than "
+                "every run that does):",
+                metrics,
+                baseline,
+                reaching,
+                functools.partial(_fewer_cell, never=float(horizon) + 1.0),
+            )
         lines += _against_baseline(
             f"Ratio of the group's mean to {baseline}'s mean (n/a where {baseline}'s mean is"
             " not positive or either has no value):",
@@ -278,6 +305,15 @@ def _rank_test_cell(treated: list[float], baseline: list[float]) -> str:
     cell = f"{rank_test_greater(treated, baseline):.3f}"
     smallest = smallest_rank_test_p(treated, baseline)
     return f"{cell} (>= {smallest:.3f})" if smallest >= 0.05 else cell
+
+
+def _fewer_cell(treated: list[float], baseline: list[float], *, never: float) -> str:
+    """The rank test that `treated` reaches the threshold sooner; nan (never) is `never`."""
+
+    def reached(values: list[float]) -> list[float]:
+        return [-(never if math.isnan(v) else v) for v in values]
+
+    return _rank_test_cell(reached(treated), reached(baseline))
 
 
 def _against_baseline(
@@ -416,19 +452,24 @@ def report(
     title: Optional[str] = None,
     groups: Optional[Collection[str]] = None,
     name: Optional[str] = None,
+    early: Optional[float] = None,
 ) -> list[Path]:
     """Writes curves.csv, summary.md and curves.png for a results folder.
 
     `run_ids` keeps only those runs and `groups` only the runs of those groups (run ids
     without their ``-s<seed>``; the others in the folder are left out); `title` heads
     summary.md (default: the folder's name); `name` is added to each file's stem
-    (``summary-<name>.md``), so that several reports can share a folder.
+    (``summary-<name>.md``), so that several reports can share a folder; `early` adds the
+    mean return over that fraction of the longest target run (the jump start).
 
     Raises:
         FileNotFoundError: The folder does not exist or holds no run with a curve.
         UnknownGroupsError: A group in `groups` has no run in the folder.
-        ReportOptionError: `name` is empty or not a part of a file name.
+        ReportOptionError: `name` is empty or not a part of a file name, or `early` is not
+            a fraction in (0, 1].
     """
+    if early is not None and not 0 < early <= 1:
+        raise ReportOptionError(f"early: expected a fraction in (0, 1], got {early!r}")
     if name is not None and (
         not name or "/" in name or name != name.strip() or name in {".", ".."}
     ):
@@ -461,7 +502,9 @@ def report(
     suffix = f"-{name}" if name else ""
     paths = [out_dir / f"{stem}{suffix}.{ext}" for stem, ext in _OUTPUTS]
     write_csv(curves, paths[0], by_episode=by_episode)
-    summary = summarize(curves, at, by_episode=by_episode, threshold=threshold, baseline=baseline)
+    summary = summarize(
+        curves, at, by_episode=by_episode, threshold=threshold, baseline=baseline, early=early
+    )
     paths[1].write_text(f"# {title or results_dir.name}\n\n" + summary)
     plot(curves, paths[2], by_episode=by_episode, last=max(at) if by_episode else None)
     return paths

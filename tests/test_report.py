@@ -10,8 +10,10 @@ from torch.utils.tensorboard import SummaryWriter
 
 from mlagents_modelreg import cli
 from mlagents_modelreg.report import (
+    ReportOptionError,
     RunCurve,
     discover,
+    mean_over_first,
     report,
     split_run_id,
     steps_to,
@@ -202,3 +204,37 @@ def test_a_name_that_is_not_part_of_a_file_name_is_refused(
     assert cli.main(args) == 1
     assert f"name: expected a part of a file name (no '/'), got {name!r}" in capsys.readouterr().err
     assert not (tmp_path / "report").exists()
+
+
+def _curve(group: str, seed: int, ys: tuple[float, ...]) -> RunCurve:
+    return RunCurve(f"{group}-s{seed}", group, seed, tuple(range(10, 10 * len(ys) + 1, 10)), ys)
+
+
+def test_the_jump_start_is_the_mean_over_the_first_part_of_the_budget() -> None:
+    curves = [
+        _curve("Env-fast", 0, (50.0, 90.0, 95.0, 95.0, 95.0, 95.0, 95.0, 95.0, 95.0, 95.0)),
+        _curve("Env-single", 0, (1.0, 3.0, 5.0, 20.0, 40.0, 60.0, 80.0, 90.0, 95.0, 95.0)),
+    ]
+    assert mean_over_first(curves[0], 20) == 70.0
+    summary = summarize(curves, [50], early=0.2)
+    assert "| mean over the first 20% |" in summary
+    assert "| Env-fast | 1 | 95.0 (1 seed) | 90.0 (1 seed) | 70.0 (1 seed) |" in summary
+    assert "| Env-single | 1 | 40.0 (1 seed) | 48.9 (1 seed) | 2.0 (1 seed) |" in summary
+
+
+def test_steps_to_a_threshold_are_tested_as_fewer_and_never_getting_there_is_slowest() -> None:
+    fast = [_curve("Env-fast", s, (50.0, 95.0) + (95.0,) * 8) for s in range(3)]
+    never = [_curve("Env-never", s, (1.0,) * 10) for s in range(3)]
+    single = [_curve("Env-single", s, (1.0,) * 5 + (95.0,) * 5) for s in range(3)]
+    summary = summarize(fast + never + single, [100], threshold=90)
+    table = summary.split("reaches 90 in fewer steps than Env-single")[1].split("Ratio")[0]
+    rows = dict(
+        line.strip("| ").split(" | ")[:2] for line in table.splitlines() if line.startswith("| Env")
+    )
+    assert float(rows["Env-fast"].split()[0]) < 0.05
+    assert float(rows["Env-never"].split()[0]) > 0.9
+
+
+def test_an_early_fraction_outside_zero_to_one_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(ReportOptionError, match=r"early: expected a fraction in \(0, 1\], got 1.5"):
+        report(tmp_path, tmp_path / "out", [], early=1.5)
