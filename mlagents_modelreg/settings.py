@@ -120,10 +120,11 @@ class ModelRegFields:
         latent_moment_weight: Weight of a loss that matches the mean and covariance of the
             new encoder's latents to the source's, which a source saves with its model
             (beyond the paper; 0 turns it off; modes that load the source's model only).
-        binding_warmup_steps: For the first this many steps the regulariser alone trains
-            the encoders (the base learner's losses are left out), so that the new encoder
-            is bound to the frozen model before it learns from rewards (beyond the paper;
-            regularised modes only; 0 turns it off).
+        binding_warmup_steps: For the updates of the first this many steps (this /
+            `steps_per_update` updates) the regulariser alone trains the encoders (the base
+            learner's losses are left out), so that the new encoder is bound to the frozen
+            model before it learns from rewards (beyond the paper; regularised modes only; 0
+            turns it off).
     """
 
     mode: Text = attr.ib(
@@ -245,6 +246,18 @@ class ModelRegFields:
         """Steps in which only the critics learn; none for a trainer without separate critics."""
         return 0
 
+    def phase_of_update(self, updates_made: int) -> str:
+        """The phase of an update, after `updates_made` updates, by the steps they stand for.
+
+        Counted in updates, not in the trainer's step: ML-Agents takes in a trajectory when it
+        ends or reaches `time_horizon`, and then makes all its updates at once, so a good
+        policy's 12 agents x 1000 steps move the step past a warm-up of 10k steps before the
+        first of that burst's updates (seen in the first runs of time_aligned_reuse). Update
+        k stands for the steps k * `steps_per_update` to (k + 1) * `steps_per_update`.
+        """
+        steps_per_update = float(getattr(self, "steps_per_update"))  # noqa: B009 - the base's
+        return self.phase_at(int(updates_made * steps_per_update))
+
     def phase_at(self, step: int) -> str:
         """The training phase at a step: BINDING_PHASE, CRITIC_WARMUP_PHASE or FULL_PHASE."""
         if step < self.binding_warmup_steps:
@@ -298,7 +311,8 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
             always does (true), or keep it at `init_entcoef` (false: the fixed alpha of the
             paper's SAC implementation and of the authors' MuJoCo code, alpha 0.2).
         critic_warmup_steps: Modes that reuse the source's heads: after
-            `binding_warmup_steps`, for this many steps only the critics (Q1, Q2, V) learn
+            `binding_warmup_steps`, for the updates of this many steps (counted as
+            `binding_warmup_steps`) only the critics (Q1, Q2, V) learn
             while the loaded policy acts and stays as loaded (its encoder still regularised),
             so that the policy's first updates follow a critic of that policy, not a random
             one (beyond the paper; 0 turns it off).

@@ -139,7 +139,7 @@ def test_binding_phase_trains_only_the_encoders(tmp_path: Path) -> None:
 def test_critic_warmup_trains_the_critics_but_not_the_policy_head(tmp_path: Path) -> None:
     _, path = _source(tmp_path)
     target = _target(path, binding_warmup_steps=10, critic_warmup_steps=100)
-    target.policy.set_step(20)
+    target.update_count.value = 20  # the updates of 20 steps (steps_per_update 1) made
     policy_head = [target.actor.network_body.policy_head, target.actor.action_model]
     before = [_snapshot(module) for module in policy_head]
     q_before = _snapshot(target.q_network)
@@ -154,10 +154,23 @@ def test_critic_warmup_trains_the_critics_but_not_the_policy_head(tmp_path: Path
     assert stats["Policy/Warm-up Phase"] == 1.0
 
 
+def test_the_phases_count_updates_not_the_step_a_burst_of_updates_starts_at(
+    tmp_path: Path,
+) -> None:
+    """ML-Agents makes a whole trajectory's updates at once, with the step already past it."""
+    _, path = _source(tmp_path)
+    target = _target(path, binding_warmup_steps=0, critic_warmup_steps=30, steps_per_update=10.0)
+    target.policy.set_step(12000)
+    phases = [
+        target.update(make_batch(TARGET_SPEC, seed=i), 16)["Policy/Warm-up Phase"] for i in range(4)
+    ]
+    assert phases == [1.0, 1.0, 1.0, 2.0]
+
+
 def test_after_the_warmups_everything_trains(tmp_path: Path) -> None:
     _, path = _source(tmp_path)
     target = _target(path, binding_warmup_steps=10, critic_warmup_steps=10)
-    target.policy.set_step(20)
+    target.update_count.value = 20  # the updates of 20 steps (steps_per_update 1) made
     head_before = _snapshot(target.actor.network_body.policy_head)
     entropy_before = target._log_ent_coef.continuous.clone()
     stats = target.update(make_batch(TARGET_SPEC), 16)
@@ -239,6 +252,6 @@ def test_dqn_transfer_reuse_loads_the_q_head_into_both_networks(tmp_path: Path) 
     assert torch.equal(target.q_network.q_head.weight, head_before["weight"])
     assert not torch.equal(encoder_before, target.q_network.network_body.latent_layer.weight)
     assert stats["Policy/Binding Phase"] == 1.0
-    target.policy.set_step(60)
+    target.update_count.value = 60
     target.update(make_batch(target_spec, seed=1), 16)
     assert not torch.equal(target.q_network.q_head.weight, head_before["weight"])

@@ -229,7 +229,7 @@ class DQNModelRegOptimizer(TorchOptimizer):
         step = self.policy.get_current_step()
         weight = self.dynamics.weight_at(step)
         moment_loss = self.dynamics.moment_loss(latent)
-        binding = self.hyperparameters.phase_at(step) == BINDING_PHASE
+        binding = self.hyperparameters.phase_of_update(self.update_count.value) == BINDING_PHASE
         # While binding, the regulariser alone trains the encoder: the TD loss is left out.
         loss = regularized_loss(
             td_loss * 0.0 if binding else td_loss,

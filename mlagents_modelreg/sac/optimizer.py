@@ -396,7 +396,7 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         state = _UpdateState(
             transitions=transitions,
             weight=self.dynamics.weight_at(step),
-            phase=self.hyperparameters.phase_at(step),
+            phase=self.hyperparameters.phase_of_update(self.update_count.value),
         )
         with self._handing_to_losses(state):
             stats = super().update(batch, num_sequences)
