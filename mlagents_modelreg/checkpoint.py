@@ -29,6 +29,8 @@ REWARD_SIGNAL_UPDATE_COUNT_MODULE = "Optimizer:reward_signal_update_count"
 #: The running statistics of the latents a learn-mode model was fitted on (regularizer.
 #: LatentStatistics), saved from 2026-12-24 on; what `latent_moment_weight` matches.
 LATENT_STATISTICS_MODULE = "Optimizer:latent_statistics"
+#: Kickstarting's teacher (the actor when full training began), with kickstart_weight > 0.
+KICKSTART_TEACHER_MODULE = "Optimizer:kickstart_teacher"
 #: SAC's value network and its target (ML-Agents' names), whose heads the reuse modes load.
 VALUE_NETWORK_MODULE = "Optimizer:value_network"
 TARGET_VALUE_NETWORK_MODULE = "Optimizer:target_network"

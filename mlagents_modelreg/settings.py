@@ -17,6 +17,7 @@ from mlagents.trainers.exception import TrainerConfigError
 from mlagents.trainers.sac.optimizer_torch import SACSettings
 from mlagents.trainers.settings import OffPolicyHyperparamSettings
 
+from mlagents_modelreg.kickstart import kickstart_weight_at
 from mlagents_modelreg.modes import MODE_NAMES, Mode
 from mlagents_modelreg.regularizer import MODEL_LOSSES, TRANSITION_NORMALIZATIONS
 from mlagents_modelreg.torch_threads import torch_threads
@@ -322,6 +323,12 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
         reuse_entropy_coefficient: Modes that reuse the source's heads: also start from the
             source's tuned entropy coefficient (true), or from `init_entcoef` (false). No
             effect in the other modes.
+        kickstart_weight: Modes that reuse the source's heads: weight of the KL divergence
+            from the policy as it was when full training began (after the warm-ups) to the
+            policy being trained, added to the policy loss (kickstarting, Schmitt et al. 2018;
+            beyond the paper); it falls linearly to 0 over `kickstart_steps`. 0 turns it off.
+        kickstart_steps: Steps over which `kickstart_weight` falls to 0 (counted in updates,
+            as the warm-ups); at least 1 when `kickstart_weight` is set.
     """
 
     stable_encoder_interval: Integer = attr.ib(
@@ -345,17 +352,43 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
     reuse_entropy_coefficient: Flag = attr.ib(
         default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
     )
+    kickstart_weight: Number = attr.ib(
+        default=0.0,
+        validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a finite number >= 0"),
+    )
+    kickstart_steps: Integer = attr.ib(
+        default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
+    )
 
     def __attrs_post_init__(self) -> None:
         ModelRegFields.__attrs_post_init__(self)
         mode = Mode(self.mode)
+        reusing = [m.value for m in Mode if m.spec.reuses_heads]
         if self.critic_warmup_steps > 0 and not mode.spec.reuses_heads:
-            reusing = [m.value for m in Mode if m.spec.reuses_heads]
             raise TrainerConfigError(
                 f"hyperparameters.critic_warmup_steps: expected 0 in mode '{mode.value}', "
                 f"which loads no policy to warm the critics up for (only {reusing} do), got "
                 f"{self.critic_warmup_steps!r}"
             )
+        if self.kickstart_weight > 0 and not mode.spec.reuses_heads:
+            raise TrainerConfigError(
+                f"hyperparameters.kickstart_weight: expected 0 in mode '{mode.value}', which "
+                f"loads no policy to keep the new one near (only {reusing} do), got "
+                f"{self.kickstart_weight!r}"
+            )
+        if self.kickstart_weight > 0 and self.kickstart_steps < 1:
+            raise TrainerConfigError(
+                "hyperparameters.kickstart_steps: expected an integer >= 1 with "
+                f"kickstart_weight {self.kickstart_weight!r}, got {self.kickstart_steps!r}"
+            )
+
+    def kickstart_weight_after(self, updates_made: int) -> float:
+        """The kickstarting weight of an update, counted as phase_of_update counts."""
+        steps = updates_made * float(self.steps_per_update)
+        warmups = self.binding_warmup_steps + self.critic_warmup_steps
+        return kickstart_weight_at(
+            max(0.0, steps - warmups), self.kickstart_weight, self.kickstart_steps
+        )
 
     @property
     def critic_warmup_length(self) -> int:

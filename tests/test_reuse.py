@@ -17,7 +17,11 @@ from trainer_helpers import (
     trainer_settings,
 )
 
-from mlagents_modelreg.checkpoint import LATENT_STATISTICS_MODULE, SourceCheckpointError
+from mlagents_modelreg.checkpoint import (
+    KICKSTART_TEACHER_MODULE,
+    LATENT_STATISTICS_MODULE,
+    SourceCheckpointError,
+)
 
 SOURCE_SPEC = behavior_spec((8,))
 TARGET_SPEC = behavior_spec((27, 18))
@@ -255,3 +259,32 @@ def test_dqn_transfer_reuse_loads_the_q_head_into_both_networks(tmp_path: Path) 
     target.update_count.value = 60
     target.update(make_batch(target_spec, seed=1), 16)
     assert not torch.equal(target.q_network.q_head.weight, head_before["weight"])
+
+
+def test_kickstarting_keeps_the_policy_near_the_one_full_training_began_with(
+    tmp_path: Path,
+) -> None:
+    _, path = _source(tmp_path)
+    target = _target(path, critic_warmup_steps=2, kickstart_weight=1.0, kickstart_steps=100)
+    for index in range(2):  # the critic warm-up: the teacher is not taken yet
+        stats = target.update(make_batch(TARGET_SPEC, seed=index), 16)
+        assert "Losses/Kickstart KL" not in stats
+    actor_at_start = _snapshot(target.actor)
+    stats = target.update(make_batch(TARGET_SPEC, seed=2), 16)
+    teacher = target.kickstart_teacher.state_dict()
+    assert all(torch.equal(teacher[key], value) for key, value in actor_at_start.items())
+    assert stats["Losses/Kickstart KL"] == pytest.approx(0.0, abs=1e-6)
+    assert stats["Policy/Kickstart Weight"] == pytest.approx(1.0)
+    stats = target.update(make_batch(TARGET_SPEC, seed=3), 16)
+    assert stats["Losses/Kickstart KL"] > 0  # the policy moved, the teacher did not
+    assert all(torch.equal(target.kickstart_teacher.state_dict()[k], v) for k, v in teacher.items())
+    assert KICKSTART_TEACHER_MODULE in target.get_modules()
+
+
+def test_kickstarting_is_refused_without_a_reused_policy_or_a_schedule() -> None:
+    from mlagents.trainers.exception import TrainerConfigError
+
+    with pytest.raises(TrainerConfigError, match="kickstart_weight: expected 0 in mode 'single'"):
+        trainer_settings(mode="single", kickstart_weight=1.0, kickstart_steps=10)
+    with pytest.raises(TrainerConfigError, match="kickstart_steps: expected an integer >= 1"):
+        trainer_settings(mode="transfer_reuse", transfer_from="src", kickstart_weight=1.0)

@@ -25,6 +25,7 @@ from mlagents_envs.timers import timed
 
 from mlagents_modelreg.checkpoint import (
     ENTROPY_COEFFICIENT_MODULE,
+    KICKSTART_TEACHER_MODULE,
     REWARD_SIGNAL_UPDATE_COUNT_MODULE,
     TARGET_VALUE_NETWORK_MODULE,
     UPDATE_COUNT_MODULE,
@@ -35,6 +36,7 @@ from mlagents_modelreg.checkpoint import (
 )
 from mlagents_modelreg.counts import SavedCount
 from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
+from mlagents_modelreg.kickstart import gaussian_kl
 from mlagents_modelreg.networks import LatentNetworkBody, ModelRegActor, latent_value_network
 from mlagents_modelreg.regularizer import DynamicsLosses, regularized_loss
 from mlagents_modelreg.settings import (
@@ -61,6 +63,8 @@ class _UpdateState:
         actor_latent: The actor's phi(o), for the spread diagnostics.
         actor_next_latent: The actor's phi(o'), for the binding diagnostic.
         moment_loss: The moment-matching loss of the actor's latents (latent_moment_weight).
+        kickstart_weight: The kickstarting weight of this update (0: none).
+        kickstart_loss: KL(teacher || policy) on the batch, once computed.
         base_policy_loss: SAC's policy loss without the regulariser.
         base_value_loss: SAC's value loss without the regulariser.
     """
@@ -74,6 +78,8 @@ class _UpdateState:
     actor_latent: Optional[torch.Tensor] = None
     actor_next_latent: Optional[torch.Tensor] = None
     moment_loss: Optional[torch.Tensor] = None
+    kickstart_weight: float = 0.0
+    kickstart_loss: Optional[torch.Tensor] = None
     base_policy_loss: float = 0.0
     base_value_loss: float = 0.0
 
@@ -137,6 +143,11 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             self.stable_encoder = (
                 copy.deepcopy(self.actor.network_body).requires_grad_(False).eval()
             )
+        #: Kickstarting's teacher: the actor as it was when full training began (a frozen
+        #: copy, taken again at that update; checkpointed so that a resumed run keeps it).
+        self.kickstart_teacher: Optional[ModelRegActor] = None
+        if hyperparameters.kickstart_weight > 0:
+            self.kickstart_teacher = copy.deepcopy(self.actor).requires_grad_(False).eval()
         self._state: Optional[_UpdateState] = None
         self.update_count = SavedCount()
         self.reward_signal_update_count = SavedCount()
@@ -360,7 +371,21 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             state,
             base_applies=state.phase == FULL_PHASE,
         )
+        if state.kickstart_weight > 0:
+            state.kickstart_loss = self._kickstart_loss(state)
+            loss = loss + state.kickstart_weight * state.kickstart_loss
         return loss
+
+    def _kickstart_loss(self, state: _UpdateState) -> torch.Tensor:
+        """KL(teacher || policy) on the batch's observations (pre-tanh Gaussians)."""
+        teacher = cast(ModelRegActor, self.kickstart_teacher)
+        observations = cast(TransitionBatch, state.transitions).observations
+        with torch.no_grad():
+            teacher_encoding, _ = teacher.network_body(observations)
+            taught = teacher.action_model._continuous_distribution(teacher_encoding)
+        encoding = self.actor.network_body.policy_head(state.actor_latent)
+        student = self.actor.action_model._continuous_distribution(encoding)
+        return gaussian_kl(taught.mean, taught.std, student.mean, student.std)
 
     def sac_entropy_loss(self, log_probs: ActionLogProbs, loss_masks: torch.Tensor) -> torch.Tensor:
         """SAC's loss of the entropy coefficient; zero when it is kept fixed.
@@ -393,11 +418,16 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             )
         fit_losses = self._fit_dynamics_model(transitions) if transitions is not None else None
         step = self.policy.get_current_step()
+        updates = self.update_count.value
         state = _UpdateState(
             transitions=transitions,
             weight=self.dynamics.weight_at(step),
-            phase=self.hyperparameters.phase_of_update(self.update_count.value),
+            phase=self.hyperparameters.phase_of_update(updates),
         )
+        if self.kickstart_teacher is not None and state.phase == FULL_PHASE:
+            if updates == 0 or self.hyperparameters.phase_of_update(updates - 1) != FULL_PHASE:
+                self.kickstart_teacher.load_state_dict(self.actor.state_dict())
+            state.kickstart_weight = self.hyperparameters.kickstart_weight_after(updates)
         with self._handing_to_losses(state):
             stats = super().update(batch, num_sequences)
         self.update_count.value += 1
@@ -463,6 +493,9 @@ class SACModelRegOptimizer(TorchSACOptimizer):
                 moment_loss=state.moment_loss,
             )
         )
+        if state.kickstart_loss is not None:
+            stats["Losses/Kickstart KL"] = state.kickstart_loss.item()
+            stats["Policy/Kickstart Weight"] = state.kickstart_weight
         hyperparameters = self.hyperparameters
         if hyperparameters.binding_warmup_steps + hyperparameters.critic_warmup_steps > 0:
             stats["Policy/Warm-up Phase"] = float(_PHASE_NUMBERS[state.phase])
@@ -482,4 +515,6 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         modules.update(self.dynamics.modules())
         if self.stable_encoder is not None:
             modules["Optimizer:stable_encoder"] = self.stable_encoder
+        if self.kickstart_teacher is not None:
+            modules[KICKSTART_TEACHER_MODULE] = self.kickstart_teacher
         return modules
