@@ -3,14 +3,19 @@
 # and the new observations in the same episodes. Before training the actor's encoder is fitted
 # to the source's latents at the same time steps (alignment_data, written by
 # `mlagents-modelreg align 3DBall-source --source-env envs/3DBall --target-env envs/3DBallHard --out ...`),
-# as in 3DBallHard_time_aligned.yaml; then the source's heads are loaded and trained on (policy
-# head, V's head, entropy coefficient), the frozen source model regularises both encoders as in
-# 3DBallHard_transfer.yaml (lambda 10 falling to 0; V's encoder is bound by it, since its head
-# reads the source's V latents, which the pairs do not hold), and for critic_warmup_steps the
-# critics alone learn while the loaded policy acts.
+# 10000 batches of 256 pairs; then the source's heads are loaded and trained on (policy head,
+# V's head, entropy coefficient); for critic_warmup_steps the critics alone learn while the
+# loaded policy acts; then SAC trains everything, with the KL divergence from the policy it
+# began with added to the policy loss (kickstart_weight 10, falling linearly to 0 at the end
+# of the budget).
 #   mlagents-learn trainer_configs/3DBallHard_time_aligned_reuse.yaml --env=envs/3DBallHard --run-id=3DBallHard-time_aligned_reuse --no-graphics
-# The other settings are those of 3DBallHard_transfer.yaml (the authors' fork, see there); the
-# reuse keys and what they were chosen on: docs/results/3dball/README.md ("Transfer that pays").
+# The values were chosen on the screen in docs/results/3dball/README.md ("Transfer that pays",
+# seeds 0 and 1, 100k steps): 1000 alignment batches left the fit short (jump start 3.9 vs 50-100
+# with 10000); the frozen model (lambda 10) pulled the aligned encoder away within 8k steps
+# (lambda 0 here); without kickstarting full SAC lost the loaded policy within 4-8k steps, and
+# with it the policy held for as long as the weight lasted. The other settings are those of
+# 3DBallHard_transfer.yaml (the authors' fork, see there). Declared for the 5-seed runs
+# (seeds 10-14) on 2026-12-24.
 behaviors:
   3DBallHard:
     trainer_type: sac_modelreg
@@ -28,15 +33,16 @@ behaviors:
       mode: time_aligned_reuse
       transfer_from: 3DBall-source
       alignment_data: results/3DBall-source/alignment-3DBallHard.npz
-      alignment_epochs: 1000
+      alignment_epochs: 10000
       alignment_batch_size: 256
-      regularizer_weight: 10.0
-      regularizer_weight_schedule: linear
+      regularizer_weight: 0.0
       latent_size: 8
       policy_head_layers: 2
       detach_next_latent: false
       binding_warmup_steps: 0
       critic_warmup_steps: 10000
+      kickstart_weight: 10.0
+      kickstart_steps: 290000
       regularize_critic: true
     network_settings:
       normalize: false
