@@ -1,0 +1,19 @@
+# HalfCheetah -> HalfCheetahMoreSensor with the variant the 3DBallHard screen kept
+# (time_aligned_reuse, docs/results/3dball/README.md), seeds 0-2 at 200k target steps, from the
+# kept 300k sources (docs/results/mujoco/kept), beside the committed transfer and single runs
+# of the same seeds (docs/results/mujoco/runs). Declared on 2026-12-24, not yet run: about 2.6 h
+# per target two at a time (the 200k targets' pace). Run the same command again to go on:
+#   mlagents-modelreg experiment trainer_configs/grids/halfcheetah_reuse.yaml --results-dir <dir> \
+#       --curves-dir docs/results/mujoco/runs --keep-runs docs/results/mujoco/kept
+name: halfcheetah-reuse
+workers: 2
+retries: 1
+scenarios:
+  halfcheetah:
+    methods: [time_aligned_reuse]
+    seeds: [0, 1, 2]
+    source_steps: 300000
+    target_steps: 200000
+    report_at: [50000, 100000, 150000, 200000]
+    source_overrides: {save_replay_buffer: true}
+    overrides: {save_replay_buffer: true}
