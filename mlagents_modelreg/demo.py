@@ -1,9 +1,12 @@
 """`make demo`: a short, real transfer run on the 3DBall stand-ins.
 
-Trains the 3DBall source with sac_modelreg, then 3DBallHard twice at the same time: with the
-transferred dynamics model ("transfer") and from scratch ("single"), all through
+Trains the 3DBall source with sac_modelreg, records pairs of its observations and 3DBallHard's
+at the same steps (`mlagents-modelreg align`), then trains 3DBallHard twice at the same time:
+reusing the source's policy on an encoder fitted to the pairs ("time_aligned_reuse", the mode
+to take when a game can emit both observations) and from scratch ("single"), all through
 mlagents-learn. It prints each run's progress, ends with each method's return at fixed steps
-and the steps it needed to reach a return threshold, and writes a PNG of both curves.
+and the steps it needed to reach a return threshold (90: 90% of the source's 100), and writes
+a PNG of both curves.
 
 One seed shows one draw: on this task the runs of one method differ a lot from seed to seed
 (see docs/results/3dball/ for the 5-seed figures), so the demo shows what a run looks like,
@@ -23,7 +26,9 @@ from mlagents_modelreg.paths import RESULTS_DIR
 from mlagents_modelreg.runs import RunResult, RunSpec, run, run_parallel
 
 SOURCE_ID = "demo-3DBall-source"
-TARGET_METHODS = ("transfer", "single")
+TARGET_METHODS = ("time_aligned_reuse", "single")
+#: The pairs that time_aligned_reuse is fitted to, in the source's run folder.
+ALIGNMENT_FILE = "alignment-3DBallHard.npz"
 
 
 class Progress:
@@ -49,15 +54,18 @@ class Progress:
         )
 
 
-def _target_spec(method: str, steps: int, seed: int) -> RunSpec:
+def _target_spec(method: str, steps: int, seed: int, alignment: Path) -> RunSpec:
     return RunSpec(
         f"3DBallHard_{method}.yaml",
         "3DBallHard",
         f"demo-3DBallHard-{method}",
         steps,
         seed,
-        transfer_from=SOURCE_ID if method == "transfer" else None,
+        transfer_from=SOURCE_ID,
         summary_freq=6000,
+        overrides={"alignment_data": str(alignment.resolve())}
+        if method.startswith("time_aligned")
+        else None,
     )
 
 
@@ -112,12 +120,26 @@ def plot_curves(source: Curve, curves: dict[str, Curve], destination: Path) -> P
     return destination
 
 
+def _align(source: RunResult, out: Path, seed: int) -> str:
+    """Writes the pairs of the source's and 3DBallHard's observations; returns align's report."""
+    from mlagents_modelreg.alignment_rollouts import write_alignment
+    from mlagents_modelreg.paths import ENV_DIR
+
+    return write_alignment(
+        str(source.run_dir),
+        source_env=str(ENV_DIR / "3DBall"),
+        target_env=str(ENV_DIR / "3DBallHard"),
+        out=out,
+        seed=seed,
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     """Runs the demo; returns the process exit status."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--source-steps", type=int, default=80000)
     parser.add_argument("--target-steps", type=int, default=120000)
-    parser.add_argument("--threshold", type=float, default=50.0)
+    parser.add_argument("--threshold", type=float, default=90.0)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--results-dir", type=Path, default=RESULTS_DIR)
     parser.add_argument("--base-port", type=int, default=5105)
@@ -129,10 +151,13 @@ def main(argv: list[str] | None = None) -> int:
     source = RunSpec(
         "3DBall.yaml", "3DBall", SOURCE_ID, args.source_steps, args.seed, summary_freq=6000
     )
-    targets = [_target_spec(method, args.target_steps, args.seed) for method in TARGET_METHODS]
+    alignment = args.results_dir / SOURCE_ID / ALIGNMENT_FILE
+    targets = [
+        _target_spec(method, args.target_steps, args.seed, alignment) for method in TARGET_METHODS
+    ]
     progress = Progress({spec.run_id: spec.max_steps for spec in [source, *targets]})
 
-    print(f"[demo] 1/2 source: {source.max_steps} steps of 3DBall (8 observations)", flush=True)
+    print(f"[demo] 1/3 source: {source.max_steps} steps of 3DBall (8 observations)", flush=True)
     source_result = run(
         source,
         results_dir=args.results_dir,
@@ -146,9 +171,11 @@ def main(argv: list[str] | None = None) -> int:
         )
         return 1
     print(f"[demo]   done in {source_result.wall_seconds:.0f} s", flush=True)
+    print("[demo] 2/3 pairs: the source plays 3DBall, 3DBallHard replays its actions", flush=True)
+    print(_align(source_result, alignment, args.seed), flush=True)
     print(
-        f"[demo] 2/2 targets, side by side: {args.target_steps} steps each of 3DBallHard "
-        "(no velocity, 9 stacked frames), transfer and single",
+        f"[demo] 3/3 targets, side by side: {args.target_steps} steps each of 3DBallHard "
+        "(no velocity, 9 stacked frames), time_aligned_reuse and single",
         flush=True,
     )
     for spec in targets:
@@ -182,7 +209,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     plot = plot_curves(source_curve, curves, args.results_dir / "demo-curves.png")
     print(f"Total wall time: {time.monotonic() - start:.0f} s")
-    print("One seed is one draw; docs/results/3dball/summary.md has the 5-seed figures.")
+    print("One seed is one draw; docs/results/3dball/reuse/summary.md has the 5-seed figures.")
     print(f"Curves:       {plot}")
     print(f"Results:      {args.results_dir}/<run-id>/ (run_logs/timers.json, configuration.yaml)")
     print(f"TensorBoard:  tensorboard --logdir {args.results_dir}")

@@ -56,3 +56,13 @@ def test_summary_lines_are_read_from_the_log_once(tmp_path: Path) -> None:
         handle.write(" of Reward: 0.1. Training.\n")
     found, _ = _new_summaries(log, offset)
     assert found == [(12000, -0.5)]
+
+
+def test_the_reuse_target_reads_the_pairs_and_single_does_not(tmp_path: Path) -> None:
+    pairs = tmp_path / "demo-3DBall-source" / demo.ALIGNMENT_FILE
+    reuse = demo._target_spec("time_aligned_reuse", 1000, 0, pairs)
+    single = demo._target_spec("single", 1000, 0, pairs)
+    assert reuse.config == "3DBallHard_time_aligned_reuse.yaml"
+    assert reuse.transfer_from == demo.SOURCE_ID
+    assert reuse.overrides == {"alignment_data": str(pairs.resolve())}
+    assert single.overrides is None
