@@ -199,12 +199,14 @@ def _print_status(
 def _experiment(args: argparse.Namespace) -> int:
     from mlagents.trainers.exception import TrainerConfigError
 
+    from mlagents_modelreg import children
     from mlagents_modelreg.experiment import (
         GridError,
         default_results_dir,
         describe,
         load_grid,
         run_grid,
+        stopped_line,
     )
     from mlagents_modelreg.ray_runs import RayUnavailableError
     from mlagents_modelreg.torch_threads import torch_threads
@@ -230,19 +232,23 @@ def _experiment(args: argparse.Namespace) -> int:
             return _print_status(grid, results_dir, args.keep_runs, args.only)
         torch_threads()  # a bad value would fail every run after its retries: refuse it once
         print(describe(grid), flush=True)
-        failures = run_grid(
-            grid,
-            results_dir,
-            base_port=args.base_port,
-            print_line=lambda line: print(line, flush=True),
-            ray_address=args.ray,
-            curves_dir=args.curves_dir,
-            keep_runs=args.keep_runs,
-            only=args.only,
-        )
+        with children.stop_handlers(lambda line: print(line, flush=True)):
+            failures = run_grid(
+                grid,
+                results_dir,
+                base_port=args.base_port,
+                print_line=lambda line: print(line, flush=True),
+                ray_address=args.ray,
+                curves_dir=args.curves_dir,
+                keep_runs=args.keep_runs,
+                only=args.only,
+            )
     except (GridError, RayUnavailableError, TrainerConfigError) as error:
         print(f"mlagents-modelreg experiment: {error}", file=sys.stderr)
         return 1
+    except children.RunsStoppedError as stopped:
+        print(f"mlagents-modelreg experiment: {stopped_line(stopped)}", file=sys.stderr)
+        return 130 if stopped.reason.startswith("SIGINT") else 143
     if failures:
         print(
             f"{len(failures)} run(s) failed; their logs are listed in failed.txt", file=sys.stderr

@@ -52,12 +52,21 @@ from typing import Any, Optional
 import attr
 import yaml
 
+from mlagents_modelreg.children import RunsStoppedError
 from mlagents_modelreg.episode_log import read_episode_returns
+from mlagents_modelreg.folder_lock import GRID_LOCK, FolderHeldError, FolderLock, acquire
 from mlagents_modelreg.kept_runs import is_kept, keep_run, restore_run
 from mlagents_modelreg.paths import CONFIG_DIR, ENV_DIR
 from mlagents_modelreg.report import read_run, report, write_curve_file
-from mlagents_modelreg.run_folder import final_step
-from mlagents_modelreg.runs import NOT_STARTED, RunResult, RunSpec, run_parallel
+from mlagents_modelreg.run_folder import checkpoint_step, final_step
+from mlagents_modelreg.runs import (
+    HELD,
+    NOT_STARTED,
+    STOPPED_BEFORE_START,
+    RunResult,
+    RunSpec,
+    run_parallel,
+)
 from mlagents_modelreg.scenarios import METHOD_MODES, METHODS_WITH_SOURCE, SCENARIOS, Scenario
 from mlagents_modelreg.settings import DQNModelRegSettings, SACModelRegSettings
 
@@ -513,6 +522,8 @@ class Progress:
             status = "ok"
         elif result.returncode == NOT_STARTED:
             status = f"not started, {result.spec.after} failed"
+        elif result.returncode == HELD:
+            status = f"NOT STARTED, {result.note}"
         else:
             status = f"FAILED ({result.log_path})"
         status += "" if ok or final else ", retrying"
@@ -545,6 +556,8 @@ def _run_with_retries(
         """Whether a failed result gets no retry: its run, or the run it waits for, is out."""
         if result.returncode == NOT_STARTED:
             return result.spec.after in given_up
+        if result.returncode == HELD:  # another process trains it: no retry would start it
+            return True
         return attempts[result.spec.run_id] > grid.retries
 
     def ended(result: RunResult) -> None:
@@ -698,10 +711,22 @@ def check_folder_holds(results_dir: Path, grid: Grid) -> None:
         )
 
 
-def _claim(results_dir: Path, grid: Grid) -> None:
+def _claim(results_dir: Path, grid: Grid, print_line: Callable[[str], None]) -> FolderLock:
+    """Holds the results folder for this process (mlagents_modelreg.folder_lock), for `grid`.
+
+    Raises:
+        GridError: Another live process holds the folder, or it holds another grid.
+    """
     check_folder_holds(results_dir, grid)
     results_dir.mkdir(parents=True, exist_ok=True)
+    try:
+        lock = acquire(results_dir, GRID_LOCK, warn=print_line)
+    except FolderHeldError as error:
+        raise GridError(
+            f"{error}; two grids on one results folder would train each run twice"
+        ) from None
     (results_dir / GRID_COPY).write_text(grid.text)
+    return lock
 
 
 def run_grid(
@@ -736,16 +761,19 @@ def run_grid(
             the report every run folder with a curve.
 
     Raises:
-        GridError: The folder holds another grid, or `only` selects no run or a target
-            without its source; raised before any run starts.
+        GridError: The folder holds another grid, another live process holds it
+            (``grid.lock``), or `only` selects no run or a target without its source; raised
+            before any run starts.
+        RunsStoppedError: A stop came (SIGTERM or Ctrl-C, mlagents_modelreg.children): the runs
+            that were running saved and ended, no other started.
     """
-    _claim(results_dir, grid)
+    lock = _claim(results_dir, grid, print_line)
     disconnect: Optional[Callable[[], None]] = None
-    if ray_address is not None:
-        from mlagents_modelreg.ray_runs import connect
-
-        disconnect = connect(ray_address)
     try:
+        if ray_address is not None:
+            from mlagents_modelreg.ray_runs import connect
+
+            disconnect = connect(ray_address)
         return _run_scenarios(
             grid,
             results_dir,
@@ -760,6 +788,7 @@ def run_grid(
     finally:
         if disconnect is not None:
             disconnect()
+        lock.release()
 
 
 def _run_scenarios(
@@ -889,4 +918,30 @@ def describe(grid: Grid) -> str:
         f"{p.name}: {', '.join(p.methods)} x seeds {list(p.seeds)}; source {p.source_steps}, "
         f"target {p.target_steps} steps"
         for p in grid.scenarios
+    )
+
+
+def stopped_line(stopped: RunsStoppedError) -> str:
+    """The one line a stopped grid ends with: which runs saved at which step, how to go on."""
+    saved, unsaved = [], []
+    for result in stopped.results:
+        if result.returncode in (HELD, NOT_STARTED, STOPPED_BEFORE_START):
+            continue
+        behavior = result.spec.env
+        step = final_step(result.run_dir, behavior) if result.returncode == 0 else None
+        if step is not None:
+            saved.append(f"{result.spec.run_id} at step {step}")
+            continue
+        last = checkpoint_step(result.run_dir, behavior)
+        unsaved.append(
+            f"{result.spec.run_id} (exit status {result.returncode}, "
+            + (f"last checkpoint at step {last}" if last is not None else "no checkpoint")
+            + f"; {result.log_path})"
+        )
+    parts = [f"saved {', '.join(saved)}"] if saved else ["no run was training"]
+    if unsaved:
+        parts.append(f"NOT saved: {', '.join(unsaved)}")
+    return (
+        f"stopped by {stopped.reason}: {'; '.join(parts)}; run the same command again to go on"
+        " (saved runs resume from their step, finished ones are skipped)"
     )

@@ -15,7 +15,10 @@ def get_trainer_types() -> tuple[dict[str, Any], dict[str, Any]]:
     Python and packages; and, since mlagents-learn loads plugins before it creates any
     environment, adjusts ML-Agents for the whole run:
     - stock trainers export ONNX with ML-Agents' opset-9 exporter (mlagents_modelreg.export);
-    - SIGTERM saves as Ctrl-C does, workers die with the trainer (mlagents_modelreg.signals);
+    - SIGTERM saves as Ctrl-C does, workers die with the trainer, and a trainer started by
+      `mlagents-modelreg experiment` dies with it (mlagents_modelreg.signals);
+    - the run folder is inside --results-dir and trained by this process alone
+      (mlagents_modelreg.run_guard);
     - the trainer's gRPC port listens on localhost only and parses observations fast
       (mlagents_modelreg.grpc_bind);
     - the trainer blocks instead of spinning while it waits for its environment workers
@@ -37,6 +40,10 @@ def get_trainer_types() -> tuple[dict[str, Any], dict[str, Any]]:
 
     export_stock_policies_with_legacy_exporter()
     signals.install()
+    if signals.is_mlagents_learn(sys.argv[0]):  # not a program that merely loads the plugins
+        from mlagents_modelreg import run_guard
+
+        run_guard.install()
     grpc_bind.install()
     env_manager.install()
     allocator.start_releasing_free_memory()

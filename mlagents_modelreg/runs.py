@@ -22,7 +22,10 @@ from typing import Any, Optional
 
 import yaml
 
+from mlagents_modelreg import children
+from mlagents_modelreg.children import RunsStoppedError, StopRequestedError
 from mlagents_modelreg.episode_log import read_episode_returns
+from mlagents_modelreg.folder_lock import RUN_LOCK, live_holder
 from mlagents_modelreg.paths import CONFIG_DIR, ENV_DIR
 
 
@@ -68,6 +71,15 @@ class RunSpec:
 NOT_STARTED = -2
 """RunResult.returncode of a run that did not start because the run it waits for failed."""
 
+HELD = -3
+"""RunResult.returncode of a run not started because another live process holds its folder."""
+
+STOPPED_BEFORE_START = -4
+"""RunResult.returncode of a run not started because the runs were stopped (a signal)."""
+
+#: How long a run asked to stop (SIGTERM) may take to save before it is killed.
+SAVE_TIMEOUT_S = 900.0
+
 
 @dataclass(frozen=True)
 class RunResult:
@@ -76,10 +88,13 @@ class RunResult:
     Attributes:
         spec: The run.
         returncode: mlagents-learn's exit status; :data:`NOT_STARTED` for a run that did not
-            start because the run it waits for failed.
+            start because the run it waits for failed, :data:`HELD` for one whose folder
+            another live process holds, :data:`STOPPED_BEFORE_START` for one a stop came
+            before.
         wall_seconds: Wall time of the run.
         run_dir: results/<run_id>.
         log_path: mlagents-learn's console output.
+        note: Why a run did not start (None for a run that started).
     """
 
     spec: RunSpec
@@ -87,6 +102,7 @@ class RunResult:
     wall_seconds: float
     run_dir: Path
     log_path: Path
+    note: Optional[str] = None
 
 
 def write_config(spec: RunSpec, destination: Path) -> Path:
@@ -344,15 +360,43 @@ def run(
             (needs `quiet`: the summaries are read from the log).
 
     Returns:
-        The run's result; a failed run is reported, not raised.
+        The run's result; a failed run is reported, not raised. A run whose folder another
+        live process holds (mlagents_modelreg.folder_lock) is not started, and nothing of it
+        (config, log) is written.
     """
-    config_path = write_config(spec, results_dir / "configs" / f"{spec.run_id}.yaml")
     log_path = results_dir / "logs" / f"{spec.run_id}.log"
+    run_dir = results_dir / spec.run_id
+    holder = live_holder(run_dir, RUN_LOCK)
+    if holder is not None:
+        note = f"not started: {holder.describe()} trains it ({run_dir / RUN_LOCK})"
+        return RunResult(spec, HELD, 0.0, run_dir, log_path, note)
+    if children.stopped_by() is not None:
+        return _stopped_before_start(spec, results_dir)
+    config_path = write_config(spec, results_dir / "configs" / f"{spec.run_id}.yaml")
     log_path.parent.mkdir(parents=True, exist_ok=True)
     if on_progress is not None and not quiet:
         raise ValueError("on_progress: expected quiet=True (progress is read from the log)")
     with port_reserved(base_port) as port:
-        return _run_on_port(spec, results_dir, port, config_path, log_path, quiet, on_progress)
+        try:
+            return _run_on_port(spec, results_dir, port, config_path, log_path, quiet, on_progress)
+        except StopRequestedError:
+            return _stopped_before_start(spec, results_dir)
+
+
+def _stopped_before_start(spec: RunSpec, results_dir: Path) -> RunResult:
+    log_path = results_dir / "logs" / f"{spec.run_id}.log"
+    note = f"not started: stopped by {children.stopped_by()}"
+    return RunResult(spec, STOPPED_BEFORE_START, 0.0, results_dir / spec.run_id, log_path, note)
+
+
+def _stop_and_wait(process: subprocess.Popen) -> None:
+    """Asks a run to save and end (SIGTERM), waits for it, kills it if it takes too long."""
+    try:
+        process.send_signal(signal.SIGTERM)
+        process.wait(timeout=SAVE_TIMEOUT_S)
+    except (subprocess.TimeoutExpired, KeyboardInterrupt):
+        process.kill()
+        process.wait(timeout=30)
 
 
 def _run_on_port(
@@ -378,7 +422,8 @@ def _run_on_port(
     environment = dict(os.environ, MLAGENTS_MODELREG_PYTHON=sys.executable)
     start = time.monotonic()
     with open(log_path, "a" if spec.resume else "w") as log:
-        process = subprocess.Popen(
+        # Its own process group, dying with this process (mlagents_modelreg.children).
+        process = children.start(
             command,
             stdout=log if quiet else None,
             stderr=subprocess.STDOUT if quiet else None,
@@ -389,9 +434,9 @@ def _run_on_port(
                 process, spec, results_dir / spec.run_id / spec.env, log_path, on_progress
             )
         finally:
-            if process.poll() is None:
-                process.kill()
-                process.wait(timeout=30)  # its port is free before the lock is let go
+            if process.poll() is None:  # an error or Ctrl-C here: the run saves first
+                _stop_and_wait(process)  # its port is free before the lock is let go
+            children.forget(process)
     return RunResult(
         spec=spec,
         returncode=returncode,
@@ -515,6 +560,11 @@ def run_parallel(
 
     Returns:
         The results, in the order of `specs`.
+
+    Raises:
+        RunsStoppedError: A stop came (mlagents_modelreg.children.stop, on SIGTERM or Ctrl-C): no
+            run started after it, the running ones were asked to save, and all ended; it
+            carries their results (on_done is not called for them).
     """
 
     def one(index: int, spec: RunSpec) -> RunResult:
@@ -536,14 +586,22 @@ def run_parallel(
         if on_done is not None:
             on_done(result)
 
+    stopped: dict[int, RunResult] = {}
     with ThreadPoolExecutor(max_workers=workers) as pool:
         pending: dict[Future[RunResult], int] = {}
         while schedule or pending:
-            while len(pending) < workers and (index := schedule.pop_ready()) is not None:
+            while (
+                children.stopped_by() is None
+                and len(pending) < workers
+                and (index := schedule.pop_ready()) is not None
+            ):
                 if before_start is not None:
                     before_start(specs[index])
                 pending[pool.submit(one, index, specs[index])] = index
-            if not pending:  # unreachable: Schedule refuses runs that wait in a cycle
+            if not pending:
+                if children.stopped_by() is not None:
+                    break
+                # unreachable: Schedule refuses runs that wait in a cycle
                 raise RuntimeError("run_parallel: runs wait, none can start")
             done, _ = wait(pending, return_when=FIRST_COMPLETED)
             for future in done:
@@ -553,7 +611,14 @@ def run_parallel(
                 except Exception:  # one run's error must not hide the others' results
                     note = f"the run could not be started or waited for:\n{format_exc()}"
                     result = _noted(specs[index], 1, note, results_dir)
+                if children.stopped_by() is not None:
+                    if result.returncode != STOPPED_BEFORE_START:
+                        stopped[index] = result
+                    continue
                 ended(index, result)
                 for blocked in schedule.end(index, result.returncode == 0):
                     ended(blocked, not_started(specs[blocked], specs[index], results_dir))
+    reason = children.stopped_by()
+    if reason is not None:
+        raise RunsStoppedError(reason, [stopped[i] for i in sorted(stopped)])
     return [results[i] for i in range(len(specs))]

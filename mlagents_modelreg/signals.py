@@ -8,7 +8,9 @@ while the first is being handled is ignored, so that the save it started can fin
 
 ML-Agents' environment workers are child processes that outlive a SIGKILLed trainer and keep
 its port. Each worker forked by the trainer asks Linux for SIGTERM when its parent dies
-(PR_SET_PDEATHSIG), which closes its environment as Ctrl-C does.
+(PR_SET_PDEATHSIG), which closes its environment as Ctrl-C does. An mlagents-learn started by
+`mlagents-modelreg experiment` asks the same for itself, so that it saves and ends when the
+grid dies (mlagents_modelreg.children).
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ from types import FrameType
 from typing import Optional
 
 from mlagents_envs.logging_util import get_logger
+
+from mlagents_modelreg import children
 
 logger = get_logger(__name__)
 
@@ -82,5 +86,6 @@ def install() -> bool:
     signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
     if sys.platform.startswith("linux"):
         os.register_at_fork(after_in_child=_die_with_parent)
+    children.die_with_parent()
     _installed = True
     return True

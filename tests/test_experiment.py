@@ -728,3 +728,51 @@ def test_only_accepts_a_finished_target_whose_source_is_gone(tmp_path, monkeypat
     fake.started.clear()
     run_grid(grid, tmp_path / "b", keep_runs=keep, only=["3DBallHard-*-s0"], **QUIET)
     assert fake.started == []
+
+
+def test_a_results_folder_another_live_grid_holds_is_refused_before_any_run(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from test_folder_lock import _holder_process
+
+    from mlagents_modelreg.folder_lock import GRID_LOCK
+
+    grid = load_grid(_grid(tmp_path, GOOD))
+    results = tmp_path / "results"
+    results.mkdir()
+    fake = FakeRuns({}).install(monkeypatch)
+    holder = _holder_process(results, GRID_LOCK)
+    try:
+        with pytest.raises(GridError, match=f"held by pid {holder.pid} on host .*twice"):
+            run_grid(grid, results, **QUIET)
+    finally:
+        holder.kill()
+        holder.wait()
+    assert fake.started == []
+    # Its holder gone, the folder is taken over (with a warning) and the grid runs.
+    lines: list[str] = []
+    assert run_grid(grid, results, print_line=lines.append, run_reports=False) == []
+    assert any(f"stale lock: pid {holder.pid}" in line for line in lines)
+    assert not (results / GRID_LOCK).exists()
+
+
+def test_a_run_another_process_holds_is_not_started_nor_retried_and_its_targets_wait(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    grid = load_grid(_grid(tmp_path, GOOD))
+    fake = FakeRuns({}).install(monkeypatch)
+    held = "3DBall-source-s0"
+    real_run = fake.run
+
+    def run(spec: RunSpec, *, results_dir: Path, **kwargs: Any) -> RunResult:
+        if spec.run_id == held:
+            note = "not started: pid 99 on host h trains it"
+            return RunResult(spec, runs.HELD, 0.0, results_dir / held, results_dir / "x.log", note)
+        return real_run(spec, results_dir=results_dir, **kwargs)
+
+    monkeypatch.setattr(runs, "run", run)
+    lines: list[str] = []
+    failures = run_grid(grid, tmp_path / "results", print_line=lines.append, run_reports=False)
+    assert {f.spec.run_id for f in failures} == {held, "3DBallHard-transfer-s0"}
+    assert sum(held in line and "NOT STARTED, not started: pid 99" in line for line in lines) == 1
+    assert "3DBallHard-transfer-s0" not in fake.started

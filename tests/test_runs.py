@@ -7,6 +7,7 @@ import signal
 import socket
 import subprocess
 import sys
+import threading
 from pathlib import Path
 
 import pytest
@@ -241,3 +242,81 @@ def test_a_run_beside_another_on_its_port_moves_over(tmp_path: Path) -> None:
     assert result.returncode == 0, result.log_path.read_text()[-2000:]
     used = yaml.safe_load((result.run_dir / "configuration.yaml").read_text())
     assert used["env_settings"]["base_port"] > port
+
+
+#: A stand-in for mlagents-learn: makes its run folder, and on SIGTERM saves as the real one
+#: does (training_status.json with the final step) and exits 0.
+_FAKE_LEARN = """
+import json, signal, sys, time
+from pathlib import Path
+options = dict(a[2:].split("=", 1) for a in sys.argv[1:] if "=" in a)
+run = Path(options["results-dir"]) / options["run-id"]
+(run / "run_logs").mkdir(parents=True, exist_ok=True)
+def save(signum, frame):
+    status = {"CartPoleV0": {"final_checkpoint": {"steps": 4200}}}
+    (run / "run_logs" / "training_status.json").write_text(json.dumps(status))
+    sys.exit(0)
+signal.signal(signal.SIGTERM, save)
+(run / "started").write_text("")
+time.sleep(600)
+"""
+
+
+def test_a_stop_asks_the_running_runs_to_save_and_starts_no_other(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from mlagents_learn_helpers import wait_for
+
+    from mlagents_modelreg import children
+    from mlagents_modelreg.children import RunsStoppedError
+    from mlagents_modelreg.experiment import stopped_line
+
+    monkeypatch.setattr(runs, "mlagents_learn_command", lambda: [sys.executable, "-c", _FAKE_LEARN])
+    specs = [RunSpec("CartPole.yaml", "CartPoleV0", f"run-{i}", max_steps=100) for i in range(3)]
+
+    def stop_once_two_run() -> None:
+        both = [tmp_path / f"run-{i}" / "started" for i in (0, 1)]
+        assert wait_for(lambda: all(p.exists() for p in both), 60)
+        children.stop("SIGTERM")
+
+    stopper = threading.Thread(target=stop_once_two_run)
+    stopper.start()
+    try:
+        with pytest.raises(RunsStoppedError) as stopped:
+            run_parallel(specs, results_dir=tmp_path, base_port=free_port(), workers=2)
+    finally:
+        stopper.join()
+        children.reset()
+    results = sorted(stopped.value.results, key=lambda r: r.spec.run_id)
+    assert [(r.spec.run_id, r.returncode) for r in results] == [("run-0", 0), ("run-1", 0)]
+    assert not (tmp_path / "run-2").exists()
+    line = stopped_line(stopped.value)
+    assert line.startswith("stopped by SIGTERM: saved run-0 at step 4200, run-1 at step 4200;")
+    assert "run the same command again" in line
+
+
+def test_a_run_another_live_process_holds_is_not_started_and_nothing_of_it_written(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from test_folder_lock import _holder_process
+
+    from mlagents_modelreg.folder_lock import RUN_LOCK
+
+    started: list[object] = []
+    monkeypatch.setattr(runs, "_run_on_port", lambda *args: started.append(args))
+    (tmp_path / "orphan").mkdir()
+    log = tmp_path / "logs" / "orphan.log"
+    log.parent.mkdir()
+    log.write_text("the orphan's own log\n")
+    holder = _holder_process(tmp_path / "orphan", RUN_LOCK)
+    try:
+        spec = RunSpec("CartPole.yaml", "CartPoleV0", "orphan", max_steps=100)
+        result = runs.run(spec, results_dir=tmp_path, base_port=free_port())
+    finally:
+        holder.kill()
+        holder.wait()
+    assert result.returncode == runs.HELD
+    assert result.note is not None and f"pid {holder.pid} on host" in result.note
+    assert started == []
+    assert log.read_text() == "the orphan's own log\n"
+    assert not (tmp_path / "configs").exists()
