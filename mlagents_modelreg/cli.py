@@ -4,6 +4,7 @@
         [--model SOURCE]
     mlagents-modelreg align SOURCE --source-env envs/3DBall --target-env envs/3DBallHard --out F
     mlagents-modelreg report RESULTS_DIR [--out DIR] [--at 120000 240000] [--threshold 50]
+        [--strict]
     mlagents-modelreg evaluate RUN/BEHAVIOUR.onnx --env envs/NAME [--episodes 10] [--seed 0]
         [--behavior NAME] [--stochastic]
     mlagents-modelreg experiment GRID.yaml [--results-dir DIR] [--curves-dir DIR]
@@ -91,6 +92,12 @@ def _parser() -> argparse.ArgumentParser:
         "the rank tests need the baseline among them",
     )
     compare.add_argument("--title", help="the summary's heading (default: the folder's name)")
+    compare.add_argument(
+        "--strict",
+        action="store_true",
+        help="write nothing and exit 1 if a file of a run cannot be read (without it: a "
+        "warning per file, and the run left out and counted in the summary)",
+    )
     compare.add_argument(
         "--name",
         help="added to each output's name (summary-NAME.md, curves-NAME.png, curves-NAME.csv)",
@@ -324,7 +331,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 1
         print(result.summary())
     elif args.command == "report":
-        from mlagents_modelreg.report import ReportOptionError, report
+        from mlagents_modelreg.report import ReportOptionError, UnreadableDataError, report
 
         try:
             paths = report(
@@ -337,8 +344,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                 groups=args.groups,
                 title=args.title,
                 name=args.name,
+                strict=args.strict,
             )
-        except (FileNotFoundError, ReportOptionError) as error:
+        except (FileNotFoundError, ReportOptionError, UnreadableDataError) as error:
             print(f"mlagents-modelreg report: {error}", file=sys.stderr)
             return 1
         print(paths[1].read_text())

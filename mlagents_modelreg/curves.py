@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import glob
 import os
+import struct
 from dataclasses import dataclass
+from typing import Optional
 
 from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+from tensorboard.compat.tensorflow_stub.pywrap_tensorflow import masked_crc32c
 
 RETURN_TAG = "Environment/Cumulative Reward"
 
@@ -77,3 +80,55 @@ def read_curve(behavior_dir: str, tag: str = RETURN_TAG) -> Curve:
     for first_step, _, values in sorted(pieces, key=lambda piece: (piece[0], piece[1])):
         history = [point for point in history if point[0] < first_step] + values
     return Curve(tuple(step for step, _ in history), tuple(value for _, value in history))
+
+
+@dataclass(frozen=True)
+class EventFileProblem:
+    """Why an event file could not be read whole.
+
+    Attributes:
+        reason: What is wrong, with the byte offset.
+        cut_off: Only its last record is cut off (a process killed while writing it, or one
+            still writing): the records before it are read, and no data was lost but the last.
+    """
+
+    reason: str
+    cut_off: bool
+
+
+def event_file_problem(path: str) -> Optional[EventFileProblem]:
+    """Checks an event file's records (length, CRCs) as TensorBoard writes them.
+
+    TensorBoard's reader stops at the first bad record without a word, so that a corrupt
+    file silently loses every summary after it; this says so.
+
+    Returns:
+        None for a whole file; otherwise what is wrong and where.
+    """
+    try:
+        with open(path, "rb") as file:
+            data = file.read()
+    except OSError as error:
+        return EventFileProblem(f"cannot be read ({error.strerror or error})", cut_off=False)
+    offset, size = 0, len(data)
+    while offset < size:
+        if size - offset < 12:
+            return EventFileProblem(f"ends in a cut-off record at byte {offset} of {size}", True)
+        header = data[offset : offset + 8]
+        (length,) = struct.unpack("<Q", header)
+        (header_crc,) = struct.unpack("<I", data[offset + 8 : offset + 12])
+        if masked_crc32c(header) != header_crc:
+            return EventFileProblem(
+                f"corrupt: the record at byte {offset} of {size} fails its length check", False
+            )
+        end = offset + 12 + length + 4
+        if end > size:
+            return EventFileProblem(f"ends in a cut-off record at byte {offset} of {size}", True)
+        record = data[offset + 12 : offset + 12 + length]
+        (record_crc,) = struct.unpack("<I", data[end - 4 : end])
+        if masked_crc32c(record) != record_crc:
+            return EventFileProblem(
+                f"corrupt: the record at byte {offset} of {size} fails its data check", False
+            )
+        offset = end
+    return None

@@ -109,3 +109,34 @@ def read_episode_rows(behavior_dir: str) -> list[tuple[int, float]]:
                     rows = []
                 rows.append(row)
     return rows
+
+
+def episode_file_problems(behavior_dir: str) -> list[str]:
+    """What in a run's episodes.csv cannot be read: one line per bad line, where and why.
+
+    The header, a last line without its newline (cut off, or being written) and a missing
+    file are not problems; :func:`read_episode_rows` leaves a bad line out without a word.
+    """
+    path = os.path.join(behavior_dir, EPISODES_FILE)
+    try:
+        with open(path, "rb") as file:
+            raw = file.read()
+    except FileNotFoundError:
+        return []
+    except OSError as error:
+        return [f"{path}: cannot be read ({error.strerror or error})"]
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        return [f"{path}: expected UTF-8 text, got byte {raw[error.start]:#x} at {error.start}"]
+    problems = []
+    lines = text.splitlines(keepends=True)
+    for number, line in enumerate(lines, start=1):
+        if number == 1 and line.strip() == "step,return":
+            continue
+        if line.endswith("\n") and _row(line) is None:
+            problems.append(
+                f"{path}:{number}: expected 'step,return' (an integer and a number), got"
+                f" {line.rstrip()[:60]!r}"
+            )
+    return problems

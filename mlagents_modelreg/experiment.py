@@ -57,7 +57,7 @@ from mlagents_modelreg.episode_log import read_episode_returns
 from mlagents_modelreg.folder_lock import GRID_LOCK, FolderHeldError, FolderLock, acquire
 from mlagents_modelreg.kept_runs import is_kept, keep_run, restore_run
 from mlagents_modelreg.paths import CONFIG_DIR, ENV_DIR
-from mlagents_modelreg.report import read_run, report, write_curve_file
+from mlagents_modelreg.report import UnreadableDataError, read_run, report, write_curve_file
 from mlagents_modelreg.run_folder import checkpoint_step, final_step
 from mlagents_modelreg.runs import (
     HELD,
@@ -762,8 +762,9 @@ def run_grid(
 
     Raises:
         GridError: The folder holds another grid, another live process holds it
-            (``grid.lock``), or `only` selects no run or a target without its source; raised
-            before any run starts.
+            (``grid.lock``), or `only` selects no run or a target without its source: raised
+            before any run starts. Or, after the runs, a scenario's report was refused: a
+            file of its runs cannot be read (the report is strict; the warnings name them).
         RunsStoppedError: A stop came (SIGTERM or Ctrl-C, mlagents_modelreg.children): the runs
             that were running saved and ended, no other started.
     """
@@ -853,17 +854,46 @@ def _run_scenarios(
             export_curves(folder, every_source + every_target, curves_dir, plan.scenario.by_episode)
     _record_failures(results_dir, all_planned, planned, failures)
     if run_reports:
-        for plan, _, _ in all_planned:
-            folder = results_dir / plan.name
-            try:
-                paths = report(
-                    folder, folder / "report", plan.report_at, by_episode=plan.scenario.by_episode
-                )
-            except FileNotFoundError as error:
-                print_line(f"{plan.name}: no report ({error})")
-                continue
-            print_line(f"{plan.name}: report in {paths[1]}")
+        _report_scenarios(all_planned, results_dir, print_line)
     return failures
+
+
+def _report_scenarios(
+    planned: list[tuple[ScenarioPlan, list[RunSpec], list[RunSpec]]],
+    results_dir: Path,
+    print_line: Callable[[str], None],
+) -> None:
+    """Reports each scenario, strictly: a run file that cannot be read stops its report.
+
+    Raises:
+        GridError: A scenario's report was refused (its warnings were printed first).
+    """
+    refused = []
+    for plan, _, _ in planned:
+        folder = results_dir / plan.name
+        try:
+            paths = report(
+                folder,
+                folder / "report",
+                plan.report_at,
+                by_episode=plan.scenario.by_episode,
+                warn=print_line,
+                strict=True,
+            )
+        except FileNotFoundError as error:
+            print_line(f"{plan.name}: no report ({error})")
+            continue
+        except UnreadableDataError as error:
+            print_line(f"{plan.name}: no report ({error})")
+            refused.append(plan.name)
+            continue
+        print_line(f"{plan.name}: report in {paths[1]}")
+    if refused:
+        raise GridError(
+            f"report of {', '.join(refused)} refused: files of its runs cannot be read (named"
+            " above); `mlagents-modelreg report FOLDER` without --strict writes one from the"
+            " runs it can read"
+        )
 
 
 def _record_failures(

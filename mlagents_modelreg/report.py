@@ -15,6 +15,11 @@ episode's return from episodes.csv. Runs are grouped by their run id without its
   episodes, its ratios are a rough comparison, its absolute values none);
 - ``curves.png``: mean and shaded 95% interval per group, sources dashed, as the paper's
   figures.
+
+A file that cannot be read (a corrupt TensorBoard event file, a bad line of episodes.csv or
+of a curve file, a folder that cannot be listed) is named with why, per run, through `warn`,
+and the summary says how many runs each group holds of those found; with `strict` the
+report is refused instead (nothing written).
 """
 
 from __future__ import annotations
@@ -23,13 +28,18 @@ import csv
 import math
 import re
 import statistics
-from collections.abc import Callable, Collection, Sequence
+import sys
+from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional
 
-from mlagents_modelreg.curves import read_curve
-from mlagents_modelreg.episode_log import EPISODES_FILE, read_episode_returns
+from mlagents_modelreg.curves import event_file_problem, read_curve
+from mlagents_modelreg.episode_log import (
+    EPISODES_FILE,
+    episode_file_problems,
+    read_episode_returns,
+)
 from mlagents_modelreg.seed_stats import mean_interval, rank_test_greater, smallest_rank_test_p
 
 _SEED_SUFFIX = re.compile(r"^(?P<group>.+?)[-_](?:s|seed)(?P<seed>\d+)$")
@@ -55,8 +65,35 @@ class RunCurve:
     ys: tuple[float, ...]
 
 
+@dataclass(frozen=True)
+class Unreadable:
+    """A file of a run that could not be read (whole).
+
+    Attributes:
+        run_id: The run (with the behaviour's name where a run has several).
+        group: The run's group.
+        reason: The file and what is wrong with it (with its line or byte).
+        counts: Whether data was lost: False for an event file whose last record only is cut
+            off (a run killed while writing it; the summaries before it are read), which
+            `strict` lets pass.
+    """
+
+    run_id: str
+    group: str
+    reason: str
+    counts: bool = True
+
+    def line(self) -> str:
+        """`warning: RUN: FILE: what is wrong`."""
+        return f"warning: {self.run_id}: {self.reason}"
+
+
 class ReportOptionError(ValueError):
     """An option of :func:`report` that cannot be used, named in the message."""
+
+
+class UnreadableDataError(Exception):
+    """With `strict`: files of the results folder could not be read; nothing was written."""
 
 
 class UnknownGroupsError(ReportOptionError):
@@ -79,6 +116,18 @@ def _behavior_dirs(run_dir: Path) -> list[Path]:
     )
 
 
+def _read_problems(behavior: Path, by_episode: bool) -> list[tuple[str, bool]]:
+    """(what is wrong, whether data was lost) for each bad file of a behaviour folder."""
+    if by_episode:
+        return [(problem, True) for problem in episode_file_problems(str(behavior))]
+    found = []
+    for path in sorted(behavior.glob("events.out.tfevents.*")):
+        problem = event_file_problem(str(path))
+        if problem is not None:
+            found.append((f"{path}: {problem.reason}", not problem.cut_off))
+    return found
+
+
 #: The header of a curve file (`<run id>.csv`), by_episode first.
 CURVE_FILE_HEADERS = {True: ["episodes", "return"], False: ["steps", "return"]}
 
@@ -92,55 +141,126 @@ def write_curve_file(path: Path, curve: RunCurve, *, by_episode: bool) -> None:
         writer.writerows(zip(curve.xs, curve.ys, strict=True))
 
 
-def _curve_files(folder: Path, *, by_episode: bool) -> list[RunCurve]:
-    """The curves of `<run id>.csv` files with the unit asked for (others are left alone)."""
+def _curve_files(
+    folder: Path, *, by_episode: bool, problems: Optional[list[Unreadable]] = None
+) -> list[RunCurve]:
+    """The curves of `<run id>.csv` files with the unit asked for (others are left alone).
+
+    A file with the header asked for but a bad row is left out and added to `problems`,
+    naming its line.
+    """
     curves = []
     for path in sorted(folder.glob("*.csv")):
-        with path.open(newline="") as handle:
-            rows = list(csv.reader(handle))
+        group, seed = split_run_id(path.stem)
+        try:
+            with path.open(newline="", encoding="utf-8") as handle:
+                rows = list(csv.reader(handle))
+        except (OSError, UnicodeDecodeError, csv.Error) as error:
+            if problems is not None:
+                problems.append(Unreadable(path.stem, group, f"{path}: cannot be read ({error})"))
+            continue
         if not rows or rows[0] != CURVE_FILE_HEADERS[by_episode] or len(rows) < 2:
             continue
-        group, seed = split_run_id(path.stem)
-        xs = tuple(int(row[0]) for row in rows[1:])
-        ys = tuple(float(row[1]) for row in rows[1:])
+        try:
+            xs = tuple(int(row[0]) for row in rows[1:])
+            ys = tuple(float(row[1]) for row in rows[1:])
+        except (ValueError, IndexError):
+            number, row = next(
+                (n, row) for n, row in enumerate(rows[1:], start=2) if not _curve_row(row)
+            )
+            if problems is not None:
+                unit = CURVE_FILE_HEADERS[by_episode][0]
+                problems.append(
+                    Unreadable(
+                        path.stem,
+                        group,
+                        f"{path}:{number}: expected '{unit},return' (an integer and a number),"
+                        f" got {','.join(row)[:60]!r}",
+                    )
+                )
+            continue
         curves.append(RunCurve(path.stem, group, seed, xs, ys))
     return curves
 
 
-def read_run(run_dir: Path, *, by_episode: bool = False) -> list[RunCurve]:
-    """The curves of one run folder, one per behaviour with data (none yet: empty)."""
+def _curve_row(row: list[str]) -> bool:
+    """Whether a curve file's row is `integer,number`."""
+    try:
+        int(row[0])
+        float(row[1])
+    except (ValueError, IndexError):
+        return False
+    return len(row) == 2
+
+
+def read_run(
+    run_dir: Path, *, by_episode: bool = False, problems: Optional[list[Unreadable]] = None
+) -> list[RunCurve]:
+    """The curves of one run folder, one per behaviour with data (none yet: empty).
+
+    Args:
+        run_dir: The run folder.
+        by_episode: Read episodes.csv instead of the TensorBoard event files.
+        problems: Where each file that could not be read (whole) is added; a behaviour with
+            such a file is left out when data was lost, since its curve would be cut short.
+    """
     curves = []
-    behaviors = _behavior_dirs(run_dir)
+    group, seed = split_run_id(run_dir.name)
+    try:
+        behaviors = _behavior_dirs(run_dir)
+    except OSError as error:
+        if problems is not None:
+            problems.append(
+                Unreadable(run_dir.name, group, f"{run_dir}: cannot be listed ({error})")
+            )
+        return []
     for behavior in behaviors:
         run_id = run_dir.name if len(behaviors) == 1 else f"{run_dir.name}/{behavior.name}"
-        if by_episode:
-            ys = read_episode_returns(str(behavior))
-            xs = list(range(1, len(ys) + 1))
-        else:
-            curve = read_curve(str(behavior))
-            xs, ys = list(curve.steps), list(curve.values)
+        behavior_group = f"{group}/{behavior.name}" if len(behaviors) > 1 else group
+        found = _read_problems(behavior, by_episode)
+        if problems is not None:
+            problems += [Unreadable(run_id, behavior_group, why, lost) for why, lost in found]
+        if any(lost for _, lost in found):
+            continue
+        try:
+            if by_episode:
+                ys = read_episode_returns(str(behavior))
+                xs = list(range(1, len(ys) + 1))
+            else:
+                curve = read_curve(str(behavior))
+                xs, ys = list(curve.steps), list(curve.values)
+        except (OSError, ValueError) as error:  # UnicodeDecodeError is a ValueError
+            if problems is not None:
+                problems.append(
+                    Unreadable(run_id, behavior_group, f"{behavior}: cannot be read ({error})")
+                )
+            continue
         if ys:
-            group, seed = split_run_id(run_dir.name)
-            if len(behaviors) > 1:
-                group = f"{group}/{behavior.name}"
-            curves.append(RunCurve(run_id, group, seed, tuple(xs), tuple(ys)))
+            curves.append(RunCurve(run_id, behavior_group, seed, tuple(xs), tuple(ys)))
     return curves
 
 
-def discover(results_dir: Path, *, by_episode: bool = False) -> list[RunCurve]:
+def discover(
+    results_dir: Path, *, by_episode: bool = False, problems: Optional[list[Unreadable]] = None
+) -> list[RunCurve]:
     """Every run's curve under a results folder (runs with no data yet are left out).
 
     Besides run folders, `<run id>.csv` curve files in the folder itself are read (as
     write_curve_file writes them, e.g. the committed curves under docs/results/); a run found
-    both ways is read from its folder.
+    both ways is read from its folder. Files that cannot be read are added to `problems`
+    (see :func:`read_run`).
     """
     curves = [
         curve
         for run_dir in sorted(p for p in results_dir.iterdir() if p.is_dir())
-        for curve in read_run(run_dir, by_episode=by_episode)
+        for curve in read_run(run_dir, by_episode=by_episode, problems=problems)
     ]
     found = {curve.run_id for curve in curves}
-    curves += [c for c in _curve_files(results_dir, by_episode=by_episode) if c.run_id not in found]
+    curves += [
+        c
+        for c in _curve_files(results_dir, by_episode=by_episode, problems=problems)
+        if c.run_id not in found
+    ]
     return sorted(curves, key=lambda c: (c.group, c.seed if c.seed is not None else -1))
 
 
@@ -204,9 +324,18 @@ def summarize(
     by_episode: bool = False,
     threshold: Optional[float] = None,
     baseline: Optional[str] = None,
+    left_out: Optional[Mapping[str, Sequence[str]]] = None,
 ) -> str:
-    """The markdown summary (see the module docstring)."""
+    """The markdown summary (see the module docstring).
+
+    `left_out` gives, per group, the runs found but not read (their files could not be
+    read): the seeds column then says how many of the runs found the group holds
+    (``2 of 3``), and a group with none read gets a row of n/a.
+    """
+    left_out = {group: list(runs) for group, runs in (left_out or {}).items() if runs}
     groups = _groups(curves)
+    for group in sorted(set(left_out) - set(groups)):
+        groups[group] = []
     baseline = baseline or default_baseline(list(groups))
     unit = "episodes" if by_episode else "steps"
     metrics: dict[str, dict[str, list[float]]] = {}
@@ -240,7 +369,16 @@ def summarize(
     ]
     for group, values in metrics.items():
         cells = [str(mean_interval(values[c])) for c in columns]
-        lines.append(f"| {group} | {len(groups[group])} | " + " | ".join(cells) + " |")
+        held = len(groups[group])
+        count = f"{held} of {held + len(left_out[group])}" if group in left_out else str(held)
+        lines.append(f"| {group} | {count} | " + " | ".join(cells) + " |")
+    if left_out:
+        lines += [
+            "",
+            "Left out, their files could not be read (see the report's warnings): "
+            + "; ".join(f"{group}: {', '.join(runs)}" for group, runs in sorted(left_out.items()))
+            + ".",
+        ]
     if baseline in metrics:
         compared = [c for c in columns if " to " not in c]
         lines += _against_baseline(
@@ -400,6 +538,10 @@ def plot(
     plt.close(figure)
 
 
+def _to_stderr(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
 #: What :func:`report` writes, in its order: the curves, the summary, the plot.
 _OUTPUTS = (("curves", "csv"), ("summary", "md"), ("curves", "png"))
 
@@ -416,18 +558,24 @@ def report(
     title: Optional[str] = None,
     groups: Optional[Collection[str]] = None,
     name: Optional[str] = None,
+    warn: Optional[Callable[[str], None]] = None,
+    strict: bool = False,
 ) -> list[Path]:
     """Writes curves.csv, summary.md and curves.png for a results folder.
 
     `run_ids` keeps only those runs and `groups` only the runs of those groups (run ids
     without their ``-s<seed>``; the others in the folder are left out); `title` heads
     summary.md (default: the folder's name); `name` is added to each file's stem
-    (``summary-<name>.md``), so that several reports can share a folder.
+    (``summary-<name>.md``), so that several reports can share a folder. Each file that
+    cannot be read is given to `warn` (default: standard error), one line naming the run,
+    the file and why; a run whose data it cuts short is left out, and counted in the summary.
 
     Raises:
         FileNotFoundError: The folder does not exist or holds no run with a curve.
         UnknownGroupsError: A group in `groups` has no run in the folder.
         ReportOptionError: `name` is empty or not a part of a file name.
+        UnreadableDataError: With `strict`, a file could not be read (data was lost);
+            nothing is written.
     """
     if name is not None and (
         not name or "/" in name or name != name.strip() or name in {".", ".."}
@@ -435,11 +583,28 @@ def report(
         raise ReportOptionError(f"name: expected a part of a file name (no '/'), got {name!r}")
     if not results_dir.is_dir():
         raise FileNotFoundError(f"{results_dir}: no such results folder")
-    curves = discover(results_dir, by_episode=by_episode)
+    problems: list[Unreadable] = []
+    curves = discover(results_dir, by_episode=by_episode, problems=problems)
     if run_ids is not None:
         curves = [c for c in curves if c.run_id.split("/")[0] in run_ids]
+        problems = [p for p in problems if p.run_id.split("/")[0] in run_ids]
     if groups is not None:
-        found = sorted({c.group for c in curves})
+        problems = [p for p in problems if p.group in groups]
+    for problem in problems:
+        (warn or _to_stderr)(problem.line())
+    lost = [p for p in problems if p.counts]
+    if strict and lost:
+        raise UnreadableDataError(
+            f"{results_dir}: {len(lost)} file(s) of {len({p.run_id for p in lost})} run(s) could"
+            " not be read (the warnings above name them); --strict: no report written"
+        )
+    read = {c.run_id for c in curves}
+    left_out: dict[str, list[str]] = {}
+    for problem in lost:
+        if problem.run_id not in read and problem.run_id not in left_out.get(problem.group, []):
+            left_out.setdefault(problem.group, []).append(problem.run_id)
+    if groups is not None:
+        found = sorted({c.group for c in curves} | set(left_out))
         missing = [g for g in groups if g not in found]
         if missing:
             raise UnknownGroupsError(
@@ -461,7 +626,14 @@ def report(
     suffix = f"-{name}" if name else ""
     paths = [out_dir / f"{stem}{suffix}.{ext}" for stem, ext in _OUTPUTS]
     write_csv(curves, paths[0], by_episode=by_episode)
-    summary = summarize(curves, at, by_episode=by_episode, threshold=threshold, baseline=baseline)
+    summary = summarize(
+        curves,
+        at,
+        by_episode=by_episode,
+        threshold=threshold,
+        baseline=baseline,
+        left_out=left_out,
+    )
     paths[1].write_text(f"# {title or results_dir.name}\n\n" + summary)
     plot(curves, paths[2], by_episode=by_episode, last=max(at) if by_episode else None)
     return paths

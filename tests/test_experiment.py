@@ -776,3 +776,18 @@ def test_a_run_another_process_holds_is_not_started_nor_retried_and_its_targets_
     assert {f.spec.run_id for f in failures} == {held, "3DBallHard-transfer-s0"}
     assert sum(held in line and "NOT STARTED, not started: pid 99" in line for line in lines) == 1
     assert "3DBallHard-transfer-s0" not in fake.started
+
+
+def test_the_grids_own_report_is_strict_and_names_the_unreadable_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    grid = load_grid(_grid(tmp_path, GOOD))
+    FakeRuns({}).install(monkeypatch)
+    folder = tmp_path / "results" / "3dball"
+    folder.mkdir(parents=True)
+    (folder / "3DBallHard-single-s0.csv").write_text("steps,return\n1000,1.0\n2000,x\n")
+    lines: list[str] = []
+    with pytest.raises(GridError, match="report of 3dball refused"):
+        run_grid(grid, tmp_path / "results", print_line=lines.append)
+    assert any(f"{folder / '3DBallHard-single-s0.csv'}:3: expected" in line for line in lines)
+    assert not (folder / "report").exists()

@@ -202,3 +202,91 @@ def test_a_name_that_is_not_part_of_a_file_name_is_refused(
     assert cli.main(args) == 1
     assert f"name: expected a part of a file name (no '/'), got {name!r}" in capsys.readouterr().err
     assert not (tmp_path / "report").exists()
+
+
+def _corrupt_middle(behavior: Path) -> Path:
+    """Flips bytes in the middle of a behaviour's event file, as a bad disk would."""
+    (path,) = behavior.glob("events.out.tfevents.*")
+    data = bytearray(path.read_bytes())
+    for index in range(len(data) // 2, len(data) // 2 + 8):
+        data[index] ^= 0x5A
+    path.write_bytes(bytes(data))
+    return path
+
+
+def _three_seeds_one_corrupt(tmp_path: Path) -> Path:
+    for seed in range(3):
+        points = [(step, float(seed + step / 100)) for step in range(100, 2100, 100)]
+        _steps(tmp_path, f"Env-single-s{seed}", points)
+        _steps(tmp_path, f"Env-transfer-s{seed}", points)
+    return _corrupt_middle(tmp_path / "Env-single-s2" / "3DBallHard")
+
+
+def test_a_corrupt_event_file_is_named_and_its_run_counted_as_left_out(tmp_path: Path) -> None:
+    corrupt = _three_seeds_one_corrupt(tmp_path)
+    warnings: list[str] = []
+    paths = report(tmp_path, tmp_path / "report", [1000], warn=warnings.append)
+    (warning,) = warnings
+    assert warning.startswith(f"warning: Env-single-s2: {corrupt}: corrupt: the record at byte ")
+    summary = paths[1].read_text()
+    assert "| Env-single | 2 of 3 |" in summary
+    assert "| Env-transfer | 3 |" in summary
+    assert "Left out, their files could not be read" in summary and "Env-single-s2" in summary
+
+
+def test_strict_refuses_a_folder_with_an_unreadable_file_and_writes_nothing(
+    tmp_path: Path, capsys
+) -> None:
+    _three_seeds_one_corrupt(tmp_path)
+    status = cli.main(["report", str(tmp_path), "--at", "1000", "--strict"])
+    captured = capsys.readouterr()
+    assert status == 1
+    assert "warning: Env-single-s2: " in captured.err
+    assert "1 file(s) of 1 run(s) could not be read" in captured.err
+    assert "--strict: no report written" in captured.err
+    assert not (tmp_path / "report").exists()
+    # Without --strict: exit 0, the warning, and the report of the runs it could read.
+    assert cli.main(["report", str(tmp_path), "--at", "1000"]) == 0
+    assert "warning: Env-single-s2: " in capsys.readouterr().err
+
+
+def test_an_event_file_cut_off_in_its_last_record_is_read_with_a_warning_even_strictly(
+    tmp_path: Path,
+) -> None:
+    _steps(tmp_path, "Env-single-s0", [(100, 1.0), (200, 2.0), (300, 3.0)])
+    (path,) = (tmp_path / "Env-single-s0" / "3DBallHard").glob("events.out.tfevents.*")
+    path.write_bytes(path.read_bytes()[:-5])  # a run killed while writing its last summary
+    warnings: list[str] = []
+    paths = report(tmp_path, tmp_path / "report", [200], warn=warnings.append, strict=True)
+    assert len(warnings) == 1 and "ends in a cut-off record" in warnings[0]
+    assert "| Env-single | 0 | 2.0 | 1.5 |" in paths[1].read_text()  # the two whole summaries
+
+
+def test_a_bad_line_of_episodes_csv_is_named_with_its_line(tmp_path: Path) -> None:
+    _episodes(tmp_path, "Env-single-s0", [1.0] * 20)
+    _episodes(tmp_path, "Env-single-s1", [2.0] * 20)
+    episodes = tmp_path / "Env-single-s1" / "CartPolePixelsV0" / "episodes.csv"
+    lines = episodes.read_text().splitlines(keepends=True)
+    lines[5] = "60,not-a-number\n"
+    episodes.write_text("".join(lines))
+    warnings: list[str] = []
+    paths = report(tmp_path, tmp_path / "report", [10], by_episode=True, warn=warnings.append)
+    assert warnings == [
+        f"warning: Env-single-s1: {episodes}:6: expected 'step,return' (an integer and a"
+        " number), got '60,not-a-number'"
+    ]
+    assert "| Env-single | 1 of 2 |" in paths[1].read_text()
+
+
+def test_a_bad_committed_curve_file_names_its_file_and_line_not_a_traceback(
+    tmp_path: Path, capsys
+) -> None:
+    (tmp_path / "Env-single-s0.csv").write_text("steps,return\n100,1.0\n200,1.5\n")
+    (tmp_path / "Env-single-s1.csv").write_text("steps,return\n100,1.0\n2OO,1.5\n")
+    status = cli.main(["report", str(tmp_path), "--at", "100", "--strict"])
+    captured = capsys.readouterr()
+    assert status == 1
+    bad = tmp_path / "Env-single-s1.csv"
+    assert f"warning: Env-single-s1: {bad}:3: expected 'steps,return'" in captured.err
+    assert "'2OO,1.5'" in captured.err
+    assert "Traceback" not in captured.err
