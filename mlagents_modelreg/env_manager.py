@@ -4,9 +4,11 @@ ML-Agents 1.1.0's SubprocessEnvManager._step polls the workers' step queue with 
 a loop until a step arrives: the trainer's main process runs a core at 100% while it waits.
 With the environment worker and the build (here: the host) on the same machine, that core is
 taken from them; on a 2-core machine a CartPolePixels step waited 22 ms for the trainer, of
-which the environment itself took 6 ms. The replacement below blocks on the queue for the first
-step and then takes whatever else is already there, so it returns the same steps in the same
-order, without the spin. MLAGENTS_MODELREG_FAST_TRANSPORT=0 keeps ML-Agents' own.
+which the environment itself took 6 ms. The replacement below reads the queue as ML-Agents
+does (get_nowait until it is empty, so that code and tests that feed the queue through
+get_nowait, as ML-Agents' own do, see the same calls) and only when it is empty and no step
+has come blocks on it (get with a time-out) instead of asking again at once: the same steps
+in the same order, without the spin. MLAGENTS_MODELREG_FAST_TRANSPORT=0 keeps ML-Agents' own.
 """
 
 from __future__ import annotations
@@ -32,9 +34,12 @@ def _step(self: SubprocessEnvManager) -> list[EnvironmentStep]:
     step_workers: set[int] = set()
     while not worker_steps:
         try:
-            step: EnvironmentResponse = self.step_queue.get(timeout=_WAKE_UP_S)
+            step: EnvironmentResponse = self.step_queue.get_nowait()
         except Empty:
-            continue
+            try:  # nothing there yet: wait for it instead of asking again at once
+                step = self.step_queue.get(timeout=_WAKE_UP_S)
+            except Empty:
+                continue
         while True:
             if step.cmd == EnvironmentCommand.ENV_EXITED:
                 # If even one env exits, restart all envs that failed, and start over.
@@ -51,6 +56,10 @@ def _step(self: SubprocessEnvManager) -> list[EnvironmentStep]:
             except Empty:
                 break
     return self._postprocess_steps(worker_steps)
+
+
+#: ML-Agents' own SubprocessEnvManager._step, as this module found it.
+MLAGENTS_STEP = SubprocessEnvManager._step
 
 
 def install() -> None:

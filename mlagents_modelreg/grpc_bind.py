@@ -15,7 +15,14 @@ where protobuf 3.20 has no compiled backend, and are replaced behind the same in
   ML-Agents' servicer uses a multiprocessing Pipe inside one process, which pickles, that is
   serializes and parses again, every message in both directions. :class:`ThreadChannel`
   hands the objects over with a queue.
-MLAGENTS_MODELREG_FAST_TRANSPORT=0 keeps ML-Agents' own (mlagents_modelreg.fast_transport).
+MLAGENTS_MODELREG_FAST_TRANSPORT=0 keeps ML-Agents' own (mlagents_modelreg.fast_transport):
+its servicer with its Pipe, registered by its own add_UnityToExternalProtoServicer_to_server;
+only the address stays localhost.
+
+The replacement keeps ML-Agents' seams: the servicer class and the registration function are
+looked up in mlagents_envs.rpc_communicator when the server is created, as ML-Agents' own
+create_server does, so that code (and ML-Agents' tests) that replaces them there is obeyed;
+the fast servicer is used only while the class there is still ML-Agents' own.
 
 The communicator is created in ML-Agents' environment workers, which are forked from
 mlagents-learn after the plugins load, so they inherit the replaced method.
@@ -30,6 +37,7 @@ from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import grpc
+from mlagents_envs import rpc_communicator
 from mlagents_envs.communicator_objects.unity_message_pb2 import UnityMessageProto
 from mlagents_envs.exception import UnityWorkerInUseException
 from mlagents_envs.rpc_communicator import RpcCommunicator, UnityToExternalServicerImplementation
@@ -135,14 +143,17 @@ def _create_server(self: RpcCommunicator) -> None:
             thread_pool=ThreadPoolExecutor(max_workers=10),
             options=(("grpc.so_reuseport", 1),),
         )
-        if fast_transport_enabled():
+        servicer_class = rpc_communicator.UnityToExternalServicerImplementation
+        if fast_transport_enabled() and servicer_class is UnityToExternalServicerImplementation:
             self.unity_to_external = ThreadChannelServicer()
             fast = fast_parsing_available()
             deserialize = parse_unity_message if fast else UnityMessageProto.FromString
-        else:
-            self.unity_to_external = UnityToExternalServicerImplementation()
-            deserialize = UnityMessageProto.FromString
-        _add_servicer(self.unity_to_external, self.server, deserialize)
+            _add_servicer(self.unity_to_external, self.server, deserialize)
+        else:  # ML-Agents' own servicer and registration, or whatever replaced them there
+            self.unity_to_external = servicer_class()
+            rpc_communicator.add_UnityToExternalProtoServicer_to_server(
+                self.unity_to_external, self.server
+            )
         self.server.add_insecure_port(listen_address(self.port))
         self.server.start()
         self.is_open = True

@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import threading
 import time
-from queue import Queue
+from queue import Empty, Queue
 from types import SimpleNamespace
+from unittest.mock import Mock
 
 import pytest
 from mlagents.trainers.subprocess_env_manager import (
@@ -88,3 +89,41 @@ def test_install_follows_the_fast_transport_switch(
     env_manager.install()
     expected = env_manager._step if switch == "1" else original
     assert SubprocessEnvManager._step is expected
+
+
+def _fed_through_get_nowait(manager: FakeManager, responses: list[object]) -> Mock:
+    """A step queue as ML-Agents' own tests make it: a Mock whose get_nowait gives `responses`."""
+    fed = Mock()
+    fed.get_nowait.side_effect = responses
+    fed.get.side_effect = AssertionError("blocked on a queue that had steps")
+    manager.step_queue = fed  # type: ignore[assignment]
+    return fed
+
+
+@pytest.mark.parametrize("implementation", ["mlagents", "ours"])
+def test_steps_fed_through_get_nowait_as_mlagents_tests_do_are_taken_alike(
+    implementation: str,
+) -> None:
+    """ML-Agents' test_step_takes_steps_for_all_non_waiting_envs, on both _step methods."""
+    step = env_manager.MLAGENTS_STEP if implementation == "mlagents" else env_manager._step
+    manager = FakeManager(workers=3)
+    fed = _fed_through_get_nowait(manager, [_response(0, "a"), _response(1, "b"), Empty()])
+    steps = step(manager)
+    assert [(s.worker_id, s.payload) for s in steps] == [(0, "a"), (1, "b")]
+    assert fed.get_nowait.call_count == 3
+    fed.get.assert_not_called()
+
+
+@pytest.mark.parametrize("implementation", ["mlagents", "ours"])
+def test_a_crashed_env_fed_through_get_nowait_is_restarted_alike(implementation: str) -> None:
+    """ML-Agents' test_crashed_env_restarts pattern: exit, empty, then fresh steps."""
+    step = env_manager.MLAGENTS_STEP if implementation == "mlagents" else env_manager._step
+    manager = FakeManager(workers=2)
+    exited = EnvironmentResponse(EnvironmentCommand.ENV_EXITED, 0, RuntimeError("gone"))
+    fed = _fed_through_get_nowait(
+        manager, [exited, Empty(), _response(0, "fresh"), _response(1, "too"), Empty()]
+    )
+    steps = step(manager)
+    assert [r.worker_id for r in manager.restarted] == [0]
+    assert [s.payload for s in steps] == ["fresh", "too"]
+    assert fed.get_nowait.call_count == 5

@@ -4,10 +4,14 @@ from __future__ import annotations
 
 import threading
 import time
+from unittest import mock
 
 import grpc
 import pytest
+from mlagents_envs import rpc_communicator
+from mlagents_envs.communicator_objects.unity_input_pb2 import UnityInputProto
 from mlagents_envs.communicator_objects.unity_message_pb2 import UnityMessageProto
+from mlagents_envs.exception import UnityEnvironmentException, UnityTimeOutException
 from mlagents_envs.rpc_communicator import RpcCommunicator, UnityToExternalServicerImplementation
 from mlagents_learn_helpers import free_port
 
@@ -102,3 +106,76 @@ def test_the_server_listens_on_localhost_unless_told_otherwise(
     assert grpc_bind.listen_address(5005) == "localhost:5005"
     monkeypatch.setenv(grpc_bind.HOST_VARIABLE, "[::]")
     assert grpc_bind.listen_address(5005) == "[::]:5005"
+
+
+@pytest.fixture
+def ours(monkeypatch: pytest.MonkeyPatch) -> None:
+    """RpcCommunicator.create_server replaced by this package's, as the plugin does."""
+    monkeypatch.setattr(RpcCommunicator, "create_server", grpc_bind._create_server)
+
+
+@pytest.mark.parametrize("fast", ["1", "0"])
+@pytest.mark.parametrize(
+    ("polled", "callback", "expected"),
+    [
+        (True, None, None),
+        (None, None, UnityTimeOutException),
+        (None, "raises", UnityEnvironmentException),
+    ],
+    ids=["initialize-ok", "initialize-timeout", "initialize-callback"],
+)
+def test_mlagents_initialize_tests_replace_the_servicer_where_mlagents_looks_it_up(
+    ours: None,
+    fast: str,
+    polled: bool | None,
+    callback: str | None,
+    expected: type[Exception] | None,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """ML-Agents' own test_rpc_communicator initialize tests, with our create_server."""
+    monkeypatch.setenv(FAST_TRANSPORT_VARIABLE, fast)
+
+    def poll_callback() -> None:
+        raise UnityEnvironmentException("from the callback")
+
+    with (
+        mock.patch("grpc.server"),
+        mock.patch("mlagents_envs.rpc_communicator.UnityToExternalServicerImplementation"),
+    ):
+        communicator = RpcCommunicator(base_port=free_port(), timeout_wait=0.25)
+        assert isinstance(communicator.unity_to_external, mock.Mock)  # the replaced class's
+        communicator.unity_to_external.parent_conn.poll.return_value = polled
+        if expected is None:
+            communicator.initialize(UnityInputProto())
+        else:
+            with pytest.raises(expected):
+                communicator.initialize(
+                    UnityInputProto(), poll_callback=poll_callback if callback else None
+                )
+        communicator.unity_to_external.parent_conn.poll.assert_called()
+
+
+@pytest.mark.parametrize("fast", ["1", "0"])
+def test_fast_transport_off_registers_mlagents_own_servicer_with_its_own_function(
+    ours: None, fast: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv(FAST_TRANSPORT_VARIABLE, fast)
+    registered: list[object] = []
+    real = rpc_communicator.add_UnityToExternalProtoServicer_to_server
+
+    def add(servicer: object, server: grpc.Server) -> None:
+        registered.append(servicer)
+        real(servicer, server)
+
+    monkeypatch.setattr(rpc_communicator, "add_UnityToExternalProtoServicer_to_server", add)
+    communicator = RpcCommunicator(base_port=free_port())
+    try:
+        servicer = communicator.unity_to_external
+        if fast == "0":
+            assert type(servicer) is UnityToExternalServicerImplementation
+            assert registered == [servicer]
+        else:
+            assert type(servicer) is ThreadChannelServicer
+            assert registered == []
+    finally:
+        communicator.close()
