@@ -4,7 +4,9 @@ ML-Agents writes its checkpoint (`torch.save`) and its replay buffer (`open(...,
 place: a run killed during either write (a machine's stop, an out-of-memory kill) leaves a
 truncated file where the last good one was, and the run can no longer be resumed. Written
 through `replaced_atomically`, the file at the path is always either the previous version or
-the new one, whole.
+the new one, whole. Neither write follows a link planted in the results folder: the partial
+file is created afresh (a link or file left at its name is removed first) and the rename
+replaces a link at `path` itself, never the file it points to.
 """
 
 from __future__ import annotations
@@ -37,8 +39,11 @@ def replaced_atomically(path: str | os.PathLike[str]) -> Iterator[BinaryIO]:
         The open partial file (readable and seekable too, as h5py needs).
     """
     partial = partial_path(path)
+    with contextlib.suppress(FileNotFoundError):
+        os.unlink(partial)  # left by a kill, or planted: never written through
+    flags = os.O_RDWR | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC
     try:
-        with open(partial, "w+b") as file:
+        with os.fdopen(os.open(partial, flags, 0o644), "w+b") as file:
             yield file
             file.flush()
             os.fsync(file.fileno())

@@ -34,8 +34,11 @@ class EpisodeLog:
         """Writes one episode."""
         if self._file is None:
             os.makedirs(os.path.dirname(self.path), exist_ok=True)
+            if os.path.islink(self.path):  # planted: replaced by our file, never written through
+                os.unlink(self.path)
             is_new = not os.path.exists(self.path)
-            self._file = open(self.path, "a", encoding="utf-8")  # noqa: SIM115 - kept open
+            flags = os.O_WRONLY | os.O_APPEND | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC
+            self._file = os.fdopen(os.open(self.path, flags, 0o644), "a", encoding="utf-8")
             if is_new:
                 self._file.write("step,return\n")
         self._file.write(f"{step},{episode_return:.6g}\n")

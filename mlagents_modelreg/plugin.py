@@ -18,7 +18,8 @@ def get_trainer_types() -> tuple[dict[str, Any], dict[str, Any]]:
     - SIGTERM saves as Ctrl-C does, workers die with the trainer, and a trainer started by
       `mlagents-modelreg experiment` dies with it (mlagents_modelreg.signals);
     - the run folder is inside --results-dir and trained by this process alone
-      (mlagents_modelreg.run_guard);
+      (mlagents_modelreg.run_guard), and ML-Agents' writes there follow no planted link
+      (mlagents_modelreg.results_writes);
     - the trainer's gRPC port listens on localhost only and parses observations fast
       (mlagents_modelreg.grpc_bind);
     - the trainer blocks instead of spinning while it waits for its environment workers
@@ -41,9 +42,10 @@ def get_trainer_types() -> tuple[dict[str, Any], dict[str, Any]]:
     export_stock_policies_with_legacy_exporter()
     signals.install()
     if signals.is_mlagents_learn(sys.argv[0]):  # not a program that merely loads the plugins
-        from mlagents_modelreg import run_guard
+        from mlagents_modelreg import results_writes, run_guard
 
         run_guard.install()
+        results_writes.install()
     grpc_bind.install()
     env_manager.install()
     allocator.start_releasing_free_memory()

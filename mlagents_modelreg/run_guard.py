@@ -97,7 +97,7 @@ def _checking_run_id(original: Callable[..., None]) -> Callable[..., None]:
     return run_training
 
 
-def _learn_modules() -> list[ModuleType]:
+def learn_modules() -> list[ModuleType]:
     """mlagents.trainers.learn, and `__main__` too when it is learn.py (`python -m ...learn`).
 
     Under `-m` the module that runs is `__main__`, a second copy of learn.py: its functions
@@ -116,7 +116,7 @@ def install() -> None:
     global _installed
     if _installed:
         return
-    for module in _learn_modules():
+    for module in learn_modules():
         module.validate_existing_directories = _validating_and_holding(  # type: ignore[attr-defined]
             module.validate_existing_directories  # type: ignore[attr-defined]
         )
