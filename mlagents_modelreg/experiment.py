@@ -143,6 +143,31 @@ def _mapping(path: Path, node: yaml.Node, what: str) -> dict[str, tuple[yaml.Nod
     return {str(key.value): (key, value) for key, value in node.value}
 
 
+#: The tags of plain YAML values (what yaml.safe_load builds); any other tag is refused.
+_PLAIN_TAG = "tag:yaml.org,2002:"
+
+
+def _refuse_tags(path: Path, node: yaml.Node) -> None:
+    """Refuses a node with a tag other than a plain value's (`!!python/...`, `!custom`).
+
+    Raises:
+        GridError: Naming the file, line and tag.
+    """
+    tag = str(node.tag)
+    if not tag.startswith(_PLAIN_TAG) or tag.startswith(f"{_PLAIN_TAG}python/"):
+        raise GridError(
+            f"{_where(path, node)}: expected plain YAML values (numbers, strings, lists,"
+            f" mappings), got a value tagged {tag!r}; a grid file never makes objects"
+        )
+    if isinstance(node, yaml.MappingNode):
+        for key, value in node.value:
+            _refuse_tags(path, key)
+            _refuse_tags(path, value)
+    elif isinstance(node, yaml.SequenceNode):
+        for item in node.value:
+            _refuse_tags(path, item)
+
+
 def _value(node: yaml.Node) -> Any:
     return yaml.safe_load(yaml.serialize(node))
 
@@ -334,6 +359,7 @@ def load_grid(path: Path) -> Grid:
         raise GridError(f"{path}: not YAML: {error}") from error
     if root is None:
         raise GridError(f"{path}: empty grid")
+    _refuse_tags(path, root)
     top = _mapping(path, root, "the grid")
     for key, (key_node, _) in top.items():
         if key not in _TOP_KEYS:
@@ -717,15 +743,24 @@ def _claim(results_dir: Path, grid: Grid, print_line: Callable[[str], None]) -> 
     Raises:
         GridError: Another live process holds the folder, or it holds another grid.
     """
-    check_folder_holds(results_dir, grid)
-    results_dir.mkdir(parents=True, exist_ok=True)
     try:
+        check_folder_holds(results_dir, grid)
+        results_dir.mkdir(parents=True, exist_ok=True)
         lock = acquire(results_dir, GRID_LOCK, warn=print_line)
     except FolderHeldError as error:
         raise GridError(
             f"{error}; two grids on one results folder would train each run twice"
         ) from None
-    (results_dir / GRID_COPY).write_text(grid.text)
+    except OSError as error:  # a file, or a folder this user cannot write
+        raise GridError(
+            f"--results-dir: expected a folder this user can write, got {results_dir}"
+            f" ({error.strerror or error}: {error.filename or results_dir})"
+        ) from None
+    try:
+        (results_dir / GRID_COPY).write_text(grid.text)
+    except BaseException:
+        lock.release()
+        raise
     return lock
 
 

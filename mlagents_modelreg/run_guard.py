@@ -6,7 +6,8 @@ processes on one run (two `--resume` of the same run id): both train, both exit 
 checkpoints, episodes and curves silently replace the other's.
 
 Installed by the plugin in mlagents-learn, before it touches the run folder:
-- `run_training` refuses a run id that is absolute or climbs out with `..`;
+- `run_training` refuses a run id that is absolute or climbs out with `..`, and a
+  `--torch-device` this torch cannot use (mlagents_modelreg.torch_device), before anything;
 - `validate_existing_directories` (the check ML-Agents makes first, by the name learn.py
   looks up) also takes the run folder's lock (mlagents_modelreg.folder_lock) and holds it
   until the process ends. A second process on the run is refused there, before anything is
@@ -28,6 +29,7 @@ from mlagents.trainers.exception import UnityTrainerException
 from mlagents_envs.logging_util import get_logger
 
 from mlagents_modelreg.folder_lock import RUN_LOCK, FolderHeldError, FolderLock, acquire
+from mlagents_modelreg.torch_device import check_torch_device
 
 logger = get_logger(__name__)
 
@@ -59,18 +61,24 @@ def hold_run_folder(write_path: str) -> FolderLock:
         The held lock (let go at exit).
 
     Raises:
-        UnityTrainerException: Another live process holds the run.
+        UnityTrainerException: Another live process holds the run, or the folder cannot be
+            made or written (--results-dir is a file, or not writable).
     """
     global _held
     if _held is not None and _held.held:
         return _held
     folder = Path(write_path)
-    folder.mkdir(parents=True, exist_ok=True)
     try:
+        folder.mkdir(parents=True, exist_ok=True)
         lock = acquire(folder, RUN_LOCK, warn=logger.warning)
     except FolderHeldError as error:
         raise UnityTrainerException(
             f"run folder: {error}; two processes training one run replace each other's work"
+        ) from None
+    except OSError as error:  # --results-dir is a file, or not writable
+        raise UnityTrainerException(
+            f"--results-dir: expected a folder this user can write the run folder {folder} in,"
+            f" got {error.strerror or error} ({error.filename or folder})"
         ) from None
     atexit.register(lock.release)
     _held = lock
@@ -92,6 +100,7 @@ def _validating_and_holding(original: Callable[..., None]) -> Callable[..., None
 def _checking_run_id(original: Callable[..., None]) -> Callable[..., None]:
     def run_training(run_seed: int, options: Any, num_areas: int) -> None:
         check_run_id(options.checkpoint_settings.run_id)
+        check_torch_device(options.torch_settings.device)
         original(run_seed, options, num_areas)
 
     return run_training
