@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import os
 import queue
+import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
@@ -40,12 +41,15 @@ import grpc
 from mlagents_envs import rpc_communicator
 from mlagents_envs.communicator_objects.unity_message_pb2 import UnityMessageProto
 from mlagents_envs.exception import UnityWorkerInUseException
+from mlagents_envs.logging_util import get_logger
 from mlagents_envs.rpc_communicator import RpcCommunicator, UnityToExternalServicerImplementation
 
 from mlagents_modelreg.fast_transport import fast_transport_enabled
 from mlagents_modelreg.message_parsing import fast_parsing_available, parse_unity_message
 
 SERVICE_NAME = "communicator_objects.UnityToExternalProto"
+
+logger = get_logger(__name__)
 
 HOST_VARIABLE = "MLAGENTS_MODELREG_GRPC_HOST"
 DEFAULT_HOST = "localhost"
@@ -113,10 +117,44 @@ class ThreadChannel:
 
 
 class ThreadChannelServicer(UnityToExternalServicerImplementation):
-    """ML-Agents' servicer with a ThreadChannel instead of a multiprocessing Pipe."""
+    """ML-Agents' servicer with a ThreadChannel instead of a multiprocessing Pipe.
+
+    It serves one environment: the first connection (gRPC peer) that sends a message is this
+    worker's environment, and any other is refused (PERMISSION_DENIED) and logged once, so
+    that a second process on the machine cannot feed this worker transitions. ML-Agents' own
+    servicer takes every connection's messages as the environment's.
+    """
 
     def __init__(self) -> None:
         self.parent_conn, self.child_conn = ThreadChannel.pair()
+        self._environment_peer: str | None = None
+        self._refused: set[str] = set()
+        self._peer_lock = threading.Lock()
+
+    def _admits(self, peer: str) -> bool:
+        """Whether `peer` is this worker's environment (the first peer to send a message)."""
+        with self._peer_lock:
+            if self._environment_peer is None:
+                self._environment_peer = peer
+            if peer == self._environment_peer:
+                return True
+            first_refusal = peer not in self._refused
+            self._refused.add(peer)
+        if first_refusal:
+            logger.warning(
+                f"refused a second environment connection from {peer}: this worker's"
+                f" environment is connected from {self._environment_peer} (one per worker)"
+            )
+        return False
+
+    def Exchange(self, request: UnityMessageProto, context: grpc.ServicerContext) -> Any:  # noqa: N802 - gRPC's method name
+        """ML-Agents' Exchange, for this worker's environment only."""
+        if not self._admits(context.peer()):
+            context.abort(
+                grpc.StatusCode.PERMISSION_DENIED,
+                "this trainer worker serves one environment, and another is connected",
+            )
+        return super().Exchange(request, context)
 
 
 def _add_servicer(

@@ -179,3 +179,49 @@ def test_fast_transport_off_registers_mlagents_own_servicer_with_its_own_functio
             assert registered == []
     finally:
         communicator.close()
+
+
+def test_a_second_environment_connection_is_refused_and_logged(
+    ours: None, monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    monkeypatch.setenv(FAST_TRANSPORT_VARIABLE, "1")
+    port = free_port()
+    communicator = RpcCommunicator(worker_id=0, base_port=port)
+    servicer = communicator.unity_to_external
+    request = UnityMessageProto()
+    request.header.status = 200
+    answer = UnityMessageProto()
+    answer.header.status = 200
+
+    def answer_each(count: int) -> None:
+        for _ in range(count):
+            assert servicer.parent_conn.poll(20)
+            servicer.parent_conn.recv()
+            servicer.parent_conn.send(answer)
+
+    # Two connections, as from two processes (channels of one process share one otherwise).
+    separate = [("grpc.use_local_subchannel_pool", 1)]
+    channels = [grpc.insecure_channel(f"localhost:{port}", options=separate) for _ in range(2)]
+    environment, intruder = (
+        channel.unary_unary(
+            f"/{grpc_bind.SERVICE_NAME}/Exchange",
+            request_serializer=UnityMessageProto.SerializeToString,
+            response_deserializer=UnityMessageProto.FromString,
+        )
+        for channel in channels
+    )
+    trainer = threading.Thread(target=answer_each, args=(2,))
+    trainer.start()
+    try:
+        assert environment(request, timeout=20) == answer
+        with pytest.raises(grpc.RpcError) as refused:
+            intruder(request, timeout=20)
+        assert refused.value.code() == grpc.StatusCode.PERMISSION_DENIED
+        assert "serves one environment" in str(refused.value.details())
+        assert environment(request, timeout=20) == answer  # the environment goes on
+        trainer.join(20)
+    finally:
+        for channel in channels:
+            channel.close()
+        communicator.close()
+    assert any("refused a second environment connection" in r.message for r in caplog.records)
