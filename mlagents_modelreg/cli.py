@@ -25,6 +25,7 @@ mlagents_modelreg.experiment).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import fnmatch
 import sys
@@ -239,7 +240,13 @@ def _experiment(args: argparse.Namespace) -> int:
             return _print_status(grid, results_dir, args.keep_runs, args.only)
         torch_threads()  # a bad value would fail every run after its retries: refuse it once
         print(describe(grid), flush=True)
-        with children.stop_handlers(lambda line: print(line, flush=True)):
+        # Ray runs its tasks on its own nodes: a signal there stops this process as before.
+        stopping = (
+            children.stop_handlers(lambda line: print(line, flush=True))
+            if args.ray is None
+            else contextlib.nullcontext()
+        )
+        with stopping:
             failures = run_grid(
                 grid,
                 results_dir,
