@@ -153,7 +153,7 @@ def die_with_parent() -> None:
 
     Linux sends the signal when the thread that started the process ends; the grid's thread
     waits for its child until it ends. If the grid died before this runs, the process exits at
-    once (it has trained nothing yet). A no-op outside Linux or without
+    once with status 1 (it has trained nothing yet). A no-op outside Linux or without
     :data:`PARENT_VARIABLE`, which is removed so that the child's own children do not read it.
     """
     parent = os.environ.pop(PARENT_VARIABLE, None)
@@ -165,6 +165,10 @@ def die_with_parent() -> None:
     except (OSError, AttributeError):
         return
     if str(os.getppid()) != parent:
-        raise SystemExit(
-            f"mlagents-learn: the process that started it (pid {parent}) has ended: not training"
+        # Not SystemExit: mlagents-learn catches every exception of a plugin's set-up.
+        print(
+            f"mlagents-learn: the process that started it (pid {parent}) has ended: not training",
+            file=sys.stderr,
+            flush=True,
         )
+        os._exit(1)
