@@ -11,7 +11,9 @@ Three more are the user's too, and end with one line:
   line and column of its cause (which the traceback alone showed), and a YAML error ML-Agents
   does not catch (a tab, a bad token) is reported the same way;
 - a full disk (or quota) while writing: which file, and that the files saved before are whole
-  (checkpoints and the replay buffer are written beside and renamed once whole).
+  (checkpoints and the replay buffer are written beside and renamed once whole);
+- an environment that does not answer within `--timeout-wait` (UnityTimeOutException, 24
+  lines of traceback and a checklist for Unity builds): what to do, and where its log is.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from typing import Optional
 
 import yaml
 from mlagents.trainers.exception import TrainerConfigError, UnityTrainerException
+from mlagents_envs.exception import UnityTimeOutException
 
 USER_ERRORS = (TrainerConfigError, UnityTrainerException)
 _installed = False
@@ -49,6 +52,14 @@ def describe(error: BaseException) -> Optional[str]:
         return f"{type(error).__name__}: {error}"
     if isinstance(error, yaml.YAMLError):
         return f"the trainer config is not valid YAML: {_where_in_yaml(error)}"
+    if isinstance(error, UnityTimeOutException):
+        return (
+            "UnityTimeOutException: the environment did not answer within --timeout-wait"
+            " (default 60 s): one that starts slowly needs a larger --timeout-wait, one that"
+            " failed says why in its log (RESULTS/RUN/run_logs/Player-<worker>.log for a launcher"
+            " of envs/; a Unity build also needs no user interaction, Behavior Type 'Default'"
+            " and --no-graphics on a headless machine)"
+        )
     if isinstance(error, OSError) and error.errno in _FULL:
         where = f" while writing {error.filename}" if error.filename else ""
         return (

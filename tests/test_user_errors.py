@@ -128,3 +128,20 @@ def test_experiment_refuses_a_grid_value_with_a_python_tag(tmp_path: Path, capsy
     error = capsys.readouterr().err
     assert f"{grid}:5: expected plain YAML values" in error and "python/object/apply" in error
     assert not marker.exists()
+
+
+@pytest.mark.e2e
+def test_an_environment_that_does_not_answer_in_time_ends_with_one_line(tmp_path: Path) -> None:
+    silent = tmp_path / "Silent"
+    silent.write_text("#!/bin/sh\nsleep 60\n")
+    silent.chmod(0o755)
+    config = tiny_config("3DBall.yaml", tmp_path / "c.yaml", max_steps=100)
+    completed = mlagents_learn(config, silent, "silent", tmp_path, "--timeout-wait=3")
+    output = _output(completed)
+    assert completed.returncode == 1, output[-2000:]
+    assert "Traceback" not in output
+    assert (
+        output.strip()
+        .splitlines()[-1]
+        .startswith("UnityTimeOutException: the environment did not answer within --timeout-wait")
+    )
