@@ -3,9 +3,11 @@
 `mlagents-modelreg experiment GRID --status` prints one line per run: finished, kept (taken
 from ``--keep-runs`` by the next invocation), started and not finished (running now, or
 stopped: its last logged step, when its files were last written, and the step of the
-checkpoint it would resume from), failed (listed in ``failed.txt``) or not started, with the
-mean return of its last episodes. A grid that runs for days across machines is checked this
-way before choosing which runs the next invocation takes (``--only``).
+checkpoint it would resume from, and the pid and host of the process that trains it now, by
+its ``run.lock``), failed (listed in ``failed.txt``) or not started, with the mean return of
+its last episodes; and which process runs the grid now (its ``grid.lock``). A grid that
+runs for days across machines is checked this way before choosing which runs the next
+invocation takes (``--only``).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from mlagents_modelreg.experiment import (
     plan_runs,
     read_failed,
 )
+from mlagents_modelreg.folder_lock import GRID_LOCK, RUN_LOCK, Holder, live_holder
 from mlagents_modelreg.kept_runs import is_kept
 from mlagents_modelreg.run_folder import checkpoint_step, final_step
 from mlagents_modelreg.runs import RunSpec, never_started
@@ -59,6 +62,7 @@ class RunStatus:
         checkpoint_step: The step of its newest saved checkpoint, where one is named.
         idle_seconds: Seconds since a started or failed run last wrote a file.
         kept: A whole copy of the finished run is in the keep folder.
+        holder: The live process that trains a started or failed run now (None: none).
     """
 
     scenario: str
@@ -71,6 +75,7 @@ class RunStatus:
     checkpoint_step: Optional[int]
     idle_seconds: Optional[float]
     kept: bool
+    holder: Optional[Holder] = None
 
 
 def _last_written(folder: Path) -> Optional[float]:
@@ -122,6 +127,7 @@ def _status(
         checkpoint_step=checkpoint_step(run_dir, spec.env) if going else None,
         idle_seconds=None if written is None else max(0.0, now - written),
         kept=kept,
+        holder=live_holder(run_dir, RUN_LOCK) if going and run_dir.is_dir() else None,
     )
 
 
@@ -179,6 +185,8 @@ def _line(status: RunStatus, done: set[str], failed: set[str]) -> str:
         words.append("kept")
     if status.state is not RunState.NOT_STARTED:
         words.append(progress)
+    if status.holder is not None:
+        words.append(f"training now: {status.holder.describe()}")
     if status.idle_seconds is not None:
         words.append(f"last written {_duration(status.idle_seconds)} ago")
     if status.has_checkpoint:
@@ -214,6 +222,9 @@ def format_status(
         lines.append(f"(no results folder {results_dir}: nothing has run there)")
     if keep_runs is not None and not keep_runs.is_dir():
         lines.append(f"(no kept runs folder {keep_runs}: nothing is kept there)")
+    grid_holder = live_holder(results_dir, GRID_LOCK) if results_dir.is_dir() else None
+    if grid_holder is not None:
+        lines.append(f"(running now: the grid is run by {grid_holder.describe()})")
     done = {s.spec.run_id for s in statuses if s.state in (RunState.FINISHED, RunState.KEPT)}
     failed = {s.spec.run_id for s in statuses if s.state is RunState.FAILED}
     for scenario in dict.fromkeys(s.scenario for s in statuses):

@@ -219,3 +219,26 @@ def test_the_command_prints_the_status_and_starts_nothing(
     assert only.splitlines()[-1].startswith("0 of 2 runs finished")
     assert cli.main([*argv, "--status", "--only", "nothing-*"]) == 1
     assert "--only: expected patterns matching run ids" in capsys.readouterr().err
+
+
+def test_a_run_and_a_grid_held_by_live_processes_are_named_with_their_pids(
+    folders: tuple[Path, Path, Path],
+) -> None:
+    from test_folder_lock import _holder_process
+
+    from mlagents_modelreg.folder_lock import GRID_LOCK, RUN_LOCK
+
+    grid_file, results, _ = folders
+    run = _holder_process(results / "3dball" / "3DBallHard-transfer-s0", RUN_LOCK)
+    grid = _holder_process(results, GRID_LOCK)
+    try:
+        statuses = grid_status(load_grid(grid_file), results)
+        text = format_status(statuses, results)
+    finally:
+        for process in (run, grid):
+            process.kill()
+            process.wait()
+    (line,) = [line for line in text.splitlines() if "3DBallHard-transfer-s0:" in line]
+    assert f"training now: pid {run.pid} on host " in line
+    assert f"(running now: the grid is run by pid {grid.pid} on host " in text
+    assert "training now" not in text.replace(line, "")  # the other runs have no holder
