@@ -263,6 +263,13 @@ def _experiment(args: argparse.Namespace) -> int:
     except children.RunsStoppedError as stopped:
         print(f"mlagents-modelreg experiment: {stopped_line(stopped)}", file=sys.stderr)
         return 130 if stopped.reason.startswith("SIGINT") else 143
+    except KeyboardInterrupt:  # with --ray, where the stop is not passed on to the tasks
+        print(
+            "mlagents-modelreg experiment: interrupted (Ctrl-C); a run that did not save"
+            " resumes from its last checkpoint: run the same command again to go on",
+            file=sys.stderr,
+        )
+        return 130
     if failures:
         print(
             f"{len(failures)} run(s) failed; their logs are listed in failed.txt", file=sys.stderr
