@@ -791,3 +791,20 @@ def test_the_grids_own_report_is_strict_and_names_the_unreadable_file(
         run_grid(grid, tmp_path / "results", print_line=lines.append)
     assert any(f"{folder / '3DBallHard-single-s0.csv'}:3: expected" in line for line in lines)
     assert not (folder / "report").exists()
+
+
+def test_a_ctrl_c_the_grid_does_not_pass_on_ends_with_one_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from mlagents_modelreg import cli
+
+    def interrupted(*args: Any, **kwargs: Any) -> list[RunResult]:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(experiment, "run_grid", interrupted)
+    grid = _grid(tmp_path, GOOD)
+    command = ["experiment", str(grid), "--results-dir", str(tmp_path / "r"), "--ray", "local"]
+    assert cli.main(command) == 130
+    error = capsys.readouterr().err
+    assert error.strip().splitlines()[-1].startswith("mlagents-modelreg experiment: interrupted")
+    assert "Traceback" not in error
