@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
+import errno
 import fnmatch
 import sys
 from collections.abc import Sequence
@@ -263,6 +264,17 @@ def _experiment(args: argparse.Namespace) -> int:
     except children.RunsStoppedError as stopped:
         print(f"mlagents-modelreg experiment: {stopped_line(stopped)}", file=sys.stderr)
         return 130 if stopped.reason.startswith("SIGINT") else 143
+    except OSError as error:
+        if error.errno not in (errno.ENOSPC, errno.EDQUOT):
+            raise
+        where = f" while writing {error.filename}" if error.filename else ""
+        print(
+            f"mlagents-modelreg experiment: {error.strerror}{where}: the grid stopped; the runs"
+            " keep what they saved (written whole); free some space and run the same command"
+            " again to go on",
+            file=sys.stderr,
+        )
+        return 1
     except KeyboardInterrupt:  # with --ray, where the stop is not passed on to the tasks
         print(
             "mlagents-modelreg experiment: interrupted (Ctrl-C); a run that did not save"

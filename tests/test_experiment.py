@@ -808,3 +808,21 @@ def test_a_ctrl_c_the_grid_does_not_pass_on_ends_with_one_line(
     error = capsys.readouterr().err
     assert error.strip().splitlines()[-1].startswith("mlagents-modelreg experiment: interrupted")
     assert "Traceback" not in error
+
+
+def test_a_full_disk_stops_the_grid_with_one_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import errno
+
+    from mlagents_modelreg import cli
+
+    def full(*args: Any, **kwargs: Any) -> list[RunResult]:
+        raise OSError(errno.ENOSPC, "No space left on device", "r/3dball/logs/x.log")
+
+    monkeypatch.setattr(experiment, "run_grid", full)
+    command = ["experiment", str(_grid(tmp_path, GOOD)), "--results-dir", str(tmp_path / "r")]
+    assert cli.main(command) == 1
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert last.startswith("mlagents-modelreg experiment: No space left on device while writing")
+    assert "r/3dball/logs/x.log: the grid stopped" in last
