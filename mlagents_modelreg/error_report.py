@@ -54,9 +54,10 @@ def describe(error: BaseException) -> Optional[str]:
         return f"the trainer config is not valid YAML: {_where_in_yaml(error)}"
     if isinstance(error, UnityTimeOutException):
         return (
-            "UnityTimeOutException: the environment did not answer within --timeout-wait"
-            " (default 60 s): one that starts slowly needs a larger --timeout-wait, one that"
-            " failed says why in its log (RESULTS/RUN/run_logs/Player-<worker>.log for a launcher"
+            "UnityTimeOutException: the environment took too long to respond (no answer within"
+            " --timeout-wait, default 60 s): one that starts or steps slowly needs a larger"
+            " --timeout-wait, one that hung or failed says why in its log"
+            " (RESULTS/RUN/run_logs/Player-<worker>.log for a launcher"
             " of envs/; a Unity build also needs no user interaction, Behavior Type 'Default'"
             " and --no-graphics on a headless machine)"
         )

@@ -143,5 +143,5 @@ def test_an_environment_that_does_not_answer_in_time_ends_with_one_line(tmp_path
     assert (
         output.strip()
         .splitlines()[-1]
-        .startswith("UnityTimeOutException: the environment did not answer within --timeout-wait")
+        .startswith("UnityTimeOutException: the environment took too long to respond")
     )
