@@ -60,6 +60,14 @@ def _parser() -> argparse.ArgumentParser:
         help="measure this source run's model on the run's encoder instead of its own (e.g. on "
         "a single run: the control for a transfer target)",
     )
+    check.add_argument(
+        "--jump-start",
+        type=int,
+        default=0,
+        metavar="EPISODES",
+        help="also play this many deterministic test episodes with the source's policy head "
+        "(--model, else the run's transfer_from) on the run's encoder, and with its own head",
+    )
     pair = commands.add_parser(
         "align",
         help="pairs of target observations and source latents for mode time_aligned",
@@ -84,6 +92,12 @@ def _parser() -> argparse.ArgumentParser:
     compare.add_argument("--out", type=Path, help="where to write (default RESULTS_DIR/report)")
     compare.add_argument("--at", type=int, nargs="*", default=[], help="budgets to report")
     compare.add_argument("--threshold", type=float, help="report the steps to this return")
+    compare.add_argument(
+        "--early",
+        type=float,
+        metavar="FRACTION",
+        help="report the mean return over this first fraction of the budget (the jump start)",
+    )
     compare.add_argument("--episodes", action="store_true", help="per-episode returns")
     compare.add_argument("--baseline", help="group to test against (default: the -single one)")
     compare.add_argument(
@@ -300,6 +314,13 @@ def main(argv: Sequence[str] | None = None) -> int:
                 file=sys.stderr,
             )
             return 1
+        if args.jump_start < 0:
+            print(
+                "mlagents-modelreg inspect: --jump-start: expected a number of episodes >= 0, "
+                f"got {args.jump_start}",
+                file=sys.stderr,
+            )
+            return 1
         try:
             print(
                 inspect(
@@ -308,6 +329,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                     steps=args.steps,
                     results_dir=args.results_dir,
                     model=args.model,
+                    jump_start_episodes=args.jump_start,
                 )
             )
         except InspectError as error:
@@ -371,6 +393,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 title=args.title,
                 name=args.name,
                 strict=args.strict,
+                early=args.early,
             )
         except (FileNotFoundError, ReportOptionError, UnreadableDataError) as error:
             print(f"mlagents-modelreg report: {error}", file=sys.stderr)

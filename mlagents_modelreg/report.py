@@ -25,6 +25,7 @@ report is refused instead (nothing written).
 from __future__ import annotations
 
 import csv
+import functools
 import math
 import re
 import statistics
@@ -304,6 +305,12 @@ def steps_to(curve: RunCurve, threshold: float, by_episode: bool) -> float:
     return math.nan
 
 
+def mean_over_first(curve: RunCurve, last_x: float) -> float:
+    """The mean return of the curve's points up to `last_x` (the jump start; nan if none)."""
+    early = [y for x, y in zip(curve.xs, curve.ys, strict=True) if x <= last_x]
+    return statistics.mean(early) if early else math.nan
+
+
 def _groups(curves: Sequence[RunCurve]) -> dict[str, list[RunCurve]]:
     groups: dict[str, list[RunCurve]] = {}
     for curve in curves:
@@ -325,12 +332,15 @@ def summarize(
     threshold: Optional[float] = None,
     baseline: Optional[str] = None,
     left_out: Optional[Mapping[str, Sequence[str]]] = None,
+    early: Optional[float] = None,
 ) -> str:
     """The markdown summary (see the module docstring).
 
     `left_out` gives, per group, the runs found but not read (their files could not be
     read): the seeds column then says how many of the runs found the group holds
-    (``2 of 3``), and a group with none read gets a row of n/a.
+    (``2 of 3``), and a group with none read gets a row of n/a. `early` (a fraction of the
+    longest target run) adds the mean return over that first part of training, the jump
+    start.
     """
     left_out = {group: list(runs) for group, runs in (left_out or {}).items() if runs}
     groups = _groups(curves)
@@ -350,6 +360,10 @@ def summarize(
             else mean_over_training(r)
             for r in runs
         ]
+        if early is not None:
+            metrics[group][f"mean over the first {early:.0%}"] = [
+                mean_over_first(r, early * horizon) for r in runs
+            ]
         if threshold is not None:
             metrics[group][f"{unit} to {threshold:g}"] = [
                 steps_to(r, threshold, by_episode) for r in runs
@@ -390,6 +404,17 @@ def summarize(
             compared,
             _rank_test_cell,
         )
+        reaching = [c for c in columns if " to " in c]
+        if reaching:
+            lines += _against_baseline(
+                f"One-sided Mann-Whitney U test, group reaches {threshold:g} in fewer {unit} "
+                f"than {baseline} (p-value; a run that never reaches it counts as slower than "
+                "every run that does):",
+                metrics,
+                baseline,
+                reaching,
+                functools.partial(_fewer_cell, never=float(horizon) + 1.0),
+            )
         lines += _against_baseline(
             f"Ratio of the group's mean to {baseline}'s mean (n/a where {baseline}'s mean is"
             " not positive or either has no value):",
@@ -416,6 +441,15 @@ def _rank_test_cell(treated: list[float], baseline: list[float]) -> str:
     cell = f"{rank_test_greater(treated, baseline):.3f}"
     smallest = smallest_rank_test_p(treated, baseline)
     return f"{cell} (>= {smallest:.3f})" if smallest >= 0.05 else cell
+
+
+def _fewer_cell(treated: list[float], baseline: list[float], *, never: float) -> str:
+    """The rank test that `treated` reaches the threshold sooner; nan (never) is `never`."""
+
+    def reached(values: list[float]) -> list[float]:
+        return [-(never if math.isnan(v) else v) for v in values]
+
+    return _rank_test_cell(reached(treated), reached(baseline))
 
 
 def _against_baseline(
@@ -560,6 +594,7 @@ def report(
     name: Optional[str] = None,
     warn: Optional[Callable[[str], None]] = None,
     strict: bool = False,
+    early: Optional[float] = None,
 ) -> list[Path]:
     """Writes curves.csv, summary.md and curves.png for a results folder.
 
@@ -569,14 +604,19 @@ def report(
     (``summary-<name>.md``), so that several reports can share a folder. Each file that
     cannot be read is given to `warn` (default: standard error), one line naming the run,
     the file and why; a run whose data it cuts short is left out, and counted in the summary.
+    `early` adds the mean return over that fraction of the longest target run (the jump
+    start).
 
     Raises:
         FileNotFoundError: The folder does not exist or holds no run with a curve.
         UnknownGroupsError: A group in `groups` has no run in the folder.
-        ReportOptionError: `name` is empty or not a part of a file name.
+        ReportOptionError: `name` is empty or not a part of a file name, or `early` is not
+            a fraction in (0, 1].
         UnreadableDataError: With `strict`, a file could not be read (data was lost);
             nothing is written.
     """
+    if early is not None and not 0 < early <= 1:
+        raise ReportOptionError(f"early: expected a fraction in (0, 1], got {early!r}")
     if name is not None and (
         not name or "/" in name or name != name.strip() or name in {".", ".."}
     ):
@@ -633,6 +673,7 @@ def report(
         threshold=threshold,
         baseline=baseline,
         left_out=left_out,
+        early=early,
     )
     paths[1].write_text(f"# {title or results_dir.name}\n\n" + summary)
     plot(curves, paths[2], by_episode=by_episode, last=max(at) if by_episode else None)
