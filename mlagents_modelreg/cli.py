@@ -4,6 +4,7 @@
         [--model SOURCE]
     mlagents-modelreg align SOURCE --source-env envs/3DBall --target-env envs/3DBallHard --out F
     mlagents-modelreg report RESULTS_DIR [--out DIR] [--at 120000 240000] [--threshold 50]
+        [--strict]
     mlagents-modelreg evaluate RUN/BEHAVIOUR.onnx --env envs/NAME [--episodes 10] [--seed 0]
         [--behavior NAME] [--stochastic]
     mlagents-modelreg experiment GRID.yaml [--results-dir DIR] [--curves-dir DIR]
@@ -24,7 +25,9 @@ mlagents_modelreg.experiment).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import errno
 import fnmatch
 import sys
 from collections.abc import Sequence
@@ -105,6 +108,12 @@ def _parser() -> argparse.ArgumentParser:
         "the rank tests need the baseline among them",
     )
     compare.add_argument("--title", help="the summary's heading (default: the folder's name)")
+    compare.add_argument(
+        "--strict",
+        action="store_true",
+        help="write nothing and exit 1 if a file of a run cannot be read (without it: a "
+        "warning per file, and the run left out and counted in the summary)",
+    )
     compare.add_argument(
         "--name",
         help="added to each output's name (summary-NAME.md, curves-NAME.png, curves-NAME.csv)",
@@ -213,12 +222,14 @@ def _print_status(
 def _experiment(args: argparse.Namespace) -> int:
     from mlagents.trainers.exception import TrainerConfigError
 
+    from mlagents_modelreg import children
     from mlagents_modelreg.experiment import (
         GridError,
         default_results_dir,
         describe,
         load_grid,
         run_grid,
+        stopped_line,
     )
     from mlagents_modelreg.ray_runs import RayUnavailableError
     from mlagents_modelreg.torch_threads import torch_threads
@@ -244,19 +255,47 @@ def _experiment(args: argparse.Namespace) -> int:
             return _print_status(grid, results_dir, args.keep_runs, args.only)
         torch_threads()  # a bad value would fail every run after its retries: refuse it once
         print(describe(grid), flush=True)
-        failures = run_grid(
-            grid,
-            results_dir,
-            base_port=args.base_port,
-            print_line=lambda line: print(line, flush=True),
-            ray_address=args.ray,
-            curves_dir=args.curves_dir,
-            keep_runs=args.keep_runs,
-            only=args.only,
+        # Ray runs its tasks on its own nodes: a signal there stops this process as before.
+        stopping = (
+            children.stop_handlers(lambda line: print(line, flush=True))
+            if args.ray is None
+            else contextlib.nullcontext()
         )
+        with stopping:
+            failures = run_grid(
+                grid,
+                results_dir,
+                base_port=args.base_port,
+                print_line=lambda line: print(line, flush=True),
+                ray_address=args.ray,
+                curves_dir=args.curves_dir,
+                keep_runs=args.keep_runs,
+                only=args.only,
+            )
     except (GridError, RayUnavailableError, TrainerConfigError) as error:
         print(f"mlagents-modelreg experiment: {error}", file=sys.stderr)
         return 1
+    except children.RunsStoppedError as stopped:
+        print(f"mlagents-modelreg experiment: {stopped_line(stopped)}", file=sys.stderr)
+        return 130 if stopped.reason.startswith("SIGINT") else 143
+    except OSError as error:
+        if error.errno not in (errno.ENOSPC, errno.EDQUOT):
+            raise
+        where = f" while writing {error.filename}" if error.filename else ""
+        print(
+            f"mlagents-modelreg experiment: {error.strerror}{where}: the grid stopped; the runs"
+            " keep what they saved (written whole); free some space and run the same command"
+            " again to go on",
+            file=sys.stderr,
+        )
+        return 1
+    except KeyboardInterrupt:  # with --ray, where the stop is not passed on to the tasks
+        print(
+            "mlagents-modelreg experiment: interrupted (Ctrl-C); a run that did not save"
+            " resumes from its last checkpoint: run the same command again to go on",
+            file=sys.stderr,
+        )
+        return 130
     if failures:
         print(
             f"{len(failures)} run(s) failed; their logs are listed in failed.txt", file=sys.stderr
@@ -340,7 +379,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 1
         print(result.summary())
     elif args.command == "report":
-        from mlagents_modelreg.report import ReportOptionError, report
+        from mlagents_modelreg.report import ReportOptionError, UnreadableDataError, report
 
         try:
             paths = report(
@@ -353,9 +392,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                 groups=args.groups,
                 title=args.title,
                 name=args.name,
+                strict=args.strict,
                 early=args.early,
             )
-        except (FileNotFoundError, ReportOptionError) as error:
+        except (FileNotFoundError, ReportOptionError, UnreadableDataError) as error:
             print(f"mlagents-modelreg report: {error}", file=sys.stderr)
             return 1
         print(paths[1].read_text())

@@ -15,7 +15,14 @@ where protobuf 3.20 has no compiled backend, and are replaced behind the same in
   ML-Agents' servicer uses a multiprocessing Pipe inside one process, which pickles, that is
   serializes and parses again, every message in both directions. :class:`ThreadChannel`
   hands the objects over with a queue.
-MLAGENTS_MODELREG_FAST_TRANSPORT=0 keeps ML-Agents' own (mlagents_modelreg.fast_transport).
+MLAGENTS_MODELREG_FAST_TRANSPORT=0 keeps ML-Agents' own (mlagents_modelreg.fast_transport):
+its servicer with its Pipe, registered by its own add_UnityToExternalProtoServicer_to_server;
+only the address stays localhost.
+
+The replacement keeps ML-Agents' seams: the servicer class and the registration function are
+looked up in mlagents_envs.rpc_communicator when the server is created, as ML-Agents' own
+create_server does, so that code (and ML-Agents' tests) that replaces them there is obeyed;
+the fast servicer is used only while the class there is still ML-Agents' own.
 
 The communicator is created in ML-Agents' environment workers, which are forked from
 mlagents-learn after the plugins load, so they inherit the replaced method.
@@ -25,19 +32,24 @@ from __future__ import annotations
 
 import os
 import queue
+import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import grpc
+from mlagents_envs import rpc_communicator
 from mlagents_envs.communicator_objects.unity_message_pb2 import UnityMessageProto
 from mlagents_envs.exception import UnityWorkerInUseException
+from mlagents_envs.logging_util import get_logger
 from mlagents_envs.rpc_communicator import RpcCommunicator, UnityToExternalServicerImplementation
 
 from mlagents_modelreg.fast_transport import fast_transport_enabled
 from mlagents_modelreg.message_parsing import fast_parsing_available, parse_unity_message
 
 SERVICE_NAME = "communicator_objects.UnityToExternalProto"
+
+logger = get_logger(__name__)
 
 HOST_VARIABLE = "MLAGENTS_MODELREG_GRPC_HOST"
 DEFAULT_HOST = "localhost"
@@ -105,10 +117,44 @@ class ThreadChannel:
 
 
 class ThreadChannelServicer(UnityToExternalServicerImplementation):
-    """ML-Agents' servicer with a ThreadChannel instead of a multiprocessing Pipe."""
+    """ML-Agents' servicer with a ThreadChannel instead of a multiprocessing Pipe.
+
+    It serves one environment: the first connection (gRPC peer) that sends a message is this
+    worker's environment, and any other is refused (PERMISSION_DENIED) and logged once, so
+    that a second process on the machine cannot feed this worker transitions. ML-Agents' own
+    servicer takes every connection's messages as the environment's.
+    """
 
     def __init__(self) -> None:
         self.parent_conn, self.child_conn = ThreadChannel.pair()
+        self._environment_peer: str | None = None
+        self._refused: set[str] = set()
+        self._peer_lock = threading.Lock()
+
+    def _admits(self, peer: str) -> bool:
+        """Whether `peer` is this worker's environment (the first peer to send a message)."""
+        with self._peer_lock:
+            if self._environment_peer is None:
+                self._environment_peer = peer
+            if peer == self._environment_peer:
+                return True
+            first_refusal = peer not in self._refused
+            self._refused.add(peer)
+        if first_refusal:
+            logger.warning(
+                f"refused a second environment connection from {peer}: this worker's"
+                f" environment is connected from {self._environment_peer} (one per worker)"
+            )
+        return False
+
+    def Exchange(self, request: UnityMessageProto, context: grpc.ServicerContext) -> Any:  # noqa: N802 - gRPC's method name
+        """ML-Agents' Exchange, for this worker's environment only."""
+        if not self._admits(context.peer()):
+            context.abort(
+                grpc.StatusCode.PERMISSION_DENIED,
+                "this trainer worker serves one environment, and another is connected",
+            )
+        return super().Exchange(request, context)
 
 
 def _add_servicer(
@@ -135,14 +181,17 @@ def _create_server(self: RpcCommunicator) -> None:
             thread_pool=ThreadPoolExecutor(max_workers=10),
             options=(("grpc.so_reuseport", 1),),
         )
-        if fast_transport_enabled():
+        servicer_class = rpc_communicator.UnityToExternalServicerImplementation
+        if fast_transport_enabled() and servicer_class is UnityToExternalServicerImplementation:
             self.unity_to_external = ThreadChannelServicer()
             fast = fast_parsing_available()
             deserialize = parse_unity_message if fast else UnityMessageProto.FromString
-        else:
-            self.unity_to_external = UnityToExternalServicerImplementation()
-            deserialize = UnityMessageProto.FromString
-        _add_servicer(self.unity_to_external, self.server, deserialize)
+            _add_servicer(self.unity_to_external, self.server, deserialize)
+        else:  # ML-Agents' own servicer and registration, or whatever replaced them there
+            self.unity_to_external = servicer_class()
+            rpc_communicator.add_UnityToExternalProtoServicer_to_server(
+                self.unity_to_external, self.server
+            )
         self.server.add_insecure_port(listen_address(self.port))
         self.server.start()
         self.is_open = True
