@@ -46,7 +46,8 @@ class Progress:
         """Reports a summary of `spec`'s run."""
         total = self.total_steps[spec.run_id]
         elapsed = time.monotonic() - self.started[spec.run_id]
-        left = elapsed / step * (total - step) if step > 0 else math.nan
+        # A good policy's trajectories arrive whole: the last summaries can pass max_steps.
+        left = elapsed / step * max(0, total - step) if step > 0 else math.nan
         print(
             f"[demo]   {spec.run_id:<26} step {step:>7}/{total}  return {value:6.1f}  "
             f"~{left / 60:4.1f} min left",
