@@ -88,7 +88,7 @@ def read_holder(lock_path: Path) -> Optional[Holder]:
         return None
 
 
-def _names(path: Path, descriptor: int) -> bool:
+def names_open_file(path: Path, descriptor: int) -> bool:
     """Whether `path` is (still) the file open as `descriptor`."""
     try:
         named = os.stat(path, follow_symlinks=False)
@@ -118,7 +118,7 @@ def _try_lock(lock_path: Path, *, create: bool = True) -> Optional[int]:
         except BaseException:
             os.close(descriptor)
             raise
-        if _names(lock_path, descriptor):
+        if names_open_file(lock_path, descriptor):
             return descriptor
         os.close(descriptor)
 
@@ -142,7 +142,7 @@ class FolderLock:
             return
         descriptor, self._descriptor = self._descriptor, None
         try:
-            if _names(self.lock_path, descriptor):
+            if names_open_file(self.lock_path, descriptor):
                 self.lock_path.unlink()
         except OSError:
             pass  # a file left behind is taken over by the next holder; the lock must go

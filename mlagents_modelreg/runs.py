@@ -25,7 +25,7 @@ import yaml
 from mlagents_modelreg import children
 from mlagents_modelreg.children import RunsStoppedError, StopRequestedError
 from mlagents_modelreg.episode_log import read_episode_returns
-from mlagents_modelreg.folder_lock import RUN_LOCK, live_holder
+from mlagents_modelreg.folder_lock import RUN_LOCK, live_holder, names_open_file
 from mlagents_modelreg.paths import CONFIG_DIR, ENV_DIR
 
 
@@ -257,7 +257,7 @@ def _lock_file(path: Path) -> Optional[int]:
         lock = os.open(path, flags, 0o600)
         try:
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            if _names(path, lock):
+            if names_open_file(path, lock):
                 return lock
         except BlockingIOError:
             os.close(lock)
@@ -268,16 +268,6 @@ def _lock_file(path: Path) -> Optional[int]:
         os.close(lock)
 
 
-def _names(path: Path, descriptor: int) -> bool:
-    """Whether `path` is (still) the file open as `descriptor`."""
-    try:
-        named = os.stat(path, follow_symlinks=False)
-    except FileNotFoundError:
-        return False
-    held = os.fstat(descriptor)
-    return (named.st_dev, named.st_ino) == (held.st_dev, held.st_ino)
-
-
 def _let_go(path: Path, lock: int) -> None:
     """Removes `path` if it is still the locked file, while locked, then lets go of it.
 
@@ -286,7 +276,7 @@ def _let_go(path: Path, lock: int) -> None:
     lock's (the folder was cleaned out from under a run) is another run's and stays.
     """
     try:
-        if _names(path, lock):
+        if names_open_file(path, lock):
             path.unlink()
     except OSError:
         pass  # a file left behind is reused by the next run; the lock must still go
