@@ -30,7 +30,7 @@ EXPLORATION_SCHEDULES = ("linear", "exponential")
 PIXEL_ENCODERS = ("mlagents", "paper")
 #: Policy heads after the latent: ML-Agents' LinearEncoder (Swish), or the authors' ReLU MLP.
 POLICY_HEADS = ("mlagents", "paper")
-#: The phases of a run that reuses a source (SACModelRegSettings.phase_at): the regulariser
+#: The phases of a run that reuses a source (ModelRegFields.phase_of_update): the regulariser
 #: alone trains the encoders, then the critics alone learn, then everything learns.
 BINDING_PHASE, CRITIC_WARMUP_PHASE, FULL_PHASE = "binding", "critic_warmup", "full"
 #: What `target_update_interval` counts.
