@@ -9,4 +9,4 @@
 set -euo pipefail
 results=${1:?usage: run_screen.sh RESULTS_DIR}
 .venv/bin/python scripts/reproduce.py cartpole --methods time_aligned_reuse --seeds 0 1 \
-    --results-dir "$results" --curves-dir docs/results/cartpole/screen/runs --resume --workers 1
+    --results-dir "$results" --curves-dir docs/results/cartpole/runs --resume --workers 1
