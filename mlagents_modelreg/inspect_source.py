@@ -386,7 +386,9 @@ def paired_verdict(trained: ModelErrors, mode: str, model: str) -> str:
     )
 
 
-def target_verdict(trained: ModelErrors, mode: str) -> str:
+def target_verdict(
+    trained: ModelErrors, mode: str, regularizer_weight: Optional[float] = None
+) -> str:
     """A plain sentence on how far a target run's encoder agrees with the model it was trained with.
 
     Only a frozen part can say how strongly the regulariser bound the new encoder: a part the
@@ -396,6 +398,8 @@ def target_verdict(trained: ModelErrors, mode: str) -> str:
     Args:
         trained: The model's errors on the target's own encoder and rollouts.
         mode: The target's mode (one for which :func:`is_target` holds).
+        regularizer_weight: The run's lambda, where its configuration says; at 0 the frozen
+            model shaped nothing (a reuse run whose encoder was fitted to pairs instead).
 
     Returns:
         The sentence.
@@ -413,6 +417,12 @@ def target_verdict(trained: ModelErrors, mode: str) -> str:
         if origin == "source"
         else "a random model has no source to compare with (the ablation's control)"
     )
+    if regularizer_weight == 0:
+        advice = (
+            "its regularizer_weight is 0, so the model did not shape this encoder: the shares "
+            "say how far it agrees with the source's dynamics anyway (compare with `inspect` on "
+            "the source; `--jump-start` measures what reusing the source's head gives)"
+        )
     return f"target run (mode {mode}): {transition}; {reward}; {advice}."
 
 
@@ -515,7 +525,7 @@ def rollout_errors(
 
 def _verdict_of(run: SourceRun, trained: ModelErrors, random: ModelErrors) -> str:
     if is_target(run.mode):
-        return target_verdict(trained, run.mode)
+        return target_verdict(trained, run.mode, run.regularizer_weight)
     if run.mode != Mode.LEARN.value:
         return (
             f"none: in mode {run.mode} the model in this checkpoint did not shape the "

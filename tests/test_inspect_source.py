@@ -218,3 +218,12 @@ def test_a_trained_source_is_measured_on_fresh_rollouts(tmp_path: Path) -> None:
     (single / "configuration.yaml").write_text(yaml.safe_dump(config))
     with pytest.raises(InspectError, match="expected a model of this run's latent_size 16, got 8"):
         inspect(str(single), env=None, steps=30, results_dir=str(tmp_path), model="src")
+
+
+def test_a_target_whose_lambda_is_zero_is_not_told_about_a_weak_binding() -> None:
+    trained = ModelErrors(
+        transition=0.001, reward=0.01, transitions=100, no_change=0.002, mean_reward=0.02
+    )
+    said = target_verdict(trained, "time_aligned_reuse", 0.0)
+    assert "regularizer_weight is 0" in said and "bound the new encoder weakly" not in said
+    assert "bound the new encoder weakly" in target_verdict(trained, "time_aligned_reuse", 10.0)
