@@ -18,9 +18,11 @@ from mlagents.trainers.sac.optimizer_torch import SACSettings
 from mlagents.trainers.settings import OffPolicyHyperparamSettings
 
 from mlagents_modelreg.kickstart import kickstart_weight_at
+from mlagents_modelreg.linear_kernels import LINEAR_KERNELS
 from mlagents_modelreg.modes import MODE_NAMES, Mode
 from mlagents_modelreg.regularizer import MODEL_LOSSES, TRANSITION_NORMALIZATIONS
 from mlagents_modelreg.torch_threads import torch_threads
+from mlagents_modelreg.update_backend import UPDATE_BACKENDS
 
 #: How lambda changes over a run: fixed, or linear from `regularizer_weight` to 0 at max_steps.
 WEIGHT_SCHEDULES = ("constant", "linear")
@@ -126,6 +128,13 @@ class ModelRegFields:
             learner's losses are left out), so that the new encoder is bound to the frozen
             model before it learns from rewards (beyond the paper; regularised modes only; 0
             turns it off).
+        update_backend: "mlagents" (ML-Agents' update code, as every result in docs/results
+            was trained) or "fast": the same losses in the same order on the fastest matrix
+            multiply of the machine, fused Adam and without the passes whose results
+            ML-Agents throws away; numbers differ by rounding only (update_backend.py).
+        linear_kernel: update_backend fast: the kernel of the linear layers, "auto" (the
+            faster of oneDNN and torch's own, timed at start), "onednn" or "torch". Refused
+            with update_backend mlagents unless "auto".
     """
 
     mode: Text = attr.ib(
@@ -191,9 +200,23 @@ class ModelRegFields:
     binding_warmup_steps: Integer = attr.ib(
         default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
     )
+    update_backend: Text = attr.ib(
+        default="mlagents",
+        validator=_expect(lambda v: v in UPDATE_BACKENDS, f"one of {UPDATE_BACKENDS}"),
+    )
+    linear_kernel: Text = attr.ib(
+        default="auto",
+        validator=_expect(lambda v: v in LINEAR_KERNELS, f"one of {LINEAR_KERNELS}"),
+    )
 
     def __attrs_post_init__(self) -> None:
         torch_threads()  # refuses a bad MLAGENTS_MODELREG_TORCH_THREADS before the env starts
+        if self.update_backend == "mlagents" and self.linear_kernel != "auto":
+            raise TrainerConfigError(
+                "hyperparameters.linear_kernel: expected 'auto' with update_backend "
+                "'mlagents', which runs torch's own linear as ML-Agents does (only "
+                f"update_backend 'fast' chooses a kernel), got {self.linear_kernel!r}"
+            )
         mode = Mode(self.mode)
         self._check_binding_keys(mode)
         if mode.spec.pretrains_on_pairs and self.alignment_data is None:

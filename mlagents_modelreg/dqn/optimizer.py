@@ -27,6 +27,7 @@ from mlagents_modelreg.networks import LatentNetworkBody, ModelRegQNetwork
 from mlagents_modelreg.regularizer import regularized_loss
 from mlagents_modelreg.replay import PrioritizedMiniBatch
 from mlagents_modelreg.settings import BINDING_PHASE, DQNModelRegSettings
+from mlagents_modelreg.update_backend import UpdateBackend
 
 
 def _forward_groups(
@@ -132,6 +133,14 @@ class DQNModelRegOptimizer(TorchOptimizer):
         self.update_count = SavedCount()
         self.reward_signal_update_count = SavedCount()
         self.episode_count = SavedCount()
+        # DQN's update is this package's own, so the fast path changes only its kernels and Adam.
+        self.backend = UpdateBackend(
+            self.hyperparameters.update_backend,
+            linear_kernel=self.hyperparameters.linear_kernel,
+            batch_size=self.hyperparameters.batch_size,
+            width=policy.network_settings.hidden_units,
+        )
+        self.backend.route([self.q_network, self.target_network, self.dynamics.model])
 
     @property
     def critic(self) -> ModelRegQNetwork:
@@ -181,6 +190,10 @@ class DQNModelRegOptimizer(TorchOptimizer):
         observations, next_observations = transitions.observations, transitions.next_observations
         returns, bootstrap_observations, discounts = self._bootstrap(batch, transitions)
         self.target_network.network_body.copy_normalization(self.q_network.network_body)
+        model_optimizer = self.dynamics.optimizer
+        self.backend.prepare(
+            [self.q_optimizer] + ([model_optimizer] if model_optimizer is not None else [])
+        )
         fit_losses = None
         model_mask = (
             1.0 - transitions.dones if self.hyperparameters.model_loss_skip_terminal else None

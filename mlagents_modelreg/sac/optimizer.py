@@ -39,12 +39,14 @@ from mlagents_modelreg.dynamics import DynamicsRegularizer, TransitionBatch
 from mlagents_modelreg.kickstart import gaussian_kl
 from mlagents_modelreg.networks import LatentNetworkBody, ModelRegActor, latent_value_network
 from mlagents_modelreg.regularizer import DynamicsLosses, regularized_loss
+from mlagents_modelreg.sac.fast_update import fast_sac_update
 from mlagents_modelreg.settings import (
     BINDING_PHASE,
     CRITIC_WARMUP_PHASE,
     FULL_PHASE,
     SACModelRegSettings,
 )
+from mlagents_modelreg.update_backend import UpdateBackend
 
 
 @dataclass
@@ -151,6 +153,25 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         self._state: Optional[_UpdateState] = None
         self.update_count = SavedCount()
         self.reward_signal_update_count = SavedCount()
+        self.backend = UpdateBackend(
+            hyperparameters.update_backend,
+            linear_kernel=hyperparameters.linear_kernel,
+            batch_size=hyperparameters.batch_size,
+            width=policy.network_settings.hidden_units,
+        )
+        self.backend.route(
+            module
+            for module in (
+                self.actor,
+                self.q_network,
+                self._critic,
+                self.target_network,
+                self.dynamics.model,
+                self.stable_encoder,
+                self.kickstart_teacher,
+            )
+            if module is not None
+        )
 
     def _use_latent_value_networks(self, hyperparameters: SACModelRegSettings) -> None:
         """Replaces SAC's V and target V by networks with a latent, before anything uses them."""
@@ -416,6 +437,8 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             transitions = TransitionBatch.from_buffer(
                 batch, len(self.policy.behavior_spec.observation_specs), discrete=False
             )
+        if self.model_optimizer is not None:
+            self.backend.prepare([self.model_optimizer])
         fit_losses = self._fit_dynamics_model(transitions) if transitions is not None else None
         step = self.policy.get_current_step()
         updates = self.update_count.value
@@ -429,7 +452,13 @@ class SACModelRegOptimizer(TorchSACOptimizer):
                 self.kickstart_teacher.load_state_dict(self.actor.state_dict())
             state.kickstart_weight = self.hyperparameters.kickstart_weight_after(updates)
         with self._handing_to_losses(state):
-            stats = super().update(batch, num_sequences)
+            if self.backend.fast:
+                stats = fast_sac_update(self, batch, self.backend)
+            else:
+                self.backend.prepare(
+                    [self.policy_optimizer, self.value_optimizer, self.entropy_optimizer]
+                )
+                stats = super().update(batch, num_sequences)
         self.update_count.value += 1
         if self.stable_encoder is not None and (
             self.update_count.value % self.stable_encoder_interval == 0

@@ -1,0 +1,176 @@
+"""The matrix-multiply kernel of the fast update path: oneDNN's linear layers on the CPU.
+
+torch's fp32 `linear` on the CPU goes to MKL's sgemm, which on some processors (AMD's
+with AVX-512, where MKL takes its AVX2 path) runs at half the speed of oneDNN's matrix
+multiply, shipped in the same torch build (`torch.ops.mkldnn._linear_pointwise`). oneDNN has
+no autograd formula for it, so `OneDNNLinearFunction` gives one: the forward and both
+backward products (dx = g W, dW = g^T x) all go through oneDNN. Results differ from torch's
+own `linear` by rounding only (a different summation order).
+
+`fastest_linear_kernel` times both kernels once on the update's own shapes and picks the
+faster; `route_linear_layers` makes every `torch.nn.Linear` of a network use it (its weights
+and state dict stay as they are). Pure torch: nothing of ML-Agents.
+"""
+
+from __future__ import annotations
+
+import functools
+import time
+from collections.abc import Iterable
+from typing import Any, Optional
+
+import torch
+
+#: The kernels `linear_kernel` may name: "torch" (torch's own linear, MKL or OpenBLAS),
+#: "onednn" (oneDNN's matrix multiply), "auto" (the faster of the two, timed at start).
+LINEAR_KERNELS = ("auto", "onednn", "torch")
+
+#: Marks a Linear whose forward this module replaced (so routing twice changes nothing).
+_ROUTED_ATTRIBUTE = "_modelreg_linear_kernel"
+
+
+def _onednn_matmul(inputs: torch.Tensor, weight: torch.Tensor) -> torch.Tensor:
+    """inputs @ weight.T through oneDNN: inputs (M, K), weight (N, K) -> (M, N)."""
+    return torch.ops.mkldnn._linear_pointwise(inputs, weight, None, "none", [], "")
+
+
+def onednn_available() -> bool:
+    """Whether this torch build has oneDNN's linear operator and runs it on this CPU."""
+    if not torch.backends.mkldnn.is_available():
+        return False
+    try:
+        probe = torch.ones(2, 3)
+        result = _onednn_matmul(probe, torch.ones(4, 3))
+    except (RuntimeError, AttributeError, NotImplementedError):
+        return False
+    return bool(torch.equal(result, torch.full((2, 4), 3.0)))
+
+
+class OneDNNLinearFunction(torch.autograd.Function):
+    """y = x W^T + b with all three matrix products on oneDNN."""
+
+    @staticmethod
+    def forward(  # type: ignore[override]
+        ctx: Any, inputs: torch.Tensor, weight: torch.Tensor, bias: Optional[torch.Tensor]
+    ) -> torch.Tensor:
+        ctx.save_for_backward(inputs, weight)
+        ctx.has_bias = bias is not None
+        return torch.ops.mkldnn._linear_pointwise(inputs, weight, bias, "none", [], "")
+
+    @staticmethod
+    def backward(  # type: ignore[override]
+        ctx: Any, grad_output: torch.Tensor
+    ) -> tuple[Optional[torch.Tensor], Optional[torch.Tensor], Optional[torch.Tensor]]:
+        inputs, weight = ctx.saved_tensors
+        grad_output = grad_output.contiguous()
+        grad_inputs = grad_weight = grad_bias = None
+        if ctx.needs_input_grad[0]:
+            grad_inputs = _onednn_matmul(grad_output, weight.t())  # g W
+        if ctx.needs_input_grad[1]:
+            grad_weight = _onednn_matmul(grad_output.t(), inputs.t())  # g^T x
+        if ctx.has_bias and ctx.needs_input_grad[2]:
+            grad_bias = grad_output.sum(dim=0)
+        return grad_inputs, grad_weight, grad_bias
+
+
+def onednn_linear(
+    inputs: torch.Tensor, weight: torch.Tensor, bias: Optional[torch.Tensor] = None
+) -> torch.Tensor:
+    """`torch.nn.functional.linear` on oneDNN where it applies, torch's own elsewhere.
+
+    torch's own is used for anything but fp32 CPU tensors, for empty batches, and while a
+    graph is traced or exported (ONNX sees a plain Gemm).
+    """
+    if (
+        torch.jit.is_tracing()
+        or torch.jit.is_scripting()
+        or torch.onnx.is_in_onnx_export()
+        or inputs.dtype != torch.float32
+        or weight.dtype != torch.float32
+        or inputs.device.type != "cpu"
+        or inputs.numel() == 0
+    ):
+        return torch.nn.functional.linear(inputs, weight, bias)
+    leading = inputs.shape[:-1]
+    flat = inputs.reshape(-1, inputs.shape[-1])
+    if not flat.is_contiguous():
+        flat = flat.contiguous()
+    output = OneDNNLinearFunction.apply(flat, weight, bias)
+    return output.reshape(*leading, weight.shape[0])
+
+
+def _routed_forward(layer: torch.nn.Linear, inputs: torch.Tensor) -> torch.Tensor:
+    return onednn_linear(inputs, layer.weight, layer.bias)
+
+
+def route_linear_layers(modules: Iterable[torch.nn.Module]) -> int:
+    """Makes every torch.nn.Linear in `modules` compute on oneDNN; returns how many.
+
+    Only the layer's forward changes (an attribute of the instance): parameters, state dict,
+    checkpoints and ONNX export are untouched, and `copy.deepcopy` of a network keeps the
+    routing. Layers already routed are left as they are.
+    """
+    routed = 0
+    for module in modules:
+        for layer in module.modules():
+            if type(layer) is torch.nn.Linear and not getattr(layer, _ROUTED_ATTRIBUTE, False):
+                layer.forward = functools.partial(_routed_forward, layer)  # type: ignore[method-assign]
+                setattr(layer, _ROUTED_ATTRIBUTE, True)
+                routed += 1
+    return routed
+
+
+def _seconds_per_call(kernel: Any, inputs: torch.Tensor, weight: torch.Tensor) -> float:
+    """Best of 5 rounds, forward and backward, of one kernel on one shape."""
+    inputs = inputs.clone().requires_grad_(True)
+    weight = weight.clone().requires_grad_(True)
+    best = float("inf")
+    for _ in range(6):
+        start = time.perf_counter()
+        for _ in range(8):
+            kernel(inputs, weight).sum().backward()
+        best = min(best, time.perf_counter() - start)
+    return best / 8
+
+
+def fastest_linear_kernel(
+    requested: str, *, batch_size: int = 256, width: int = 256
+) -> tuple[str, str]:
+    """The kernel to use and why, for `linear_kernel: requested`.
+
+    Args:
+        requested: One of LINEAR_KERNELS.
+        batch_size: Rows of the timed product (the update's batch).
+        width: Inputs and outputs of the timed layer (the networks' hidden units).
+
+    Returns:
+        ("onednn" or "torch", a one-line reason to log).
+
+    Raises:
+        ValueError: `requested` is "onednn" and this torch build or CPU has no oneDNN.
+    """
+    if requested not in LINEAR_KERNELS:
+        raise ValueError(f"linear_kernel: expected one of {LINEAR_KERNELS}, got {requested!r}")
+    if requested == "torch":
+        return "torch", "torch's own linear (linear_kernel: torch)"
+    if not onednn_available():
+        if requested == "onednn":
+            raise ValueError(
+                "linear_kernel: expected a torch build with oneDNN on this CPU, got "
+                f"torch {torch.__version__} without it; use linear_kernel: auto or torch"
+            )
+        return "torch", "torch's own linear (this torch build has no oneDNN linear here)"
+    if requested == "onednn":
+        return "onednn", "oneDNN's linear (linear_kernel: onednn)"
+    generator = torch.Generator().manual_seed(0)
+    inputs = torch.randn(batch_size, width, generator=generator)
+    weight = torch.randn(width, width, generator=generator)
+    own = _seconds_per_call(torch.nn.functional.linear, inputs, weight)
+    onednn = _seconds_per_call(onednn_linear, inputs, weight)
+    timing = (
+        f"{batch_size}x{width}x{width} forward+backward: torch {own * 1e6:.0f} us, "
+        f"oneDNN {onednn * 1e6:.0f} us"
+    )
+    if onednn < own:
+        return "onednn", f"oneDNN's linear, the faster here ({timing})"
+    return "torch", f"torch's own linear, the faster here ({timing})"
