@@ -78,6 +78,15 @@ def as_stock_sac(settings: dict[str, Any], hyperparameters: dict[str, Any]) -> N
         settings["network_settings"]["vis_encode_type"] = "nature_cnn"
 
 
+def with_backend(backend: str) -> Callable[[dict[str, Any], dict[str, Any]], None]:
+    """An edit that sets `update_backend` (the fast path or ML-Agents' update code)."""
+
+    def edit(_settings: dict[str, Any], hyperparameters: dict[str, Any]) -> None:
+        hyperparameters["update_backend"] = backend
+
+    return edit
+
+
 @dataclass(frozen=True)
 class RunFigures:
     """What one mlagents-learn run measured.
@@ -278,8 +287,8 @@ def print_speed_tables(
 
     ``ratio_header`` heads the column of the first row's time per step over each row's.
 
-    The last line is the regulariser's share of wall time: the rows named "... transfer"
-    against "... single" (the first of each).
+    The last lines are the regulariser's share of wall time: each row named "X transfer"
+    against the row named "X single", and the update's share against time per update.
     """
     first_s = rows[0][1].advance_s / rows[0][1].steps
     print(
@@ -304,11 +313,14 @@ def print_speed_tables(
         "update is the optimizer's, sampling the replay draws and reward evaluation around it)"
     )
     per_step = {name: figures.advance_s / figures.steps for name, figures in rows}
-    single = next((s for name, s in per_step.items() if name.endswith(" single")), None)
-    transfer = next((s for name, s in per_step.items() if name.endswith(" transfer")), None)
-    if single is not None and transfer is not None:
-        print(
-            f"\nregulariser's share of wall time (transfer vs single): "
-            f"{100 * (transfer / single - 1):+.0f}%"
-        )
+    for name, single in per_step.items():
+        if not name.endswith(" single"):
+            continue
+        group = name.removesuffix(" single")
+        transfer = per_step.get(f"{group} transfer")
+        if transfer is not None:
+            print(
+                f"regulariser's share of wall time, {group.rstrip(':, ')} "
+                f"(transfer vs single): {100 * (transfer / single - 1):+.0f}%"
+            )
     print(f"{platform.node()}: python {platform.python_version()}")

@@ -1,16 +1,20 @@
-"""Wall time per 10k steps: ML-Agents' sac as shipped against sac_modelreg single and transfer.
+"""Wall time per 10k steps: ML-Agents' sac against sac_modelreg single and transfer, both paths.
 
 For each scenario, in one invocation on one machine: a short source run (its quality does not
 change the cost of a step), then, on the target launcher and the target's shipped config,
-- ``stock sac``: trainer_type sac with the same SAC settings, MLAGENTS_MODELREG_FAST_TRANSPORT=0
-  (ML-Agents' request parser, Pipe and busy wait), ML-Agents' replay buffer;
-- ``sac_modelreg single`` and ``sac_modelreg transfer`` with this package's transport.
+- ``stock sac``: trainer_type sac with the same SAC settings as a user runs it with this
+  package installed: ML-Agents' update and replay buffer, ML-Agents' thread count (one on
+  two cores), this package's transport;
+- ``stock sac, ML-Agents' transport`` (``--ml-agents-transport``): the same with
+  MLAGENTS_MODELREG_FAST_TRANSPORT=0 (ML-Agents' request parser, Pipe and busy wait);
+- ``sac_modelreg single`` and ``sac_modelreg transfer`` on each ``--backends`` path
+  (`update_backend`) and each ``--threads`` count (MLAGENTS_MODELREG_TORCH_THREADS).
 Figures from each run's timers.json (``TrainerController.advance``, so start-up is left out),
 the optimizer's update count, the trainer process's peak RSS, and where advance's time went
 (stepping the environment, processing trajectories, sampling, the update).
 
     python benchmarks/sac_speed.py 3dball --steps 12000
-    python benchmarks/sac_speed.py halfcheetah --steps 3000
+    python benchmarks/sac_speed.py halfcheetah --steps 3000 --threads 1 2
 """
 
 from __future__ import annotations
@@ -21,9 +25,17 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import SpeedVariant, as_stock_sac, compare_speed, print_speed_tables
+from common import (
+    SpeedVariant,
+    as_stock_sac,
+    compare_speed,
+    print_speed_tables,
+    with_backend,
+)
 
 from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE
+from mlagents_modelreg.torch_threads import TORCH_THREADS_VARIABLE
+from mlagents_modelreg.update_backend import UPDATE_BACKENDS
 
 # scenario: (source config, source launcher, target config prefix, target launcher)
 SCENARIOS = {
@@ -42,15 +54,41 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("scenario", choices=sorted(SCENARIOS))
     parser.add_argument("--steps", type=int, default=12000, help="agent steps per target run")
     parser.add_argument("--base-port", type=int, default=6900)
+    parser.add_argument(
+        "--backends", nargs="+", choices=UPDATE_BACKENDS, default=list(UPDATE_BACKENDS)
+    )
+    parser.add_argument("--threads", nargs="+", type=int, default=[1], help="torch threads")
+    parser.add_argument(
+        "--ml-agents-transport",
+        action="store_true",
+        help="also stock sac with ML-Agents' own transport",
+    )
     args = parser.parse_args(argv)
+    if any(threads < 1 for threads in args.threads):
+        parser.error(f"--threads: expected positive integers, got {args.threads}")
     source_config, source_env, prefix, target_env = SCENARIOS[args.scenario]
-    variants = [
-        SpeedVariant(
-            "stock sac", f"{prefix}_single.yaml", as_stock_sac, {FAST_TRANSPORT_VARIABLE: "0"}
-        ),
-        SpeedVariant("sac_modelreg single", f"{prefix}_single.yaml"),
-        SpeedVariant("sac_modelreg transfer", f"{prefix}_transfer.yaml", transfer=True),
-    ]
+    variants = [SpeedVariant("stock sac", f"{prefix}_single.yaml", as_stock_sac)]
+    if args.ml_agents_transport:
+        variants.append(
+            SpeedVariant(
+                "stock sac, ML-Agents' transport",
+                f"{prefix}_single.yaml",
+                as_stock_sac,
+                {FAST_TRANSPORT_VARIABLE: "0"},
+            )
+        )
+    for threads in args.threads:
+        for backend in args.backends:
+            for method in ("single", "transfer"):
+                variants.append(
+                    SpeedVariant(
+                        f"sac_modelreg {backend}, {threads} thread(s): {method}",
+                        f"{prefix}_{method}.yaml",
+                        with_backend(backend),
+                        {TORCH_THREADS_VARIABLE: str(threads)},
+                        transfer=method == "transfer",
+                    )
+                )
     rows = compare_speed(
         (source_config, source_env), target_env, variants, args.steps, args.base_port
     )
