@@ -7,16 +7,24 @@ no autograd formula for it, so `OneDNNLinearFunction` gives one: the forward and
 backward products (dx = g W, dW = g^T x) all go through oneDNN. Results differ from torch's
 own `linear` by rounding only (a different summation order).
 
-`fastest_linear_kernel` times both kernels once on the update's own shapes and picks the
-faster; `route_linear_layers` makes every `torch.nn.Linear` of a network use it (its weights
-and state dict stay as they are). Pure torch: nothing of ML-Agents.
+`fastest_linear_kernel` times both kernels on the update's own shapes and picks the faster,
+once per machine: the choice is kept in a small JSON file (KERNEL_CACHE_VARIABLE, else
+$XDG_CACHE_HOME or ~/.cache, then mlagents_modelreg/linear_kernel.json), keyed by processor,
+torch version, thread count and shape, so that every later run on the machine takes the
+same kernel and a seed trains the same run bit for bit, however loaded the machine was when
+a run started. `route_linear_layers` makes every `torch.nn.Linear` of a network use it (its
+weights and state dict stay as they are). Pure torch: nothing of ML-Agents.
 """
 
 from __future__ import annotations
 
 import functools
+import json
+import os
+import platform
 import time
 from collections.abc import Iterable
+from pathlib import Path
 from typing import Any, Optional
 
 import torch
@@ -24,6 +32,9 @@ import torch
 #: The kernels `linear_kernel` may name: "torch" (torch's own linear, MKL or OpenBLAS),
 #: "onednn" (oneDNN's matrix multiply), "auto" (the faster of the two, timed at start).
 LINEAR_KERNELS = ("auto", "onednn", "torch")
+
+#: Where the timed choice of `linear_kernel: auto` is kept (a folder); see the module's doc.
+KERNEL_CACHE_VARIABLE = "MLAGENTS_MODELREG_CACHE_DIR"
 
 #: Marks a Linear whose forward this module replaced (so routing twice changes nothing).
 _ROUTED_ATTRIBUTE = "_modelreg_linear_kernel"
@@ -162,15 +173,71 @@ def fastest_linear_kernel(
         return "torch", "torch's own linear (this torch build has no oneDNN linear here)"
     if requested == "onednn":
         return "onednn", "oneDNN's linear (linear_kernel: onednn)"
+    key = _machine_key(batch_size, width)
+    cache = _kernel_cache_path()
+    kept = _read_cache(cache).get(key)
+    if kept in ("onednn", "torch"):
+        return kept, f"{_KERNEL_NAMES[kept]}, timed the faster on this machine before ({cache})"
     generator = torch.Generator().manual_seed(0)
     inputs = torch.randn(batch_size, width, generator=generator)
     weight = torch.randn(width, width, generator=generator)
     own = _seconds_per_call(torch.nn.functional.linear, inputs, weight)
     onednn = _seconds_per_call(onednn_linear, inputs, weight)
-    timing = (
-        f"{batch_size}x{width}x{width} forward+backward: torch {own * 1e6:.0f} us, "
-        f"oneDNN {onednn * 1e6:.0f} us"
+    kernel = "onednn" if onednn < own else "torch"
+    kept_where = _write_cache(cache, key, kernel)
+    return kernel, (
+        f"{_KERNEL_NAMES[kernel]}, the faster here ({batch_size}x{width}x{width} forward+"
+        f"backward: torch {own * 1e6:.0f} us, oneDNN {onednn * 1e6:.0f} us; {kept_where})"
     )
-    if onednn < own:
-        return "onednn", f"oneDNN's linear, the faster here ({timing})"
-    return "torch", f"torch's own linear, the faster here ({timing})"
+
+
+_KERNEL_NAMES = {"onednn": "oneDNN's linear", "torch": "torch's own linear"}
+
+
+def _processor() -> str:
+    """The processor's model name (Linux), else what the platform module says."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def _machine_key(batch_size: int, width: int) -> str:
+    return (
+        f"{_processor()} | torch {torch.__version__} | {torch.get_num_threads()} threads | "
+        f"{batch_size}x{width}"
+    )
+
+
+def _kernel_cache_path() -> Path:
+    folder = os.environ.get(KERNEL_CACHE_VARIABLE) or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
+        "mlagents_modelreg",
+    )
+    return Path(folder) / "linear_kernel.json"
+
+
+def _read_cache(path: Path) -> dict[str, str]:
+    """The kept choices; none where the file is missing or unreadable (timed again)."""
+    try:
+        kept = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return kept if isinstance(kept, dict) else {}
+
+
+def _write_cache(path: Path, key: str, kernel: str) -> str:
+    """Keeps a choice (atomically); says where, or why not (a read-only home is no error)."""
+    kept = _read_cache(path)
+    kept[key] = kernel
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        partial = path.with_name(f".{path.name}.{os.getpid()}")
+        partial.write_text(json.dumps(kept, indent=1, sort_keys=True), encoding="utf-8")
+        os.replace(partial, path)
+    except OSError as error:
+        return f"not kept: {error}; each run times it again"
+    return f"kept in {path}"

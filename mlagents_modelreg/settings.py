@@ -133,8 +133,9 @@ class ModelRegFields:
             multiply of the machine, fused Adam and without the passes whose results
             ML-Agents throws away; numbers differ by rounding only (update_backend.py).
         linear_kernel: update_backend fast: the kernel of the linear layers, "auto" (the
-            faster of oneDNN and torch's own, timed at start), "onednn" or "torch". Refused
-            with update_backend mlagents unless "auto".
+            faster of oneDNN and torch's own, timed once per machine and kept, so that
+            later runs take the same; linear_kernels.py), "onednn" or "torch". Refused with
+            update_backend mlagents unless "auto".
     """
 
     mode: Text = attr.ib(

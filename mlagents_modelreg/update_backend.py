@@ -17,15 +17,15 @@ Results differ from the `mlagents` path by floating-point rounding only (tests/t
 
 from __future__ import annotations
 
-import logging
 from collections.abc import Iterable, Sequence
 
 import torch
 from mlagents.trainers.torch_entities.layers import Swish
+from mlagents_envs.logging_util import get_logger
 
 from mlagents_modelreg.linear_kernels import fastest_linear_kernel, route_linear_layers
 
-logger = logging.getLogger(__name__)
+logger = get_logger(__name__)
 
 #: The values of `update_backend`.
 UPDATE_BACKENDS = ("mlagents", "fast")

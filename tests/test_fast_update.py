@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import json
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,7 @@ from trainer_helpers import (
 
 from mlagents_modelreg.export import LegacyOnnxSerializer, ModelRegModelSaver
 from mlagents_modelreg.linear_kernels import (
+    KERNEL_CACHE_VARIABLE,
     fastest_linear_kernel,
     onednn_available,
     onednn_linear,
@@ -33,6 +35,15 @@ from mlagents_modelreg.linear_kernels import (
 from mlagents_modelreg.sac.fast_update import _weights_out_of_graph
 from mlagents_modelreg.settings import SACModelRegSettings
 from mlagents_modelreg.update_backend import UpdateBackend
+
+
+@pytest.fixture(autouse=True)
+def _kernel_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """Each test keeps its timed kernel choice in its own folder, not the user's cache."""
+    folder = tmp_path / "cache"
+    monkeypatch.setenv(KERNEL_CACHE_VARIABLE, str(folder))
+    return folder
+
 
 needs_onednn = pytest.mark.skipif(not onednn_available(), reason="no oneDNN linear here")
 SPEC = behavior_spec((8,))
@@ -97,10 +108,32 @@ def test_routing_keeps_weights_copies_and_export() -> None:
 
 def test_kernel_choice_is_explained_and_bad_names_refused() -> None:
     assert fastest_linear_kernel("torch")[0] == "torch"
-    kernel, reason = fastest_linear_kernel("auto", batch_size=16, width=16)
-    assert (kernel == "onednn" and "faster" in reason) or kernel == "torch"
     with pytest.raises(ValueError, match="expected one of"):
         fastest_linear_kernel("mkl")
+
+
+@needs_onednn
+def test_auto_times_once_per_machine_then_keeps_the_choice(_kernel_cache: Path) -> None:
+    kernel, reason = fastest_linear_kernel("auto", batch_size=16, width=16)
+    assert "the faster here" in reason and "torch" in reason and "oneDNN" in reason
+    kept = json.loads((_kernel_cache / "linear_kernel.json").read_text())
+    assert list(kept.values()) == [kernel] and "16x16" in next(iter(kept))
+    # A later run takes the kept choice without timing, whatever the machine's load: the
+    # kept value wins even where timing would now say otherwise.
+    other = "torch" if kernel == "onednn" else "onednn"
+    (_kernel_cache / "linear_kernel.json").write_text(json.dumps({next(iter(kept)): other}))
+    kept_kernel, kept_reason = fastest_linear_kernel("auto", batch_size=16, width=16)
+    assert kept_kernel == other and "timed the faster on this machine before" in kept_reason
+
+
+def test_an_unwritable_cache_is_no_error(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    monkeypatch.setenv(KERNEL_CACHE_VARIABLE, str(blocker / "cache"))
+    kernel, reason = fastest_linear_kernel("auto", batch_size=16, width=16)
+    assert kernel in ("onednn", "torch")
+    if onednn_available():
+        assert "not kept" in reason
 
 
 def test_weights_out_of_graph_still_passes_gradients_to_the_inputs() -> None:
