@@ -24,6 +24,7 @@ from trainer_helpers import (
     trainer_settings,
 )
 
+from mlagents_modelreg.dqn.optimizer import _forward_groups
 from mlagents_modelreg.export import LegacyOnnxSerializer, ModelRegModelSaver
 from mlagents_modelreg.linear_kernels import (
     KERNEL_CACHE_VARIABLE,
@@ -48,6 +49,7 @@ def _kernel_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
 needs_onednn = pytest.mark.skipif(not onednn_available(), reason="no oneDNN linear here")
 SPEC = behavior_spec((8,))
 CARTPOLE = behavior_spec((4,), discrete_branches=(2,))
+PIXELS = BehaviorSpec([image_spec(40, 40, 3)], ActionSpec.create_discrete((2,)))
 
 
 def _parameters(optimizer) -> dict[str, torch.Tensor]:
@@ -254,12 +256,10 @@ def test_a_checkpoint_of_one_path_resumes_on_the_other(tmp_path: Path) -> None:
     [
         (CARTPOLE, {"mode": "single"}),
         (CARTPOLE, {"mode": "learn", "regularizer_weight": 18.0}),
-        (
-            BehaviorSpec([image_spec(40, 40, 3)], ActionSpec.create_discrete((2,))),
-            {"mode": "single", "pixel_encoder": "paper"},
-        ),
+        (PIXELS, {"mode": "single", "pixel_encoder": "paper"}),
+        (PIXELS, {"mode": "learn", "pixel_encoder": "paper", "regularizer_weight": 18.0}),
     ],
-    ids=["single", "learn", "pixels"],
+    ids=["single", "learn", "pixels", "pixels-learn"],
 )
 def test_fast_dqn_update_matches_mlagents_update(spec, hyperparameters) -> None:
     optimizers = [
@@ -302,3 +302,13 @@ def test_fast_path_swish_is_silu() -> None:
     assert swishes and all("forward" in vars(m) for m in swishes)
     data = torch.randn(100)
     torch.testing.assert_close(swishes[0](data), data * torch.sigmoid(data))
+
+
+def test_image_groups_in_one_pass_each_give_the_same_numbers() -> None:
+    optimizer = make_dqn_optimizer(PIXELS, dqn_settings(mode="single", pixel_encoder="paper"))
+    network = optimizer.target_network  # eval mode: each image's result is its own
+    first, second = ([torch.rand(8, 3, 40, 40)] for _ in range(2))
+    batched = _forward_groups(network, [first, second, first])
+    split = _forward_groups(network, [first, second, first], split_images=True)
+    for (latent, q), (split_latent, split_q) in zip(batched, split, strict=True):
+        assert torch.equal(latent, split_latent) and torch.equal(q, split_q)

@@ -31,20 +31,25 @@ from mlagents_modelreg.update_backend import UpdateBackend
 
 
 def _forward_groups(
-    network: ModelRegQNetwork, groups: list[list[torch.Tensor]]
+    network: ModelRegQNetwork, groups: list[list[torch.Tensor]], *, split_images: bool = False
 ) -> list[tuple[torch.Tensor, torch.Tensor]]:
     """(latent, Q-values) of each group of observations, from one batched forward pass.
 
     A group given twice (the same list object) is computed once. A network with BatchNorm in
     train mode (the online network with `pixel_encoder: paper`) gets one pass per group, so
-    that the batch statistics of one group do not normalise another.
+    that the batch statistics of one group do not normalise another. With `split_images`
+    (the fast update path) image groups get one pass each too: on the CPU a batch of 256
+    3x40x90 images through the convolutions takes 2.5x the time of two batches of 128, and
+    the concatenation is saved (the same numbers: each image's result does not depend on
+    the others' in eval mode; tests/test_fast_update.py).
     """
     distinct: list[list[torch.Tensor]] = []
     for group in groups:
         if not any(group is seen for seen in distinct):
             distinct.append(group)
     outputs: list[tuple[torch.Tensor, torch.Tensor]]
-    if network.training and network.network_body.uses_batch_norm:
+    has_images = any(observation.dim() >= 4 for observation in distinct[0])
+    if (network.training and network.network_body.uses_batch_norm) or (split_images and has_images):
         outputs = [network.latent_and_q(group) for group in distinct]
     else:
         latent, q_values = network.latent_and_q(
@@ -200,7 +205,10 @@ class DQNModelRegOptimizer(TorchOptimizer):
         )
         with torch.no_grad():
             stable = [observations, next_observations] if self.dynamics.learns_model else []
-            target_outputs = _forward_groups(self.target_network, [*stable, bootstrap_observations])
+            split_images = self.backend.fast
+            target_outputs = _forward_groups(
+                self.target_network, [*stable, bootstrap_observations], split_images=split_images
+            )
             next_target_q = target_outputs[-1][1]
             # The online network sees o' only where it is used: in train mode every pass also
             # moves BatchNorm's running statistics (the authors' single run never shows it o').
@@ -208,7 +216,11 @@ class DQNModelRegOptimizer(TorchOptimizer):
             double_dqn = self.hyperparameters.double_dqn
             online_groups = [next_observations] if uses_regularizer else []
             online_groups += [bootstrap_observations] if double_dqn else []
-            online_outputs = _forward_groups(self.q_network, online_groups) if online_groups else []
+            online_outputs = (
+                _forward_groups(self.q_network, online_groups, split_images=split_images)
+                if online_groups
+                else []
+            )
             next_latent = online_outputs[0][0] if uses_regularizer else None
             next_online_q = online_outputs[-1][1] if double_dqn else None
         if self.dynamics.learns_model:
