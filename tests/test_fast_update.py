@@ -166,7 +166,7 @@ def test_bad_backend_keys_are_refused_naming_the_key() -> None:
     with pytest.raises(TrainerConfigError, match="update_backend: expected one of"):
         SACModelRegSettings(update_backend="compiled")
     with pytest.raises(TrainerConfigError, match="linear_kernel: expected 'auto' with"):
-        SACModelRegSettings(linear_kernel="onednn")
+        SACModelRegSettings(update_backend="mlagents", linear_kernel="onednn")
 
 
 def _sac_pair(tmp_path: Path, **hyperparameters):

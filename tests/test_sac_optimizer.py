@@ -41,9 +41,11 @@ def test_actor_latent_is_unit_norm() -> None:
     assert torch.allclose(latent.norm(dim=1), torch.ones(5), atol=1e-5)
 
 
-def test_zero_weight_gives_the_stock_sac_update() -> None:
+@pytest.mark.parametrize("backend", ["mlagents", "fast"])
+def test_zero_weight_gives_the_stock_sac_update(backend: str) -> None:
+    """Bit for bit on ML-Agents' update path; up to rounding on the fast one."""
     spec = behavior_spec((8,))
-    settings = trainer_settings(regularizer_weight=0.0)
+    settings = trainer_settings(regularizer_weight=0.0, update_backend=backend)
     ours = make_optimizer(spec, settings, seed=3)
     stock_policy = copy.deepcopy(ours.policy)
     torch.manual_seed(3)
@@ -60,7 +62,10 @@ def test_zero_weight_gives_the_stock_sac_update() -> None:
     for mine, theirs in zip(
         ours.policy.actor.parameters(), stock_policy.actor.parameters(), strict=True
     ):
-        assert torch.equal(mine, theirs)
+        if backend == "mlagents":
+            assert torch.equal(mine, theirs)
+        else:
+            torch.testing.assert_close(mine, theirs, rtol=1e-4, atol=1e-6)
 
 
 def test_regularizer_changes_the_encoder_update() -> None:
