@@ -53,6 +53,9 @@ class UpdateBackend:
             raise ValueError(f"update_backend: expected one of {UPDATE_BACKENDS}, got {name!r}")
         self.name = name
         self.fast = name == "fast"
+        #: Parameter lists by module, listed once: walking a module tree at every update is
+        #: a measurable part of a small network's update.
+        self._parameter_lists: dict[int, list[torch.nn.Parameter]] = {}
         self.kernel = "torch"
         if self.fast:
             self.kernel, reason = fastest_linear_kernel(
@@ -89,6 +92,13 @@ class UpdateBackend:
                     group["fused"] = True if self.fast else None
                     group["foreach"] = False if self.fast else None
 
+    def parameters_of(self, module: torch.nn.Module) -> list[torch.nn.Parameter]:
+        """`module`'s parameters, listed at the first call (a network keeps its tensors)."""
+        listed = self._parameter_lists.get(id(module))
+        if listed is None:
+            listed = self._parameter_lists[id(module)] = list(module.parameters())
+        return listed
+
     def soft_update(self, source: torch.nn.Module, target: torch.nn.Module, tau: float) -> None:
         """target <- (1 - tau) target + tau source, parameter by parameter (SAC's target V).
 
@@ -96,7 +106,7 @@ class UpdateBackend:
         `mlagents` path keeps calling itself.
         """
         with torch.no_grad():
-            targets = [parameter.data for parameter in target.parameters()]
-            sources = [parameter.data for parameter in source.parameters()]
+            targets = [parameter.data for parameter in self.parameters_of(target)]
+            sources = [parameter.data for parameter in self.parameters_of(source)]
             torch._foreach_mul_(targets, 1.0 - tau)
             torch._foreach_add_(targets, sources, alpha=tau)

@@ -141,7 +141,7 @@ def test_an_unwritable_cache_is_no_error(monkeypatch: pytest.MonkeyPatch, tmp_pa
 def test_weights_out_of_graph_still_passes_gradients_to_the_inputs() -> None:
     network = torch.nn.Linear(3, 2)
     inputs = torch.randn(4, 3, requires_grad=True)
-    with _weights_out_of_graph(network):
+    with _weights_out_of_graph(list(network.parameters())):
         output = network(inputs)
     assert all(p.requires_grad for p in network.parameters())
     grad_inputs, grad_weight = torch.autograd.grad(

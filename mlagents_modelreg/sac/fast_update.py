@@ -29,12 +29,13 @@ from mlagents_modelreg.update_backend import UpdateBackend
 
 
 @contextlib.contextmanager
-def _weights_out_of_graph(network: torch.nn.Module) -> Iterator[None]:
-    """Forward passes inside record no gradient path to `network`'s own parameters.
+def _weights_out_of_graph(parameters: list[torch.nn.Parameter]) -> Iterator[None]:
+    """Forward passes inside record no gradient path to these parameters of a network.
 
-    Gradients still flow through the network to its inputs (the sampled actions).
+    Gradients still flow through the network to its inputs (the sampled actions). Frozen
+    parameters (requires_grad False already) stay frozen.
     """
-    parameters = [p for p in network.parameters() if p.requires_grad]
+    parameters = [p for p in parameters if p.requires_grad]
     for parameter in parameters:
         parameter.requires_grad_(False)
     try:
@@ -79,7 +80,7 @@ def fast_sac_update(
     value_estimates, _ = optimizer._critic.critic_pass(current_obs, None, sequence_length=1)
 
     cont_sampled_actions = sampled_actions.continuous_tensor
-    with _weights_out_of_graph(q_network.q1_network):
+    with _weights_out_of_graph(backend.parameters_of(q_network.q1_network)):
         q1p_out, _ = q_network.q1_network(current_obs, actions=cont_sampled_actions)
     with torch.no_grad():
         q2p_out, _ = q_network.q2_network(current_obs, actions=cont_sampled_actions)
