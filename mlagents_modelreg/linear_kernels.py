@@ -33,6 +33,11 @@ import torch
 #: "onednn" (oneDNN's matrix multiply), "auto" (the faster of the two, timed at start).
 LINEAR_KERNELS = ("auto", "onednn", "torch")
 
+#: Fewer rows than this go to torch's own linear even where oneDNN is chosen: a oneDNN call
+#: costs about 40 us more to set up, which a policy's inference on a few agents does not win
+#: back (measured: 1 row of 145 -> 256, 8 us against 45 us; even at 64 rows).
+ONEDNN_MIN_ROWS = 64
+
 #: Where the timed choice of `linear_kernel: auto` is kept (a folder); see the module's doc.
 KERNEL_CACHE_VARIABLE = "MLAGENTS_MODELREG_CACHE_DIR"
 
@@ -89,8 +94,9 @@ def onednn_linear(
 ) -> torch.Tensor:
     """`torch.nn.functional.linear` on oneDNN where it applies, torch's own elsewhere.
 
-    torch's own is used for anything but fp32 CPU tensors, for empty batches, and while a
-    graph is traced or exported (ONNX sees a plain Gemm).
+    torch's own is used for anything but fp32 CPU tensors, for fewer than ONEDNN_MIN_ROWS
+    rows (inference on a few agents), and while a graph is traced or exported (ONNX sees a
+    plain Gemm). The choice depends on shapes only, so a run stays deterministic.
     """
     if (
         torch.jit.is_tracing()
@@ -99,7 +105,7 @@ def onednn_linear(
         or inputs.dtype != torch.float32
         or weight.dtype != torch.float32
         or inputs.device.type != "cpu"
-        or inputs.numel() == 0
+        or inputs.numel() < ONEDNN_MIN_ROWS * inputs.shape[-1]
     ):
         return torch.nn.functional.linear(inputs, weight, bias)
     leading = inputs.shape[:-1]

@@ -28,6 +28,7 @@ from mlagents_modelreg.dqn.optimizer import _forward_groups
 from mlagents_modelreg.export import LegacyOnnxSerializer, ModelRegModelSaver
 from mlagents_modelreg.linear_kernels import (
     KERNEL_CACHE_VARIABLE,
+    ONEDNN_MIN_ROWS,
     fastest_linear_kernel,
     onednn_available,
     onednn_linear,
@@ -78,7 +79,7 @@ def _assert_close(
 @needs_onednn
 def test_onednn_linear_matches_torch_in_value_and_gradients() -> None:
     generator = torch.Generator().manual_seed(0)
-    inputs = torch.randn(3, 5, 40, generator=generator, requires_grad=True)
+    inputs = torch.randn(4, ONEDNN_MIN_ROWS // 2, 40, generator=generator, requires_grad=True)
     weight = torch.randn(30, 40, generator=generator, requires_grad=True)
     bias = torch.randn(30, generator=generator, requires_grad=True)
     expected = torch.nn.functional.linear(inputs, weight, bias)
@@ -91,6 +92,9 @@ def test_onednn_linear_matches_torch_in_value_and_gradients() -> None:
     # Products that differ only by rounding, but do differ: the kernel is really another one.
     big = torch.randn(256, 256, generator=generator)
     assert not torch.equal(onednn_linear(big, big), torch.nn.functional.linear(big, big))
+    # A few rows (a policy acting for a few agents) stay on torch's own: the same numbers.
+    few = big[: ONEDNN_MIN_ROWS - 1]
+    assert torch.equal(onednn_linear(few, big), torch.nn.functional.linear(few, big))
 
 
 @needs_onednn
