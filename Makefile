@@ -22,7 +22,7 @@ $(STAMP): requirements.lock pyproject.toml
 install: $(STAMP)
 
 demo: install
-	$(BIN)/python -m mlagents_modelreg.demo
+	$(BIN)/python -m mlagents_modelreg.research.demo
 
 test: install
 	$(BIN)/python -m pytest -q

@@ -63,9 +63,9 @@ def measure(config: str, updates: int, buffer_size: int) -> list[dict[str, float
     from mlagents.plugins.trainer_type import register_trainer_plugins
     from mlagents.trainers.settings import RunOptions
 
-    from mlagents_modelreg.allocator import releases_so_far
     from mlagents_modelreg.paths import CONFIG_DIR
-    from mlagents_modelreg.replay import MirroredAgentBuffer
+    from mlagents_modelreg.runtime.allocator import releases_so_far
+    from mlagents_modelreg.trainers.replay import MirroredAgentBuffer
 
     register_trainer_plugins()
     torch.set_num_threads(1)

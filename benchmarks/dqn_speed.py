@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from common import SpeedVariant, compare_speed, print_speed_tables
 
-from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE
+from mlagents_modelreg.host.fast_transport import FAST_TRANSPORT_VARIABLE
 
 
 def main(argv: list[str] | None = None) -> int:

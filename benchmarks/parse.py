@@ -39,7 +39,7 @@ from mlagents_modelreg.host.protocol import (
     brain_parameters,
     output_message,
 )
-from mlagents_modelreg.message_parsing import parse_unity_message
+from mlagents_modelreg.runtime.message_parsing import parse_unity_message
 
 # name: (agents, observation shape as the trainer sees it)
 MESSAGES = {

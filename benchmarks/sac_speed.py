@@ -23,7 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from common import SpeedVariant, as_stock_sac, compare_speed, print_speed_tables
 
-from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE
+from mlagents_modelreg.host.fast_transport import FAST_TRANSPORT_VARIABLE
 
 # scenario: (source config, source launcher, target config prefix, target launcher)
 SCENARIOS = {

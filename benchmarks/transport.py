@@ -33,8 +33,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from common import run_mlagents_learn, write_config
 
-from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE
 from mlagents_modelreg.host.behaviors import MultiBehaviorEnv
+from mlagents_modelreg.host.fast_transport import FAST_TRANSPORT_VARIABLE
 from mlagents_modelreg.launchers.factory import make_for_launcher
 from mlagents_modelreg.paths import ENV_DIR
 

@@ -13,13 +13,13 @@
 
 `inspect` says what a source run is and, given its environment, how well its dynamics model
 predicts fresh rollouts of its own policy; given a transfer target instead, how far the target's
-new encoder agrees with the frozen model (see mlagents_modelreg.inspect_source). `align`
+new encoder agrees with the frozen model (see mlagents_modelreg.research.inspect_source). `align`
 writes the time-aligned baseline's pairs: the source's episodes replayed with the same actions
-and seeds in the target environment (see mlagents_modelreg.alignment_rollouts). `report`
-compares the learning curves of a results folder over seeds (see mlagents_modelreg.report).
-`evaluate` runs test episodes of an exported policy (see mlagents_modelreg.evaluate).
+and seeds in the target environment (see mlagents_modelreg.research.alignment_rollouts). `report`
+compares the learning curves of a results folder over seeds (see mlagents_modelreg.research.report).
+`evaluate` runs test episodes of an exported policy (see mlagents_modelreg.research.evaluate).
 `experiment` runs a grid of scenarios x methods x seeds, resumably, and reports it (see
-mlagents_modelreg.experiment).
+mlagents_modelreg.research.experiment).
 """
 
 from __future__ import annotations
@@ -34,10 +34,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Optional
 
-from mlagents_modelreg.inspect_source import InspectError, inspect
+from mlagents_modelreg.research.inspect_source import InspectError, inspect
 
 if TYPE_CHECKING:
-    from mlagents_modelreg.experiment import Grid
+    from mlagents_modelreg.research.experiment import Grid
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -203,7 +203,7 @@ def _print_status(
     grid: Grid, results_dir: Path, keep_runs: Optional[Path], only: Optional[Sequence[str]]
 ) -> int:
     """Prints where each (selected) run of the grid stands; returns the exit status."""
-    from mlagents_modelreg.grid_status import format_status, grid_status
+    from mlagents_modelreg.research.grid_status import format_status, grid_status
 
     statuses = grid_status(grid, results_dir, keep_runs)
     if only is not None:
@@ -222,8 +222,7 @@ def _print_status(
 def _experiment(args: argparse.Namespace) -> int:
     from mlagents.trainers.exception import TrainerConfigError
 
-    from mlagents_modelreg import children
-    from mlagents_modelreg.experiment import (
+    from mlagents_modelreg.research.experiment import (
         GridError,
         default_results_dir,
         describe,
@@ -231,8 +230,9 @@ def _experiment(args: argparse.Namespace) -> int:
         run_grid,
         stopped_line,
     )
-    from mlagents_modelreg.ray_runs import RayUnavailableError
-    from mlagents_modelreg.torch_threads import torch_threads
+    from mlagents_modelreg.research.ray_runs import RayUnavailableError
+    from mlagents_modelreg.runtime import children
+    from mlagents_modelreg.trainers.torch_threads import torch_threads
 
     if args.grid is None:
         swallowed = [word for word in args.only or () if word.endswith((".yaml", ".yml"))]
@@ -336,7 +336,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"mlagents-modelreg inspect: {error}", file=sys.stderr)
             return 1
     elif args.command == "align":
-        from mlagents_modelreg.alignment_rollouts import write_alignment
+        from mlagents_modelreg.research.alignment_rollouts import write_alignment
 
         if args.pairs is not None and args.pairs < 1:
             print(
@@ -363,7 +363,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     elif args.command == "experiment":
         return _experiment(args)
     elif args.command == "evaluate":
-        from mlagents_modelreg.evaluate import EvaluateError, evaluate
+        from mlagents_modelreg.research.evaluate import EvaluateError, evaluate
 
         try:
             result = evaluate(
@@ -379,7 +379,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 1
         print(result.summary())
     elif args.command == "report":
-        from mlagents_modelreg.report import ReportOptionError, UnreadableDataError, report
+        from mlagents_modelreg.research.report import ReportOptionError, UnreadableDataError, report
 
         try:
             paths = report(

@@ -59,16 +59,16 @@ import numpy as np
 import torch
 from torch import nn
 
-from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
 from mlagents_modelreg.launchers.factory import make_env
 from mlagents_modelreg.launchers.spec import load_spec, spec_path_for
-from mlagents_modelreg.networks import PaperPixelEncoder, paper_head
-from mlagents_modelreg.paths import ENV_DIR
-from mlagents_modelreg.regularizer import (
+from mlagents_modelreg.method.networks import PaperPixelEncoder, paper_head
+from mlagents_modelreg.method.regularizer import (
     LatentDynamicsModel,
     latent_dynamics_losses,
     normalize_latent,
 )
+from mlagents_modelreg.paths import ENV_DIR
+from mlagents_modelreg.trainers.checkpoint import DYNAMICS_MODULE
 
 
 class Settings(NamedTuple):

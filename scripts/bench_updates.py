@@ -38,11 +38,11 @@ from mlagents_envs.base_env import (
     ObservationType,
 )
 
-from mlagents_modelreg.dqn.optimizer import DQNModelRegOptimizer
-from mlagents_modelreg.networks import ModelRegActor, ModelRegQNetwork
+from mlagents_modelreg.method.networks import ModelRegActor, ModelRegQNetwork
 from mlagents_modelreg.paths import CONFIG_DIR
-from mlagents_modelreg.replay import MirroredAgentBuffer
-from mlagents_modelreg.sac.optimizer import SACModelRegOptimizer
+from mlagents_modelreg.trainers.dqn.optimizer import DQNModelRegOptimizer
+from mlagents_modelreg.trainers.replay import MirroredAgentBuffer
+from mlagents_modelreg.trainers.sac.optimizer import SACModelRegOptimizer
 
 #: Observation shapes (channels first for images) and actions of the shipped behaviours.
 BEHAVIORS: dict[str, tuple[list[tuple[int, ...]], ActionSpec]] = {

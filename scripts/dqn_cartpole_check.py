@@ -15,8 +15,8 @@ import argparse
 import statistics
 from pathlib import Path
 
-from mlagents_modelreg.episode_log import read_episode_returns
-from mlagents_modelreg.runs import RunSpec, run_parallel
+from mlagents_modelreg.research.runs import RunSpec, run_parallel
+from mlagents_modelreg.trainers.episode_log import read_episode_returns
 
 
 def _windows(returns: list[float], size: int) -> list[float]:

@@ -1,7 +1,7 @@
 """Exports a run's policy again, from its checkpoint, as the .onnx this checkout writes.
 
 For an .onnx written before 2026-12-18, whose deterministic action is SAC's unsquashed mean
-(ML-Agents 1.1.0's export; see mlagents_modelreg.networks.SquashedGaussianDistInstance): the
+(ML-Agents 1.1.0's export; see mlagents_modelreg.method.networks.SquashedGaussianDistInstance): the
 run's `checkpoint.pt` and `configuration.yaml` rebuild the policy, and the exporter writes
 the file again; the weights are the checkpoint's, bit for bit.
 
@@ -17,9 +17,9 @@ from pathlib import Path
 
 import yaml
 
-from mlagents_modelreg.export import LegacyOnnxSerializer
 from mlagents_modelreg.launchers.via_host import started_via_host
-from mlagents_modelreg.rollouts import behavior_named, rebuild_policy
+from mlagents_modelreg.research.rollouts import behavior_named, rebuild_policy
+from mlagents_modelreg.trainers.export import LegacyOnnxSerializer
 
 #: The trainers whose policies this checkout exports with the squashed deterministic action.
 PLUGIN_TRAINERS = ("sac_modelreg", "dqn_modelreg")

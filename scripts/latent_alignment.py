@@ -27,7 +27,7 @@ import torch
 import yaml
 
 from mlagents_modelreg.launchers.via_host import started_via_host
-from mlagents_modelreg.rollouts import behavior_named, rebuild_policy, step_through
+from mlagents_modelreg.research.rollouts import behavior_named, rebuild_policy, step_through
 
 
 def held_out_r2(

@@ -28,9 +28,9 @@ from mlagents_envs.base_env import ActionSpec, DimensionProperty, ObservationSpe
 
 from mlagents_modelreg.envs.wrappers import WRAPPERS
 from mlagents_modelreg.launchers.spec import load_spec
-from mlagents_modelreg.networks import ModelRegQNetwork
+from mlagents_modelreg.method.networks import ModelRegQNetwork
+from mlagents_modelreg.method.regularizer import latent_spread
 from mlagents_modelreg.paths import ENV_DIR
-from mlagents_modelreg.regularizer import latent_spread
 
 SPEC = ENV_DIR / "CartPolePixelsV0.env.yaml"
 

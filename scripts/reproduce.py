@@ -1,10 +1,10 @@
 """Reproduces one of the paper's transfer experiments: `experiment` and `report` from flags.
 
-A front end to `mlagents-modelreg experiment` (mlagents_modelreg.experiment) for one scenario
-given on the command line instead of in a grid file: the flags become a one-scenario grid,
+A front end to `mlagents-modelreg experiment` (mlagents_modelreg.research.experiment) for one
+scenario given on the command line instead of in a grid file: the flags become a one-scenario grid,
 which runs as any grid does (a source per seed, each target once its own source is done; finished
 runs skipped and interrupted ones resumed; failures retried; `--ray`), into
-``RESULTS/<scenario>/``. Then `mlagents-modelreg report` (mlagents_modelreg.report) writes
+``RESULTS/<scenario>/``. Then `mlagents-modelreg report` (mlagents_modelreg.research.report) writes
 ``RESULTS/summary.md`` and ``RESULTS/curves.png`` for the runs asked for: the return at the
 report points (steps, or episodes for the DQN scenarios, as the paper), the mean over
 training, 95% intervals over seeds and a one-sided rank test against single.
@@ -29,16 +29,16 @@ from typing import Any
 
 import yaml
 
-from mlagents_modelreg.experiment import (
+from mlagents_modelreg.research.experiment import (
     GridError,
     export_curves,
     load_grid,
     plan_runs,
     run_grid,
 )
-from mlagents_modelreg.ray_runs import RayUnavailableError
-from mlagents_modelreg.report import report
-from mlagents_modelreg.scenarios import METHOD_MODES, SCENARIOS
+from mlagents_modelreg.research.ray_runs import RayUnavailableError
+from mlagents_modelreg.research.report import report
+from mlagents_modelreg.research.scenarios import METHOD_MODES, SCENARIOS
 
 
 def _parser() -> argparse.ArgumentParser:

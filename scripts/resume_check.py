@@ -28,8 +28,8 @@ from typing import Any
 import torch
 import yaml
 
-from mlagents_modelreg.checkpoint import ENTROPY_COEFFICIENT_MODULE, UPDATE_COUNT_MODULE
-from mlagents_modelreg.runs import first_free_port
+from mlagents_modelreg.research.runs import first_free_port
+from mlagents_modelreg.trainers.checkpoint import ENTROPY_COEFFICIENT_MODULE, UPDATE_COUNT_MODULE
 
 REPO = Path(__file__).resolve().parents[1]
 

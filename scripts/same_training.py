@@ -19,7 +19,7 @@ from typing import Any
 import torch
 import yaml
 
-from mlagents_modelreg.runs import first_free_port
+from mlagents_modelreg.research.runs import first_free_port
 
 # (run id, config, launcher, max_steps, hyperparameter overrides)
 RUNS: tuple[tuple[str, str, str, int, dict[str, Any]], ...] = (

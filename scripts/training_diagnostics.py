@@ -17,9 +17,9 @@ import argparse
 import math
 from pathlib import Path
 
-from mlagents_modelreg.curves import read_curve
-from mlagents_modelreg.episode_log import EPISODES_FILE, read_episode_returns
-from mlagents_modelreg.report import RunCurve, value_at
+from mlagents_modelreg.research.curves import read_curve
+from mlagents_modelreg.research.report import RunCurve, value_at
+from mlagents_modelreg.trainers.episode_log import EPISODES_FILE, read_episode_returns
 
 TAGS = {
     "cosine": "Latent/Mean Pairwise Cosine",

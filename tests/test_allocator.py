@@ -14,7 +14,7 @@ import textwrap
 
 import pytest
 
-from mlagents_modelreg.allocator import (
+from mlagents_modelreg.runtime.allocator import (
     DEFAULT_RELEASE_INTERVAL_S,
     RELEASE_INTERVAL_VARIABLE,
     release_interval_s,
@@ -121,7 +121,7 @@ def test_the_thread_releases_free_pages() -> None:
         """
         import resource, time
         import numpy as np
-        from mlagents_modelreg.allocator import releases_so_far, start_releasing_free_memory
+        from mlagents_modelreg.runtime.allocator import releases_so_far, start_releasing_free_memory
         def rss():
             with open("/proc/self/statm") as f:
                 return int(f.read().split()[1]) * resource.getpagesize()

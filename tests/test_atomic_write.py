@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from mlagents_modelreg.atomic_write import partial_path, replaced_atomically
+from mlagents_modelreg.trainers.atomic_write import partial_path, replaced_atomically
 
 
 def test_the_new_version_replaces_the_old_and_no_partial_file_is_left(tmp_path: Path) -> None:
@@ -47,7 +47,7 @@ def test_a_process_killed_mid_write_leaves_the_old_version(tmp_path: Path) -> No
             sys.executable,
             "-c",
             "import os, signal, sys\n"
-            "from mlagents_modelreg.atomic_write import replaced_atomically\n"
+            "from mlagents_modelreg.trainers.atomic_write import replaced_atomically\n"
             "with replaced_atomically(sys.argv[1]) as file:\n"
             "    file.write(b'half of the new')\n"
             "    file.flush()\n"

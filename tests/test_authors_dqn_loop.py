@@ -103,8 +103,8 @@ def test_a_variant_launcher_needs_a_tag(tmp_path: Path, capsys: pytest.CaptureFi
 
 
 def _source_checkpoint(path: Path, latent_size: int = 16) -> Path:
-    from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
-    from mlagents_modelreg.regularizer import LatentDynamicsModel
+    from mlagents_modelreg.method.regularizer import LatentDynamicsModel
+    from mlagents_modelreg.trainers.checkpoint import DYNAMICS_MODULE
 
     model = LatentDynamicsModel(latent_size, num_discrete_actions=2)
     torch.save({DYNAMICS_MODULE: model.state_dict(), "Policy": {}}, path)
@@ -112,7 +112,7 @@ def _source_checkpoint(path: Path, latent_size: int = 16) -> Path:
 
 
 def test_the_transfer_loss_adds_lambda_times_the_frozen_models_losses(tmp_path: Path) -> None:
-    from mlagents_modelreg.regularizer import latent_dynamics_losses
+    from mlagents_modelreg.method.regularizer import latent_dynamics_losses
 
     loop = _load()
     settings = loop.Settings(batch_size=2, gamma=0.5, regularizer_weight=3.0)

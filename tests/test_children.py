@@ -18,7 +18,7 @@ _CHILD = textwrap.dedent(
     """
     import signal, sys, time
     from pathlib import Path
-    from mlagents_modelreg import children
+    from mlagents_modelreg.runtime import children
     def save(signum, frame):
         Path(sys.argv[1]).write_text("saved")
         sys.exit(0)
@@ -33,7 +33,7 @@ _CHILD = textwrap.dedent(
 _PARENT = textwrap.dedent(
     """
     import sys
-    from mlagents_modelreg import children
+    from mlagents_modelreg.runtime import children
     child = children.start([sys.executable, "-c", sys.argv[1], sys.argv[2]])
     print(child.pid, flush=True)
     child.wait()
@@ -81,7 +81,9 @@ def test_a_child_runs_in_its_own_process_group(tmp_path: Path) -> None:
 
 
 def test_a_child_whose_grid_died_before_it_started_does_not_train() -> None:
-    script = "from mlagents_modelreg import children; children.die_with_parent(); print('ran')"
+    script = (
+        "from mlagents_modelreg.runtime import children; children.die_with_parent(); print('ran')"
+    )
     completed = subprocess.run(
         [sys.executable, "-c", script],
         capture_output=True,
@@ -95,7 +97,7 @@ def test_a_child_whose_grid_died_before_it_started_does_not_train() -> None:
 
 
 def test_stop_signals_each_live_child_once_and_starts_no_other(tmp_path: Path) -> None:
-    from mlagents_modelreg import children
+    from mlagents_modelreg.runtime import children
 
     saved = tmp_path / "saved"
     try:

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from torch.utils.tensorboard import SummaryWriter
 
-from mlagents_modelreg.curves import RETURN_TAG, read_curve
+from mlagents_modelreg.research.curves import RETURN_TAG, read_curve
 
 
 def _write(

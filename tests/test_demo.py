@@ -6,9 +6,9 @@ from pathlib import Path
 
 import pytest
 
-from mlagents_modelreg import demo
-from mlagents_modelreg.curves import Curve
-from mlagents_modelreg.runs import RunSpec, _new_summaries
+from mlagents_modelreg.research import demo
+from mlagents_modelreg.research.curves import Curve
+from mlagents_modelreg.research.runs import RunSpec, _new_summaries
 
 TRANSFER = Curve(steps=(10, 20, 30, 40), values=(5.0, 60.0, 90.0, 100.0))
 SINGLE = Curve(steps=(10, 20, 30, 40), values=(1.0, 2.0, 30.0, 55.0))

@@ -25,11 +25,11 @@ from trainer_helpers import (
     save_checkpoint,
 )
 
-from mlagents_modelreg.checkpoint import SourceCheckpointError
-from mlagents_modelreg.dqn.trainer import check_action_spec
-from mlagents_modelreg.export import LegacyOnnxSerializer
-from mlagents_modelreg.networks import ModelRegQNetwork, PaperPixelEncoder
-from mlagents_modelreg.settings import DQNModelRegSettings
+from mlagents_modelreg.method.networks import ModelRegQNetwork, PaperPixelEncoder
+from mlagents_modelreg.trainers.checkpoint import SourceCheckpointError
+from mlagents_modelreg.trainers.dqn.trainer import check_action_spec
+from mlagents_modelreg.trainers.export import LegacyOnnxSerializer
+from mlagents_modelreg.trainers.settings import DQNModelRegSettings
 
 CARTPOLE = behavior_spec((4,), discrete_branches=(2,))
 

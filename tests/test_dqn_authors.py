@@ -26,12 +26,12 @@ from trainer_helpers import (
     save_checkpoint,
 )
 
-from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, SourceCheckpointError
-from mlagents_modelreg.dqn.optimizer import _forward_groups
-from mlagents_modelreg.export import LegacyOnnxSerializer
-from mlagents_modelreg.networks import PaperPixelEncoder
-from mlagents_modelreg.regularizer import latent_spread
-from mlagents_modelreg.settings import DQNModelRegSettings
+from mlagents_modelreg.method.networks import PaperPixelEncoder
+from mlagents_modelreg.method.regularizer import latent_spread
+from mlagents_modelreg.trainers.checkpoint import DYNAMICS_MODULE, SourceCheckpointError
+from mlagents_modelreg.trainers.dqn.optimizer import _forward_groups
+from mlagents_modelreg.trainers.export import LegacyOnnxSerializer
+from mlagents_modelreg.trainers.settings import DQNModelRegSettings
 
 CARTPOLE = behavior_spec((4,), discrete_branches=(2,))
 OLD_SOURCE = Path(__file__).resolve().parent / "data" / "dqn_source_5641084" / "checkpoint.pt"

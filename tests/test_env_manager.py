@@ -15,8 +15,8 @@ from mlagents.trainers.subprocess_env_manager import (
     SubprocessEnvManager,
 )
 
-from mlagents_modelreg import env_manager
-from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE
+from mlagents_modelreg.host.fast_transport import FAST_TRANSPORT_VARIABLE
+from mlagents_modelreg.runtime import env_manager
 
 
 class FakeManager:

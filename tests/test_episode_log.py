@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from mlagents_modelreg.episode_log import EpisodeLog, read_episode_returns
+from mlagents_modelreg.trainers.episode_log import EpisodeLog, read_episode_returns
 
 
 def test_episode_log_starts_anew_unless_resumed(tmp_path) -> None:
@@ -23,8 +23,8 @@ def test_reading_runs_and_reports_needs_no_mlagents_trainers() -> None:
     import sys
 
     code = (
-        "import sys, mlagents_modelreg.episode_log, mlagents_modelreg.runs, "
-        "mlagents_modelreg.report; "
+        "import sys, mlagents_modelreg.trainers.episode_log, mlagents_modelreg.research.runs, "
+        "mlagents_modelreg.research.report; "
         "sys.exit(any(m.startswith('mlagents.') for m in sys.modules))"
     )
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0

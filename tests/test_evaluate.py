@@ -15,9 +15,9 @@ from trainer_helpers import (
 )
 
 from mlagents_modelreg import cli
-from mlagents_modelreg.evaluate import EvaluateError, episode_returns, evaluate
-from mlagents_modelreg.export import LegacyOnnxSerializer
 from mlagents_modelreg.paths import ENV_DIR
+from mlagents_modelreg.research.evaluate import EvaluateError, episode_returns, evaluate
+from mlagents_modelreg.trainers.export import LegacyOnnxSerializer
 
 
 @pytest.fixture(scope="module")

@@ -9,9 +9,9 @@ from typing import Any
 
 import pytest
 
-from mlagents_modelreg import experiment, runs
-from mlagents_modelreg.experiment import GridError, load_grid, plan_runs, run_grid
-from mlagents_modelreg.runs import NOT_STARTED, RunResult, RunSpec
+from mlagents_modelreg.research import experiment, runs
+from mlagents_modelreg.research.experiment import GridError, load_grid, plan_runs, run_grid
+from mlagents_modelreg.research.runs import NOT_STARTED, RunResult, RunSpec
 
 GRIDS = Path(__file__).resolve().parents[1] / "trainer_configs" / "grids"
 
@@ -220,7 +220,7 @@ def test_source_overrides_reach_the_sources_only(tmp_path: Path) -> None:
 def test_time_aligned_targets_get_their_sources_pairs_before_they_run(
     tmp_path, monkeypatch
 ) -> None:
-    from mlagents_modelreg import alignment_rollouts
+    from mlagents_modelreg.research import alignment_rollouts
 
     grid = load_grid(_grid(tmp_path, GOOD.replace("[transfer, single]", "[time_aligned]")))
     fake = FakeRuns({}).install(monkeypatch)
@@ -321,7 +321,7 @@ def test_a_tag_names_a_variants_targets_and_bad_tags_are_refused(tmp_path: Path)
 def test_pairs_come_only_from_finished_sources_and_a_failed_collection_stops_nothing(
     tmp_path, monkeypatch
 ) -> None:
-    from mlagents_modelreg import alignment_rollouts
+    from mlagents_modelreg.research import alignment_rollouts
 
     grid = load_grid(_grid(tmp_path, GOOD.replace("[transfer, single]", "[time_aligned]")))
     fake = FakeRuns({"3DBall-source-s0": 5}).install(monkeypatch)  # s0's source always fails
@@ -450,7 +450,7 @@ class RunsWithStatus(FakeRuns):
 
         import torch
 
-        from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, POLICY_MODULE
+        from mlagents_modelreg.trainers.checkpoint import DYNAMICS_MODULE, POLICY_MODULE
 
         result = super().run(spec, results_dir=results_dir, **kwargs)
         run_dir = results_dir / spec.run_id
@@ -505,7 +505,7 @@ def test_finished_sources_of_an_earlier_invocation_are_kept_when_asked(
 
     import torch
 
-    from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
+    from mlagents_modelreg.trainers.checkpoint import DYNAMICS_MODULE
 
     grid = load_grid(_grid(tmp_path, GOOD))
     source = tmp_path / "results" / "3dball" / "3DBall-source-s0"
@@ -674,7 +674,7 @@ def test_a_keep_that_failed_is_done_by_the_next_invocation(tmp_path, monkeypatch
 def test_only_gives_a_time_aligned_target_its_finished_unselected_source(
     tmp_path, monkeypatch
 ) -> None:
-    from mlagents_modelreg import alignment_rollouts
+    from mlagents_modelreg.research import alignment_rollouts
 
     grid = load_grid(_grid(tmp_path, GOOD.replace("[transfer, single]", "[time_aligned]")))
     fake = FakeRuns({}).install(monkeypatch)
@@ -735,7 +735,7 @@ def test_a_results_folder_another_live_grid_holds_is_refused_before_any_run(
 ) -> None:
     from test_folder_lock import _holder_process
 
-    from mlagents_modelreg.folder_lock import GRID_LOCK
+    from mlagents_modelreg.runtime.folder_lock import GRID_LOCK
 
     grid = load_grid(_grid(tmp_path, GOOD))
     results = tmp_path / "results"

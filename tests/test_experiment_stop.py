@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from mlagents_learn_helpers import free_port, wait_for
 
-from mlagents_modelreg.run_folder import final_step
+from mlagents_modelreg.research.run_folder import final_step
 
 pytestmark = pytest.mark.e2e
 

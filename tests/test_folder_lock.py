@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from mlagents_modelreg.folder_lock import (
+from mlagents_modelreg.runtime.folder_lock import (
     RUN_LOCK,
     FolderHeldError,
     acquire,
@@ -22,7 +22,7 @@ from mlagents_modelreg.folder_lock import (
 _HOLD = """
 import sys, time
 from pathlib import Path
-from mlagents_modelreg.folder_lock import acquire
+from mlagents_modelreg.runtime.folder_lock import acquire
 acquire(Path(sys.argv[1]), sys.argv[2], warn=print)
 print("held", flush=True)
 time.sleep(600)

@@ -9,9 +9,9 @@ import pytest
 from test_experiment import GOOD as GRID
 
 from mlagents_modelreg import cli
-from mlagents_modelreg.experiment import GridError, load_grid
-from mlagents_modelreg.grid_status import RunState, format_status, grid_status
-from mlagents_modelreg.runs import RunSpec, not_started
+from mlagents_modelreg.research.experiment import GridError, load_grid
+from mlagents_modelreg.research.grid_status import RunState, format_status, grid_status
+from mlagents_modelreg.research.runs import RunSpec, not_started
 
 
 def _episodes(run_dir: Path, behavior: str, rows: list[tuple[int, float]]) -> None:
@@ -226,7 +226,7 @@ def test_a_run_and_a_grid_held_by_live_processes_are_named_with_their_pids(
 ) -> None:
     from test_folder_lock import _holder_process
 
-    from mlagents_modelreg.folder_lock import GRID_LOCK, RUN_LOCK
+    from mlagents_modelreg.runtime.folder_lock import GRID_LOCK, RUN_LOCK
 
     grid_file, results, _ = folders
     run = _holder_process(results / "3dball" / "3DBallHard-transfer-s0", RUN_LOCK)

@@ -15,10 +15,10 @@ from mlagents_envs.exception import UnityEnvironmentException, UnityTimeOutExcep
 from mlagents_envs.rpc_communicator import RpcCommunicator, UnityToExternalServicerImplementation
 from mlagents_learn_helpers import free_port
 
-from mlagents_modelreg import grpc_bind
-from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE
-from mlagents_modelreg.grpc_bind import ThreadChannel, ThreadChannelServicer
+from mlagents_modelreg.host.fast_transport import FAST_TRANSPORT_VARIABLE
 from mlagents_modelreg.host.wire import length_delimited
+from mlagents_modelreg.runtime import grpc_bind
+from mlagents_modelreg.runtime.grpc_bind import ThreadChannel, ThreadChannelServicer
 
 
 def test_thread_channel_passes_the_objects_themselves_both_ways() -> None:

@@ -25,7 +25,7 @@ from mlagents_modelreg.host.protocol import (
     output_message,
 )
 from mlagents_modelreg.host.spaces import BehaviorAdapter
-from mlagents_modelreg.message_parsing import parse_unity_message
+from mlagents_modelreg.runtime.message_parsing import parse_unity_message
 
 KEY = behavior_key("Camera")
 

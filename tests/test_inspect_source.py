@@ -10,8 +10,8 @@ import yaml
 from mlagents_learn_helpers import REPO, mlagents_learn, tiny_config
 
 from mlagents_modelreg import cli
-from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
-from mlagents_modelreg.inspect_source import (
+from mlagents_modelreg.method.regularizer import LatentDynamicsModel, normalize_latent
+from mlagents_modelreg.research.inspect_source import (
     InspectError,
     ModelErrors,
     checked_launcher,
@@ -23,7 +23,7 @@ from mlagents_modelreg.inspect_source import (
     target_verdict,
     verdict,
 )
-from mlagents_modelreg.regularizer import LatentDynamicsModel, normalize_latent
+from mlagents_modelreg.trainers.checkpoint import DYNAMICS_MODULE
 
 DQN_SOURCE = Path(__file__).resolve().parent / "data" / "dqn_source_5641084" / "checkpoint.pt"
 

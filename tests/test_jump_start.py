@@ -8,7 +8,7 @@ import pytest
 from mlagents_learn_helpers import REPO, mlagents_learn, tiny_config
 
 from mlagents_modelreg import cli
-from mlagents_modelreg.inspect_source import InspectError, inspect
+from mlagents_modelreg.research.inspect_source import InspectError, inspect
 
 
 def _lines(report: str) -> dict[str, str]:

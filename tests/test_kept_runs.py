@@ -10,11 +10,11 @@ import torch
 import yaml
 from trainer_helpers import behavior_spec, make_optimizer, save_checkpoint, trainer_settings
 
-from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, POLICY_MODULE, load_source
-from mlagents_modelreg.experiment import finished
-from mlagents_modelreg.inspect_source import load_source_run
-from mlagents_modelreg.kept_runs import keep_run, restore_run
-from mlagents_modelreg.runs import RunSpec
+from mlagents_modelreg.research.experiment import finished
+from mlagents_modelreg.research.inspect_source import load_source_run
+from mlagents_modelreg.research.kept_runs import keep_run, restore_run
+from mlagents_modelreg.research.runs import RunSpec
+from mlagents_modelreg.trainers.checkpoint import DYNAMICS_MODULE, POLICY_MODULE, load_source
 
 
 def _finished_source(results: Path, steps: int = 1000) -> Path:

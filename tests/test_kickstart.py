@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 import torch
 
-from mlagents_modelreg.kickstart import gaussian_kl, kickstart_weight_at
+from mlagents_modelreg.method.kickstart import gaussian_kl, kickstart_weight_at
 
 
 def test_the_divergence_of_a_policy_from_itself_is_zero() -> None:

@@ -11,9 +11,9 @@ from pathlib import Path
 import pytest
 from mlagents_learn_helpers import free_port
 
-from mlagents_modelreg.curves import read_curve
-from mlagents_modelreg.episode_log import read_episode_returns
-from mlagents_modelreg.runs import RunSpec, run
+from mlagents_modelreg.research.curves import read_curve
+from mlagents_modelreg.research.runs import RunSpec, run
+from mlagents_modelreg.trainers.episode_log import read_episode_returns
 
 #: Each trains for minutes (up to about 10 on a loaded 2-core machine): past pytest's default
 #: timeout of this project.

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 from mlagents_envs.communicator_objects.unity_message_pb2 import UnityMessageProto
 
-from mlagents_modelreg import message_parsing
 from mlagents_modelreg.host.protocol import (
     ObservationHeader,
     StepEncoder,
@@ -14,7 +13,8 @@ from mlagents_modelreg.host.protocol import (
     output_message,
 )
 from mlagents_modelreg.host.wire import length_delimited
-from mlagents_modelreg.message_parsing import fast_parsing_available, parse_unity_message
+from mlagents_modelreg.runtime import message_parsing
+from mlagents_modelreg.runtime.message_parsing import fast_parsing_available, parse_unity_message
 
 
 def _host_step(seed: int = 0) -> bytes:

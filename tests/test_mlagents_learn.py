@@ -22,7 +22,7 @@ from mlagents_learn_helpers import (
     wait_for,
 )
 
-from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
+from mlagents_modelreg.trainers.checkpoint import DYNAMICS_MODULE
 
 #: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
 #: leaves them out; `make test` and CI run them).

@@ -11,8 +11,8 @@ import torch
 import yaml
 from mlagents_learn_helpers import REPO, launcher, mlagents_learn
 
-from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
-from mlagents_modelreg.episode_log import read_episode_returns
+from mlagents_modelreg.trainers.checkpoint import DYNAMICS_MODULE
+from mlagents_modelreg.trainers.episode_log import read_episode_returns
 
 #: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
 #: leaves them out; `make test` and CI run them).

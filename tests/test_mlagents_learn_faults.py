@@ -19,8 +19,8 @@ from mlagents_learn_helpers import (
     wait_for,
 )
 
-from mlagents_modelreg.checkpoint import DYNAMICS_MODULE
-from mlagents_modelreg.runs import port_in_use
+from mlagents_modelreg.research.runs import port_in_use
+from mlagents_modelreg.trainers.checkpoint import DYNAMICS_MODULE
 
 #: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
 #: leaves them out; `make test` and CI run them).

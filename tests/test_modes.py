@@ -6,8 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from mlagents_modelreg.modes import COMPONENTS, MODE_TABLE, Mode, ModeSpec, markdown_table
-from mlagents_modelreg.regularizer import LatentDynamicsModel
+from mlagents_modelreg.method.modes import COMPONENTS, MODE_TABLE, Mode, ModeSpec, markdown_table
+from mlagents_modelreg.method.regularizer import LatentDynamicsModel
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 

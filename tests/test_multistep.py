@@ -21,9 +21,9 @@ from trainer_helpers import (
     stacked,
 )
 
-from mlagents_modelreg import multistep
-from mlagents_modelreg.replay import MirroredAgentBuffer, PrioritizedAgentBuffer
-from mlagents_modelreg.settings import DQNModelRegSettings
+from mlagents_modelreg.trainers import multistep
+from mlagents_modelreg.trainers.replay import MirroredAgentBuffer, PrioritizedAgentBuffer
+from mlagents_modelreg.trainers.settings import DQNModelRegSettings
 
 CARTPOLE = behavior_spec((4,), discrete_branches=(2,))
 

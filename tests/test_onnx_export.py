@@ -17,7 +17,7 @@ from trainer_helpers import (
     trainer_settings,
 )
 
-from mlagents_modelreg.export import LegacyOnnxSerializer
+from mlagents_modelreg.trainers.export import LegacyOnnxSerializer
 
 EXPECTED_OUTPUTS = [
     "version_number",
@@ -85,7 +85,7 @@ def test_the_deterministic_action_is_the_squashed_mean(tmp_path: Path) -> None:
 def test_squashing_the_deterministic_action_changes_no_weight_and_draws_nothing() -> None:
     from mlagents.trainers.torch_entities.action_model import ActionModel
 
-    from mlagents_modelreg.networks import squash_deterministic_actions
+    from mlagents_modelreg.method.networks import squash_deterministic_actions
 
     model = ActionModel(16, behavior_spec((8,), 2).action_spec, tanh_squash=True)
     weights = {k: v.clone() for k, v in model.state_dict().items()}

@@ -19,8 +19,8 @@ from trainer_helpers import (
     reference_one_step_double_dqn,
 )
 
-from mlagents_modelreg.replay import PrioritizedAgentBuffer, PrioritizedMiniBatch
-from mlagents_modelreg.settings import DQNModelRegSettings
+from mlagents_modelreg.trainers.replay import PrioritizedAgentBuffer, PrioritizedMiniBatch
+from mlagents_modelreg.trainers.settings import DQNModelRegSettings
 
 CARTPOLE = behavior_spec((4,), discrete_branches=(2,))
 
@@ -141,7 +141,7 @@ def test_dqn_update_weights_the_td_loss_and_sets_priorities() -> None:
 def test_trainer_uses_the_prioritized_buffer_and_raises_beta(tmp_path: Path) -> None:
     from mlagents.plugins.trainer_type import register_trainer_plugins
 
-    from mlagents_modelreg.dqn.trainer import DQNModelRegTrainer
+    from mlagents_modelreg.trainers.dqn.trainer import DQNModelRegTrainer
 
     register_trainer_plugins()
     settings = dqn_settings(prioritized_replay=True, prioritized_replay_alpha=0.7)

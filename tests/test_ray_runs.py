@@ -7,8 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from mlagents_modelreg import ray_runs, runs
-from mlagents_modelreg.runs import RunSpec
+from mlagents_modelreg.research import ray_runs, runs
+from mlagents_modelreg.research.runs import RunSpec
 
 #: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
 #: leaves them out; `make test` and CI run them).

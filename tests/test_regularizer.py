@@ -4,7 +4,7 @@ import pytest
 import torch
 from torch import nn
 
-from mlagents_modelreg.regularizer import (
+from mlagents_modelreg.method.regularizer import (
     LatentDynamicsModel,
     LatentStatistics,
     explained_latent_change,

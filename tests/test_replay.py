@@ -7,7 +7,7 @@ import pytest
 from mlagents.trainers.buffer import AgentBuffer, BufferKey
 from mlagents.trainers.trajectory import ObsUtil
 
-from mlagents_modelreg.replay import MirroredAgentBuffer
+from mlagents_modelreg.trainers.replay import MirroredAgentBuffer
 
 
 def _append(buffers: list[AgentBuffer], rng: np.random.Generator, count: int) -> None:
@@ -77,8 +77,8 @@ def test_both_trainers_use_the_mirrored_buffer(tmp_path) -> None:
     from mlagents.plugins.trainer_type import register_trainer_plugins
     from trainer_helpers import dqn_settings, trainer_settings
 
-    from mlagents_modelreg.dqn.trainer import DQNModelRegTrainer
-    from mlagents_modelreg.sac.trainer import SACModelRegTrainer
+    from mlagents_modelreg.trainers.dqn.trainer import DQNModelRegTrainer
+    from mlagents_modelreg.trainers.sac.trainer import SACModelRegTrainer
 
     register_trainer_plugins()
     for trainer_class, settings in (

@@ -10,9 +10,9 @@ from mlagents.trainers.buffer import AgentBuffer, BufferKey
 from mlagents.trainers.exception import TrainerConfigError
 from mlagents.trainers.trajectory import ObsUtil
 
-from mlagents_modelreg import replay, replay_storage
-from mlagents_modelreg.replay import MirroredAgentBuffer
-from mlagents_modelreg.replay_storage import CODECS, NextObservationField, ObservationField
+from mlagents_modelreg.trainers import replay, replay_storage
+from mlagents_modelreg.trainers.replay import MirroredAgentBuffer
+from mlagents_modelreg.trainers.replay_storage import CODECS, NextObservationField, ObservationField
 
 
 def _frames(count: int, shape=(3, 8, 10), seed: int = 0) -> np.ndarray:

@@ -9,7 +9,7 @@ import pytest
 from torch.utils.tensorboard import SummaryWriter
 
 from mlagents_modelreg import cli
-from mlagents_modelreg.report import (
+from mlagents_modelreg.research.report import (
     ReportOptionError,
     RunCurve,
     discover,
@@ -138,7 +138,7 @@ def test_an_empty_or_missing_folder_is_reported(tmp_path: Path, capsys) -> None:
 
 
 def test_committed_curve_files_are_read_beside_run_folders(tmp_path: Path) -> None:
-    from mlagents_modelreg.report import write_curve_file
+    from mlagents_modelreg.research.report import write_curve_file
 
     _episodes(tmp_path, "Env-single-s0", [1.0] * 10)
     write_curve_file(

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from mlagents_modelreg.experiment import load_grid, plan_runs
+from mlagents_modelreg.research.experiment import load_grid, plan_runs
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 _SPEC = importlib.util.spec_from_file_location("reproduce", REPO_ROOT / "scripts" / "reproduce.py")

@@ -10,8 +10,8 @@ import pytest
 from mlagents.trainers.settings import RunOptions
 from mlagents_learn_helpers import REPO, mlagents_learn, tiny_config
 
-from mlagents_modelreg import results_writes
-from mlagents_modelreg.atomic_write import replaced_atomically
+from mlagents_modelreg.runtime import results_writes
+from mlagents_modelreg.trainers.atomic_write import replaced_atomically
 
 PRECIOUS = "someone else's file\n"
 
@@ -86,7 +86,7 @@ def test_mlagents_learn_with_force_writes_no_file_through_a_planted_link(tmp_pat
 
 
 def test_the_episode_log_replaces_a_link_at_its_place(tmp_path: Path) -> None:
-    from mlagents_modelreg.episode_log import EpisodeLog
+    from mlagents_modelreg.trainers.episode_log import EpisodeLog
 
     target = _planted(tmp_path, "episodes.csv", tmp_path / "outside")
     log = EpisodeLog(str(tmp_path), resume=True)

@@ -19,14 +19,14 @@ from trainer_helpers import (
     trainer_settings,
 )
 
-from mlagents_modelreg.checkpoint import (
+from mlagents_modelreg.trainers.checkpoint import (
     DYNAMICS_MODULE,
     ENTROPY_COEFFICIENT_MODULE,
     REWARD_SIGNAL_UPDATE_COUNT_MODULE,
     UPDATE_COUNT_MODULE,
 )
-from mlagents_modelreg.export import ModelRegModelSaver
-from mlagents_modelreg.resume import ResumeCheckpointError
+from mlagents_modelreg.trainers.export import ModelRegModelSaver
+from mlagents_modelreg.trainers.resume import ResumeCheckpointError
 
 
 def _resume(optimizer, folder: Path) -> None:
@@ -141,8 +141,8 @@ def _started_trainer(
     from mlagents.plugins.trainer_type import register_trainer_plugins
     from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
 
-    from mlagents_modelreg.dqn.trainer import DQNModelRegTrainer
-    from mlagents_modelreg.sac.trainer import SACModelRegTrainer
+    from mlagents_modelreg.trainers.dqn.trainer import DQNModelRegTrainer
+    from mlagents_modelreg.trainers.sac.trainer import SACModelRegTrainer
 
     register_trainer_plugins()
     if trainer_type == "sac_modelreg":
@@ -347,7 +347,7 @@ def test_a_run_resumed_without_its_replay_buffer_collects_buffer_init_steps_agai
 
 @pytest.mark.parametrize("steps_per_update", [0.7, 1.0, 2.0, 3.3, 10.0])
 def test_the_inferred_update_count_is_where_ml_agents_loop_stops(steps_per_update: float) -> None:
-    from mlagents_modelreg.counts import update_steps_at
+    from mlagents_modelreg.trainers.counts import update_steps_at
 
     counter = 1
     for steps in range(0, 3000):
@@ -456,7 +456,7 @@ def test_a_run_resumed_after_a_kill_logs_each_episode_once(
 ) -> None:
     import os
 
-    from mlagents_modelreg.episode_log import read_episode_returns
+    from mlagents_modelreg.trainers.episode_log import read_episode_returns
 
     trainer = _started_trainer("dqn_modelreg", tmp_path / "B", load=False)
     _checkpoint(trainer, 50)

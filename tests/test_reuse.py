@@ -17,7 +17,7 @@ from trainer_helpers import (
     trainer_settings,
 )
 
-from mlagents_modelreg.checkpoint import (
+from mlagents_modelreg.trainers.checkpoint import (
     KICKSTART_TEACHER_MODULE,
     LATENT_STATISTICS_MODULE,
     SourceCheckpointError,

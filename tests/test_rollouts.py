@@ -7,7 +7,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from mlagents_modelreg.rollouts import behavior_named, launcher_behavior
+from mlagents_modelreg.research.rollouts import behavior_named, launcher_behavior
 
 
 class _LauncherError(Exception):

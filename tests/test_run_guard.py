@@ -16,8 +16,8 @@ from mlagents_learn_helpers import (
     wait_for,
 )
 
-from mlagents_modelreg.folder_lock import RUN_LOCK, read_holder
-from mlagents_modelreg.run_guard import check_run_id
+from mlagents_modelreg.runtime.folder_lock import RUN_LOCK, read_holder
+from mlagents_modelreg.runtime.run_guard import check_run_id
 
 BALL = REPO / "envs" / "3DBall"
 

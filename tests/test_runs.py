@@ -15,15 +15,15 @@ import torch
 import yaml
 from mlagents_learn_helpers import free_port
 
-from mlagents_modelreg import runs
-from mlagents_modelreg.episode_log import read_episode_returns
-from mlagents_modelreg.runs import (
+from mlagents_modelreg.research import runs
+from mlagents_modelreg.research.runs import (
     RunResult,
     RunSpec,
     first_free_port,
     port_reserved,
     run_parallel,
 )
+from mlagents_modelreg.trainers.episode_log import read_episode_returns
 
 #: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
 #: leaves them out; `make test` and CI run them).
@@ -179,7 +179,7 @@ def test_a_port_held_by_another_process_is_skipped_and_freed_when_it_dies(tmp_pa
             "-c",
             "import sys, time\n"
             "from pathlib import Path\n"
-            "from mlagents_modelreg.runs import port_reserved\n"
+            "from mlagents_modelreg.research.runs import port_reserved\n"
             f"with port_reserved({port}, lock_dir=Path({str(tmp_path)!r})) as p:\n"
             "    print(p, flush=True)\n"
             "    time.sleep(60)\n",
@@ -267,9 +267,9 @@ def test_a_stop_asks_the_running_runs_to_save_and_starts_no_other(
 ) -> None:
     from mlagents_learn_helpers import wait_for
 
-    from mlagents_modelreg import children
-    from mlagents_modelreg.children import RunsStoppedError
-    from mlagents_modelreg.experiment import stopped_line
+    from mlagents_modelreg.research.experiment import stopped_line
+    from mlagents_modelreg.runtime import children
+    from mlagents_modelreg.runtime.children import RunsStoppedError
 
     monkeypatch.setattr(runs, "mlagents_learn_command", lambda: [sys.executable, "-c", _FAKE_LEARN])
     specs = [RunSpec("CartPole.yaml", "CartPoleV0", f"run-{i}", max_steps=100) for i in range(3)]
@@ -300,7 +300,7 @@ def test_a_run_another_live_process_holds_is_not_started_and_nothing_of_it_writt
 ) -> None:
     from test_folder_lock import _holder_process
 
-    from mlagents_modelreg.folder_lock import RUN_LOCK
+    from mlagents_modelreg.runtime.folder_lock import RUN_LOCK
 
     started: list[object] = []
     monkeypatch.setattr(runs, "_run_on_port", lambda *args: started.append(args))

@@ -20,8 +20,8 @@ from trainer_helpers import (
     trainer_settings,
 )
 
-from mlagents_modelreg.checkpoint import DYNAMICS_MODULE, SourceCheckpointError
-from mlagents_modelreg.export import ModelRegModelSaver
+from mlagents_modelreg.trainers.checkpoint import DYNAMICS_MODULE, SourceCheckpointError
+from mlagents_modelreg.trainers.export import ModelRegModelSaver
 
 
 def _trained_source(tmp_path: Path, updates: int = 3, **hyperparameters) -> tuple:

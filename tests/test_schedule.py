@@ -7,8 +7,8 @@ from typing import Any
 
 import pytest
 
-from mlagents_modelreg import runs
-from mlagents_modelreg.runs import NOT_STARTED, RunResult, RunSpec, Schedule, run_parallel
+from mlagents_modelreg.research import runs
+from mlagents_modelreg.research.runs import NOT_STARTED, RunResult, RunSpec, Schedule, run_parallel
 
 
 def _spec(run_id: str, after: str | None = None) -> RunSpec:

@@ -5,7 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from mlagents_modelreg.seed_stats import mean_interval, rank_test_greater, smallest_rank_test_p
+from mlagents_modelreg.research.seed_stats import (
+    mean_interval,
+    rank_test_greater,
+    smallest_rank_test_p,
+)
 
 
 def test_interval_of_known_values() -> None:

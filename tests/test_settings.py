@@ -11,8 +11,8 @@ from mlagents.plugins.trainer_type import register_trainer_plugins
 from mlagents.trainers.exception import TrainerConfigError
 from mlagents.trainers.settings import RunOptions
 
-from mlagents_modelreg.modes import MODE_NAMES, Mode
-from mlagents_modelreg.settings import SACModelRegSettings
+from mlagents_modelreg.method.modes import MODE_NAMES, Mode
+from mlagents_modelreg.trainers.settings import SACModelRegSettings
 
 REPO = Path(__file__).resolve().parents[1]
 

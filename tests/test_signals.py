@@ -6,7 +6,7 @@ import signal
 import subprocess
 import sys
 
-from mlagents_modelreg import signals
+from mlagents_modelreg.runtime import signals
 
 
 def test_only_mlagents_learn_is_recognised() -> None:
@@ -24,7 +24,7 @@ def test_sigterm_interrupts_and_a_second_one_while_saving_is_ignored() -> None:
     # A process of its own: the handlers are set for real and real signals are sent.
     script = """
 import os, signal
-from mlagents_modelreg import signals
+from mlagents_modelreg.runtime import signals
 signal.signal(signal.SIGTERM, signals._sigterm_as_interrupt)
 try:
     os.kill(os.getpid(), signal.SIGTERM)

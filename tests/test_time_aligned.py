@@ -22,8 +22,12 @@ from mlagents_envs.base_env import (
 )
 from torch import nn
 
-from mlagents_modelreg.regularizer import alignment_loss, normalize_latent
-from mlagents_modelreg.time_aligned import AlignmentData, AlignmentDataError, pretrain_encoders
+from mlagents_modelreg.method.regularizer import alignment_loss, normalize_latent
+from mlagents_modelreg.trainers.time_aligned import (
+    AlignmentData,
+    AlignmentDataError,
+    pretrain_encoders,
+)
 
 
 def test_the_alignment_loss_is_zero_on_equal_latents_and_sends_no_gradient_to_the_source():
@@ -222,9 +226,9 @@ class _SourcePolicy:
 
 
 def _collect(monkeypatch, target_schedule: list[list[int]], pairs: int = 6):
-    from mlagents_modelreg import alignment_rollouts
-    from mlagents_modelreg.inspect_source import SourceRun
     from mlagents_modelreg.launchers import via_host
+    from mlagents_modelreg.research import alignment_rollouts
+    from mlagents_modelreg.research.inspect_source import SourceRun
 
     envs: list[_FakeEnv] = []
 

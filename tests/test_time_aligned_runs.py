@@ -19,11 +19,11 @@ from mlagents_envs.base_env import (
 from mlagents_learn_helpers import REPO, mlagents_learn, tiny_config
 
 from mlagents_modelreg import cli
-from mlagents_modelreg.alignment_rollouts import collect_alignment
-from mlagents_modelreg.inspect_source import load_source_run
-from mlagents_modelreg.networks import eval_mode
-from mlagents_modelreg.rollouts import rebuild_policy
-from mlagents_modelreg.time_aligned import AlignmentData
+from mlagents_modelreg.method.networks import eval_mode
+from mlagents_modelreg.research.alignment_rollouts import collect_alignment
+from mlagents_modelreg.research.inspect_source import load_source_run
+from mlagents_modelreg.research.rollouts import rebuild_policy
+from mlagents_modelreg.trainers.time_aligned import AlignmentData
 
 #: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
 #: leaves them out; `make test` and CI run them).

@@ -12,7 +12,7 @@ from mlagents.trainers.exception import TrainerConfigError
 from mlagents.trainers.settings import RunOptions
 from trainer_helpers import dqn_settings
 
-from mlagents_modelreg.torch_threads import (
+from mlagents_modelreg.trainers.torch_threads import (
     TORCH_THREADS_VARIABLE,
     apply_torch_threads,
     torch_threads,
@@ -52,7 +52,7 @@ def test_a_trainer_of_this_package_applies_it_when_created(
 ) -> None:
     from mlagents.plugins.trainer_type import register_trainer_plugins
 
-    from mlagents_modelreg.dqn.trainer import DQNModelRegTrainer
+    from mlagents_modelreg.trainers.dqn.trainer import DQNModelRegTrainer
 
     register_trainer_plugins()
     wanted = 2 if threads_restored != 2 else 3

@@ -6,7 +6,7 @@ import pytest
 from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.settings import NetworkSettings
 
-from mlagents_modelreg.trainer_mixin import refuse_memory
+from mlagents_modelreg.trainers.trainer_mixin import refuse_memory
 
 
 def test_recurrent_network_settings_are_refused() -> None:
@@ -24,7 +24,7 @@ class _Trainer:
     def add_policy(self, parsed_behavior_id: str, policy: object) -> None:
         from types import SimpleNamespace
 
-        from mlagents_modelreg.counts import SavedCount
+        from mlagents_modelreg.trainers.counts import SavedCount
 
         self.policies[parsed_behavior_id] = policy
         counts = {"updates": SavedCount(), "reward signal updates": SavedCount()}
@@ -51,8 +51,8 @@ def test_the_time_aligned_pretraining_runs_in_new_runs_only(
 ) -> None:
     from types import SimpleNamespace
 
-    from mlagents_modelreg.modes import Mode
-    from mlagents_modelreg.trainer_mixin import ModelRegTrainerMixin
+    from mlagents_modelreg.method.modes import Mode
+    from mlagents_modelreg.trainers.trainer_mixin import ModelRegTrainerMixin
 
     class Trainer(ModelRegTrainerMixin, _Trainer):
         def _pretrain_time_aligned(self, policy: object) -> None:
@@ -70,8 +70,8 @@ def test_the_time_aligned_pretraining_runs_in_new_runs_only(
 def test_a_failed_pretraining_leaves_no_policy_to_save() -> None:
     from types import SimpleNamespace
 
-    from mlagents_modelreg.modes import Mode
-    from mlagents_modelreg.trainer_mixin import ModelRegTrainerMixin
+    from mlagents_modelreg.method.modes import Mode
+    from mlagents_modelreg.trainers.trainer_mixin import ModelRegTrainerMixin
 
     class Trainer(ModelRegTrainerMixin, _Trainer):
         def _pretrain_time_aligned(self, policy: object) -> None:
@@ -92,7 +92,7 @@ def test_a_failed_pretraining_leaves_no_policy_to_save() -> None:
 def test_resuming_without_a_saved_replay_buffer_says_so(
     resumed: bool, saves_buffer: bool, warns: bool, caplog: pytest.LogCaptureFixture
 ) -> None:
-    from mlagents_modelreg.trainer_mixin import ModelRegTrainerMixin
+    from mlagents_modelreg.trainers.trainer_mixin import ModelRegTrainerMixin
 
     class Base:
         def maybe_load_replay_buffer(self) -> None:
@@ -121,7 +121,7 @@ def test_a_save_waits_for_the_trainer_threads_advance() -> None:
     # thread, which may be in the middle of a burst of updates.
     import threading
 
-    from mlagents_modelreg.trainer_mixin import ModelRegTrainerMixin
+    from mlagents_modelreg.trainers.trainer_mixin import ModelRegTrainerMixin
 
     advancing, may_finish = threading.Event(), threading.Event()
     events: list[str] = []
@@ -160,7 +160,7 @@ def test_a_save_waits_for_the_trainer_threads_advance() -> None:
 
 def test_a_trainer_whose_set_up_failed_saves_nothing(caplog: pytest.LogCaptureFixture) -> None:
     # ML-Agents saves every trainer in a `finally:`, also one whose optimizer never got built.
-    from mlagents_modelreg.trainer_mixin import ModelRegTrainerMixin
+    from mlagents_modelreg.trainers.trainer_mixin import ModelRegTrainerMixin
 
     saved: list[str] = []
 

@@ -14,8 +14,8 @@ from mlagents.trainers.exception import TrainerConfigError
 from mlagents_learn_helpers import REPO, mlagents_learn, tiny_config
 
 from mlagents_modelreg import cli
-from mlagents_modelreg.error_report import describe
-from mlagents_modelreg.torch_device import check_torch_device
+from mlagents_modelreg.runtime.error_report import describe
+from mlagents_modelreg.runtime.torch_device import check_torch_device
 
 BALL = REPO / "envs" / "3DBall"
 NO_CUDA = pytest.mark.skipif(torch.cuda.is_available(), reason="this machine has CUDA")

@@ -20,11 +20,11 @@ from mlagents_envs.base_env import (
     ObservationType,
 )
 
-from mlagents_modelreg.dqn.optimizer import DQNModelRegOptimizer
-from mlagents_modelreg.export import ModelRegModelSaver
-from mlagents_modelreg.networks import ModelRegActor, ModelRegQNetwork
-from mlagents_modelreg.sac.optimizer import SACModelRegOptimizer
-from mlagents_modelreg.settings import DQNModelRegSettings, SACModelRegSettings
+from mlagents_modelreg.method.networks import ModelRegActor, ModelRegQNetwork
+from mlagents_modelreg.trainers.dqn.optimizer import DQNModelRegOptimizer
+from mlagents_modelreg.trainers.export import ModelRegModelSaver
+from mlagents_modelreg.trainers.sac.optimizer import SACModelRegOptimizer
+from mlagents_modelreg.trainers.settings import DQNModelRegSettings, SACModelRegSettings
 
 
 def behavior_spec(

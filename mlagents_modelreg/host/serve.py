@@ -26,9 +26,9 @@ from typing import TypeVar
 import numpy as np
 from mlagents_envs.communicator_objects.command_pb2 import QUIT, RESET
 
-from mlagents_modelreg.fast_transport import fast_transport_enabled
 from mlagents_modelreg.host.behaviors import BehaviorStep, MultiBehaviorEnv, per_agent
 from mlagents_modelreg.host.errors import HostError
+from mlagents_modelreg.host.fast_transport import fast_transport_enabled
 from mlagents_modelreg.host.mapping import serve_as_behaviors
 from mlagents_modelreg.host.protocol import (
     EMPTY_OK_MESSAGE,

@@ -1,0 +1,551 @@
+"""YAML hyperparameters that the model-regularised trainers add to ML-Agents' own.
+
+Every key lives under `hyperparameters:` in a behaviour's trainer config. ML-Agents already
+rejects unknown keys; the validators here reject bad values with
+"hyperparameters.<key>: expected ..., got ..." before any environment starts.
+"""
+
+# No `from __future__ import annotations`: cattrs 1.5 needs real types on attrs fields.
+
+import math
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, NewType, Optional
+
+import attr
+import cattr
+from mlagents.trainers.exception import TrainerConfigError
+from mlagents.trainers.sac.optimizer_torch import SACSettings
+from mlagents.trainers.settings import OffPolicyHyperparamSettings
+
+from mlagents_modelreg.method.kickstart import kickstart_weight_at
+from mlagents_modelreg.method.modes import MODE_NAMES, Mode
+from mlagents_modelreg.method.regularizer import MODEL_LOSSES, TRANSITION_NORMALIZATIONS
+from mlagents_modelreg.trainers.torch_threads import torch_threads
+
+#: How lambda changes over a run: fixed, or linear from `regularizer_weight` to 0 at max_steps.
+WEIGHT_SCHEDULES = ("constant", "linear")
+#: How DQN's epsilon falls from `exploration_initial_eps` to `exploration_final_eps`.
+EXPLORATION_SCHEDULES = ("linear", "exponential")
+#: Pixel encoders: ML-Agents' `vis_encode_type`, or the paper's conv-BatchNorm encoder.
+PIXEL_ENCODERS = ("mlagents", "paper")
+#: Policy heads after the latent: ML-Agents' LinearEncoder (Swish), or the authors' ReLU MLP.
+POLICY_HEADS = ("mlagents", "paper")
+#: The phases of a run that reuses a source (ModelRegFields.phase_of_update): the regulariser
+#: alone trains the encoders, then the critics alone learn, then everything learns.
+BINDING_PHASE, CRITIC_WARMUP_PHASE, FULL_PHASE = "binding", "critic_warmup", "full"
+#: What `target_update_interval` counts.
+TARGET_UPDATE_UNITS = ("updates", "episodes")
+
+
+#: Field types that cattrs hands to the validators below as YAML wrote them. ML-Agents
+#: structures each hyperparameter with cattrs by its declared type before any validator
+#: runs: `int` makes "abc" a bare "invalid literal for int()" and cuts 8.5 to 8, `bool` makes
+#: "no" True, `str` makes 5 "5". Declared with these types, the value reaches our validators
+#: unconverted, and they refuse it naming the key.
+#: A type checker sees them as the plain types they hold.
+if TYPE_CHECKING:
+    Integer = int
+    Number = float
+    Flag = bool
+    Text = str
+else:
+    Integer = NewType("Integer", int)
+    Number = NewType("Number", float)
+    Flag = NewType("Flag", bool)
+    Text = NewType("Text", str)
+_UNCONVERTED = (Integer, Number, Flag, Text, Optional[Number], Optional[Text])
+cattr.register_structure_hook_func(lambda t: t in _UNCONVERTED, lambda value, _t: value)
+
+
+def _expect(predicate: Callable[[Any], bool], expectation: str) -> Callable[..., None]:
+    def validate(_instance: Any, attribute: attr.Attribute, value: Any) -> None:
+        if not predicate(value):
+            raise TrainerConfigError(
+                f"hyperparameters.{attribute.name}: expected {expectation}, got {value!r}"
+            )
+
+    return validate
+
+
+def _is_int(value: Any) -> bool:
+    return isinstance(value, int) and not isinstance(value, bool)
+
+
+def _is_optional_text(value: Any) -> bool:
+    return value is None or (isinstance(value, str) and value.strip() != "")
+
+
+def _is_finite_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+@attr.s(auto_attribs=True)
+class ModelRegFields:
+    """The hyperparameters that both model-regularised trainers add.
+
+    Attributes:
+        mode: One of MODE_NAMES; see mlagents_modelreg.method.modes.MODE_TABLE.
+        transfer_from: Source of the transferred weights: the path of a source run's
+            `checkpoint.pt` (or of its behaviour folder), or a source run id looked up in the
+            results folder. Required by the transfer and finetune modes, refused otherwise.
+        regularizer_weight: lambda in L_base + lambda * (L_P + L_R). The paper uses 10 for
+            3DBall, 18 for CartPole, 1 for MuJoCo. L_P and L_R are averaged over every
+            element (batch x latent dims), as in the authors' code.
+        regularizer_weight_schedule: "constant", or "linear": lambda falls linearly from
+            `regularizer_weight` at step 0 to 0 at `max_steps` (the authors' ML-Agents fork
+            for 3DBallHard).
+        model_loss: Element-wise loss of L_P and L_R: "mse" (squared error) or "huber"
+            (SmoothL1, the authors' CartPole code).
+        latent_size: Size d of the L2-normalised encoder output.
+        policy_head_layers: Hidden layers (of `network_settings.hidden_units`) between the
+            latent and the action distribution; 0 gives the paper's failing linear head.
+        pixel_encoder: Encoder of visual observations: "mlagents" uses
+            `network_settings.vis_encode_type`; "paper" the paper's three 5x5 convolutions
+            (16, 32, 32 channels, stride 2) and a linear layer (images of 29x29 or more).
+        policy_head: Layers of the head: "mlagents" (ML-Agents' LinearEncoder: Swish,
+            Kaiming-normal weights, zero biases; for DQN also ML-Agents' Q layer) or "paper"
+            (the authors' build_mlp: torch's default Linear initialisation and ReLU; for DQN
+            also a default-initialised Q layer).
+        model_learning_rate: Adam learning rate of P, R and the action encoder; defaults to
+            `learning_rate`.
+        alignment_data: Mode time_aligned: the `.npz` file of paired target observations and
+            source latents that `mlagents-modelreg align` writes. Required by that mode,
+            refused otherwise.
+        alignment_epochs: Mode time_aligned: Adam steps of the alignment pre-training, each
+            on one batch (paper: 1000).
+        alignment_batch_size: Mode time_aligned: pairs per pre-training batch, drawn at
+            random (paper: 256).
+        transition_loss_normalization: "none" (the paper's L_P) or "no_change": L_P divided
+            by the error of predicting no change, so that latents which stand still or
+            collapse cannot make it small (beyond the paper; regularised modes only).
+        latent_moment_weight: Weight of a loss that matches the mean and covariance of the
+            new encoder's latents to the source's, which a source saves with its model
+            (beyond the paper; 0 turns it off; modes that load the source's model only).
+        binding_warmup_steps: For the updates of the first this many steps (this /
+            `steps_per_update` updates) the regulariser alone trains the encoders (the base
+            learner's losses are left out), so that the new encoder is bound to the frozen
+            model before it learns from rewards (beyond the paper; regularised modes only; 0
+            turns it off).
+    """
+
+    mode: Text = attr.ib(
+        default=Mode.LEARN.value,
+        validator=_expect(lambda v: v in MODE_NAMES, f"one of {MODE_NAMES}"),
+    )
+    transfer_from: Optional[Text] = attr.ib(
+        default=None,
+        validator=_expect(_is_optional_text, "a checkpoint path or run id (a non-empty string)"),
+    )
+    regularizer_weight: Number = attr.ib(
+        default=1.0,
+        validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a finite number >= 0"),
+    )
+    regularizer_weight_schedule: Text = attr.ib(
+        default="constant",
+        validator=_expect(lambda v: v in WEIGHT_SCHEDULES, f"one of {WEIGHT_SCHEDULES}"),
+    )
+    model_loss: Text = attr.ib(
+        default="mse",
+        validator=_expect(lambda v: v in MODEL_LOSSES, f"one of {MODEL_LOSSES}"),
+    )
+    latent_size: Integer = attr.ib(
+        default=32, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
+    )
+    policy_head_layers: Integer = attr.ib(
+        default=2, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
+    )
+    pixel_encoder: Text = attr.ib(
+        default="mlagents",
+        validator=_expect(lambda v: v in PIXEL_ENCODERS, f"one of {PIXEL_ENCODERS}"),
+    )
+    policy_head: Text = attr.ib(
+        default="mlagents",
+        validator=_expect(lambda v: v in POLICY_HEADS, f"one of {POLICY_HEADS}"),
+    )
+    model_learning_rate: Optional[Number] = attr.ib(
+        default=None,
+        validator=_expect(
+            lambda v: v is None or (_is_finite_number(v) and v > 0), "a number > 0 or null"
+        ),
+    )
+    alignment_data: Optional[Text] = attr.ib(
+        default=None,
+        validator=_expect(_is_optional_text, "the path of an alignment file (a non-empty string)"),
+    )
+    alignment_epochs: Integer = attr.ib(
+        default=1000, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
+    )
+    alignment_batch_size: Integer = attr.ib(
+        default=256, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
+    )
+    transition_loss_normalization: Text = attr.ib(
+        default="none",
+        validator=_expect(
+            lambda v: v in TRANSITION_NORMALIZATIONS, f"one of {TRANSITION_NORMALIZATIONS}"
+        ),
+    )
+    latent_moment_weight: Number = attr.ib(
+        default=0.0,
+        validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a finite number >= 0"),
+    )
+    binding_warmup_steps: Integer = attr.ib(
+        default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
+    )
+
+    def __attrs_post_init__(self) -> None:
+        torch_threads()  # refuses a bad MLAGENTS_MODELREG_TORCH_THREADS before the env starts
+        mode = Mode(self.mode)
+        self._check_binding_keys(mode)
+        if mode.spec.pretrains_on_pairs and self.alignment_data is None:
+            raise TrainerConfigError(
+                "hyperparameters.alignment_data: expected the alignment file that "
+                f"`mlagents-modelreg align` writes for mode '{mode.value}', got none"
+            )
+        if not mode.spec.pretrains_on_pairs and self.alignment_data is not None:
+            raise TrainerConfigError(
+                "hyperparameters.alignment_data: expected no alignment file for mode "
+                f"'{mode.value}' (only {[m.value for m in Mode if m.spec.pretrains_on_pairs]} read "
+                f"one), got {self.alignment_data!r}"
+            )
+        if mode.needs_source and self.transfer_from is None:
+            raise TrainerConfigError(
+                f"hyperparameters.transfer_from: expected a source checkpoint or run id for "
+                f"mode '{mode.value}', got none"
+            )
+        if not mode.needs_source and self.transfer_from is not None:
+            raise TrainerConfigError(
+                f"hyperparameters.transfer_from: expected no source for mode '{mode.value}' "
+                f"(only {[m.value for m in Mode if m.needs_source]} load one), "
+                f"got {self.transfer_from!r}"
+            )
+
+    def _check_binding_keys(self, mode: Mode) -> None:
+        """Refuses the binding keys in modes where they would do nothing."""
+        regularized = [m.value for m in Mode if m.uses_regularizer]
+        if self.transition_loss_normalization != "none" and not mode.uses_regularizer:
+            raise TrainerConfigError(
+                "hyperparameters.transition_loss_normalization: expected 'none' in mode "
+                f"'{mode.value}', which has no regulariser (only {regularized} have one), got "
+                f"{self.transition_loss_normalization!r}"
+            )
+        if self.binding_warmup_steps > 0 and not mode.uses_regularizer:
+            raise TrainerConfigError(
+                f"hyperparameters.binding_warmup_steps: expected 0 in mode '{mode.value}', "
+                f"which has no regulariser to bind with (only {regularized} have one), got "
+                f"{self.binding_warmup_steps!r}"
+            )
+        if self.latent_moment_weight > 0 and not mode.spec.loads:
+            loading = [m.value for m in Mode if m.spec.loads]
+            raise TrainerConfigError(
+                f"hyperparameters.latent_moment_weight: expected 0 in mode '{mode.value}', "
+                f"which loads no source model and so no source latent statistics (only "
+                f"{loading} do), got {self.latent_moment_weight!r}"
+            )
+
+    @property
+    def critic_warmup_length(self) -> int:
+        """Steps in which only the critics learn; none for a trainer without separate critics."""
+        return 0
+
+    def phase_of_update(self, updates_made: int) -> str:
+        """The phase of an update, after `updates_made` updates, by the steps they stand for.
+
+        Counted in updates, not in the trainer's step: ML-Agents takes in a trajectory when it
+        ends or reaches `time_horizon`, and then makes all its updates at once, so a good
+        policy's 12 agents x 1000 steps move the step past a warm-up of 10k steps before the
+        first of that burst's updates (seen in the first runs of time_aligned_reuse). Update
+        k stands for the steps k * `steps_per_update` to (k + 1) * `steps_per_update`.
+        """
+        steps_per_update = float(getattr(self, "steps_per_update"))  # noqa: B009 - the base's
+        return self.phase_at(int(updates_made * steps_per_update))
+
+    def phase_at(self, step: int) -> str:
+        """The training phase at a step: BINDING_PHASE, CRITIC_WARMUP_PHASE or FULL_PHASE."""
+        if step < self.binding_warmup_steps:
+            return BINDING_PHASE
+        if step < self.binding_warmup_steps + self.critic_warmup_length:
+            return CRITIC_WARMUP_PHASE
+        return FULL_PHASE
+
+    def network_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of ModelRegActor and ModelRegQNetwork."""
+        return {
+            "latent_size": self.latent_size,
+            "policy_head_layers": self.policy_head_layers,
+            "pixel_encoder": self.pixel_encoder,
+            "policy_head": self.policy_head,
+        }
+
+    def regularizer_weight_at(self, step: int, max_steps: int) -> float:
+        """lambda at a training step, following `regularizer_weight_schedule`."""
+        if self.regularizer_weight_schedule == "constant" or max_steps <= 0:
+            return self.regularizer_weight
+        return self.regularizer_weight * max(0.0, 1.0 - step / max_steps)
+
+    @property
+    def parsed_mode(self) -> Mode:
+        """The mode as a Mode member."""
+        return Mode(self.mode)
+
+    @property
+    def effective_model_learning_rate(self) -> float:
+        """The learning rate of the dynamics model (`learning_rate` unless set)."""
+        if self.model_learning_rate is None:
+            return getattr(self, "learning_rate")  # noqa: B009 - defined by the trainer's base
+        return self.model_learning_rate
+
+
+@attr.s(auto_attribs=True)
+class SACModelRegSettings(SACSettings, ModelRegFields):
+    """Hyperparameters of `sac_modelreg`: ML-Agents' SAC keys, ModelRegFields and the below.
+
+    Attributes:
+        stable_encoder_interval: P and R are fitted on a stable copy of the actor's encoder,
+            refreshed every this many updates (m in Algorithm 1).
+        detach_next_latent: Treat phi(o') as a fixed target in L_P (true, the paper's
+            stopgrad). False lets the gradient flow into phi(o') as well, as the authors'
+            ML-Agents fork does for 3DBallHard (`detach_next: false`).
+        regularize_critic: Give the value network V its own L2-normalised latent of
+            `latent_size` and regularise its encoder too (the fork's `encode_critic`; the
+            fork regularises V, not Q1 and Q2). Its stable encoder is SAC's target V network.
+        learn_entropy_coefficient: Tune the entropy coefficient alpha, as ML-Agents' SAC
+            always does (true), or keep it at `init_entcoef` (false: the fixed alpha of the
+            paper's SAC implementation and of the authors' MuJoCo code, alpha 0.2).
+        critic_warmup_steps: Modes that reuse the source's heads: after
+            `binding_warmup_steps`, for the updates of this many steps (counted as
+            `binding_warmup_steps`) only the critics (Q1, Q2, V) learn
+            while the loaded policy acts and stays as loaded (its encoder still regularised),
+            so that the policy's first updates follow a critic of that policy, not a random
+            one (beyond the paper; 0 turns it off).
+        reuse_value_head: Modes that reuse the source's heads: also load V's head (and the
+            target V's) where both runs give V a latent (`regularize_critic: true`); false
+            leaves V new. No effect in the other modes.
+        reuse_entropy_coefficient: Modes that reuse the source's heads: also start from the
+            source's tuned entropy coefficient (true), or from `init_entcoef` (false). No
+            effect in the other modes.
+        kickstart_weight: Modes that reuse the source's heads: weight of the KL divergence
+            from the policy as it was when full training began (after the warm-ups) to the
+            policy being trained, added to the policy loss (kickstarting, Schmitt et al. 2018;
+            beyond the paper); it falls linearly to 0 over `kickstart_steps`. 0 turns it off.
+        kickstart_steps: Steps over which `kickstart_weight` falls to 0 (counted in updates,
+            as the warm-ups); at least 1 when `kickstart_weight` is set.
+    """
+
+    stable_encoder_interval: Integer = attr.ib(
+        default=100, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
+    )
+    detach_next_latent: Flag = attr.ib(
+        default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+    regularize_critic: Flag = attr.ib(
+        default=False, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+    learn_entropy_coefficient: Flag = attr.ib(
+        default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+    critic_warmup_steps: Integer = attr.ib(
+        default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
+    )
+    reuse_value_head: Flag = attr.ib(
+        default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+    reuse_entropy_coefficient: Flag = attr.ib(
+        default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+    kickstart_weight: Number = attr.ib(
+        default=0.0,
+        validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a finite number >= 0"),
+    )
+    kickstart_steps: Integer = attr.ib(
+        default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
+    )
+
+    def __attrs_post_init__(self) -> None:
+        ModelRegFields.__attrs_post_init__(self)
+        mode = Mode(self.mode)
+        reusing = [m.value for m in Mode if m.spec.reuses_heads]
+        if self.critic_warmup_steps > 0 and not mode.spec.reuses_heads:
+            raise TrainerConfigError(
+                f"hyperparameters.critic_warmup_steps: expected 0 in mode '{mode.value}', "
+                f"which loads no policy to warm the critics up for (only {reusing} do), got "
+                f"{self.critic_warmup_steps!r}"
+            )
+        if self.kickstart_weight > 0 and not mode.spec.reuses_heads:
+            raise TrainerConfigError(
+                f"hyperparameters.kickstart_weight: expected 0 in mode '{mode.value}', which "
+                f"loads no policy to keep the new one near (only {reusing} do), got "
+                f"{self.kickstart_weight!r}"
+            )
+        if self.kickstart_weight > 0 and self.kickstart_steps < 1:
+            raise TrainerConfigError(
+                "hyperparameters.kickstart_steps: expected an integer >= 1 with "
+                f"kickstart_weight {self.kickstart_weight!r}, got {self.kickstart_steps!r}"
+            )
+
+    def kickstart_weight_after(self, updates_made: int) -> float:
+        """The kickstarting weight of an update, counted as phase_of_update counts."""
+        steps = updates_made * float(self.steps_per_update)
+        warmups = self.binding_warmup_steps + self.critic_warmup_steps
+        return kickstart_weight_at(
+            max(0.0, steps - warmups), self.kickstart_weight, self.kickstart_steps
+        )
+
+    @property
+    def critic_warmup_length(self) -> int:
+        """Steps of the critic warm-up (`critic_warmup_steps`)."""
+        return self.critic_warmup_steps
+
+
+@attr.s(auto_attribs=True)
+class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
+    """Hyperparameters of `dqn_modelreg`: ML-Agents' off-policy keys, ModelRegFields and below.
+
+    The target network is the stable encoder of Algorithm 1 (the paper's choice for DQN), so
+    P and R are fitted on its latents.
+
+    Attributes:
+        model_loss: As in ModelRegFields, but "huber" by default (the authors' SmoothL1).
+        learning_rate: Adam learning rate of the Q-network (paper: 1e-3).
+        buffer_size: Replay buffer size (paper: 10000 for CartPole).
+        target_update_interval: Updates (or episodes, see `target_update_unit`) between
+            copies of the Q-network into the target network (paper: 10).
+        target_update_unit: What `target_update_interval` counts: "updates", or
+            "episodes" (finished episodes of all agents, counted as trajectories end; the
+            copy follows the 1st, (N+1)-th, (2N+1)-th ... episode, as the authors' CartPole
+            code, which copies every 10 episodes).
+        double_dqn: Choose the next action with the online network and evaluate it with the
+            target network; false gives the vanilla DQN target max_a' Q_target(o', a').
+        exploration_initial_eps: Epsilon of epsilon-greedy at step 0.
+        exploration_final_eps: Epsilon at the end of the schedule (and in inference); at most
+            `exploration_initial_eps`.
+        exploration_schedule: "linear": epsilon falls linearly over `exploration_steps`;
+            "exponential": epsilon = final + (initial - final) * exp(-step /
+            `exploration_decay`) (the authors' CartPole code: 0.05 + 0.85 * exp(-t / 200)).
+            Epsilon is refreshed each time a trajectory (`time_horizon` steps) arrives.
+        exploration_steps: Steps over which epsilon decays linearly ("linear" schedule).
+        exploration_decay: Steps in which epsilon's distance to its final value shrinks by a
+            factor e ("exponential" schedule).
+        gradient_clip_norm: Maximum global norm of the Q-network's gradient; 0 disables.
+        gradient_clip_value: Clamp each element of the gradients of the Q-network and of the
+            fitted latent model to [-v, v] (the authors' CartPole code: 1); 0 disables.
+            Applied before `gradient_clip_norm` when both are set.
+        model_loss_skip_terminal: Leave transitions into terminal states out of L_P and L_R
+            (the authors' code; a time-limit interruption is no terminal state and stays in).
+        act_with_batch_statistics: With BatchNorm in the encoder (`pixel_encoder: paper`),
+            choose actions in train mode, normalising with the statistics of the observations
+            acted on and updating the running statistics, as the authors' code does. False
+            acts with the running statistics (eval mode), as the exported model does.
+        n_step: Bootstrap the TD target after n rewards (n-step returns; 1 is plain DQN).
+            The latent model still learns one-step transitions.
+        prioritized_replay: Sample transitions in proportion to |TD error| ** alpha
+            (proportional prioritized replay, Schaul et al. 2016; the paper uses it for
+            Acrobot) and weight the TD loss by importance-sampling weights.
+        prioritized_replay_alpha: How strongly priorities shape sampling (0 = uniform).
+        prioritized_replay_beta: Importance-sampling exponent at step 0; it rises linearly
+            to 1 at `max_steps`.
+        prioritized_replay_epsilon: Added to |TD error| so that no transition has
+            priority 0.
+    """
+
+    model_loss: Text = attr.ib(
+        default="huber",
+        validator=_expect(lambda v: v in MODEL_LOSSES, f"one of {MODEL_LOSSES}"),
+    )
+    learning_rate: Number = attr.ib(
+        default=1e-3, validator=_expect(lambda v: _is_finite_number(v) and v > 0, "a number > 0")
+    )
+    buffer_size: Integer = attr.ib(
+        default=10000, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
+    )
+    target_update_interval: Integer = attr.ib(
+        default=10, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
+    )
+    target_update_unit: Text = attr.ib(
+        default="updates",
+        validator=_expect(lambda v: v in TARGET_UPDATE_UNITS, f"one of {TARGET_UPDATE_UNITS}"),
+    )
+    double_dqn: Flag = attr.ib(
+        default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+    exploration_initial_eps: Number = attr.ib(
+        default=1.0,
+        validator=_expect(lambda v: _is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
+    )
+    exploration_final_eps: Number = attr.ib(
+        default=0.05,
+        validator=_expect(lambda v: _is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
+    )
+    exploration_steps: Integer = attr.ib(
+        default=10000, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
+    )
+    exploration_schedule: Text = attr.ib(
+        default="linear",
+        validator=_expect(lambda v: v in EXPLORATION_SCHEDULES, f"one of {EXPLORATION_SCHEDULES}"),
+    )
+    exploration_decay: Number = attr.ib(
+        default=200.0,
+        validator=_expect(lambda v: _is_finite_number(v) and v > 0, "a number > 0"),
+    )
+    gradient_clip_norm: Number = attr.ib(
+        default=10.0, validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a number >= 0")
+    )
+    gradient_clip_value: Number = attr.ib(
+        default=0.0, validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a number >= 0")
+    )
+    model_loss_skip_terminal: Flag = attr.ib(
+        default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+    act_with_batch_statistics: Flag = attr.ib(
+        default=False, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+    n_step: Integer = attr.ib(
+        default=1, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
+    )
+    prioritized_replay: Flag = attr.ib(
+        default=False, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+    prioritized_replay_alpha: Number = attr.ib(
+        default=0.6,
+        validator=_expect(lambda v: _is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
+    )
+    prioritized_replay_beta: Number = attr.ib(
+        default=0.4,
+        validator=_expect(lambda v: _is_finite_number(v) and 0 <= v <= 1, "a number in [0, 1]"),
+    )
+    prioritized_replay_epsilon: Number = attr.ib(
+        default=1e-6, validator=_expect(lambda v: _is_finite_number(v) and v > 0, "a number > 0")
+    )
+
+    def __attrs_post_init__(self) -> None:
+        ModelRegFields.__attrs_post_init__(self)
+        if self.exploration_final_eps > self.exploration_initial_eps:
+            raise TrainerConfigError(
+                "hyperparameters.exploration_final_eps: expected a number <= "
+                f"exploration_initial_eps ({self.exploration_initial_eps!r}), "
+                f"got {self.exploration_final_eps!r}"
+            )
+
+    def network_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments of ModelRegQNetwork."""
+        return {
+            **ModelRegFields.network_kwargs(self),
+            "act_with_batch_statistics": self.act_with_batch_statistics,
+        }
+
+    def epsilon_at(self, step: int) -> float:
+        """Epsilon of the exploration schedule at a training step."""
+        if self.exploration_schedule == "exponential":
+            return self.exploration_final_eps + (
+                self.exploration_initial_eps - self.exploration_final_eps
+            ) * math.exp(-step / self.exploration_decay)
+        if self.exploration_steps == 0 or step >= self.exploration_steps:
+            return self.exploration_final_eps
+        fraction = step / self.exploration_steps
+        return self.exploration_initial_eps + fraction * (
+            self.exploration_final_eps - self.exploration_initial_eps
+        )
+
+    def importance_exponent_at(self, step: int, max_steps: int) -> float:
+        """Beta of prioritized replay at a training step: linear from its start to 1."""
+        fraction = min(step / max_steps, 1.0) if max_steps > 0 else 1.0
+        return self.prioritized_replay_beta + fraction * (1.0 - self.prioritized_replay_beta)

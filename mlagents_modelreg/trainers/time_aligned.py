@@ -1,0 +1,274 @@
+"""The time-aligned baseline's data and pre-training (the paper's appendix, Gupta et al. 2017).
+
+The source policy plays episodes in the source environment; the target environment replays
+the same actions from the same seeds; each target observation is paired with the source
+encoder's latent of the same time step (:mod:`mlagents_modelreg.research.alignment_rollouts`
+collects them, `mlagents-modelreg align` writes them). Before its normal training, a target run in
+mode `time_aligned` fits its encoder to those latents with L_align
+(:func:`mlagents_modelreg.method.regularizer.alignment_loss`) for `alignment_epochs` batches.
+
+The file is a numpy `.npz`: `observation_<i>` (pairs, *shape) for each target observation,
+`source_latent` (pairs, d) float32, and `meta`, a JSON string saying where the pairs came
+from. Camera frames are stored as uint8 where that is exact (see
+:mod:`mlagents_modelreg.trainers.replay_storage`'s codecs), so a file of CheetahRunPixels frames
+holds a quarter of their float32 bytes.
+
+No ML-Agents import: the trainers and the tests use this module as is.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+import torch
+from torch import nn
+
+from mlagents_modelreg.method.regularizer import alignment_loss
+from mlagents_modelreg.trainers.atomic_write import replaced_atomically
+from mlagents_modelreg.trainers.replay_storage import CODECS, smallest_exact_encoding
+
+FORMAT_VERSION = 1
+_LATENT_KEY = "source_latent"
+_META_KEY = "meta"
+
+
+class AlignmentDataError(Exception):
+    """An alignment file is missing, unreadable, or does not fit the run that reads it."""
+
+
+def _observation_key(index: int) -> str:
+    return f"observation_{index}"
+
+
+@dataclass(frozen=True)
+class AlignmentData:
+    """Target observations paired with the source latents of the same time steps.
+
+    Attributes:
+        observations: One float32 array (pairs, *shape) per target observation.
+        source_latents: float32 (pairs, latent_size), unit norm.
+        meta: Where the pairs came from (source checkpoint, environments, seed, steps,
+            steps whose agents did not match); written into the file as JSON.
+    """
+
+    observations: list[np.ndarray]
+    source_latents: np.ndarray
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        pairs = len(self.source_latents)
+        if self.source_latents.ndim != 2:
+            raise ValueError(
+                f"source_latents: expected shape (pairs, latent_size), "
+                f"got {self.source_latents.shape}"
+            )
+        for index, observation in enumerate(self.observations):
+            if len(observation) != pairs:
+                raise ValueError(
+                    f"observations[{index}]: expected {pairs} rows (one per source latent), "
+                    f"got {len(observation)}"
+                )
+
+    @property
+    def pairs(self) -> int:
+        """Number of (target observation, source latent) pairs."""
+        return len(self.source_latents)
+
+    @property
+    def latent_size(self) -> int:
+        """Size of the source latents."""
+        return int(self.source_latents.shape[1])
+
+    def save(self, path: str | Path) -> None:
+        """Writes the pairs to a compressed `.npz`, whole or not at all (the folder must exist)."""
+        arrays: dict[str, np.ndarray] = {
+            _LATENT_KEY: np.asarray(self.source_latents, dtype=np.float32)
+        }
+        for index, observation in enumerate(self.observations):
+            _, arrays[_observation_key(index)] = smallest_exact_encoding(observation)
+        meta = {**self.meta, "format_version": FORMAT_VERSION, "pairs": self.pairs}
+        arrays[_META_KEY] = np.array(json.dumps(meta))
+        with replaced_atomically(path) as file:
+            np.savez_compressed(file, **arrays)
+
+    @staticmethod
+    def load(path: str | Path) -> AlignmentData:
+        """Reads a file written by :meth:`save`.
+
+        Raises:
+            AlignmentDataError: Naming the file and what is missing or wrong in it.
+        """
+        try:
+            with np.load(path, allow_pickle=False) as saved:
+                contents = {key: saved[key] for key in saved.files}
+        except FileNotFoundError as error:
+            raise AlignmentDataError(f"{path}: alignment file not found") from error
+        except (OSError, ValueError, zipfile.BadZipFile) as error:
+            raise AlignmentDataError(
+                f"{path}: expected an alignment file written by `mlagents-modelreg align` "
+                f"(a numpy .npz), got something else ({error})"
+            ) from error
+        missing = [key for key in (_LATENT_KEY, _META_KEY) if key not in contents]
+        if missing:
+            raise AlignmentDataError(
+                f"{path}: expected the entries {[_LATENT_KEY, _META_KEY]} of an alignment "
+                f"file, missing {missing} (it holds {sorted(contents)})"
+            )
+        count = sum(1 for key in contents if key.startswith("observation_"))
+        observations = []
+        for index in range(count):
+            key = _observation_key(index)
+            if key not in contents:
+                raise AlignmentDataError(f"{path}: expected entry {key!r}, got {sorted(contents)}")
+            stored = contents[key]
+            codec = next((c for c in CODECS if c.dtype == stored.dtype), None)
+            if codec is None:
+                raise AlignmentDataError(
+                    f"{path}: entry {key!r}: expected dtype uint8, int16 or float32, "
+                    f"got {stored.dtype}"
+                )
+            observations.append(codec.decode(stored))
+        try:
+            meta = json.loads(str(contents[_META_KEY]))
+        except json.JSONDecodeError as error:
+            raise AlignmentDataError(f"{path}: entry 'meta': expected JSON, got {error}") from error
+        try:
+            return AlignmentData(observations, contents[_LATENT_KEY].astype(np.float32), meta)
+        except ValueError as error:
+            raise AlignmentDataError(f"{path}: {error}") from error
+
+    def check_fits(
+        self, path: str, observation_shapes: Sequence[tuple[int, ...]], latent_size: int
+    ) -> None:
+        """Raises AlignmentDataError unless the pairs fit a run's observations and latent.
+
+        Args:
+            path: The file, for the message.
+            observation_shapes: The run's observation shapes, in order.
+            latent_size: The run's latent_size.
+        """
+        own = [tuple(o.shape[1:]) for o in self.observations]
+        expected = [tuple(s) for s in observation_shapes]
+        if own != expected:
+            raise AlignmentDataError(
+                f"{path}: expected target observations of shapes {expected} (this run's "
+                f"behaviour), got {own}; was it made for another target environment? "
+                f"({self.meta.get('target_env', 'target unknown')})"
+            )
+        if self.latent_size != latent_size:
+            raise AlignmentDataError(
+                f"{path}: expected source latents of size {latent_size} (this run's "
+                f"latent_size), got {self.latent_size}"
+            )
+        if self.pairs == 0:
+            raise AlignmentDataError(f"{path}: expected at least one pair, got none")
+
+
+class AlignedEncoder(Protocol):
+    """What `pretrain_encoders` needs of an encoder (LatentNetworkBody has it)."""
+
+    training: bool
+
+    def encode(self, inputs: list[torch.Tensor]) -> torch.Tensor: ...
+
+    def train(self, mode: bool = True) -> Any: ...
+
+    def parameters(self, recurse: bool = True) -> Iterator[nn.Parameter]: ...
+
+
+@dataclass(frozen=True)
+class AlignmentResult:
+    """How the alignment pre-training went.
+
+    Attributes:
+        losses: L_align of each pre-training batch, in order.
+        pairs: Pairs it drew from.
+        mean_latent_loss: L_align of an encoder that gives every observation the mean source
+            latent: the scale to read the losses against (a loss well below it means the
+            encoder tells the observations apart as the source does).
+    """
+
+    losses: list[float]
+    pairs: int
+    mean_latent_loss: float = float("nan")
+
+    def summary(self) -> dict[str, Any]:
+        """First, last and every hundredth loss (what a run writes to alignment.json)."""
+        every = {str(i): loss for i, loss in enumerate(self.losses) if i % 100 == 0}
+        return {
+            "pairs": self.pairs,
+            "epochs": len(self.losses),
+            "mean_latent_loss": self.mean_latent_loss,
+            "first_loss": self.losses[0] if self.losses else None,
+            "last_loss": self.losses[-1] if self.losses else None,
+            "loss_every_100": every,
+        }
+
+
+def pretrain_encoders(
+    encoders: Sequence[AlignedEncoder],
+    data: AlignmentData,
+    *,
+    epochs: int,
+    batch_size: int,
+    learning_rate: float,
+    seed: int = 0,
+) -> AlignmentResult:
+    """Fits encoders to the source latents: `epochs` Adam steps of summed L_align.
+
+    Each step draws `batch_size` pairs at random (with replacement, so a file of fewer pairs
+    still gives full batches); every encoder gets the same batch. Encoders are trained in
+    train mode (BatchNorm normalises with the batch, as in their normal training) and left in
+    the mode they had.
+
+    Args:
+        encoders: Modules with an `encode(list of tensors) -> (batch, d)` method. Their
+            `encoder_parameters()` are trained where they have one (LatentNetworkBody: phi
+            without the policy head), else all their parameters.
+        data: The pairs.
+        epochs: Number of steps.
+        batch_size: Pairs per step.
+        learning_rate: Adam's learning rate.
+        seed: Seed of the batch draws.
+
+    Returns:
+        The loss of each step.
+    """
+    parameters = [
+        p
+        for encoder in encoders
+        for p in getattr(encoder, "encoder_parameters", encoder.parameters)()
+        if p.requires_grad
+    ]
+    optimizer = torch.optim.Adam(parameters, lr=learning_rate)
+    generator = np.random.default_rng(seed)
+    observations = [torch.as_tensor(o) for o in data.observations]
+    source_latents = torch.as_tensor(data.source_latents)
+    modes = [encoder.training for encoder in encoders]
+    losses: list[float] = []
+    try:
+        for encoder in encoders:
+            encoder.train()
+        for _ in range(epochs):
+            rows = torch.as_tensor(generator.integers(0, data.pairs, size=batch_size))
+            batch = [o[rows] for o in observations]
+            target = source_latents[rows]
+            loss = sum(
+                (alignment_loss(encoder.encode(batch), target) for encoder in encoders),
+                start=torch.zeros(()),
+            )
+            optimizer.zero_grad()
+            loss.backward()
+            optimizer.step()
+            losses.append(loss.item())
+    finally:
+        for encoder, mode in zip(encoders, modes, strict=True):
+            encoder.train(mode)
+    centred = data.source_latents - data.source_latents.mean(axis=0, keepdims=True)
+    return AlignmentResult(losses, data.pairs, float(np.mean(centred**2)))
