@@ -15,7 +15,7 @@ from mlagents_modelreg.launchers.factory import make_vector_env
 from mlagents_modelreg.launchers.spec import EnvSpec, load_spec
 
 SEED = 2
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 HUNTER, PREY = "Hunt_hunter", "Hunt_prey"
 
 

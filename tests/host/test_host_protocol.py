@@ -22,8 +22,8 @@ import pytest
 from fixtures.echo_envs import ACTION_SIZE, OBS_SIZE
 from mlagents_learn_helpers import free_port, launcher
 
-REPO = Path(__file__).resolve().parents[1]
-TESTS = Path(__file__).resolve().parent
+REPO = Path(__file__).resolve().parents[2]
+TESTS = Path(__file__).resolve().parents[1]
 
 
 def _launcher(directory: Path, name: str, factory: str, areas_per_build: int = 4) -> Path:

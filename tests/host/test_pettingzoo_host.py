@@ -19,7 +19,7 @@ from mlagents_modelreg.launchers import make_launcher
 from mlagents_modelreg.launchers.spec import EnvSpec
 from mlagents_modelreg.launchers.via_host import started_via_host
 
-TESTS = Path(__file__).resolve().parent
+TESTS = Path(__file__).resolve().parents[1]
 HUNTER, PREY = "Hunt_hunter?team=0", "Hunt_prey?team=0"
 
 

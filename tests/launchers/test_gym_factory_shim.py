@@ -12,8 +12,8 @@ from mlagents_modelreg.envs import gym_factory
 from mlagents_modelreg.launchers.spec import SPEC_ENV_VAR
 from mlagents_modelreg.launchers.via_host import started_via_host
 
-REPO = Path(__file__).resolve().parents[1]
-TESTS = Path(__file__).resolve().parent
+REPO = Path(__file__).resolve().parents[2]
+TESTS = Path(__file__).resolve().parents[1]
 OLD_FACTORY = "mlagents_modelreg.envs.gym_factory:make_from_spec"
 
 

@@ -24,7 +24,7 @@ from mlagents_modelreg.launchers.factory import (
 from mlagents_modelreg.launchers.spec import SPEC_ENV_VAR, EnvSpec
 
 SEED = 13
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 BALL = "mlagents_modelreg.envs.ball3d:make_ball3d"
 
 

@@ -29,8 +29,8 @@ from mlagents_modelreg.launchers.spec import (
 )
 from mlagents_modelreg.launchers.via_host import started_via_host
 
-REPO = Path(__file__).resolve().parents[1]
-TESTS = Path(__file__).resolve().parent
+REPO = Path(__file__).resolve().parents[2]
+TESTS = Path(__file__).resolve().parents[1]
 ENVS = REPO / "envs"
 SPEC_LAUNCHERS = sorted(p.name for p in ENVS.glob(f"*{SPEC_SUFFIX}"))
 #: Launchers of environment variants (envs/variants/<variant>/NAME), for experiments.

@@ -9,7 +9,7 @@ import pytest
 from mlagents_modelreg.method.modes import COMPONENTS, MODE_TABLE, Mode, ModeSpec, markdown_table
 from mlagents_modelreg.method.regularizer import LatentDynamicsModel
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+README = Path(__file__).resolve().parents[2] / "README.md"
 
 
 def test_every_mode_has_a_row() -> None:

@@ -13,7 +13,7 @@ from mlagents_modelreg.research import experiment, runs
 from mlagents_modelreg.research.experiment import GridError, load_grid, plan_runs, run_grid
 from mlagents_modelreg.research.runs import NOT_STARTED, RunResult, RunSpec
 
-GRIDS = Path(__file__).resolve().parents[1] / "trainer_configs" / "grids"
+GRIDS = Path(__file__).resolve().parents[2] / "trainer_configs" / "grids"
 
 GOOD = """\
 name: small

@@ -25,7 +25,7 @@ from mlagents_modelreg.research.inspect_source import (
 )
 from mlagents_modelreg.trainers.checkpoint import DYNAMICS_MODULE
 
-DQN_SOURCE = Path(__file__).resolve().parent / "data" / "dqn_source_5641084" / "checkpoint.pt"
+DQN_SOURCE = Path(__file__).resolve().parents[1] / "data" / "dqn_source_5641084" / "checkpoint.pt"
 
 
 def test_a_file_that_is_not_a_checkpoint_is_named_as_such(tmp_path: Path) -> None:

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 import torch
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "authors_dqn_loop.py"
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "authors_dqn_loop.py"
 
 pytest.importorskip("pygame")
 

@@ -10,7 +10,7 @@ import pytest
 
 from mlagents_modelreg.research.experiment import load_grid, plan_runs
 
-REPO_ROOT = Path(__file__).resolve().parents[1]
+REPO_ROOT = Path(__file__).resolve().parents[2]
 _SPEC = importlib.util.spec_from_file_location("reproduce", REPO_ROOT / "scripts" / "reproduce.py")
 assert _SPEC is not None and _SPEC.loader is not None
 reproduce = importlib.util.module_from_spec(_SPEC)

@@ -12,7 +12,7 @@ import pytest
 #: leaves them out; `make test` and CI run them).
 pytestmark = pytest.mark.e2e
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 TOOLS = sorted((REPO / "scripts").glob("*.py")) + sorted(
     p for p in (REPO / "benchmarks").glob("*.py") if p.name != "common.py"
 )

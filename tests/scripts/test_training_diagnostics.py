@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from torch.utils.tensorboard import SummaryWriter
 
-SCRIPT = Path(__file__).resolve().parents[1] / "scripts" / "training_diagnostics.py"
+SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "training_diagnostics.py"
 
 
 def _load():

@@ -34,7 +34,7 @@ from mlagents_modelreg.trainers.export import LegacyOnnxSerializer
 from mlagents_modelreg.trainers.settings import DQNModelRegSettings
 
 CARTPOLE = behavior_spec((4,), discrete_branches=(2,))
-OLD_SOURCE = Path(__file__).resolve().parent / "data" / "dqn_source_5641084" / "checkpoint.pt"
+OLD_SOURCE = Path(__file__).resolve().parents[1] / "data" / "dqn_source_5641084" / "checkpoint.pt"
 
 
 PIXELS = BehaviorSpec([image_spec()], ActionSpec.create_discrete((2,)))

@@ -14,7 +14,7 @@ from mlagents.trainers.settings import RunOptions
 from mlagents_modelreg.method.modes import MODE_NAMES, Mode
 from mlagents_modelreg.trainers.settings import SACModelRegSettings
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(autouse=True, scope="module")
