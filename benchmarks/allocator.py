@@ -2,7 +2,7 @@
 
 glibc's malloc state belongs to a process, so each (config, setting) pair runs in a fresh
 child that registers the plugins as mlagents-learn does, builds the optimizers of
-scripts/bench_updates.py for the config (for sac_modelreg also ML-Agents' stock sac, for
+benchmarks/bench_updates.py for the config (for sac_modelreg also ML-Agents' stock sac, for
 dqn_modelreg modes single and learn) on a MirroredAgentBuffer of random transitions, and times
 ``--updates`` updates of each after a warm-up. CPU time (user and system, from getrusage) and
 minor page faults per update are what the settings change; they are counted per process, so
@@ -56,7 +56,7 @@ def measure(config: str, updates: int, buffer_size: int) -> list[dict[str, float
         Per optimizer: its name, CPU ms (user, system), minor page faults and wall ms per
         update, and the releases of free memory that fell into the timed updates.
     """
-    sys.path.insert(0, str(REPOSITORY / "scripts"))
+    sys.path.insert(0, str(REPOSITORY / "benchmarks"))
     import bench_updates
     import torch
     import yaml

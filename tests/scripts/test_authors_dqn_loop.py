@@ -1,4 +1,4 @@
-"""scripts/authors_dqn_loop.py: the authors' pixel DQN loop on the package's CartPole frames."""
+"""docs/results/cartpole/authors_dqn_loop.py: the authors' pixel DQN loop on our CartPole frames."""
 
 from __future__ import annotations
 
@@ -8,7 +8,9 @@ from pathlib import Path
 import pytest
 import torch
 
-SCRIPT = Path(__file__).resolve().parents[2] / "scripts" / "authors_dqn_loop.py"
+SCRIPT = (
+    Path(__file__).resolve().parents[2] / "docs" / "results" / "cartpole" / "authors_dqn_loop.py"
+)
 
 pytest.importorskip("pygame")
 

@@ -1,4 +1,4 @@
-"""scripts/latent_alignment.py: the held-out R^2 of a ridge regression, on known answers."""
+"""docs/results/mujoco/latent_alignment.py: the held-out R^2 of a ridge regression."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 _SPEC = importlib.util.spec_from_file_location(
-    "latent_alignment", REPO_ROOT / "scripts" / "latent_alignment.py"
+    "latent_alignment", REPO_ROOT / "docs" / "results" / "mujoco" / "latent_alignment.py"
 )
 assert _SPEC is not None and _SPEC.loader is not None
 latent_alignment = importlib.util.module_from_spec(_SPEC)

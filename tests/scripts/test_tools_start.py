@@ -13,12 +13,15 @@ import pytest
 pytestmark = pytest.mark.e2e
 
 REPO = Path(__file__).resolve().parents[2]
-TOOLS = sorted((REPO / "scripts").glob("*.py")) + sorted(
-    p for p in (REPO / "benchmarks").glob("*.py") if p.name != "common.py"
+#: scripts/, benchmarks/ and the one-off scripts kept beside their results in docs/results/.
+TOOLS = (
+    sorted((REPO / "scripts").glob("*.py"))
+    + sorted(p for p in (REPO / "benchmarks").glob("*.py") if p.name != "common.py")
+    + sorted((REPO / "docs" / "results").glob("*/*.py"))
 )
 
 
-@pytest.mark.parametrize("tool", TOOLS, ids=lambda p: f"{p.parent.name}/{p.name}")
+@pytest.mark.parametrize("tool", TOOLS, ids=lambda p: str(p.relative_to(REPO)))
 def test_the_tool_starts(tool: Path) -> None:
     completed = subprocess.run(
         [sys.executable, str(tool), "--help"], capture_output=True, text=True, timeout=120

@@ -8,8 +8,8 @@ baseline is the same config in mode `single`. Each candidate is timed twice: sam
 ML-Agents' AgentBuffer (the regulariser's own cost) and from MirroredAgentBuffer (what the
 trainers ship with).
 
-    .venv/bin/python scripts/bench_updates.py --config 3DBall.yaml
-    .venv/bin/python scripts/bench_updates.py --config CartPolePixels_transfer.yaml --updates 20
+    .venv/bin/python benchmarks/bench_updates.py --config 3DBall.yaml
+    .venv/bin/python benchmarks/bench_updates.py --config CartPolePixels_transfer.yaml --updates 20
 """
 
 from __future__ import annotations

@@ -10,7 +10,8 @@ latent is fitted on half of the states and scored (R^2 over all latent dimension
 other half. A single run is the control: a latent space that carries the same state
 information without being pulled towards the source's.
 
-    .venv/bin/python scripts/latent_alignment.py SOURCE_RUN TARGET_RUN [TARGET_RUN ...] \
+    .venv/bin/python docs/results/mujoco/latent_alignment.py \
+        SOURCE_RUN TARGET_RUN [TARGET_RUN ...] \
         --source-env envs/HalfCheetah --env envs/HalfCheetahMoreSensor --source-obs 17
 """
 

@@ -10,8 +10,8 @@ have seen 50 batches. Run it on a checkout before issue 8 to measure the old
 encoder (no BatchNorm; train and eval modes agree there). With ``--checkpoints``, the same
 for trained Q-networks: each run's checkpoint.pt (dqn_modelreg on CartPolePixelsV0).
 
-    .venv/bin/python scripts/latent_spread_at_init.py --frames 400 --seeds 0 1 2
-    .venv/bin/python scripts/latent_spread_at_init.py --checkpoints \
+    .venv/bin/python docs/results/cartpole/latent_spread_at_init.py --frames 400 --seeds 0 1 2
+    .venv/bin/python docs/results/cartpole/latent_spread_at_init.py --checkpoints \
         results/CartPolePixelsV0-single-s*/CartPolePixelsV0/checkpoint.pt
 """
 

@@ -6,7 +6,7 @@ actions; "hosted" starts the launcher as mlagents-learn would (UnityEnvironment,
 environment host) and sets random actions for the deciding agents at each step. The host's
 own split of the time per step (logged when it exits) is printed as in bench_host.py.
 
-Usage: python scripts/bench_envs.py [--steps 2000] [--cases HalfCheetah:1,HalfCheetah:8,3DBall:1]
+Usage: python benchmarks/bench_envs.py [--steps 2000] [--cases HalfCheetah:1,HalfCheetah:8,3DBall:1]
 (a case is LAUNCHER:NUM_AREAS, LAUNCHER a file in envs/).
 """
 

@@ -37,9 +37,11 @@ Each seed's returns go to ``<out-dir>/<launcher name>-authorsloop<tag>-s<seed>.c
 (``episodes,return``, as the curves ``mlagents-modelreg report --episodes`` reads); a seed
 whose CSV is there is skipped, so a stopped invocation resumes by running it again.
 
-    python scripts/authors_dqn_loop.py --seeds 0 1 2 3 4 --out-dir docs/results/cartpole/runs
-    python scripts/authors_dqn_loop.py --seeds 0 1 2 --launcher variants/bicubic/CartPolePixelsV0 \
-        --tag bicubic --out-dir docs/results/cartpole/runs
+    python docs/results/cartpole/authors_dqn_loop.py --seeds 0 1 2 3 4 \
+        --out-dir docs/results/cartpole/runs
+    python docs/results/cartpole/authors_dqn_loop.py --seeds 0 1 2 \
+        --launcher variants/bicubic/CartPolePixelsV0 --tag bicubic \
+        --out-dir docs/results/cartpole/runs
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ server) launches the host, which serves the env; each step sets random actions f
 deciding agents, as a trainer does. The difference is the per-step cost of the protocol, split
 by the host's own timings (logged when it exits) into host-side and trainer-side work.
 
-Usage: python scripts/bench_host.py [--steps 2000] [--envs fake,3DBall,3DBallHard]
+Usage: python benchmarks/bench_host.py [--steps 2000] [--envs fake,3DBall,3DBallHard]
 [--fake-slots 12,120]
 """
 

@@ -6,7 +6,7 @@ Runs trainer_configs/CartPole.yaml (200-step episodes, envs/CartPoleV0) with `mo
 rate to 0 at max_steps, which keeps the final policy from unlearning (DQN on CartPole
 oscillates at a constant rate).
 
-    .venv/bin/python scripts/dqn_cartpole_check.py --seeds 0 1 --schedule linear
+    .venv/bin/python docs/results/cartpole/dqn_cartpole_check.py --seeds 0 1 --schedule linear
 """
 
 from __future__ import annotations

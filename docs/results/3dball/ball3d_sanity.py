@@ -1,8 +1,8 @@
 """Sanity numbers for the MuJoCo 3DBall stand-ins: random play, a hand-written PD controller, speed.
 
-Run with ``python scripts/ball3d_sanity.py``. Unity's 3DBall with random actions ends episodes
-after a few dozen decisions; a decent controller keeps the ball up for all 1000 decisions (return
-about 100).
+Run with ``python docs/results/3dball/ball3d_sanity.py``. Unity's 3DBall with random actions
+ends episodes after a few dozen decisions; a decent controller keeps the ball up for all 1000
+decisions (return about 100).
 """
 
 from __future__ import annotations
