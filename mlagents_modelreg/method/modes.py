@@ -1,7 +1,7 @@
 """The modes of both trainers, in one table: what each loads, freezes, fits and regularises.
 
 `hyperparameters.mode` picks a row. The settings validate against it, the dynamics
-regulariser is built from it, and the README's table of modes is rendered from it
+regulariser is built from it, and the table of modes in docs/modes.md is rendered from it
 (`markdown_table`; a test keeps the two equal).
 """
 
@@ -180,7 +180,7 @@ def _parts(parts: tuple[str, ...]) -> str:
 
 
 def markdown_table() -> str:
-    """The README's table of modes."""
+    """The table of modes in docs/modes.md."""
     rows = [
         "| mode | what it does | paper name | loaded from the source | fitted in the run "
         "| regulariser |",

@@ -12,7 +12,7 @@ aligned: the best case for the baseline's assumption. The paper's appendix found
 baseline weak because its episodes started from different random states; `target_seed`
 reproduces that. The source acts as it would when exported (SAC samples its Gaussian, DQN
 is epsilon-greedy with its `exploration_final_eps`), where the paper recorded episodes during
-the source's training; this is written down in the README.
+the source's training; this is written down in docs/modes.md.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The mode table: consistent with the model, the settings and the README."""
+"""The mode table: consistent with the model, the settings and docs/modes.md."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import pytest
 from mlagents_modelreg.method.modes import COMPONENTS, MODE_TABLE, Mode, ModeSpec, markdown_table
 from mlagents_modelreg.method.regularizer import LatentDynamicsModel
 
-README = Path(__file__).resolve().parents[2] / "README.md"
+MODES_PAGE = Path(__file__).resolve().parents[2] / "docs" / "modes.md"
 
 
 def test_every_mode_has_a_row() -> None:
@@ -67,5 +67,5 @@ def test_a_row_cannot_load_what_it_does_not_freeze() -> None:
         ModeSpec("x", "x", loads=("transition",), frozen=())
 
 
-def test_the_readme_shows_the_table() -> None:
-    assert markdown_table() in README.read_text(encoding="utf-8")
+def test_the_modes_page_shows_the_table() -> None:
+    assert markdown_table() in MODES_PAGE.read_text(encoding="utf-8")

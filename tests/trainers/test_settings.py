@@ -2,17 +2,24 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
+import attr
 import pytest
 import yaml
 from mlagents.plugins.trainer_type import register_trainer_plugins
 from mlagents.trainers.exception import TrainerConfigError
-from mlagents.trainers.settings import RunOptions
+from mlagents.trainers.sac.optimizer_torch import SACSettings
+from mlagents.trainers.settings import OffPolicyHyperparamSettings, RunOptions
 
 from mlagents_modelreg.method.modes import MODE_NAMES, Mode
-from mlagents_modelreg.trainers.settings import SACModelRegSettings
+from mlagents_modelreg.trainers.settings import (
+    DQNModelRegSettings,
+    ModelRegFields,
+    SACModelRegSettings,
+)
 
 REPO = Path(__file__).resolve().parents[2]
 
@@ -164,3 +171,57 @@ def test_dqn_integers_arrive_unconverted() -> None:
         _dqn_options(n_step=2.5)
     settings = _dqn_options(n_step=3, exploration_final_eps=0.1).behaviors["CartPole"]
     assert settings.hyperparameters.n_step == 3
+
+
+HYPERPARAMETERS_PAGE = REPO / "docs" / "hyperparameters.md"
+
+
+def _documented_keys() -> dict[str, dict[str, str]]:
+    """Per table of docs/hyperparameters.md (both, sac, dqn): key -> its default cell."""
+    text = HYPERPARAMETERS_PAGE.read_text(encoding="utf-8")
+    tables: dict[str, dict[str, str]] = {}
+    for name, heading in (
+        ("both", "Both trainers:"),
+        ("sac", "`sac_modelreg` only:"),
+        ("dqn", "`dqn_modelreg` only"),
+    ):
+        lines = text.split(heading, 1)[1].splitlines()
+        start = next(i for i, line in enumerate(lines) if line.startswith("|"))
+        end = next(i for i in range(start, len(lines)) if not lines[i].startswith("|"))
+        rows = [re.match(r"^\| `([a-z_]+)` \| ([^|]+) \|", line) for line in lines[start:end]]
+        tables[name] = {row.group(1): row.group(2).strip() for row in rows if row}
+    return tables
+
+
+def _own_fields(settings: type, *bases: type) -> dict[str, Any]:
+    inherited = {f.name for base in bases for f in attr.fields(base)}
+    return {f.name: f.default for f in attr.fields(settings) if f.name not in inherited}
+
+
+def _as_documented(value: Any) -> str:
+    if value is None:
+        return "none"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return str(value)
+
+
+def test_the_hyperparameters_page_lists_every_key_and_its_default() -> None:
+    documented = _documented_keys()
+    in_code = {
+        "both": {f.name: f.default for f in attr.fields(ModelRegFields)},
+        "sac": _own_fields(SACModelRegSettings, SACSettings, ModelRegFields),
+        "dqn": _own_fields(DQNModelRegSettings, OffPolicyHyperparamSettings, ModelRegFields),
+    }
+    for table, fields in in_code.items():
+        assert set(documented[table]) == set(fields), table
+        for key, default in fields.items():
+            cell = documented[table][key]
+            single = re.fullmatch(r"`([^`]+)`", cell)
+            if single is None or key == "model_learning_rate":  # "`mse` (SAC), `huber` (DQN)"
+                continue  # model_learning_rate's default reads `learning_rate`
+            shown = single.group(1)
+            if isinstance(default, (int, float)) and not isinstance(default, bool):
+                assert float(shown) == pytest.approx(default), (table, key)
+            else:
+                assert shown == _as_documented(default), (table, key)

@@ -3,7 +3,7 @@
 # stop-gradient on phi(o') (detach_next_latent: true, this package's default). Compare with
 # docs/results/3dball/runs/3DBallHard-{single,transferdetached}-s*.csv (same seeds and
 # settings otherwise). `mlagents-modelreg inspect` rates such a source's model better
-# (README: it explains about half of the change between latents, the fork's a quarter).
+# (docs/commands.md, `inspect`: it explains about half of the change between latents, the fork's a quarter).
 #   mlagents-modelreg experiment trainer_configs/grids/3dball_algorithm1.yaml
 name: 3dball-algorithm1
 workers: 2
