@@ -7,7 +7,7 @@ generated protobuf classes.
 
 Why by hand: the protobuf that ML-Agents 1.1.0 needs (3.20.x) has no compiled backend for
 Python 3.11, and building a 12-agent step message with the generated classes costs about
-1.2 ms against 14 us here, on every decision. tests/test_host_protocol.py checks that the
+1.2 ms against 14 us here, on every decision. tests/host/test_host_protocol.py checks that the
 bytes parse back with the generated classes to the same message.
 """
 
