@@ -6,10 +6,10 @@ and regularises: the table the docs render), `kickstart` (kickstarting's KL and 
 torch; beyond the paper) and `networks` (encoder -> L2-normalised latent -> head, the
 architecture the regulariser acts on, built from ML-Agents' torch entities).
 
-Imports: nothing else of this package (ML-Agents' torch entities and torch only). Every other
-layer may import it. Seam: `networks` sits here, not in trainers, because the method defines the
-latent it regularises and the transfer reuses its heads; the trainers, the export and the
-research tools all build on it. How the method is wired into a trainer (YAML settings,
-checkpoints, buffers) is trainers' business: see :mod:`mlagents_modelreg.trainers.settings` and
-:mod:`mlagents_modelreg.trainers.dynamics`.
+Imports: nothing else of this package but :mod:`mlagents_modelreg.paths` (besides it, torch
+and ML-Agents' torch entities only). Every other layer may import it. Seam: `networks` sits
+here, not in trainers, because the method defines the latent it regularises and the transfer
+reuses its heads; the trainers, the export and the research tools all build on it. How the
+method is wired into a trainer (YAML settings, checkpoints, buffers) is trainers' business: see
+:mod:`mlagents_modelreg.trainers.settings` and :mod:`mlagents_modelreg.trainers.dynamics`.
 """
