@@ -22,9 +22,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from common import SpeedVariant, compare_speed, print_speed_tables, with_backend
 
-from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE
-from mlagents_modelreg.torch_threads import TORCH_THREADS_VARIABLE
-from mlagents_modelreg.update_backend import UPDATE_BACKENDS
+from mlagents_modelreg.host.fast_transport import FAST_TRANSPORT_VARIABLE
+from mlagents_modelreg.trainers.torch_threads import TORCH_THREADS_VARIABLE
+from mlagents_modelreg.trainers.update_backend import UPDATE_BACKENDS
 
 
 def main(argv: list[str] | None = None) -> int:

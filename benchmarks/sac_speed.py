@@ -33,9 +33,9 @@ from common import (
     with_backend,
 )
 
-from mlagents_modelreg.fast_transport import FAST_TRANSPORT_VARIABLE
-from mlagents_modelreg.torch_threads import TORCH_THREADS_VARIABLE
-from mlagents_modelreg.update_backend import UPDATE_BACKENDS
+from mlagents_modelreg.host.fast_transport import FAST_TRANSPORT_VARIABLE
+from mlagents_modelreg.trainers.torch_threads import TORCH_THREADS_VARIABLE
+from mlagents_modelreg.trainers.update_backend import UPDATE_BACKENDS
 
 # scenario: (source config, source launcher, target config prefix, target launcher)
 SCENARIOS = {
