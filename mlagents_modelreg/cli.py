@@ -101,6 +101,19 @@ def _parser() -> argparse.ArgumentParser:
     compare.add_argument("--episodes", action="store_true", help="per-episode returns")
     compare.add_argument("--baseline", help="group to test against (default: the -single one)")
     compare.add_argument(
+        "--also",
+        type=Path,
+        nargs="+",
+        default=[],
+        metavar="DIR",
+        help="more results or curves folders whose runs join the report",
+    )
+    compare.add_argument(
+        "--two-sided",
+        action="store_true",
+        help="also a two-sided rank test against the baseline (any difference)",
+    )
+    compare.add_argument(
         "--groups",
         nargs="+",
         metavar="GROUP",
@@ -394,6 +407,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 name=args.name,
                 strict=args.strict,
                 early=args.early,
+                also=args.also,
+                two_sided=args.two_sided,
             )
         except (FileNotFoundError, ReportOptionError, UnreadableDataError) as error:
             print(f"mlagents-modelreg report: {error}", file=sys.stderr)

@@ -39,6 +39,7 @@ from mlagents_modelreg.research.experiment import (
 from mlagents_modelreg.research.ray_runs import RayUnavailableError
 from mlagents_modelreg.research.report import report
 from mlagents_modelreg.research.scenarios import METHOD_MODES, SCENARIOS
+from mlagents_modelreg.trainers.update_backend import UPDATE_BACKENDS
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -91,6 +92,13 @@ def _parser() -> argparse.ArgumentParser:
         help="keep a CSV of each finished run's curve here, and summarise from it",
     )
     parser.add_argument("--ray", metavar="ADDRESS", help="run on Ray (see experiment --ray)")
+    parser.add_argument(
+        "--update-backend",
+        choices=UPDATE_BACKENDS,
+        default="mlagents",
+        help="the update path of every run: mlagents (default: as the results in docs/results "
+        "were trained) or fast",
+    )
     return parser
 
 
@@ -112,6 +120,7 @@ def grid_text(args: argparse.Namespace, overrides: dict[str, Any]) -> str:
         "name": f"reproduce-{args.scenario}",
         "workers": args.workers,
         "retries": 1,
+        "update_backend": args.update_backend,
         "scenarios": {args.scenario: scenario},
     }
     return yaml.safe_dump(grid, sort_keys=False)

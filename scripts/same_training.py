@@ -7,6 +7,10 @@ source (regularize_critic, the SAC hand-over to the policy loss) and a CartPoleP
 checkpoints is compared bit for bit. Runs are deterministic per seed on one machine.
 
     .venv/bin/python scripts/same_training.py OLD_CHECKOUT NEW_CHECKOUT --out DIR
+
+``--new-hyperparameter KEY=YAML`` sets a hyperparameter in the new checkout's runs only, for
+a key the old checkout does not know: ``update_backend=mlagents`` compares ML-Agents' update
+path of a checkout whose default is the fast path with a checkout from before it.
 """
 
 from __future__ import annotations
@@ -43,9 +47,9 @@ def _config(checkout: Path, name: str, steps: int, overrides: dict, out: Path) -
     return out
 
 
-def _train(checkout: Path, results: Path, port: int, seed: int) -> None:
+def _train(checkout: Path, results: Path, port: int, seed: int, extra: dict[str, Any]) -> None:
     for index, (run_id, name, launcher, steps, overrides) in enumerate(RUNS):
-        config = _config(checkout, name, steps, overrides, results / f"{run_id}.yaml")
+        config = _config(checkout, name, steps, {**overrides, **extra}, results / f"{run_id}.yaml")
         command = [
             str(checkout / ".venv" / "bin" / "mlagents-learn"),
             str(config),
@@ -87,11 +91,30 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, required=True, help="results folder (created)")
     parser.add_argument("--seed", type=int, default=3)
     parser.add_argument("--base-port", type=int, default=7300)
+    parser.add_argument(
+        "--new-hyperparameter",
+        action="append",
+        default=[],
+        metavar="KEY=YAML",
+        help="a hyperparameter of the new checkout's runs only (e.g. update_backend=mlagents)",
+    )
     args = parser.parse_args(argv)
+    extra: dict[str, Any] = {}
+    for item in args.new_hyperparameter:
+        key, separator, value = item.partition("=")
+        if not separator or not key:
+            parser.error(f"--new-hyperparameter: expected KEY=YAML, got {item!r}")
+        extra[key] = yaml.safe_load(value)
     for index, checkout in enumerate((args.old, args.new)):
         results = args.out / f"checkout{index}"
         results.mkdir(parents=True, exist_ok=True)
-        _train(checkout.resolve(), results, args.base_port + 100 * index, args.seed)
+        _train(
+            checkout.resolve(),
+            results,
+            args.base_port + 100 * index,
+            args.seed,
+            extra if index == 1 else {},
+        )
     same = True
     for run_id, _, launcher, _, _ in RUNS:
         paths = [args.out / f"checkout{i}" / run_id / launcher / "checkpoint.pt" for i in (0, 1)]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
@@ -16,3 +17,15 @@ def run_in_tmp_path(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
     """
     monkeypatch.chdir(tmp_path)
     return tmp_path
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _kernel_choice_outside_the_home(tmp_path_factory: pytest.TempPathFactory) -> None:
+    """The fast update path keeps its timed kernel choice in a folder of the test session.
+
+    Not in the user's ~/.cache (linear_kernels.KERNEL_CACHE_VARIABLE); set in os.environ so
+    that the mlagents-learn processes of the end-to-end tests inherit it.
+    """
+    variable = "MLAGENTS_MODELREG_CACHE_DIR"
+    if not os.environ.get(variable):
+        os.environ[variable] = str(tmp_path_factory.mktemp("kernel-cache"))

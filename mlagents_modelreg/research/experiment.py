@@ -6,6 +6,8 @@ budgets::
     name: 3dball-reduced
     workers: 2            # runs at once (default 2)
     retries: 1            # a failed run is tried again this many times, resumed
+    update_backend: mlagents   # the update path of every run, sources too (default: the
+                               # configs', `fast`); the grids behind docs/results say mlagents
     scenarios:
       3dball:
         methods: [transfer, single]
@@ -79,11 +81,12 @@ from mlagents_modelreg.runtime.children import RunsStoppedError
 from mlagents_modelreg.runtime.folder_lock import GRID_LOCK, FolderHeldError, FolderLock, acquire
 from mlagents_modelreg.trainers.episode_log import read_episode_returns
 from mlagents_modelreg.trainers.settings import DQNModelRegSettings, SACModelRegSettings
+from mlagents_modelreg.trainers.update_backend import UPDATE_BACKENDS
 
 GRID_COPY = "grid.yaml"
 #: The runs that failed after their retries, one per line: run id, tab, log path.
 FAILED_FILE = "failed.txt"
-_TOP_KEYS = {"name", "workers", "retries", "scenarios"}
+_TOP_KEYS = {"name", "workers", "retries", "scenarios", "update_backend"}
 _SCENARIO_KEYS = {
     "methods",
     "seeds",
@@ -390,7 +393,34 @@ def load_grid(path: Path) -> Grid:
         raise GridError(f"{_where(path, scenarios_node)}: scenarios: expected at least one")
     workers = _positive(path, top["workers"][1], "workers") if "workers" in top else 2
     retries = _positive(path, top["retries"][1], "retries", 0) if "retries" in top else 1
+    if "update_backend" in top:
+        plans = tuple(
+            _with_update_backend(plan, _update_backend(path, top["update_backend"][1]))
+            for plan in plans
+        )
     return Grid(name, workers, retries, plans, text)
+
+
+def _update_backend(path: Path, node: yaml.Node) -> str:
+    backend = _value(node)
+    if backend not in UPDATE_BACKENDS:
+        raise GridError(
+            f"{_where(path, node)}: update_backend: expected one of {UPDATE_BACKENDS}, "
+            f"got {backend!r}"
+        )
+    return str(backend)
+
+
+def _with_update_backend(plan: ScenarioPlan, backend: str) -> ScenarioPlan:
+    """The plan with `update_backend` in its sources' and targets' hyperparameters.
+
+    A scenario's own `overrides` / `source_overrides` of the key win.
+    """
+    return dataclasses.replace(
+        plan,
+        overrides={"update_backend": backend, **plan.overrides},
+        source_overrides={"update_backend": backend, **plan.source_overrides},
+    )
 
 
 def _source_run_id(plan: ScenarioPlan, seed: int) -> str:

@@ -39,6 +39,7 @@ from mlagents_modelreg.research.curves import event_file_problem, read_curve
 from mlagents_modelreg.research.seed_stats import (
     mean_interval,
     rank_test_greater,
+    rank_test_two_sided,
     smallest_rank_test_p,
 )
 from mlagents_modelreg.trainers.episode_log import (
@@ -337,6 +338,7 @@ def summarize(
     baseline: Optional[str] = None,
     left_out: Optional[Mapping[str, Sequence[str]]] = None,
     early: Optional[float] = None,
+    two_sided: bool = False,
 ) -> str:
     """The markdown summary (see the module docstring).
 
@@ -344,7 +346,7 @@ def summarize(
     read): the seeds column then says how many of the runs found the group holds
     (``2 of 3``), and a group with none read gets a row of n/a. `early` (a fraction of the
     longest target run) adds the mean return over that first part of training, the jump
-    start.
+    start. `two_sided` adds a two-sided rank test against the baseline.
     """
     left_out = {group: list(runs) for group, runs in (left_out or {}).items() if runs}
     groups = _groups(curves)
@@ -408,6 +410,14 @@ def summarize(
             compared,
             _rank_test_cell,
         )
+        if two_sided:
+            lines += _against_baseline(
+                f"Two-sided Mann-Whitney U test, group differs from {baseline} (p-value):",
+                metrics,
+                baseline,
+                compared,
+                lambda treated, reference: f"{rank_test_two_sided(treated, reference):.3f}",
+            )
         reaching = [c for c in columns if " to " in c]
         if reaching:
             lines += _against_baseline(
@@ -599,6 +609,8 @@ def report(
     warn: Optional[Callable[[str], None]] = None,
     strict: bool = False,
     early: Optional[float] = None,
+    also: Sequence[Path] = (),
+    two_sided: bool = False,
 ) -> list[Path]:
     """Writes curves.csv, summary.md and curves.png for a results folder.
 
@@ -609,7 +621,9 @@ def report(
     cannot be read is given to `warn` (default: standard error), one line naming the run,
     the file and why; a run whose data it cuts short is left out, and counted in the summary.
     `early` adds the mean return over that fraction of the longest target run (the jump
-    start).
+    start). The runs of the folders in `also` join those of `results_dir` (e.g. a variant's
+    curves beside the committed curves it is compared with). `two_sided` adds a two-sided
+    rank test against the baseline (is there any difference, in either direction).
 
     Raises:
         FileNotFoundError: The folder does not exist or holds no run with a curve.
@@ -625,10 +639,12 @@ def report(
         not name or "/" in name or name != name.strip() or name in {".", ".."}
     ):
         raise ReportOptionError(f"name: expected a part of a file name (no '/'), got {name!r}")
-    if not results_dir.is_dir():
-        raise FileNotFoundError(f"{results_dir}: no such results folder")
     problems: list[Unreadable] = []
-    curves = discover(results_dir, by_episode=by_episode, problems=problems)
+    curves: list[RunCurve] = []
+    for folder in (results_dir, *also):
+        if not folder.is_dir():
+            raise FileNotFoundError(f"{folder}: no such results folder")
+        curves += discover(folder, by_episode=by_episode, problems=problems)
     if run_ids is not None:
         curves = [c for c in curves if c.run_id.split("/")[0] in run_ids]
         problems = [p for p in problems if p.run_id.split("/")[0] in run_ids]
@@ -656,6 +672,13 @@ def report(
                 f"got {', '.join(map(repr, missing))}"
             )
         curves = [c for c in curves if c.group in groups]
+    run_ids_read = [c.run_id for c in curves]
+    duplicated = sorted({run_id for run_id in run_ids_read if run_ids_read.count(run_id) > 1})
+    if duplicated:
+        raise ReportOptionError(
+            f"also: expected folders whose runs differ, got {', '.join(duplicated)} in more "
+            "than one (leave one out with --groups)"
+        )
     if not curves:
         raise FileNotFoundError(
             f"{results_dir}: no run with a curve (expected <run-id>/<behaviour>/ folders with "
@@ -678,6 +701,7 @@ def report(
         baseline=baseline,
         left_out=left_out,
         early=early,
+        two_sided=two_sided,
     )
     paths[1].write_text(f"# {title or results_dir.name}\n\n" + summary)
     plot(curves, paths[2], by_episode=by_episode, last=max(at) if by_episode else None)

@@ -80,6 +80,22 @@ def rank_test_greater(treated: Sequence[float], baseline: Sequence[float]) -> fl
     return float(stats.mannwhitneyu(treated, baseline, alternative="greater").pvalue)
 
 
+def rank_test_two_sided(treated: Sequence[float], baseline: Sequence[float]) -> float:
+    """p-value of a two-sided Mann-Whitney U test that `treated` and `baseline` differ.
+
+    Args:
+        treated: One value per seed of the method under test.
+        baseline: One value per seed of the baseline.
+
+    Returns:
+        The p-value (exact for small samples without ties); NaN when a side is empty.
+    """
+    treated, baseline = _finite(treated), _finite(baseline)
+    if not treated or not baseline:
+        return math.nan
+    return float(stats.mannwhitneyu(treated, baseline, alternative="two-sided").pvalue)
+
+
 def smallest_rank_test_p(treated: Sequence[float], baseline: Sequence[float]) -> float:
     """The smallest p-value :func:`rank_test_greater` can give for these seeds' values.
 

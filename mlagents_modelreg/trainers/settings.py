@@ -128,10 +128,12 @@ class ModelRegFields:
             learner's losses are left out), so that the new encoder is bound to the frozen
             model before it learns from rewards (beyond the paper; regularised modes only; 0
             turns it off).
-        update_backend: "mlagents" (ML-Agents' update code, as every result in docs/results
-            was trained) or "fast": the same losses in the same order on the fastest matrix
-            multiply of the machine, fused Adam and without the passes whose results
-            ML-Agents throws away; numbers differ by rounding only (update_backend.py).
+        update_backend: "fast" (the default): ML-Agents' losses in the same order on the
+            fastest matrix multiply of the machine, fused Adam and without the passes whose
+            results ML-Agents throws away; numbers differ by rounding only, and learning
+            does not (docs/results/3dball/fast). "mlagents": ML-Agents' update code as it is,
+            bit for bit, as every result in docs/results before 2026-12-24 was trained (the
+            grids that made them say so). See update_backend.py.
         linear_kernel: update_backend fast: the kernel of the linear layers, "auto" (the
             faster of oneDNN and torch's own, timed once per machine and kept, so that
             later runs take the same; linear_kernels.py), "onednn" or "torch". Refused with
@@ -202,7 +204,7 @@ class ModelRegFields:
         default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
     )
     update_backend: Text = attr.ib(
-        default="mlagents",
+        default="fast",
         validator=_expect(lambda v: v in UPDATE_BACKENDS, f"one of {UPDATE_BACKENDS}"),
     )
     linear_kernel: Text = attr.ib(

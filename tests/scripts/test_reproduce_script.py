@@ -44,7 +44,9 @@ def test_the_flags_become_a_grid_with_the_variants_run_ids(tmp_path: Path) -> No
         "3DBallHard-transferdetached-s0",
         "3DBallHard-transferdetached-s1",
     ]
-    assert targets[0].overrides == {"detach_next_latent": True}
+    # ML-Agents' update path unless --update-backend says otherwise: what reproduces docs/results.
+    assert targets[0].overrides == {"update_backend": "mlagents", "detach_next_latent": True}
+    assert sources[0].overrides == {"update_backend": "mlagents"}
     assert {t.max_steps for t in targets} == {5000}
     assert {s.summary_freq for s in sources + targets} == {1000}
 

@@ -3,6 +3,7 @@
 # source is at the top by 60-72k; see trainer_configs/3DBall.yaml).
 #   mlagents-modelreg experiment trainer_configs/grids/3dball.yaml
 name: 3dball
+update_backend: mlagents   # as the results in docs/results were trained (issue 34)
 workers: 2
 retries: 1
 scenarios:

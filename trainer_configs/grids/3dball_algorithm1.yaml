@@ -6,6 +6,7 @@
 # (docs/commands.md, `inspect`: it explains about half of the change between latents, the fork's a quarter).
 #   mlagents-modelreg experiment trainer_configs/grids/3dball_algorithm1.yaml
 name: 3dball-algorithm1
+update_backend: mlagents   # as the results in docs/results were trained (issue 34)
 workers: 2
 retries: 1
 scenarios:

@@ -2,6 +2,7 @@
 # and targets 150k steps; about an hour on a 2-core CPU machine (two runs at a time).
 #   mlagents-modelreg experiment trainer_configs/grids/3dball_reduced.yaml
 name: 3dball-reduced
+update_backend: mlagents   # as the results in docs/results were trained (issue 34)
 workers: 2
 retries: 1
 scenarios:

@@ -5,6 +5,7 @@
 # chose on seeds 0 and 1, which are left out here. Declared on 2026-12-24 before the runs.
 #   mlagents-modelreg experiment trainer_configs/grids/3dball_reuse.yaml --curves-dir docs/results/3dball/reuse/runs
 name: 3dball-reuse
+update_backend: mlagents   # as the results in docs/results were trained (issue 34)
 workers: 2
 retries: 1
 scenarios:

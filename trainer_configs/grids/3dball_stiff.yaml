@@ -7,6 +7,7 @@
 #   mlagents-modelreg experiment trainer_configs/grids/3dball_stiff.yaml --results-dir <dir> \
 #       --curves-dir docs/results/3dball/runs
 name: 3dball-stiff
+update_backend: mlagents   # as the results in docs/results were trained (issue 34)
 workers: 2
 retries: 1
 scenarios:

@@ -3,6 +3,7 @@
 # authors' pixel_cart.sh).
 #   mlagents-modelreg experiment trainer_configs/grids/cartpole.yaml
 name: cartpole
+update_backend: mlagents   # as the results in docs/results were trained (issue 34)
 workers: 2
 retries: 1
 scenarios:

@@ -5,6 +5,7 @@
 #   mlagents-modelreg experiment trainer_configs/grids/cartpole_bicubic.yaml --results-dir <dir> \
 #       --curves-dir docs/results/cartpole/runs
 name: cartpole-bicubic
+update_backend: mlagents   # as the results in docs/results were trained (issue 34)
 workers: 2
 retries: 1
 scenarios:

@@ -2,6 +2,7 @@
 # hour on a 2-core CPU machine.
 #   mlagents-modelreg experiment trainer_configs/grids/cartpole_reduced.yaml
 name: cartpole-reduced
+update_backend: mlagents   # as the results in docs/results were trained (issue 34)
 workers: 2
 retries: 1
 scenarios:

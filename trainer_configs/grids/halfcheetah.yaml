@@ -2,6 +2,7 @@
 # Days on a CPU machine.
 #   mlagents-modelreg experiment trainer_configs/grids/halfcheetah.yaml
 name: halfcheetah
+update_backend: mlagents   # as the results in docs/results were trained (issue 34)
 workers: 2
 retries: 1
 scenarios:

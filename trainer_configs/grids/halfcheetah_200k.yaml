@@ -14,6 +14,7 @@
 # about 3 hours, run one target at a time, which finishes (add `--workers 1 --only
 # HalfCheetahMoreSensor-single-s0`, say); a source needs a machine that lives 4-5 hours.
 name: halfcheetah-200k
+update_backend: mlagents   # as the results in docs/results were trained (issue 34)
 workers: 2
 retries: 1
 scenarios:

@@ -9,6 +9,7 @@
 #       --curves-dir docs/results/mujoco/runs --keep-runs docs/results/mujoco/kept
 # About 2.5-2.8 h on the 2-core CPU machine.
 name: halfcheetah-lambda10
+update_backend: mlagents   # as the results in docs/results were trained (issue 34)
 workers: 1
 retries: 1
 scenarios:

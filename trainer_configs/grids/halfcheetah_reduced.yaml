@@ -2,6 +2,7 @@
 # included); a few hours on a 2-core CPU machine (SAC updates at about 25/s).
 #   mlagents-modelreg experiment trainer_configs/grids/halfcheetah_reduced.yaml
 name: halfcheetah-reduced
+update_backend: mlagents   # as the results in docs/results were trained (issue 34)
 workers: 2
 retries: 1
 scenarios:

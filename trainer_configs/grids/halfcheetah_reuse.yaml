@@ -6,6 +6,7 @@
 #   mlagents-modelreg experiment trainer_configs/grids/halfcheetah_reuse.yaml --results-dir <dir> \
 #       --curves-dir docs/results/mujoco/runs --keep-runs docs/results/mujoco/kept
 name: halfcheetah-reuse
+update_backend: mlagents   # as the results in docs/results were trained (issue 34)
 workers: 2
 retries: 1
 scenarios:
