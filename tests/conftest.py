@@ -3,9 +3,17 @@
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 import pytest
+
+# Some test modules use helpers of a module in another tests folder (test_folder_lock's
+# holder process, test_experiment's grid): every tests folder is importable, whichever subset
+# of the suite runs (pytest itself puts a folder on sys.path only when it collects from it).
+for _folder in sorted(Path(__file__).resolve().parent.iterdir()):
+    if _folder.is_dir() and _folder.name.isidentifier() and str(_folder) not in sys.path:
+        sys.path.append(str(_folder))
 
 
 @pytest.fixture

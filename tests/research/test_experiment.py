@@ -826,3 +826,33 @@ def test_a_full_disk_stops_the_grid_with_one_line(
     last = capsys.readouterr().err.strip().splitlines()[-1]
     assert last.startswith("mlagents-modelreg experiment: No space left on device while writing")
     assert "r/3dball/logs/x.log: the grid stopped" in last
+
+
+def test_a_grids_update_backend_reaches_every_run_and_a_scenarios_own_wins(
+    tmp_path: Path,
+) -> None:
+    text = GOOD.replace("retries: 1\n", "retries: 1\nupdate_backend: mlagents\n")
+    (plan,) = load_grid(_grid(tmp_path, text)).scenarios
+    sources, targets = plan_runs(plan)
+    assert all(run.overrides == {"update_backend": "mlagents"} for run in sources + targets)
+    own = text + "    overrides: {update_backend: fast, regularizer_weight: 2.0}\n"
+    (plan,) = load_grid(_grid(tmp_path, own)).scenarios
+    sources, targets = plan_runs(plan)
+    assert all(s.overrides == {"update_backend": "mlagents"} for s in sources)
+    assert all(
+        t.overrides == {"update_backend": "fast", "regularizer_weight": 2.0} for t in targets
+    )
+    (plain,) = load_grid(_grid(tmp_path, GOOD)).scenarios
+    sources, targets = plan_runs(plain)
+    assert all(run.overrides is None for run in sources + targets)
+    bad = GOOD.replace("retries: 1\n", "retries: 1\nupdate_backend: gpu\n")
+    with pytest.raises(GridError, match=r"grid.yaml:4: update_backend: expected one of"):
+        load_grid(_grid(tmp_path, bad))
+
+
+def test_the_grids_behind_the_results_keep_mlagents_update_path() -> None:
+    """docs/results was trained on ML-Agents' update code: its grids rerun it bit for bit."""
+    for name in ("3dball", "3dball_reuse", "cartpole", "halfcheetah", "halfcheetah_200k"):
+        (plan, *_) = load_grid(GRIDS / f"{name}.yaml").scenarios
+        sources, targets = plan_runs(plan)
+        assert {run.overrides["update_backend"] for run in sources + targets} == {"mlagents"}

@@ -326,3 +326,30 @@ def test_steps_to_a_threshold_are_tested_as_fewer_and_never_getting_there_is_slo
 def test_an_early_fraction_outside_zero_to_one_is_refused(tmp_path: Path) -> None:
     with pytest.raises(ReportOptionError, match=r"early: expected a fraction in \(0, 1\], got 1.5"):
         report(tmp_path, tmp_path / "out", [], early=1.5)
+
+
+def test_runs_of_more_folders_join_and_a_two_sided_test_is_added(tmp_path: Path) -> None:
+    committed, variant = tmp_path / "committed", tmp_path / "variant"
+    for seed, value in enumerate((1.0, 2.0, 3.0)):
+        _episodes(committed, f"Env-single-s{seed}", [value] * 10)
+        _episodes(variant, f"Env-singlefast-s{seed}", [value + 0.5] * 10)
+    args = ["report", str(variant), "--episodes", "--at", "10", "--out", str(tmp_path / "r")]
+    assert cli.main([*args, "--also", str(committed), "--two-sided"]) == 0
+    summary = (tmp_path / "r" / "summary.md").read_text()
+    assert "| Env-singlefast | 3 |" in summary and "| Env-single | 3 |" in summary
+    two_sided = summary.split("Two-sided Mann-Whitney U test, group differs from Env-single")[1]
+    # 1.5, 2.5, 3.5 against 1, 2, 3: U = 6 of 9, two-sided exact p = 0.7.
+    assert "| Env-singlefast | 0.700 |" in two_sided.split("\n\n")[1]
+    assert "Two-sided" not in (
+        report(variant, tmp_path / "r2", [10], by_episode=True, also=[committed])[1].read_text()
+    )
+
+
+def test_a_run_in_two_folders_is_refused(tmp_path: Path) -> None:
+    first, second = tmp_path / "a", tmp_path / "b"
+    for folder in (first, second):
+        _episodes(folder, "Env-single-s0", [1.0] * 10)
+    with pytest.raises(ReportOptionError, match="got Env-single-s0 in more than one"):
+        report(first, tmp_path / "r", [10], by_episode=True, also=[second])
+    with pytest.raises(FileNotFoundError, match="no such results folder"):
+        report(first, tmp_path / "r", [10], by_episode=True, also=[tmp_path / "missing"])

@@ -8,6 +8,7 @@ import pytest
 from mlagents_modelreg.research.seed_stats import (
     mean_interval,
     rank_test_greater,
+    rank_test_two_sided,
     smallest_rank_test_p,
 )
 
@@ -70,3 +71,11 @@ def test_with_ties_the_smallest_p_value_is_never_above_the_observed_one() -> Non
         baseline = list(rng.integers(0, 3, rng.integers(1, 6)).astype(float))
         floor = smallest_rank_test_p(treated, baseline)
         assert floor <= rank_test_greater(treated, baseline) + 1e-12
+
+
+def test_two_sided_rank_test_has_the_known_answers() -> None:
+    # Five seeds each, fully separated: the exact two-sided p is 2 / C(10, 5) = 2 / 252.
+    assert rank_test_two_sided([6, 7, 8, 9, 10], [1, 2, 3, 4, 5]) == pytest.approx(2 / 252)
+    assert rank_test_two_sided([1, 2, 3, 4, 5], [6, 7, 8, 9, 10]) == pytest.approx(2 / 252)
+    assert rank_test_two_sided([1.0, 3.0], [2.0, 4.0]) == pytest.approx(1.0 - 1 / 6 * 2)
+    assert math.isnan(rank_test_two_sided([], [1.0]))
