@@ -16,6 +16,7 @@ from typing import Any
 import yaml
 
 from mlagents_modelreg.paths import CONFIG_DIR, ENV_DIR
+from mlagents_modelreg.trainers.torch_threads import TORCH_THREADS_VARIABLE
 
 # ML-Agents' own SAC keys: everything else under hyperparameters in our configs is ours.
 STOCK_SAC_KEYS = {
@@ -85,6 +86,31 @@ def with_backend(backend: str) -> Callable[[dict[str, Any], dict[str, Any]], Non
         hyperparameters["update_backend"] = backend
 
     return edit
+
+
+def backend_variants(
+    trainer: str, config_of: Callable[[str], str], threads: list[int], backends: list[str]
+) -> list[SpeedVariant]:
+    """Single and transfer of `trainer` on each update path and torch thread count.
+
+    Args:
+        trainer: The rows' trainer name (sac_modelreg, dqn_modelreg).
+        config_of: The shipped config of a method ("single", "transfer").
+        threads: MLAGENTS_MODELREG_TORCH_THREADS values.
+        backends: `update_backend` values.
+    """
+    return [
+        SpeedVariant(
+            f"{trainer} {backend}, {count} thread(s): {method}",
+            config_of(method),
+            with_backend(backend),
+            {TORCH_THREADS_VARIABLE: str(count)},
+            transfer=method == "transfer",
+        )
+        for count in threads
+        for backend in backends
+        for method in ("single", "transfer")
+    ]
 
 
 @dataclass(frozen=True)

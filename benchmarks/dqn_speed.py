@@ -20,10 +20,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from common import SpeedVariant, compare_speed, print_speed_tables, with_backend
+from common import SpeedVariant, backend_variants, compare_speed, print_speed_tables, with_backend
 
 from mlagents_modelreg.host.fast_transport import FAST_TRANSPORT_VARIABLE
-from mlagents_modelreg.trainers.torch_threads import TORCH_THREADS_VARIABLE
 from mlagents_modelreg.trainers.update_backend import UPDATE_BACKENDS
 
 
@@ -56,18 +55,9 @@ def main(argv: list[str] | None = None) -> int:
                 {FAST_TRANSPORT_VARIABLE: "0"},
             )
         )
-    for threads in args.threads:
-        for backend in args.backends:
-            for method in ("single", "transfer"):
-                variants.append(
-                    SpeedVariant(
-                        f"dqn_modelreg {backend}, {threads} thread(s): {method}",
-                        f"CartPolePixels_{method}.yaml",
-                        with_backend(backend),
-                        {TORCH_THREADS_VARIABLE: str(threads)},
-                        transfer=method == "transfer",
-                    )
-                )
+    variants += backend_variants(
+        "dqn_modelreg", lambda method: f"CartPolePixels_{method}.yaml", args.threads, args.backends
+    )
     rows = compare_speed(
         ("CartPole.yaml", "CartPoleV0"), "CartPolePixelsV0", variants, args.steps, args.base_port
     )

@@ -28,13 +28,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from common import (
     SpeedVariant,
     as_stock_sac,
+    backend_variants,
     compare_speed,
     print_speed_tables,
-    with_backend,
 )
 
 from mlagents_modelreg.host.fast_transport import FAST_TRANSPORT_VARIABLE
-from mlagents_modelreg.trainers.torch_threads import TORCH_THREADS_VARIABLE
 from mlagents_modelreg.trainers.update_backend import UPDATE_BACKENDS
 
 # scenario: (source config, source launcher, target config prefix, target launcher)
@@ -77,18 +76,9 @@ def main(argv: list[str] | None = None) -> int:
                 {FAST_TRANSPORT_VARIABLE: "0"},
             )
         )
-    for threads in args.threads:
-        for backend in args.backends:
-            for method in ("single", "transfer"):
-                variants.append(
-                    SpeedVariant(
-                        f"sac_modelreg {backend}, {threads} thread(s): {method}",
-                        f"{prefix}_{method}.yaml",
-                        with_backend(backend),
-                        {TORCH_THREADS_VARIABLE: str(threads)},
-                        transfer=method == "transfer",
-                    )
-                )
+    variants += backend_variants(
+        "sac_modelreg", lambda method: f"{prefix}_{method}.yaml", args.threads, args.backends
+    )
     rows = compare_speed(
         (source_config, source_env), target_env, variants, args.steps, args.base_port
     )

@@ -64,6 +64,13 @@ def mean_interval(values: Sequence[float], confidence: float = 0.95) -> Interval
     return Interval(mean, mean - half_width, mean + half_width, len(kept))
 
 
+def _rank_test(treated: Sequence[float], baseline: Sequence[float], alternative: str) -> float:
+    treated, baseline = _finite(treated), _finite(baseline)
+    if not treated or not baseline:
+        return math.nan
+    return float(stats.mannwhitneyu(treated, baseline, alternative=alternative).pvalue)
+
+
 def rank_test_greater(treated: Sequence[float], baseline: Sequence[float]) -> float:
     """p-value of a one-sided Mann-Whitney U test that `treated` is larger than `baseline`.
 
@@ -74,26 +81,15 @@ def rank_test_greater(treated: Sequence[float], baseline: Sequence[float]) -> fl
     Returns:
         The p-value (exact for small samples without ties); NaN when a side is empty.
     """
-    treated, baseline = _finite(treated), _finite(baseline)
-    if not treated or not baseline:
-        return math.nan
-    return float(stats.mannwhitneyu(treated, baseline, alternative="greater").pvalue)
+    return _rank_test(treated, baseline, "greater")
 
 
 def rank_test_two_sided(treated: Sequence[float], baseline: Sequence[float]) -> float:
     """p-value of a two-sided Mann-Whitney U test that `treated` and `baseline` differ.
 
-    Args:
-        treated: One value per seed of the method under test.
-        baseline: One value per seed of the baseline.
-
-    Returns:
-        The p-value (exact for small samples without ties); NaN when a side is empty.
+    Args and returns as :func:`rank_test_greater`.
     """
-    treated, baseline = _finite(treated), _finite(baseline)
-    if not treated or not baseline:
-        return math.nan
-    return float(stats.mannwhitneyu(treated, baseline, alternative="two-sided").pvalue)
+    return _rank_test(treated, baseline, "two-sided")
 
 
 def smallest_rank_test_p(treated: Sequence[float], baseline: Sequence[float]) -> float:

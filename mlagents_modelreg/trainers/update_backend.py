@@ -19,6 +19,7 @@ Results differ from the `mlagents` path by floating-point rounding only
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
+from typing import Protocol
 
 import torch
 from mlagents.trainers.torch_entities.layers import Swish
@@ -37,6 +38,14 @@ def _silu(data: torch.Tensor) -> torch.Tensor:
     if torch.jit.is_tracing() or torch.onnx.is_in_onnx_export():
         return torch.mul(data, torch.sigmoid(data))
     return torch.nn.functional.silu(data)
+
+
+class BackendSettings(Protocol):
+    """The hyperparameters an UpdateBackend is made from (both trainers' settings have them)."""
+
+    update_backend: str
+    linear_kernel: str
+    batch_size: int
 
 
 class UpdateBackend:
@@ -63,6 +72,16 @@ class UpdateBackend:
                 linear_kernel, batch_size=batch_size, width=width
             )
             logger.info("update_backend fast: matrix multiplies on %s", reason)
+
+    @classmethod
+    def for_trainer(cls, hyperparameters: BackendSettings, hidden_units: int) -> UpdateBackend:
+        """The backend a trainer's hyperparameters ask for, timed on its batch and width."""
+        return cls(
+            hyperparameters.update_backend,
+            linear_kernel=hyperparameters.linear_kernel,
+            batch_size=hyperparameters.batch_size,
+            width=hidden_units,
+        )
 
     def route(self, modules: Iterable[torch.nn.Module]) -> None:
         """Puts the layers of `modules` on the fast path's kernels (nothing on `mlagents`).

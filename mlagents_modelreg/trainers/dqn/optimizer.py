@@ -139,11 +139,8 @@ class DQNModelRegOptimizer(TorchOptimizer):
         self.reward_signal_update_count = SavedCount()
         self.episode_count = SavedCount()
         # DQN's update is this package's own, so the fast path changes only its kernels and Adam.
-        self.backend = UpdateBackend(
-            self.hyperparameters.update_backend,
-            linear_kernel=self.hyperparameters.linear_kernel,
-            batch_size=self.hyperparameters.batch_size,
-            width=policy.network_settings.hidden_units,
+        self.backend = UpdateBackend.for_trainer(
+            self.hyperparameters, policy.network_settings.hidden_units
         )
         self.backend.route([self.q_network, self.target_network, self.dynamics.model])
 

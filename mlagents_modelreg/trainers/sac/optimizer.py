@@ -153,11 +153,8 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         self._state: Optional[_UpdateState] = None
         self.update_count = SavedCount()
         self.reward_signal_update_count = SavedCount()
-        self.backend = UpdateBackend(
-            hyperparameters.update_backend,
-            linear_kernel=hyperparameters.linear_kernel,
-            batch_size=hyperparameters.batch_size,
-            width=policy.network_settings.hidden_units,
+        self.backend = UpdateBackend.for_trainer(
+            hyperparameters, policy.network_settings.hidden_units
         )
         self.backend.route(
             module
