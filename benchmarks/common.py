@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import argparse
+import dataclasses
 import json
 import os
 import platform
@@ -15,8 +17,10 @@ from typing import Any
 
 import yaml
 
+from mlagents_modelreg.host.fast_transport import FAST_TRANSPORT_VARIABLE
 from mlagents_modelreg.paths import CONFIG_DIR, ENV_DIR
 from mlagents_modelreg.trainers.torch_threads import TORCH_THREADS_VARIABLE
+from mlagents_modelreg.trainers.update_backend import UPDATE_BACKENDS
 
 # ML-Agents' own SAC keys: everything else under hyperparameters in our configs is ours.
 STOCK_SAC_KEYS = {
@@ -86,6 +90,42 @@ def with_backend(backend: str) -> Callable[[dict[str, Any], dict[str, Any]], Non
         hyperparameters["update_backend"] = backend
 
     return edit
+
+
+def add_speed_arguments(parser: argparse.ArgumentParser) -> None:
+    """The options of the speed benchmarks: update paths, torch threads, a transport row."""
+    parser.add_argument(
+        "--backends", nargs="+", choices=UPDATE_BACKENDS, default=list(UPDATE_BACKENDS)
+    )
+    parser.add_argument("--threads", nargs="+", type=int, default=[1], help="torch threads")
+    parser.add_argument(
+        "--ml-agents-transport",
+        action="store_true",
+        help="also the baseline with ML-Agents' own transport",
+    )
+
+
+def speed_variants(
+    parser: argparse.ArgumentParser,
+    args: argparse.Namespace,
+    baseline: SpeedVariant,
+    trainer: str,
+    config_of: Callable[[str], str],
+) -> list[SpeedVariant]:
+    """The baseline (and with --ml-agents-transport, it again on ML-Agents' transport), then
+    single and transfer of `trainer` on each --backends path and --threads count."""
+    if any(threads < 1 for threads in args.threads):
+        parser.error(f"--threads: expected positive integers, got {args.threads}")
+    variants = [baseline]
+    if args.ml_agents_transport:
+        variants.append(
+            dataclasses.replace(
+                baseline,
+                name=f"{baseline.name}, ML-Agents' transport",
+                environment={FAST_TRANSPORT_VARIABLE: "0"},
+            )
+        )
+    return variants + backend_variants(trainer, config_of, args.threads, args.backends)
 
 
 def backend_variants(

@@ -27,14 +27,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from common import (
     SpeedVariant,
+    add_speed_arguments,
     as_stock_sac,
-    backend_variants,
     compare_speed,
     print_speed_tables,
+    speed_variants,
 )
-
-from mlagents_modelreg.host.fast_transport import FAST_TRANSPORT_VARIABLE
-from mlagents_modelreg.trainers.update_backend import UPDATE_BACKENDS
 
 # scenario: (source config, source launcher, target config prefix, target launcher)
 SCENARIOS = {
@@ -53,31 +51,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("scenario", choices=sorted(SCENARIOS))
     parser.add_argument("--steps", type=int, default=12000, help="agent steps per target run")
     parser.add_argument("--base-port", type=int, default=6900)
-    parser.add_argument(
-        "--backends", nargs="+", choices=UPDATE_BACKENDS, default=list(UPDATE_BACKENDS)
-    )
-    parser.add_argument("--threads", nargs="+", type=int, default=[1], help="torch threads")
-    parser.add_argument(
-        "--ml-agents-transport",
-        action="store_true",
-        help="also stock sac with ML-Agents' own transport",
-    )
+    add_speed_arguments(parser)
     args = parser.parse_args(argv)
-    if any(threads < 1 for threads in args.threads):
-        parser.error(f"--threads: expected positive integers, got {args.threads}")
     source_config, source_env, prefix, target_env = SCENARIOS[args.scenario]
-    variants = [SpeedVariant("stock sac", f"{prefix}_single.yaml", as_stock_sac)]
-    if args.ml_agents_transport:
-        variants.append(
-            SpeedVariant(
-                "stock sac, ML-Agents' transport",
-                f"{prefix}_single.yaml",
-                as_stock_sac,
-                {FAST_TRANSPORT_VARIABLE: "0"},
-            )
-        )
-    variants += backend_variants(
-        "sac_modelreg", lambda method: f"{prefix}_{method}.yaml", args.threads, args.backends
+    baseline = SpeedVariant("stock sac", f"{prefix}_single.yaml", as_stock_sac)
+    variants = speed_variants(
+        parser, args, baseline, "sac_modelreg", lambda method: f"{prefix}_{method}.yaml"
     )
     rows = compare_speed(
         (source_config, source_env), target_env, variants, args.steps, args.base_port
