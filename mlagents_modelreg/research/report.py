@@ -24,6 +24,7 @@ report is refused instead (nothing written).
 
 from __future__ import annotations
 
+import collections
 import csv
 import functools
 import math
@@ -672,8 +673,8 @@ def report(
                 f"got {', '.join(map(repr, missing))}"
             )
         curves = [c for c in curves if c.group in groups]
-    run_ids_read = [c.run_id for c in curves]
-    duplicated = sorted({run_id for run_id in run_ids_read if run_ids_read.count(run_id) > 1})
+    counts = collections.Counter(c.run_id for c in curves)
+    duplicated = sorted(run_id for run_id, count in counts.items() if count > 1)
     if duplicated:
         raise ReportOptionError(
             f"also: expected folders whose runs differ, got {', '.join(duplicated)} in more "

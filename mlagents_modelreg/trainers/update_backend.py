@@ -61,7 +61,6 @@ class UpdateBackend:
     def __init__(self, name: str, *, linear_kernel: str, batch_size: int, width: int) -> None:
         if name not in UPDATE_BACKENDS:
             raise ValueError(f"update_backend: expected one of {UPDATE_BACKENDS}, got {name!r}")
-        self.name = name
         self.fast = name == "fast"
         #: Parameter lists by module, listed once: walking a module tree at every update is
         #: a measurable part of a small network's update.
