@@ -117,6 +117,12 @@ class ModelRegFields:
             on one batch (paper: 1000).
         alignment_batch_size: Mode time_aligned: pairs per pre-training batch, drawn at
             random (paper: 256).
+        alignment_head_weight: Mode time_aligned_reuse: weight of policy distillation in the
+            alignment pre-training (beyond the paper): the source's head, loaded and frozen,
+            should act on the new encoder's latent of a target observation as it does on the
+            source latent of the same step (SAC: KL of the policy's Gaussians; DQN: KL of
+            the softened Q-values, `alignment_head_temperature`), added to L_align with this
+            weight. 0 (the default) fits the latents alone.
         transition_loss_normalization: "none" (the paper's L_P) or "no_change": L_P divided
             by the error of predicting no change, so that latents which stand still or
             collapse cannot make it small (beyond the paper; regularised modes only).
@@ -190,6 +196,10 @@ class ModelRegFields:
     alignment_batch_size: Integer = attr.ib(
         default=256, validator=_expect(lambda v: _is_int(v) and v >= 1, "an integer >= 1")
     )
+    alignment_head_weight: Number = attr.ib(
+        default=0.0,
+        validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a finite number >= 0"),
+    )
     transition_loss_normalization: Text = attr.ib(
         default="none",
         validator=_expect(
@@ -226,6 +236,13 @@ class ModelRegFields:
             raise TrainerConfigError(
                 "hyperparameters.alignment_data: expected the alignment file that "
                 f"`mlagents-modelreg align` writes for mode '{mode.value}', got none"
+            )
+        distilling = [m.value for m in Mode if m.spec.pretrains_on_pairs and m.spec.reuses_heads]
+        if self.alignment_head_weight > 0 and mode.value not in distilling:
+            raise TrainerConfigError(
+                f"hyperparameters.alignment_head_weight: expected 0 in mode '{mode.value}', "
+                f"which does not fit its encoder to pairs under the source's head (only "
+                f"{distilling} do), got {self.alignment_head_weight!r}"
             )
         if not mode.spec.pretrains_on_pairs and self.alignment_data is not None:
             raise TrainerConfigError(
@@ -471,6 +488,9 @@ class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
             to 1 at `max_steps`.
         prioritized_replay_epsilon: Added to |TD error| so that no transition has
             priority 0.
+        alignment_head_temperature: With `alignment_head_weight`: the temperature T of the
+            softened Q-values softmax(Q / T) whose KL the distillation takes (Rusu et al.
+            2016: 0.01; small T goes after the greedy action, not the Q-values' level).
     """
 
     model_loss: Text = attr.ib(
@@ -492,6 +512,10 @@ class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
     )
     double_dqn: Flag = attr.ib(
         default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
+    alignment_head_temperature: Number = attr.ib(
+        default=0.01,
+        validator=_expect(lambda v: _is_finite_number(v) and v > 0, "a finite number > 0"),
     )
     exploration_initial_eps: Number = attr.ib(
         default=1.0,

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import json
 import zipfile
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -192,11 +192,14 @@ class AlignmentResult:
         mean_latent_loss: L_align of an encoder that gives every observation the mean source
             latent: the scale to read the losses against (a loss well below it means the
             encoder tells the observations apart as the source does).
+        head_losses: The head's divergence of each batch (policy distillation), in order;
+            empty without it. `losses` hold the sum, L_align + head_weight * divergence.
     """
 
     losses: list[float]
     pairs: int
     mean_latent_loss: float = float("nan")
+    head_losses: list[float] = field(default_factory=list)
 
     def summary(self) -> dict[str, Any]:
         """First, last and every hundredth loss (what a run writes to alignment.json)."""
@@ -208,6 +211,17 @@ class AlignmentResult:
             "first_loss": self.losses[0] if self.losses else None,
             "last_loss": self.losses[-1] if self.losses else None,
             "loss_every_100": every,
+            **(
+                {
+                    "first_head_loss": self.head_losses[0],
+                    "last_head_loss": self.head_losses[-1],
+                    "head_loss_every_100": {
+                        str(i): loss for i, loss in enumerate(self.head_losses) if i % 100 == 0
+                    },
+                }
+                if self.head_losses
+                else {}
+            ),
         }
 
 
@@ -219,13 +233,18 @@ def pretrain_encoders(
     batch_size: int,
     learning_rate: float,
     seed: int = 0,
+    head_divergence: Callable[[torch.Tensor, torch.Tensor], torch.Tensor] | None = None,
+    head_weight: float = 0.0,
 ) -> AlignmentResult:
     """Fits encoders to the source latents: `epochs` Adam steps of summed L_align.
 
     Each step draws `batch_size` pairs at random (with replacement, so a file of fewer pairs
     still gives full batches); every encoder gets the same batch. Encoders are trained in
     train mode (BatchNorm normalises with the batch, as in their normal training) and left in
-    the mode they had.
+    the mode they had. With `head_weight` > 0 the first encoder's loss also carries
+    `head_weight * head_divergence(its latents, the source latents)`: how differently the
+    source's (loaded, frozen) head acts on the two (policy distillation, beyond the paper).
+    Only the encoders' parameters are trained and get gradients; the head's are left alone.
 
     Args:
         encoders: Modules with an `encode(list of tensors) -> (batch, d)` method. Their
@@ -236,10 +255,15 @@ def pretrain_encoders(
         batch_size: Pairs per step.
         learning_rate: Adam's learning rate.
         seed: Seed of the batch draws.
+        head_divergence: (latents, source latents) -> scalar divergence of the head's outputs
+            on the first from its outputs on the second (the second a fixed target).
+        head_weight: Weight of that divergence; 0 leaves it out.
 
     Returns:
         The loss of each step.
     """
+    if head_weight > 0 and head_divergence is None:
+        raise ValueError(f"head_weight {head_weight!r}: expected a head_divergence, got none")
     parameters = [
         p
         for encoder in encoders
@@ -252,6 +276,7 @@ def pretrain_encoders(
     source_latents = torch.as_tensor(data.source_latents)
     modes = [encoder.training for encoder in encoders]
     losses: list[float] = []
+    head_losses: list[float] = []
     try:
         for encoder in encoders:
             encoder.train()
@@ -259,16 +284,20 @@ def pretrain_encoders(
             rows = torch.as_tensor(generator.integers(0, data.pairs, size=batch_size))
             batch = [o[rows] for o in observations]
             target = source_latents[rows]
+            latents = [encoder.encode(batch) for encoder in encoders]
             loss = sum(
-                (alignment_loss(encoder.encode(batch), target) for encoder in encoders),
-                start=torch.zeros(()),
+                (alignment_loss(latent, target) for latent in latents), start=torch.zeros(())
             )
+            if head_divergence is not None and head_weight > 0:
+                head_loss = head_divergence(latents[0], target)
+                loss = loss + head_weight * head_loss
+                head_losses.append(head_loss.item())
             optimizer.zero_grad()
-            loss.backward()
+            loss.backward(inputs=parameters)
             optimizer.step()
             losses.append(loss.item())
     finally:
         for encoder, mode in zip(encoders, modes, strict=True):
             encoder.train(mode)
     centred = data.source_latents - data.source_latents.mean(axis=0, keepdims=True)
-    return AlignmentResult(losses, data.pairs, float(np.mean(centred**2)))
+    return AlignmentResult(losses, data.pairs, float(np.mean(centred**2)), head_losses)

@@ -305,6 +305,8 @@ class ModelRegTrainerMixin:
             batch_size=self.hyperparameters.alignment_batch_size,
             learning_rate=self.hyperparameters.learning_rate,
             seed=self.seed,
+            head_divergence=self.optimizer.alignment_head_divergence,
+            head_weight=self.hyperparameters.alignment_head_weight,
         )
         self.optimizer.after_encoder_pretraining()
         summary = {"alignment_data": os.path.abspath(path), **result.summary()}
@@ -316,6 +318,12 @@ class ModelRegTrainerMixin:
             f"{len(result.losses)} batches: L_align {result.losses[0]:.5f} -> "
             f"{result.losses[-1]:.5f} (the mean source latent would give "
             f"{result.mean_latent_loss:.5f})"
+            + (
+                f"; the source head's divergence {result.head_losses[0]:.4f} -> "
+                f"{result.head_losses[-1]:.4f}"
+                if result.head_losses
+                else ""
+            )
         )
 
     def save_model(self) -> None:

@@ -133,3 +133,26 @@ def test_a_target_with_pairs_for_other_observations_stops_before_training(
     assert "hyperparameters.alignment_data" in output
     assert "expected target observations of shapes [(27,), (18,)]" in output
     assert not (tmp_path / "aligned" / "3DBallHard" / "checkpoint.pt").exists()
+
+
+def test_a_reuse_target_distils_the_source_policy_while_it_fits_the_pairs(
+    source: Path, tmp_path: Path
+) -> None:
+    run = load_source_run("src", str(source))
+    pairs = tmp_path / "alignment-3DBallHard.npz"
+    collect_alignment(run, BALL, BALL_HARD, pairs=300, seed=4).save(pairs)
+    config = tiny_config(
+        "3DBallHard_time_aligned_reuse.yaml",
+        tmp_path / "target.yaml",
+        max_steps=200,
+        transfer_from=str(run.checkpoint.path),
+        alignment_data=str(pairs),
+        alignment_epochs=200,
+        alignment_head_weight=1.0,
+    )
+    trained = mlagents_learn(config, BALL_HARD, "distilled", tmp_path)
+    assert trained.returncode == 0, trained.stdout[-2000:] + trained.stderr[-2000:]
+    summary = json.loads((tmp_path / "distilled" / "3DBallHard" / "alignment.json").read_text())
+    assert summary["epochs"] == 200
+    assert summary["last_head_loss"] < summary["first_head_loss"]
+    assert "the source head's divergence" in trained.stdout + trained.stderr

@@ -288,3 +288,58 @@ def test_kickstarting_is_refused_without_a_reused_policy_or_a_schedule() -> None
         trainer_settings(mode="single", kickstart_weight=1.0, kickstart_steps=10)
     with pytest.raises(TrainerConfigError, match="kickstart_steps: expected an integer >= 1"):
         trainer_settings(mode="transfer_reuse", transfer_from="src", kickstart_weight=1.0)
+
+
+def _divergence_moves_only_the_new_latent(divergence, latent_size: int) -> None:
+    """Zero on equal latents; gradients into the new latent, none into the source's."""
+    source_latent = torch.nn.functional.normalize(torch.randn(16, latent_size), dim=1)
+    assert divergence(source_latent.clone(), source_latent).item() == pytest.approx(0, abs=1e-6)
+    latent = torch.nn.functional.normalize(torch.randn(16, latent_size), dim=1)
+    latent.requires_grad_(True)
+    source_latent.requires_grad_(True)
+    value = divergence(latent, source_latent)
+    assert value.item() > 0
+    value.backward()
+    assert latent.grad is not None and latent.grad.abs().sum() > 0
+    assert source_latent.grad is None
+
+
+def test_sac_distillation_compares_the_loaded_policy_on_both_latents(tmp_path: Path) -> None:
+    _, path = _source(tmp_path)
+    settings = trainer_settings(
+        mode="time_aligned_reuse",
+        transfer_from=str(path),
+        alignment_data="pairs.npz",
+        alignment_head_weight=1.0,
+        regularize_critic=True,
+    )
+    target = make_optimizer(TARGET_SPEC, settings, seed=1)
+    _divergence_moves_only_the_new_latent(
+        target.alignment_head_divergence, target.hyperparameters.latent_size
+    )
+
+
+def test_dqn_distillation_compares_the_loaded_q_head_on_both_latents(tmp_path: Path) -> None:
+    spec = behavior_spec((4,), discrete_branches=(3,))
+    source = make_dqn_optimizer(spec, dqn_settings())
+    source.update(make_batch(spec, seed=0), 16)
+    path = save_checkpoint(source, tmp_path / "src" / "Source", 100)
+    settings = dqn_settings(
+        mode="time_aligned_reuse",
+        transfer_from=str(path),
+        alignment_data="pairs.npz",
+        alignment_head_weight=1.0,
+        alignment_head_temperature=0.5,
+    )
+    target = make_dqn_optimizer(behavior_spec((12,), discrete_branches=(3,)), settings, seed=1)
+    assert torch.equal(target.q_network.q_head.weight, source.q_network.q_head.weight)
+    _divergence_moves_only_the_new_latent(
+        target.alignment_head_divergence, target.hyperparameters.latent_size
+    )
+    size = target.hyperparameters.latent_size
+    latent = torch.nn.functional.normalize(torch.randn(8, size))
+    source_latent = torch.nn.functional.normalize(torch.randn(8, size))
+    # The temperature is the one configured: a hotter softmax gives a smaller divergence.
+    at_half = target.alignment_head_divergence(latent, source_latent).item()
+    target.hyperparameters.alignment_head_temperature = 5.0
+    assert target.alignment_head_divergence(latent, source_latent).item() < at_half

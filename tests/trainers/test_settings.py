@@ -105,6 +105,16 @@ def test_defaults_parse() -> None:
             {"mode": "time_aligned_reuse", "transfer_from": "src"},
             r"alignment_data: expected the alignment file .* mode 'time_aligned_reuse', got none",
         ),
+        (
+            {"mode": "time_aligned", "alignment_data": "p.npz", "alignment_head_weight": 1.0},
+            r"alignment_head_weight: expected 0 in mode 'time_aligned', which does not fit its "
+            r"encoder to pairs under the source's head \(only \['time_aligned_reuse'\] do\), "
+            r"got 1.0",
+        ),
+        (
+            {"alignment_head_weight": -1.0},
+            r"alignment_head_weight: expected a finite number >= 0, got -1.0",
+        ),
     ],
 )
 def test_bad_hyperparameters_are_refused(hyperparameters: dict, message: str) -> None:
@@ -171,6 +181,15 @@ def test_dqn_integers_arrive_unconverted() -> None:
         _dqn_options(n_step=2.5)
     settings = _dqn_options(n_step=3, exploration_final_eps=0.1).behaviors["CartPole"]
     assert settings.hyperparameters.n_step == 3
+
+
+def test_dqn_distillation_temperature_must_be_positive() -> None:
+    with pytest.raises(
+        TrainerConfigError, match=r"alignment_head_temperature: expected a finite number > 0, got 0"
+    ):
+        _dqn_options(alignment_head_temperature=0)
+    settings = _dqn_options(alignment_head_temperature=0.1).behaviors["CartPole"]
+    assert settings.hyperparameters.alignment_head_temperature == 0.1
 
 
 HYPERPARAMETERS_PAGE = REPO / "docs" / "hyperparameters.md"

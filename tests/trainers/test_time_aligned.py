@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 from contextlib import contextmanager
 from pathlib import Path
@@ -22,6 +23,7 @@ from mlagents_envs.base_env import (
 )
 from torch import nn
 
+from mlagents_modelreg.method.kickstart import softened_q_kl
 from mlagents_modelreg.method.regularizer import alignment_loss, normalize_latent
 from mlagents_modelreg.trainers.time_aligned import (
     AlignmentData,
@@ -164,6 +166,67 @@ def test_pretraining_draws_full_batches_from_fewer_pairs():
     result = pretrain_encoders([encoder], data, epochs=2, batch_size=256, learning_rate=1e-3)
     assert len(result.losses) == 2 and result.pairs == 3
     assert encoder.batch_sizes == [256, 256]
+
+
+def _distillation_case() -> tuple[AlignmentData, nn.Linear, torch.Tensor]:
+    """Pairs whose source latents a linear encoder can reach, and a head acting on them."""
+    torch.manual_seed(3)
+    observations = torch.randn(512, 6)
+    with torch.no_grad():
+        latents = normalize_latent(nn.Linear(6, 4)(observations))
+    head = nn.Linear(4, 2)
+    return AlignmentData([observations.numpy()], latents.numpy()), head, observations
+
+
+def _divergence_on_all_pairs(
+    encoder: _Encoder, head: nn.Linear, data: AlignmentData, observations: torch.Tensor
+) -> float:
+    with torch.no_grad():
+        latent = encoder.encode([observations])
+        return softened_q_kl(head(torch.as_tensor(data.source_latents)), head(latent), 0.1).item()
+
+
+def test_distillation_fits_what_the_frozen_head_does_and_leaves_the_head_without_gradients():
+    data, head, observations = _distillation_case()
+    head_before = copy.deepcopy(head.state_dict())
+
+    def divergence(latent: torch.Tensor, source_latent: torch.Tensor) -> torch.Tensor:
+        return softened_q_kl(head(source_latent), head(latent), 0.1)
+
+    fitted = {}
+    for weight in (0.0, 1.0):
+        torch.manual_seed(0)
+        encoder = _Encoder()
+        result = pretrain_encoders(
+            [encoder],
+            data,
+            epochs=60,
+            batch_size=64,
+            learning_rate=1e-2,
+            head_divergence=divergence,
+            head_weight=weight,
+        )
+        fitted[weight] = (_divergence_on_all_pairs(encoder, head, data, observations), result)
+    plain, distilled = fitted[0.0][1], fitted[1.0][1]
+    assert plain.head_losses == [] and "last_head_loss" not in plain.summary()
+    assert len(distilled.head_losses) == 60
+    assert distilled.head_losses[-1] < 0.5 * distilled.head_losses[0]
+    summary = distilled.summary()
+    assert summary["last_head_loss"] == distilled.head_losses[-1]
+    assert sorted(map(int, summary["head_loss_every_100"])) == [0]
+    # The same batches and start: the distilled encoder acts more like the source under the head.
+    assert fitted[1.0][0] < 0.7 * fitted[0.0][0]
+    for key, value in head.state_dict().items():
+        assert torch.equal(value, head_before[key])
+    assert all(p.grad is None for p in head.parameters())
+
+
+def test_a_head_weight_without_a_divergence_is_refused():
+    data, _, _ = _distillation_case()
+    with pytest.raises(ValueError, match="expected a head_divergence, got none"):
+        pretrain_encoders(
+            [_Encoder()], data, epochs=1, batch_size=8, learning_rate=1e-3, head_weight=1.0
+        )
 
 
 # --- collect_alignment on fake environments: which agents decide at which step --------------

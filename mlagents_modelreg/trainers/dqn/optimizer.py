@@ -15,6 +15,7 @@ from mlagents.trainers.torch_entities.utils import ModelUtils
 from mlagents_envs.timers import timed
 from torch.nn import functional
 
+from mlagents_modelreg.method.kickstart import softened_q_kl
 from mlagents_modelreg.method.networks import LatentNetworkBody, ModelRegQNetwork
 from mlagents_modelreg.method.regularizer import regularized_loss
 from mlagents_modelreg.trainers import multistep
@@ -303,6 +304,20 @@ class DQNModelRegOptimizer(TorchOptimizer):
     def time_aligned_encoders(self) -> list[LatentNetworkBody]:
         """The encoders that mode time_aligned pre-trains: the Q-network's."""
         return [self.q_network.network_body]
+
+    def alignment_head_divergence(
+        self, latent: torch.Tensor, source_latent: torch.Tensor
+    ) -> torch.Tensor:
+        """How differently the Q head ranks its actions on `latent` than on `source_latent`.
+
+        KL of the softened Q-values (`alignment_head_temperature`), the source latents' a
+        fixed target: the time-aligned fit's policy distillation (`alignment_head_weight`).
+        """
+        network = self.q_network
+        with torch.no_grad():
+            teacher = network.q_head(network.network_body.policy_head(source_latent))
+        student = network.q_head(network.network_body.policy_head(latent))
+        return softened_q_kl(teacher, student, self.hyperparameters.alignment_head_temperature)
 
     def after_encoder_pretraining(self) -> None:
         """The target network starts from the pre-trained Q-network."""

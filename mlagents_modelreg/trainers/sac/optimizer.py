@@ -243,6 +243,20 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             return [self.actor.network_body]
         return [self.actor.network_body, critic]
 
+    def alignment_head_divergence(
+        self, latent: torch.Tensor, source_latent: torch.Tensor
+    ) -> torch.Tensor:
+        """KL(policy on `source_latent` || policy on `latent`) of the pre-tanh Gaussians.
+
+        The time-aligned fit's policy distillation (`alignment_head_weight`): the actor's
+        head, the source's in the reuse modes, is the teacher on the source latents.
+        """
+        head, action_model = self.actor.network_body.policy_head, self.actor.action_model
+        with torch.no_grad():
+            taught = action_model._continuous_distribution(head(source_latent))
+        student = action_model._continuous_distribution(head(latent))
+        return gaussian_kl(taught.mean, taught.std, student.mean, student.std)
+
     def after_encoder_pretraining(self) -> None:
         """The target V network starts from the pre-trained V."""
         ModelUtils.soft_update(self._critic, self.target_network, 1.0)
