@@ -193,7 +193,7 @@ class AlignmentResult:
             latent: the scale to read the losses against (a loss well below it means the
             encoder tells the observations apart as the source does).
         head_losses: The head's divergence of each batch (policy distillation), in order;
-            empty without it. `losses` hold the sum, L_align + head_weight * divergence.
+            empty without it (the batch's loss is L_align + head_weight * divergence).
     """
 
     losses: list[float]
@@ -285,9 +285,10 @@ def pretrain_encoders(
             batch = [o[rows] for o in observations]
             target = source_latents[rows]
             latents = [encoder.encode(batch) for encoder in encoders]
-            loss = sum(
+            latent_loss = sum(
                 (alignment_loss(latent, target) for latent in latents), start=torch.zeros(())
             )
+            loss = latent_loss
             if head_divergence is not None and head_weight > 0:
                 head_loss = head_divergence(latents[0], target)
                 loss = loss + head_weight * head_loss
@@ -295,7 +296,7 @@ def pretrain_encoders(
             optimizer.zero_grad()
             loss.backward(inputs=parameters)
             optimizer.step()
-            losses.append(loss.item())
+            losses.append(latent_loss.item())
     finally:
         for encoder, mode in zip(encoders, modes, strict=True):
             encoder.train(mode)
