@@ -5,6 +5,9 @@
 # per target two at a time (the 200k targets' pace). Run the same command again to go on:
 #   mlagents-modelreg experiment trainer_configs/grids/halfcheetah_reuse.yaml --results-dir <dir> \
 #       --curves-dir docs/results/mujoco/runs --keep-runs docs/results/mujoco/kept
+# Steps to a return of 7500 are reported (declared 2026-12-24 before any target finished: 90% of
+# the three sources' mean final return, (9219 + 9020 + 6854) / 3 = 8364), beside the returns at
+# 50k, 100k, 150k and 200k and the mean over the first 20k steps (the jump start).
 name: halfcheetah-reuse
 update_backend: mlagents   # as the results in docs/results were trained (issue 34)
 workers: 2
