@@ -19,7 +19,7 @@ import numpy as np
 import torch
 from mlagents_envs.base_env import ActionTuple, DecisionSteps
 
-from mlagents_modelreg.method.networks import ModelRegQNetwork
+from mlagents_modelreg.method.networks import ModelRegQNetwork, has_batch_norm
 from mlagents_modelreg.research.evaluate import episode_returns
 from mlagents_modelreg.research.rollouts import launcher_behavior, rebuild_policy, step_through
 from mlagents_modelreg.research.seed_stats import mean_interval
@@ -42,18 +42,30 @@ class JumpStart:
     Attributes:
         source_head: With the source's policy head (untrained on the target).
         own_head: With the run's own, trained head.
+        batch_norm: Whether the encoder holds BatchNorm layers: the episodes then act on the
+            running statistics saved in the checkpoint.
     """
 
     source_head: tuple[float, ...]
     own_head: tuple[float, ...]
+    batch_norm: bool = False
 
     def lines(self) -> list[str]:
         """The report's lines: the mean and 95% interval of each."""
-        return [
+        lines = [
             f"jump start (the source's policy head on this run's encoder, "
             f"{len(self.source_head)} episodes): {_summary(self.source_head)}",
             f"this run's own head on the same episodes: {_summary(self.own_head)}",
         ]
+        if self.batch_norm:
+            lines.append(
+                "note: this encoder holds BatchNorm, and these episodes act on the running "
+                "statistics saved in the checkpoint, which a run acting in train mode "
+                "(act_with_batch_statistics) moves at every step: the same weights played "
+                "19 to 124 on CartPole pixels with different statistics "
+                "(docs/results/cartpole/README.md, fifth screen)"
+            )
+        return lines
 
 
 def _summary(returns: tuple[float, ...]) -> str:
@@ -148,4 +160,5 @@ def measure_jump_start(
     return JumpStart(
         source_head=tuple(_returns(composite, launcher, behavior, episodes, seed)),
         own_head=tuple(_returns(own, launcher, behavior, episodes, seed)),
+        batch_norm=has_batch_norm(own.actor),
     )

@@ -9,6 +9,7 @@ from mlagents_learn_helpers import REPO, mlagents_learn, tiny_config
 
 from mlagents_modelreg import cli
 from mlagents_modelreg.research.inspect_source import InspectError, inspect
+from mlagents_modelreg.research.jump_start import JumpStart
 
 
 def _lines(report: str) -> dict[str, str]:
@@ -22,6 +23,16 @@ def _mean(line: str) -> float:
 def test_a_negative_episode_count_is_refused(capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["inspect", "src", "--jump-start", "-1"]) == 1
     assert "--jump-start: expected a number of episodes >= 0, got -1" in capsys.readouterr().err
+
+
+def test_an_encoder_with_batch_norm_gets_a_note_on_its_running_statistics() -> None:
+    plain = JumpStart(source_head=(10.0, 12.0), own_head=(11.0, 13.0))
+    assert len(plain.lines()) == 2 and plain.lines()[0].endswith(
+        "2 episodes): 11.00 [-1.71, 23.71]"
+    )
+    normed = JumpStart(source_head=(10.0, 12.0), own_head=(11.0, 13.0), batch_norm=True)
+    assert normed.lines()[:2] == plain.lines()
+    assert "act on the running statistics saved in the checkpoint" in normed.lines()[2]
 
 
 @pytest.mark.e2e
