@@ -8,7 +8,9 @@ step in `run_logs/training_status.json`; a source also keeps a `checkpoint.pt` w
 targets load from it (the dynamics model and the policy; no critic, optimizer states or
 replay buffer: about 1.4 MB for HalfCheetah, not 8) and the `behaviors` section of its
 `configuration.yaml`, which rebuilds its policy (`mlagents-modelreg inspect`, the
-time-aligned baseline's rollouts); the rest of that file holds this machine's paths. A grid
+time-aligned baseline's rollouts); the rest of that file holds this machine's paths, and so
+does ML-Agents' hyperparameters text in the events (alignment_data, transfer_from), which is
+left out of the kept events (their scalars and histograms are copied as they are). A grid
 started where its results folder lacks a finished run takes the kept one instead of training
 it again; a target's curve and report come from its kept events. A kept run cannot be
 resumed (`--resume` needs what was left out); to train a run longer, keep its whole run
@@ -23,6 +25,9 @@ from pathlib import Path
 
 import torch
 import yaml
+from tensorboard.backend.event_processing.event_file_loader import RawEventFileLoader
+from tensorboard.compat.proto import event_pb2
+from tensorboard.summary.writer.record_writer import RecordWriter
 
 from mlagents_modelreg.research.run_folder import TRAINING_STATUS
 from mlagents_modelreg.trainers.checkpoint import CHECKPOINT_NAME, DYNAMICS_MODULE, POLICY_MODULE
@@ -46,6 +51,22 @@ def _keep_behavior_settings(configuration: Path, kept: Path, behaviors: list[str
     settings = (yaml.safe_load(configuration.read_text()) or {}).get("behaviors") or {}
     kept_settings = {name: settings[name] for name in behaviors if name in settings}
     kept.write_text(yaml.safe_dump({"behaviors": kept_settings}, sort_keys=False))
+
+
+def copy_events_without_text(source: Path, target: Path) -> None:
+    """Copies a TensorBoard events file, record for record, leaving out text summaries.
+
+    ML-Agents writes the run's hyperparameters as text, paths of this machine included; the
+    scalars and histograms, which the curves and reports read, are copied byte for byte.
+    """
+    with target.open("wb") as file:
+        writer = RecordWriter(file)
+        for record in RawEventFileLoader(str(source)).Load():
+            event = event_pb2.Event.FromString(record)
+            if any(v.metadata.plugin_data.plugin_name == "text" for v in event.summary.value):
+                continue
+            writer.write(record)
+        writer.flush()
 
 
 def is_kept(keep_dir: Path, run_id: str) -> bool:
@@ -90,9 +111,11 @@ def keep_run(run_dir: Path, keep_dir: Path, *, is_source: bool) -> Path:
                 raise ValueError(f"{checkpoint}: expected the source's checkpoint, got none")
             saved = torch.load(checkpoint, map_location="cpu", weights_only=True)
             torch.save({k: saved[k] for k in KEPT_MODULES if k in saved}, target / CHECKPOINT_NAME)
-        for name in [EPISODES_FILE, *(p.name for p in behavior_dir.glob("events.out.tfevents.*"))]:
-            if (behavior_dir / name).is_file():
-                shutil.copy2(behavior_dir / name, target / name)
+        if (behavior_dir / EPISODES_FILE).is_file():
+            shutil.copy2(behavior_dir / EPISODES_FILE, target / EPISODES_FILE)
+        for events in behavior_dir.glob("events.out.tfevents.*"):
+            if events.is_file():
+                copy_events_without_text(events, target / events.name)
         shutil.copy2(run_dir / f"{behavior}.onnx", building / f"{behavior}.onnx")
         final = status.get(behavior, {}).get("final_checkpoint", {})
         if "steps" in final:  # without it the grid trusts the .onnx, as for the original

@@ -3,18 +3,35 @@
 from __future__ import annotations
 
 import json
+import shutil
+import tempfile
 from pathlib import Path
 
 import pytest
 import torch
 import yaml
+from torch.utils.tensorboard import SummaryWriter
 from trainer_helpers import behavior_spec, make_optimizer, save_checkpoint, trainer_settings
 
+from mlagents_modelreg.research.curves import read_curve
 from mlagents_modelreg.research.experiment import finished
 from mlagents_modelreg.research.inspect_source import load_source_run
 from mlagents_modelreg.research.kept_runs import keep_run, restore_run
 from mlagents_modelreg.research.runs import RunSpec
 from mlagents_modelreg.trainers.checkpoint import DYNAMICS_MODULE, POLICY_MODULE, load_source
+
+
+def _write_events(path: Path, machine_path: str) -> None:
+    """An events file as ML-Agents writes it: scalars and the hyperparameters as text."""
+    with tempfile.TemporaryDirectory() as folder:
+        writer = SummaryWriter(folder)
+        writer.add_text("Hyperparameters", f"alignment_data: {machine_path}/pairs.npz", 0)
+        for step in (500, 1000):
+            writer.add_scalar("Environment/Cumulative Reward", step / 100, step)
+        writer.close()
+        (written,) = Path(folder).glob("events.out.tfevents.*")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        shutil.move(written, path)
 
 
 def _finished_source(results: Path, steps: int = 1000) -> Path:
@@ -23,7 +40,7 @@ def _finished_source(results: Path, steps: int = 1000) -> Path:
     behavior = run_dir / "HalfCheetah"
     save_checkpoint(make_optimizer(behavior_spec((8,)), trainer_settings()), behavior, steps)
     (behavior / "episodes.csv").write_text("step,return\n1000,-3.5\n")
-    (behavior / "events.out.tfevents.1.vm.1.0").write_bytes(b"events")
+    _write_events(behavior / "events.out.tfevents.1.vm.1.0", str(results))
     (behavior / "last_replay_buffer.hdf5").write_bytes(b"x" * 1000)
     (run_dir / "HalfCheetah.onnx").write_bytes(b"onnx")
     final = {"steps": steps, "file_path": str(run_dir / "HalfCheetah.onnx"), "reward": 1.0}
@@ -73,6 +90,14 @@ def test_a_kept_source_holds_what_targets_load_and_nothing_of_this_machine(
     for path in kept.rglob("*"):
         if path.is_file() and path.suffix in {".json", ".csv", ".yaml"}:
             assert str(tmp_path) not in path.read_text(), path
+    # The events keep the curve and lose the hyperparameters text, which names this machine.
+    events = kept / "HalfCheetah" / "events.out.tfevents.1.vm.1.0"
+    assert str(tmp_path).encode() not in events.read_bytes()
+    original = run_dir / "HalfCheetah" / "events.out.tfevents.1.vm.1.0"
+    assert str(tmp_path).encode() in original.read_bytes()
+    curve = read_curve(str(kept / "HalfCheetah"))
+    assert curve == read_curve(str(run_dir / "HalfCheetah"))
+    assert curve.steps == (500, 1000)
 
 
 def test_a_restored_source_counts_as_finished_and_a_run_already_there_is_left_alone(
