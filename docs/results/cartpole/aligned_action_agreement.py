@@ -29,20 +29,17 @@ from mlagents_modelreg.method.networks import ModelRegQNetwork
 BATCH = 256
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--run", type=Path, required=True, help="the target's run folder")
-    parser.add_argument("--pairs", type=Path, required=True, help="the alignment .npz")
-    parser.add_argument("--count", type=int, default=1024, help="pairs to use")
-    args = parser.parse_args()
+def load_q_network(run: Path, frame_shape: tuple[int, ...]) -> tuple[ModelRegQNetwork, dict, Path]:
+    """A CartPolePixelsV0 DQN run's Q-network, rebuilt from its config and checkpoint.
+
+    Returns:
+        The network (its "Policy" state loaded), the whole checkpoint, and its path.
+    """
     register_trainer_plugins()
-    options = RunOptions.from_dict(yaml.safe_load((args.run / "configuration.yaml").read_text()))
+    options = RunOptions.from_dict(yaml.safe_load((run / "configuration.yaml").read_text()))
     ((behavior, settings),) = options.behaviors.items()
-    pairs = np.load(args.pairs)
-    observations = torch.as_tensor(pairs["observation_0"][: args.count], dtype=torch.float32)
-    source = torch.as_tensor(pairs["source_latent"][: args.count], dtype=torch.float32)
     spec = ObservationSpec(
-        tuple(observations.shape[1:]),
+        frame_shape,
         (DimensionProperty.NONE,) + (DimensionProperty.TRANSLATIONAL_EQUIVARIANCE,) * 2,
         ObservationType.DEFAULT,
         "CameraSensor",
@@ -53,10 +50,22 @@ def main() -> None:
         ActionSpec.create_discrete((2,)),
         **settings.hyperparameters.network_kwargs(),
     )
-    state = torch.load(
-        args.run / behavior / "checkpoint.pt", map_location="cpu", weights_only=False
-    )
+    path = run / behavior / "checkpoint.pt"
+    state = torch.load(path, map_location="cpu", weights_only=False)
     network.load_state_dict(state["Policy"])
+    return network, state, path
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", type=Path, required=True, help="the target's run folder")
+    parser.add_argument("--pairs", type=Path, required=True, help="the alignment .npz")
+    parser.add_argument("--count", type=int, default=1024, help="pairs to use")
+    args = parser.parse_args()
+    pairs = np.load(args.pairs)
+    observations = torch.as_tensor(pairs["observation_0"][: args.count], dtype=torch.float32)
+    source = torch.as_tensor(pairs["source_latent"][: args.count], dtype=torch.float32)
+    network, _, _ = load_q_network(args.run, tuple(observations.shape[1:]))
     spread = ((source - source.mean(0)) ** 2).sum(1).mean().item()
     with torch.no_grad():
         source_actions = network.q_head(network.network_body.policy_head(source)).argmax(1)

@@ -21,12 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
-import yaml
-from mlagents.plugins.trainer_type import register_trainer_plugins
-from mlagents.trainers.settings import RunOptions
-from mlagents_envs.base_env import ActionSpec, DimensionProperty, ObservationSpec, ObservationType
-
-from mlagents_modelreg.method.networks import ModelRegQNetwork
+from aligned_action_agreement import load_q_network  # the script beside this one
 
 
 def main() -> None:
@@ -36,26 +31,9 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True, help="where to write the copy")
     parser.add_argument("--batch", type=int, default=1, help="frames per train-mode pass")
     args = parser.parse_args()
-    register_trainer_plugins()
-    options = RunOptions.from_dict(yaml.safe_load((args.run / "configuration.yaml").read_text()))
-    ((behavior, settings),) = options.behaviors.items()
     frames = torch.as_tensor(np.load(args.pairs)["observation_0"], dtype=torch.float32)
-    spec = ObservationSpec(
-        tuple(frames.shape[1:]),
-        (DimensionProperty.NONE,) + (DimensionProperty.TRANSLATIONAL_EQUIVARIANCE,) * 2,
-        ObservationType.DEFAULT,
-        "CameraSensor",
-    )
-    network = ModelRegQNetwork(
-        [spec],
-        settings.network_settings,
-        ActionSpec.create_discrete((2,)),
-        **settings.hyperparameters.network_kwargs(),
-    )
     shutil.copytree(args.run, args.out)
-    checkpoint = args.out / behavior / "checkpoint.pt"
-    state = torch.load(checkpoint, map_location="cpu", weights_only=False)
-    network.load_state_dict(state["Policy"])
+    network, state, checkpoint = load_q_network(args.out, tuple(frames.shape[1:]))
     norms = [m for m in network.modules() if isinstance(m, torch.nn.modules.batchnorm._BatchNorm)]
     before = [m.running_var.mean().item() for m in norms]
     for norm in norms:
