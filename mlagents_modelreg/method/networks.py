@@ -485,7 +485,11 @@ class ModelRegQNetwork(SimpleActor):
             Latents (batch, latent_size) and Q-values (batch, num_actions).
         """
         latent = self.network_body.encode(inputs)
-        return latent, self.q_head(self.network_body.policy_head(latent))
+        return latent, self.q_values_of_latent(latent)
+
+    def q_values_of_latent(self, latent: torch.Tensor) -> torch.Tensor:
+        """The head's Q-values (batch, num_actions) of latents (batch, latent_size)."""
+        return self.q_head(self.network_body.policy_head(latent))
 
     def q_values(self, inputs: list[torch.Tensor]) -> torch.Tensor:
         """Q-values (batch, num_actions)."""

@@ -203,26 +203,23 @@ class AlignmentResult:
 
     def summary(self) -> dict[str, Any]:
         """First, last and every hundredth loss (what a run writes to alignment.json)."""
-        every = {str(i): loss for i, loss in enumerate(self.losses) if i % 100 == 0}
-        return {
+        summary = {
             "pairs": self.pairs,
             "epochs": len(self.losses),
             "mean_latent_loss": self.mean_latent_loss,
             "first_loss": self.losses[0] if self.losses else None,
             "last_loss": self.losses[-1] if self.losses else None,
-            "loss_every_100": every,
-            **(
-                {
-                    "first_head_loss": self.head_losses[0],
-                    "last_head_loss": self.head_losses[-1],
-                    "head_loss_every_100": {
-                        str(i): loss for i, loss in enumerate(self.head_losses) if i % 100 == 0
-                    },
-                }
-                if self.head_losses
-                else {}
-            ),
+            "loss_every_100": _every_hundredth(self.losses),
         }
+        if self.head_losses:
+            summary["first_head_loss"] = self.head_losses[0]
+            summary["last_head_loss"] = self.head_losses[-1]
+            summary["head_loss_every_100"] = _every_hundredth(self.head_losses)
+        return summary
+
+
+def _every_hundredth(losses: list[float]) -> dict[str, float]:
+    return {str(i): loss for i, loss in enumerate(losses) if i % 100 == 0}
 
 
 def pretrain_encoders(

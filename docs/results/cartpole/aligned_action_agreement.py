@@ -68,7 +68,7 @@ def main() -> None:
     network, _, _ = load_q_network(args.run, tuple(observations.shape[1:]))
     spread = ((source - source.mean(0)) ** 2).sum(1).mean().item()
     with torch.no_grad():
-        source_actions = network.q_head(network.network_body.policy_head(source)).argmax(1)
+        source_actions = network.q_values_of_latent(source).argmax(1)
         for mode in ("eval", "train"):
             network.train(mode == "train")
             latents = torch.cat(
@@ -78,7 +78,7 @@ def main() -> None:
                 ]
             )
             error = ((latents - source) ** 2).sum(1).mean().item()
-            actions = network.q_head(network.network_body.policy_head(latents)).argmax(1)
+            actions = network.q_values_of_latent(latents).argmax(1)
             agreement = (actions == source_actions).float().mean().item()
             print(
                 f"{args.run.name} {mode}: squared error {error:.5f} against the source latents' "

@@ -313,10 +313,9 @@ class DQNModelRegOptimizer(TorchOptimizer):
         KL of the softened Q-values (`alignment_head_temperature`), the source latents' a
         fixed target: the time-aligned fit's policy distillation (`alignment_head_weight`).
         """
-        network = self.q_network
         with torch.no_grad():
-            teacher = network.q_head(network.network_body.policy_head(source_latent))
-        student = network.q_head(network.network_body.policy_head(latent))
+            teacher = self.q_network.q_values_of_latent(source_latent)
+        student = self.q_network.q_values_of_latent(latent)
         return softened_q_kl(teacher, student, self.hyperparameters.alignment_head_temperature)
 
     def after_encoder_pretraining(self) -> None:
