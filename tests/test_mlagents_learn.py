@@ -22,6 +22,7 @@ from mlagents_learn_helpers import (
     wait_for,
 )
 
+from mlagents_modelreg.research.run_resources import read_run_resources
 from mlagents_modelreg.trainers.checkpoint import DYNAMICS_MODULE
 
 #: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
@@ -52,6 +53,10 @@ def test_source_run_writes_mlagents_layout(source_run: Path) -> None:
     assert (run / "3DBall.onnx").is_file()
     assert (run / "run_logs" / "timers.json").is_file()
     assert list((run / "3DBall").glob("events.out.tfevents.*"))
+    resources = read_run_resources(str(run / "3DBall"))
+    assert resources is not None, "the trainer recorded no Resources/ scalars"
+    assert resources.steps_per_second > 0
+    assert resources.peak_memory_mib > 100  # torch alone takes more
     saved = torch.load(run / "3DBall" / "checkpoint.pt", weights_only=True)
     assert DYNAMICS_MODULE in saved
     session = onnxruntime.InferenceSession(str(run / "3DBall.onnx"))

@@ -63,6 +63,7 @@ from mlagents_modelreg.research.report import (
     write_curve_file,
 )
 from mlagents_modelreg.research.run_folder import checkpoint_step, final_step
+from mlagents_modelreg.research.run_resources import read_run_resources
 from mlagents_modelreg.research.runs import (
     HELD,
     NOT_STARTED,
@@ -593,10 +594,21 @@ class Progress:
         else:
             status = f"FAILED ({result.log_path})"
         status += "" if ok or final else ", retrying"
+        cost = _cost_of(result) if ok else None
         self.print_line(
             f"[{self.done}/{self.total} done, {self.failed} failed] {result.spec.run_id}: "
-            f"{status}, {result.wall_seconds:.0f} s; about {eta / 60:.0f} min left"
+            f"{status}, {result.wall_seconds:.0f} s{'' if cost is None else ', ' + cost}; "
+            f"about {eta / 60:.0f} min left"
         )
+
+
+def _cost_of(result: RunResult) -> Optional[str]:
+    """'31.2 steps/s, peak memory 3.10 GiB (...)' of a finished run, None if unrecorded."""
+    try:
+        resources = read_run_resources(str(result.run_dir / result.spec.env))
+    except Exception:  # a line on the console must not fail the grid
+        return None
+    return None if resources is None else resources.describe()
 
 
 def _run_with_retries(

@@ -39,6 +39,7 @@ from mlagents_modelreg.research.rollouts import (
     step_through,
 )
 from mlagents_modelreg.research.run_folder import final_step
+from mlagents_modelreg.research.run_resources import read_run_resources
 from mlagents_modelreg.trainers.checkpoint import (
     CHECKPOINT_NAME,
     DYNAMICS_MODULE,
@@ -565,6 +566,9 @@ def inspect(
     else:
         run = load_run_with_model(source, model, results_dir)
     lines = describe(run)
+    resources = read_run_resources(str(Path(run.checkpoint.path).parent))
+    if resources is not None:
+        lines.append(f"cost: {resources.describe()}, trainer and environment processes")
     if env is None:
         lines.append("(give --env to measure the model on fresh rollouts)")
         return "\n".join(lines)

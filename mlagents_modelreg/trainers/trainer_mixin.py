@@ -16,16 +16,24 @@ from mlagents.trainers.optimizer.torch_optimizer import TorchOptimizer
 from mlagents.trainers.policy.policy import Policy
 from mlagents.trainers.policy.torch_policy import TorchPolicy
 from mlagents.trainers.settings import NetworkSettings, TrainerSettings
+from mlagents.trainers.stats import StatsReporter
 from mlagents.trainers.torch_entities.networks import SimpleActor
 from mlagents.trainers.trajectory import ObsUtil
 from mlagents_envs.base_env import BehaviorSpec
 from mlagents_envs.logging_util import get_logger
+from mlagents_envs.side_channel.stats_side_channel import StatsAggregationMethod
 
 from mlagents_modelreg.trainers.atomic_write import replaced_atomically
 from mlagents_modelreg.trainers.counts import SavedCount, update_steps_at
 from mlagents_modelreg.trainers.episode_log import EpisodeLog
 from mlagents_modelreg.trainers.export import ModelRegModelSaver
 from mlagents_modelreg.trainers.replay import MirroredAgentBuffer
+from mlagents_modelreg.trainers.resources import (
+    MEMORY_TAG,
+    PEAK_MEMORY_TAG,
+    STEPS_PER_SECOND_TAG,
+    ResourceMeter,
+)
 from mlagents_modelreg.trainers.time_aligned import (
     AlignmentData,
     AlignmentDataError,
@@ -64,7 +72,9 @@ class ModelRegTrainerMixin:
     would save an empty checkpoint over the trained one. Here the policy is only kept once
     the optimizer is built and the saver has registered and loaded it. In mode time_aligned
     the encoders are pre-trained on the alignment file once that is done, in a new run only
-    (a resumed run loads the pre-trained weights from its checkpoint).
+    (a resumed run loads the pre-trained weights from its checkpoint). What the run costs
+    (memory, steps per second) is added to its stats as it advances
+    (mlagents_modelreg.trainers.resources).
 
     A trainer names its actor and optimizer classes (and its name); the policy and the
     optimizer are built here the same way for both.
@@ -94,6 +104,7 @@ class ModelRegTrainerMixin:
     update_steps: int
     reward_signal_update_steps: int
     _step: int
+    _stats_reporter: StatsReporter
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         apply_torch_threads()  # here, not at plugin load: ML-Agents swallows errors there
@@ -101,11 +112,29 @@ class ModelRegTrainerMixin:
         self.update_buffer = MirroredAgentBuffer(self.replay_capacity)
         self._advancing = threading.RLock()
         self._replay_buffer_saved_at: tuple[int, int] | None = None
+        self._resource_meter = ResourceMeter()
 
     def advance(self) -> None:
         """ML-Agents' advance (trajectories in, updates, checkpoints), never beside a save."""
         with self._advancing:
             super().advance()  # type: ignore[misc]
+        self._record_resources()
+
+    def _write_summary(self, step: int) -> None:
+        """ML-Agents' summary, with a resources sample up to it (short runs get one too)."""
+        self._record_resources(due=True)
+        super()._write_summary(step)  # type: ignore[misc]
+
+    def _record_resources(self, *, due: bool = False) -> None:
+        sample = self._resource_meter.sample(int(self._step), due=due)
+        if sample is None:
+            return
+        self._stats_reporter.add_stat(MEMORY_TAG, sample.memory_mib)
+        self._stats_reporter.add_stat(
+            PEAK_MEMORY_TAG, sample.peak_memory_mib, StatsAggregationMethod.MOST_RECENT
+        )
+        if sample.steps_per_second is not None:
+            self._stats_reporter.add_stat(STEPS_PER_SECOND_TAG, sample.steps_per_second)
 
     @property
     def replay_capacity(self) -> int:

@@ -8,10 +8,12 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from torch.utils.tensorboard import SummaryWriter
 
 from mlagents_modelreg.research import experiment, runs
 from mlagents_modelreg.research.experiment import GridError, load_grid, plan_runs, run_grid
 from mlagents_modelreg.research.runs import NOT_STARTED, RunResult, RunSpec
+from mlagents_modelreg.trainers.resources import PEAK_MEMORY_TAG, STEPS_PER_SECOND_TAG
 
 GRIDS = Path(__file__).resolve().parents[2] / "trainer_configs" / "grids"
 
@@ -856,3 +858,21 @@ def test_the_grids_behind_the_results_keep_mlagents_update_path() -> None:
         (plan, *_) = load_grid(GRIDS / f"{name}.yaml").scenarios
         sources, targets = plan_runs(plan)
         assert {run.overrides["update_backend"] for run in sources + targets} == {"mlagents"}
+
+
+def test_a_finished_run_line_tells_its_cost_when_the_run_recorded_it(tmp_path: Path) -> None:
+    spec = RunSpec(config="3DBall.yaml", env="3DBall", run_id="src", max_steps=2000)
+    recorded, unrecorded = tmp_path / "recorded", tmp_path / "unrecorded"
+    writer = SummaryWriter(str(recorded / "3DBall"))
+    for step in (1000, 2000):
+        writer.add_scalar(STEPS_PER_SECOND_TAG, 50.0, step)
+        writer.add_scalar(PEAK_MEMORY_TAG, 2048.0, step)
+    writer.close()
+    lines: list[str] = []
+    progress = experiment.Progress(2, 1, lines.append)
+    for run_dir in (recorded, unrecorded):
+        progress.ended(RunResult(spec, 0, 40.0, run_dir, tmp_path / "log"), final=True)
+    assert lines[0].startswith(
+        "[1/2 done, 0 failed] src: ok, 40 s, 50.0 steps/s, peak memory 2.00 GiB (up to step 2000);"
+    )
+    assert lines[1].startswith("[2/2 done, 0 failed] src: ok, 40 s; about")

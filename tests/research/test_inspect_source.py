@@ -170,6 +170,8 @@ def test_a_trained_source_is_measured_on_fresh_rollouts(tmp_path: Path) -> None:
     random = float(lines["transition error"].rsplit(" ", 1)[1].rstrip(")"))
     assert trained > 0 and random > 0
     assert lines["verdict"].split()[0] in ("good", "weak", "poor")
+    assert lines["cost"].endswith("), trainer and environment processes")
+    assert float(lines["cost"].split()[0]) > 0
     # The policy samples its actions from a seeded generator: the same figures again.
     assert inspect(
         "src", env=str(REPO / "envs" / "3DBall"), steps=30, results_dir=str(tmp_path)
