@@ -57,6 +57,7 @@ import yaml
 from mlagents_modelreg.paths import CONFIG_DIR, ENV_DIR
 from mlagents_modelreg.research.kept_runs import is_kept, keep_run, restore_run
 from mlagents_modelreg.research.report import (
+    CurveConflictError,
     UnreadableDataError,
     read_run,
     report,
@@ -686,17 +687,36 @@ def _run_with_retries(
     return failed
 
 
-def export_curves(folder: Path, specs: list[RunSpec], curves_dir: Path, by_episode: bool) -> None:
-    """Writes the curve of every finished run of `specs` to `curves_dir/<run id>.csv`."""
+def export_curves(
+    folder: Path,
+    specs: list[RunSpec],
+    curves_dir: Path,
+    by_episode: bool,
+    print_line: Callable[[str], None] = print,
+) -> None:
+    """Writes the curve of every finished run of `specs` to `curves_dir/<run id>.csv`.
+
+    A file there that holds another run's curve of the same id is left as it is, and
+    `print_line` says so (report.write_curve_file).
+    """
     for spec in specs:
-        _export_one(folder, curves_dir, by_episode, spec)
+        _export_one(folder, curves_dir, by_episode, spec, print_line)
 
 
-def _export_one(folder: Path, curves_dir: Path, by_episode: bool, spec: RunSpec) -> None:
+def _export_one(
+    folder: Path,
+    curves_dir: Path,
+    by_episode: bool,
+    spec: RunSpec,
+    print_line: Callable[[str], None],
+) -> None:
     if finished(folder, spec):
         for curve in read_run(folder / spec.run_id, by_episode=by_episode):
             name = curve.run_id.replace("/", "-")
-            write_curve_file(curves_dir / f"{name}.csv", curve, by_episode=by_episode)
+            try:
+                write_curve_file(curves_dir / f"{name}.csv", curve, by_episode=by_episode)
+            except CurveConflictError as conflict:
+                print_line(f"curve not written: {conflict}")
 
 
 def _run_finished(
@@ -710,7 +730,7 @@ def _run_finished(
 ) -> None:
     """What a grid does as each run finishes: export its curve, keep it."""
     if curves_dir is not None:
-        _export_one(folder, curves_dir, by_episode, spec)
+        _export_one(folder, curves_dir, by_episode, spec, print_line)
     if keep_dir is not None and finished(folder, spec):
         kept = keep_run(folder / spec.run_id, keep_dir, is_source=spec.run_id in source_ids)
         print_line(f"{spec.run_id}: kept in {kept}")
@@ -940,7 +960,8 @@ def _run_scenarios(
             sources + targets, folder, grid, port, progress, ray_address, on_finished, prepare
         )
         if curves_dir is not None:  # every finished run, restored ones too
-            export_curves(folder, every_source + every_target, curves_dir, plan.scenario.by_episode)
+            every_run = every_source + every_target
+            export_curves(folder, every_run, curves_dir, plan.scenario.by_episode, print_line)
     _record_failures(results_dir, all_planned, planned, failures)
     if run_reports:
         _report_scenarios(all_planned, results_dir, print_line)

@@ -139,8 +139,49 @@ def _read_problems(behavior: Path, by_episode: bool) -> list[tuple[str, bool]]:
 CURVE_FILE_HEADERS = {True: ["episodes", "return"], False: ["steps", "return"]}
 
 
-def write_curve_file(path: Path, curve: RunCurve, *, by_episode: bool) -> None:
-    """Writes one run's curve as `<unit>,return` rows (small enough to commit)."""
+class CurveConflictError(Exception):
+    """A curve file already holds another run's curve under the same run id."""
+
+
+def _written_points(path: Path, by_episode: bool) -> Optional[list[tuple[int, float]]]:
+    """The (x, return) rows of a curve file, None if it is not one of this unit."""
+    try:
+        with path.open(newline="", encoding="utf-8") as handle:
+            rows = list(csv.reader(handle))
+        if not rows or rows[0] != CURVE_FILE_HEADERS[by_episode]:
+            return None
+        return [(int(row[0]), float(row[1])) for row in rows[1:]]
+    except (OSError, UnicodeDecodeError, csv.Error, ValueError, IndexError):
+        return None
+
+
+def write_curve_file(
+    path: Path, curve: RunCurve, *, by_episode: bool, replace_other: bool = False
+) -> None:
+    """Writes one run's curve as `<unit>,return` rows (small enough to commit).
+
+    A file that already holds the start of this curve is extended; one that holds another
+    curve (a run of the same id trained again, e.g. a committed result beside a rerun) is
+    left as it is unless `replace_other`.
+
+    Raises:
+        CurveConflictError: `path` holds another curve, naming the first point that differs.
+    """
+    if not replace_other and path.is_file():
+        written = _written_points(path, by_episode)
+        new = list(zip(curve.xs, curve.ys, strict=True))
+        if written is not None and new[: len(written)] != written:
+            differs = next(
+                (i for i, pair in enumerate(zip(written, new, strict=False)) if pair[0] != pair[1]),
+                min(len(written), len(new)),
+            )
+            shown = written[differs] if differs < len(written) else "nothing"
+            raise CurveConflictError(
+                f"{path}: holds another curve of run {curve.run_id} ({len(written)} points; "
+                f"point {differs + 1} is {shown}, this run has "
+                f"{new[differs] if differs < len(new) else 'nothing'}): left as it is; give "
+                "another curves folder, or move the file away to replace it"
+            )
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("w", newline="") as handle:
         writer = csv.writer(handle)

@@ -265,11 +265,20 @@ def test_finished_runs_curves_are_written_for_committing(tmp_path, monkeypatch) 
     grid = load_grid(_grid(tmp_path, text.replace("[transfer, single]", "[single]")))
     RunsWithEpisodes({}).install(monkeypatch)
     curves = tmp_path / "curves"
-    run_grid(grid, tmp_path / "results", print_line=lambda _: None, curves_dir=curves)
+    curves.mkdir()
+    committed = "episodes,return\n1,7.0\n2,8.0\n"  # another run of the same id, committed
+    (curves / "CartPolePixelsV0-single-s1.csv").write_text(committed)
+    lines: list[str] = []
+    run_grid(grid, tmp_path / "results", print_line=lines.append, curves_dir=curves)
     assert sorted(p.name for p in curves.iterdir()) == [
         "CartPolePixelsV0-single-s0.csv",
         "CartPolePixelsV0-single-s1.csv",
     ]
+    assert (curves / "CartPolePixelsV0-single-s1.csv").read_text() == committed
+    assert any(
+        line.startswith("curve not written: ") and "CartPolePixelsV0-single-s1.csv: holds" in line
+        for line in lines
+    )
     assert (curves / "CartPolePixelsV0-single-s0.csv").read_text().split() == [
         "episodes,return",
         "1,1.0",

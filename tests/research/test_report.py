@@ -353,3 +353,33 @@ def test_a_run_in_two_folders_is_refused(tmp_path: Path) -> None:
         report(first, tmp_path / "r", [10], by_episode=True, also=[second])
     with pytest.raises(FileNotFoundError, match="no such results folder"):
         report(first, tmp_path / "r", [10], by_episode=True, also=[tmp_path / "missing"])
+
+
+def test_a_curve_file_is_extended_by_its_run_but_never_replaced_by_another(
+    tmp_path: Path,
+) -> None:
+    from mlagents_modelreg.research.report import CurveConflictError, write_curve_file
+
+    path = tmp_path / "Env-source-s0.csv"
+
+    def curve(ys: tuple[float, ...]) -> RunCurve:
+        return RunCurve("Env-source-s0", "Env-source", 0, tuple(range(1, len(ys) + 1)), ys)
+
+    write_curve_file(path, curve((1.0, 2.0)), by_episode=True)
+    write_curve_file(path, curve((1.0, 2.0)), by_episode=True)  # the same run again
+    write_curve_file(path, curve((1.0, 2.0, 3.5)), by_episode=True)  # it went on
+    assert path.read_text().splitlines() == ["episodes,return", "1,1.0", "2,2.0", "3,3.5"]
+    with pytest.raises(CurveConflictError) as conflict:
+        write_curve_file(path, curve((1.0, 2.5, 3.5)), by_episode=True)
+    assert "holds another curve of run Env-source-s0 (3 points; point 2 is (2, 2.0), " in str(
+        conflict.value
+    )
+    with pytest.raises(CurveConflictError, match=r"point 3 is \(3, 3.5\), this run has nothing"):
+        write_curve_file(path, curve((1.0, 2.0)), by_episode=True)  # shorter: another run
+    assert path.read_text().splitlines()[-1] == "3,3.5"
+    write_curve_file(path, curve((9.0,)), by_episode=True, replace_other=True)
+    assert path.read_text().splitlines() == ["episodes,return", "1,9.0"]
+    # A file of the other unit, or not a curve file at all, is no curve of this run.
+    path.write_text("steps,return\n100,5.0\n")
+    write_curve_file(path, curve((1.0,)), by_episode=True)
+    assert path.read_text().splitlines() == ["episodes,return", "1,1.0"]
