@@ -29,10 +29,13 @@ from mlagents.trainers.buffer import (
     ObservationKeyPrefix,
 )
 from mlagents.trainers.exception import TrainerConfigError, UnityTrainerException
+from mlagents_envs.logging_util import get_logger
 
 from mlagents_modelreg.trainers import multistep
 from mlagents_modelreg.trainers.replay_storage import NextObservationField, ObservationField
 from mlagents_modelreg.trainers.system_memory import available_memory_bytes
+
+logger = get_logger(__name__)
 
 DEFAULT_CAPACITY = 1_000_000
 #: HDF5 attribute of a saved replay buffer: the trainer step it was saved at.
@@ -144,6 +147,8 @@ class MirroredAgentBuffer(AgentBuffer):
     def check_memory(self) -> None:
         """Stops the run if a buffer of `capacity` transitions would not fit in memory.
 
+        A buffer that fits says in the log how much it will take and how much is available.
+
         Checked again whenever the observations' storage changes (their first rows, or a
         wider dtype).
 
@@ -160,7 +165,18 @@ class MirroredAgentBuffer(AgentBuffer):
         needed = per_transition * self.capacity
         held = per_transition * self.num_experiences
         available = available_memory_bytes()
-        if available is None or needed <= available + held:
+        planned = (
+            f"{self.capacity} transitions (buffer_size, or max_steps if fewer) of "
+            f"{per_transition / 1024:.1f} KiB ({needed / 2**30:.2f} GiB)"
+        )
+        if available is None:
+            logger.info(f"Replay buffer: {planned}; available memory unknown, not checked")
+            return
+        if needed <= available + held:
+            logger.info(
+                f"Replay buffer: {planned} fits in the {(available + held) / 2**30:.1f} GiB "
+                "available"
+            )
             return
         fits = int((available + held) // max(1, per_transition))
         raise TrainerConfigError(

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import io
+import logging
+import re
 
 import numpy as np
 import pytest
@@ -172,3 +174,17 @@ def test_a_buffer_that_cannot_fit_is_refused_with_the_size_that_fits(monkeypatch
     assert "got 1000000 transitions" in message and "largest buffer_size that fits" in message
     fits = int(message.rsplit(" ", 1)[1])
     assert 500 < fits < 900  # 50 MiB of 63.5 KiB frames, and a little for the rest
+
+
+def test_a_buffer_that_fits_says_so_in_the_log_once(monkeypatch, caplog) -> None:
+    monkeypatch.setattr(replay, "available_memory_bytes", lambda: 20 * 2**30)
+    buffer = MirroredAgentBuffer(capacity=125_000)
+    _append_trajectory(buffer, _frames(3, shape=(9, 84, 84)), terminal=False)
+    with caplog.at_level(logging.INFO, logger=replay.__name__):
+        buffer.sample_mini_batch(2)
+        buffer.sample_mini_batch(2)
+    (line,) = [r.getMessage() for r in caplog.records if r.getMessage().startswith("Replay")]
+    assert line.startswith("Replay buffer: 125000 transitions (buffer_size, or max_steps if ")
+    kib, gib = re.search(r"of ([0-9.]+) KiB \(([0-9.]+) GiB\) fits in the 20.0 GiB", line).groups()
+    assert 62.0 <= float(kib) < 63.5  # one 9x84x84 uint8 frame and a little for the rest
+    assert float(gib) == pytest.approx(125_000 * float(kib) / 2**20, abs=0.01)
