@@ -1,0 +1,28 @@
+# hopper -> hopper more-sensor, one seed first (issue 37): the source at 300k steps, then
+# single, the paper's transfer and time_aligned_reuse (beyond the paper: what won on 3DBallHard
+# and HalfCheetahMoreSensor, its config unchanged) at 200k target steps. The budget is
+# HalfCheetah's (trainer_configs/grids/halfcheetah_200k.yaml): the paper's Hopper figure
+# (docs/results/paper/, the ablation figure) has transfer furthest ahead early (200k: 2228 vs
+# single 1501; 500k: 3001 vs 2572), and it fits this machine: on a 2-core CPU machine, two at
+# a time, a probe measured 29-31 steps/s once updates run (source 28.9, transfer target 31.4;
+# 2026-12-24, the fast update path): about 3 h for the source and 2 h per target, 9 run-hours,
+# 5 h two at a time. Peak memory of a run about 0.8 GiB (trainer and environment).
+# Declared on 2026-12-24 before any of these runs: reported are the steps to 90% of the
+# source's own final return (the mean of its last five summaries), the returns at 50k, 100k,
+# 150k and 200k, the mean over the first 20k (the jump start) and the mean over the run.
+# Run the same command again to go on (finished runs are skipped, a stopped one resumes from
+# its checkpoint with its saved replay buffer):
+#   mlagents-modelreg experiment trainer_configs/grids/hopper_200k.yaml --results-dir <dir> \
+#       --curves-dir docs/results/hopper/runs --keep-runs docs/results/hopper/kept
+name: hopper-200k
+workers: 2
+retries: 1
+scenarios:
+  hopper:
+    methods: [single, transfer, time_aligned_reuse]
+    seeds: [0]
+    source_steps: 300000
+    target_steps: 200000
+    report_at: [50000, 100000, 150000, 200000]
+    source_overrides: {save_replay_buffer: true}
+    overrides: {save_replay_buffer: true}
