@@ -4,6 +4,11 @@
 # DQN settings follow the paper's appendix: Adam 1e-3, replay 100000, target network copied
 # every 10 updates, prioritized replay (alpha 0.6, beta 0.4 -> 1, the common defaults; the
 # paper does not give its own); lambda 5 and latent size 32 are the paper's.
+# Time here: a probe of the Acrobot source config (2026-12-24, a 2-core CPU machine, two
+# trainings at a time, the fast update path) ran 88.5 steps/s once updates run, so max_steps
+# 1250000 takes about 3.9 h. trainer_configs/grids/acrobot_250k.yaml runs a budget that fits.
+# The run prints its replay buffer's memory at start and records its steps/s and memory
+# (Resources/ in TensorBoard).
 behaviors:
   Acrobot:
     trainer_type: dqn_modelreg

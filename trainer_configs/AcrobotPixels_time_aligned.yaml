@@ -5,6 +5,11 @@
 # `mlagents-modelreg align Acrobot-source --source-env envs/Acrobot --target-env envs/AcrobotPixels --out ...`),
 # 1000 batches of 256 pairs as the paper; then the same networks train as Single.
 #   mlagents-learn trainer_configs/AcrobotPixels_time_aligned.yaml --env=envs/AcrobotPixels --run-id=AcrobotPixels-time_aligned --no-graphics
+# Time here: a probe of the AcrobotPixels transfer config (2026-12-24, a 2-core CPU machine, two
+# trainings at a time, the fast update path) ran 20.7 steps/s once updates run, so max_steps
+# 1250000 takes about 16.8 h. trainer_configs/grids/acrobot_250k.yaml runs a budget that fits.
+# The run prints its replay buffer's memory at start and records its steps/s and memory
+# (Resources/ in TensorBoard).
 behaviors:
   AcrobotPixels:
     trainer_type: dqn_modelreg

@@ -2,6 +2,11 @@
 # The paper's method: the latent model of the state-based run, frozen, regularises a
 # fresh pixel encoder (Algorithm 2).
 #   mlagents-learn trainer_configs/AcrobotPixels_transfer.yaml --env=envs/AcrobotPixels --run-id=AcrobotPixels-transfer --no-graphics
+# Time here: a probe of the AcrobotPixels transfer config (2026-12-24, a 2-core CPU machine, two
+# trainings at a time, the fast update path) ran 20.7 steps/s once updates run, so max_steps
+# 1250000 takes about 16.8 h. trainer_configs/grids/acrobot_250k.yaml runs a budget that fits.
+# The run prints its replay buffer's memory at start and records its steps/s and memory
+# (Resources/ in TensorBoard).
 behaviors:
   AcrobotPixels:
     trainer_type: dqn_modelreg

@@ -1,6 +1,11 @@
 # Target task: Acrobot from pixels (150x150 frame down-sampled to 40x40, difference of two frames).
 # Ablation: only the transition models transferred and frozen.
 #   mlagents-learn trainer_configs/AcrobotPixels_transfer_p.yaml --env=envs/AcrobotPixels --run-id=AcrobotPixels-transfer_p --no-graphics
+# Time here: a probe of the AcrobotPixels transfer config (2026-12-24, a 2-core CPU machine, two
+# trainings at a time, the fast update path) ran 20.7 steps/s once updates run, so max_steps
+# 1250000 takes about 16.8 h. trainer_configs/grids/acrobot_250k.yaml runs a budget that fits.
+# The run prints its replay buffer's memory at start and records its steps/s and memory
+# (Resources/ in TensorBoard).
 behaviors:
   AcrobotPixels:
     trainer_type: dqn_modelreg

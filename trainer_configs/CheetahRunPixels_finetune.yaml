@@ -5,6 +5,12 @@
 #   mlagents-learn trainer_configs/CheetahRunPixels_finetune.yaml --env=envs/CheetahRunPixels --run-id=CheetahRunPixels-finetune --no-graphics
 # Pixel encoder: ML-Agents' nature_cnn (three convolutions, like pytorch_sac_ae's), then
 # one 1024-unit layer; SAC settings as in CheetahRun.yaml.
+# Time here: a probe of the CheetahRunPixels transfer config (2026-12-24, a 2-core CPU machine,
+# two trainings at a time, the fast update path) ran 2 steps/s once updates run, so max_steps
+# 125000 takes about 17.4 h; its replay buffer holds min(buffer_size, max_steps) = 125k frames
+# of 62.5 KiB: 7.5 GiB, which this machine's ~21 GiB holds.
+# trainer_configs/grids/cheetahrun_30k.yaml runs a budget that fits. The run prints its replay
+# buffer's memory at start and records its steps/s and memory (Resources/ in TensorBoard).
 behaviors:
   CheetahRunPixels:
     trainer_type: sac_modelreg

@@ -3,6 +3,11 @@
 # Baseline "Single": the same SAC network trained from scratch, no regulariser.
 #   mlagents-learn trainer_configs/HopperMoreSensor_single.yaml --env=envs/HopperMoreSensor --run-id=HopperMoreSensor-single --no-graphics
 # SAC settings are those of the source config Hopper.yaml (the paper's).
+# Time here: a probe of the HopperMoreSensor transfer config (2026-12-24, a 2-core CPU machine,
+# two trainings at a time, the fast update path) ran 31.4 steps/s once updates run, so max_steps
+# 1000000 takes about 8.8 h. trainer_configs/grids/hopper_200k.yaml runs a budget that fits. The
+# run prints its replay buffer's memory at start and records its steps/s and memory (Resources/
+# in TensorBoard).
 behaviors:
   HopperMoreSensor:
     trainer_type: sac_modelreg

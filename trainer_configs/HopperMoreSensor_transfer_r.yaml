@@ -4,6 +4,11 @@
 # frozen; the transition model is learned in the target task.
 #   mlagents-learn trainer_configs/HopperMoreSensor_transfer_r.yaml --env=envs/HopperMoreSensor --run-id=HopperMoreSensor-transfer_r --no-graphics
 # SAC settings are those of the source config Hopper.yaml (the paper's).
+# Time here: a probe of the HopperMoreSensor transfer config (2026-12-24, a 2-core CPU machine,
+# two trainings at a time, the fast update path) ran 31.4 steps/s once updates run, so max_steps
+# 1000000 takes about 8.8 h. trainer_configs/grids/hopper_200k.yaml runs a budget that fits. The
+# run prints its replay buffer's memory at start and records its steps/s and memory (Resources/
+# in TensorBoard).
 behaviors:
   HopperMoreSensor:
     trainer_type: sac_modelreg
