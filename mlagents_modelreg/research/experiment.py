@@ -64,7 +64,7 @@ from mlagents_modelreg.research.report import (
     write_curve_file,
 )
 from mlagents_modelreg.research.run_folder import checkpoint_step, final_step
-from mlagents_modelreg.research.run_resources import read_run_resources
+from mlagents_modelreg.research.run_resources import buffer_init_steps_of, read_run_resources
 from mlagents_modelreg.research.runs import (
     HELD,
     NOT_STARTED,
@@ -606,7 +606,15 @@ class Progress:
 def _cost_of(result: RunResult) -> Optional[str]:
     """'31.2 steps/s, peak memory 3.10 GiB (...)' of a finished run, None if unrecorded."""
     try:
-        resources = read_run_resources(str(result.run_dir / result.spec.env))
+        configuration = result.run_dir / "configuration.yaml"
+        updates_from = (
+            buffer_init_steps_of(yaml.safe_load(configuration.read_text()), result.spec.env)
+            if configuration.is_file()
+            else None
+        )
+        resources = read_run_resources(
+            str(result.run_dir / result.spec.env), updates_from=updates_from
+        )
     except Exception:  # a line on the console must not fail the grid
         return None
     return None if resources is None else resources.describe()

@@ -873,8 +873,11 @@ def test_a_finished_run_line_tells_its_cost_when_the_run_recorded_it(tmp_path: P
     spec = RunSpec(config="3DBall.yaml", env="3DBall", run_id="src", max_steps=2000)
     recorded, unrecorded = tmp_path / "recorded", tmp_path / "unrecorded"
     writer = SummaryWriter(str(recorded / "3DBall"))
-    for step in (1000, 2000):
-        writer.add_scalar(STEPS_PER_SECOND_TAG, 50.0, step)
+    (recorded / "configuration.yaml").write_text(
+        "behaviors:\n  3DBall:\n    hyperparameters:\n      buffer_init_steps: 1000\n"
+    )
+    for step, pace in ((1000, 150.0), (2000, 50.0)):
+        writer.add_scalar(STEPS_PER_SECOND_TAG, pace, step)
         writer.add_scalar(PEAK_MEMORY_TAG, 2048.0, step)
     writer.close()
     lines: list[str] = []
@@ -882,6 +885,7 @@ def test_a_finished_run_line_tells_its_cost_when_the_run_recorded_it(tmp_path: P
     for run_dir in (recorded, unrecorded):
         progress.ended(RunResult(spec, 0, 40.0, run_dir, tmp_path / "log"), final=True)
     assert lines[0].startswith(
-        "[1/2 done, 0 failed] src: ok, 40 s, 50.0 steps/s, peak memory 2.00 GiB (up to step 2000);"
+        "[1/2 done, 0 failed] src: ok, 40 s, 75.0 steps/s (50.0 once updates run), peak memory "
+        "2.00 GiB (up to step 2000);"
     )
     assert lines[1].startswith("[2/2 done, 0 failed] src: ok, 40 s; about")

@@ -11,6 +11,7 @@ from torch.utils.tensorboard import SummaryWriter
 from mlagents_modelreg.research.curves import RETURN_TAG
 from mlagents_modelreg.research.run_resources import (
     RunResources,
+    buffer_init_steps_of,
     overall_steps_per_second,
     read_run_resources,
 )
@@ -35,8 +36,30 @@ def test_pace_over_the_run_weighs_each_summary_by_its_seconds() -> None:
 
 def test_pace_leaves_out_summaries_without_a_positive_pace() -> None:
     assert overall_steps_per_second((1000, 2000, 3000), (50.0, 0.0, 50.0)) == pytest.approx(50.0)
-    with pytest.raises(ValueError, match="expected a pace curve with a positive pace"):
-        overall_steps_per_second((1000,), (0.0,))
+    assert overall_steps_per_second((1000,), (0.0,)) is None
+    assert overall_steps_per_second((), ()) is None
+
+
+def test_pace_once_updates_run_leaves_out_the_summaries_that_start_before() -> None:
+    steps, rates = (1000, 2000, 3000, 4000), (200.0, 150.0, 20.0, 30.0)
+    # Updates from step 1500: the summary at 2000 began at 1000, before them.
+    assert overall_steps_per_second(steps, rates, from_step=1500) == pytest.approx(
+        2000 / (1000 / 20 + 1000 / 30)
+    )
+    assert overall_steps_per_second(steps, rates, from_step=2000) == pytest.approx(
+        2000 / (1000 / 20 + 1000 / 30)
+    )
+    assert overall_steps_per_second(steps, rates, from_step=5000) is None
+
+
+def test_buffer_init_steps_are_read_from_a_runs_configuration() -> None:
+    configuration = {"behaviors": {"Hopper": {"hyperparameters": {"buffer_init_steps": 10000}}}}
+    assert buffer_init_steps_of(configuration, "Hopper") == 10000
+    assert buffer_init_steps_of(configuration, "Walker2d") is None
+    assert (
+        buffer_init_steps_of({"behaviors": {"Hopper": {"hyperparameters": {}}}}, "Hopper") is None
+    )
+    assert buffer_init_steps_of({}, "Hopper") is None
 
 
 def test_a_run_and_its_resumption_give_one_pace_and_the_larger_peak(tmp_path: Path) -> None:
@@ -49,6 +72,11 @@ def test_a_run_and_its_resumption_give_one_pace_and_the_larger_peak(tmp_path: Pa
         last_step=4000,
     )
     assert resources.describe() == "26.7 steps/s, peak memory 1.46 GiB (up to step 4000)"
+    updating = read_run_resources(str(tmp_path), updates_from=2000)
+    assert updating is not None and updating.updating_steps_per_second == pytest.approx(40.0)
+    assert updating.describe() == (
+        "26.7 steps/s (40.0 once updates run), peak memory 1.46 GiB (up to step 4000)"
+    )
 
 
 def test_a_run_without_resource_scalars_has_none(tmp_path: Path) -> None:
