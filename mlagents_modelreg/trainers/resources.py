@@ -1,7 +1,7 @@
 """What a training costs while it runs: memory of its processes and steps per second.
 
-A trainer samples a :class:`ResourceMeter` as it advances (every ten seconds, and just before
-each summary is written) and adds the samples to its stats
+A trainer samples a :class:`ResourceMeter` as it advances (memory every ten seconds; memory and
+pace just before each summary is written) and adds the samples to its stats
 (TensorBoard scalars under ``Resources/``), so that every run, a plain mlagents-learn run
 included, records what it took on the machine it ran on. Memory is the resident set of the
 trainer's process and all its descendants (the environment build mlagents-learn started, and
@@ -22,7 +22,7 @@ import psutil
 MEMORY_TAG = "Resources/Memory (MiB)"
 #: The largest resident memory sampled since the process started, MiB.
 PEAK_MEMORY_TAG = "Resources/Peak memory (MiB)"
-#: Trainer steps per second of wall time between samples, averaged per summary.
+#: Trainer steps per second of wall time since the previous summary.
 STEPS_PER_SECOND_TAG = "Resources/Steps per second"
 
 #: Seconds between samples: listing a process tree costs about a millisecond.
@@ -53,8 +53,8 @@ class ResourceSample:
     Attributes:
         memory_mib: Resident memory of the process tree now.
         peak_memory_mib: The largest `memory_mib` sampled so far.
-        steps_per_second: Steps since the previous sample over the seconds since it; None
-            for the first sample.
+        steps_per_second: For a sample taken at a summary: the steps since the previous
+            summary (or since the first sample) over the seconds since then; None otherwise.
     """
 
     memory_mib: float
@@ -63,14 +63,14 @@ class ResourceSample:
 
 
 class ResourceMeter:
-    """Samples memory and pace at most once per interval, or when a sample is due.
+    """Samples memory at most once per interval, and memory and pace at each summary.
 
-    The pace is measured from the last sample that gave one, over at least a tenth of the
-    interval: a due sample soon after another gives memory only, so a summary's mean pace is
-    not swayed by a rate over a fraction of a second.
+    The pace is measured from summary to summary, not from sample to sample: a trainer's step
+    moves in jumps of whole trajectories (time_horizon steps), so rates over short samples
+    would scatter, and their mean would weigh spans of unequal length alike.
 
     Args:
-        interval_s: Seconds between samples; :meth:`sample` returns None in between.
+        interval_s: Seconds between memory samples; :meth:`sample` returns None in between.
         clock: Monotonic seconds.
         rss_bytes: Resident memory of what is measured, in bytes.
     """
@@ -91,24 +91,26 @@ class ResourceMeter:
         self._pace_from: Optional[tuple[float, int]] = None
         self._peak_mib = 0.0
 
-    def sample(self, step: int, *, due: bool = False) -> Optional[ResourceSample]:
+    def sample(self, step: int, *, summary: bool = False) -> Optional[ResourceSample]:
         """A sample at trainer step `step`, or None if the last was less than an interval ago.
 
         Args:
             step: The trainer's step now.
-            due: Sample even within the interval (a trainer about to write a summary: short
-                runs then still get a sample per summary).
+            summary: The trainer is about to write a summary: sample whatever the interval,
+                with the pace since the previous summary.
         """
         now = self._clock()
-        if not due and self._last_time is not None and now - self._last_time < self._interval_s:
+        if self._pace_from is None:
+            self._pace_from = (now, step)
+        if not summary and self._last_time is not None and now - self._last_time < self._interval_s:
             return None
         self._last_time = now
         memory_mib = self._rss_bytes() / MIB
         self._peak_mib = max(self._peak_mib, memory_mib)
         steps_per_second = None
-        if self._pace_from is None:
-            self._pace_from = (now, step)
-        elif now - self._pace_from[0] >= self._interval_s / 10:
-            steps_per_second = (step - self._pace_from[1]) / (now - self._pace_from[0])
+        if summary:
+            since, from_step = self._pace_from
+            if now > since:
+                steps_per_second = (step - from_step) / (now - since)
             self._pace_from = (now, step)
         return ResourceSample(memory_mib, self._peak_mib, steps_per_second)

@@ -121,20 +121,21 @@ class ModelRegTrainerMixin:
         self._record_resources()
 
     def _write_summary(self, step: int) -> None:
-        """ML-Agents' summary, with a resources sample up to it (short runs get one too)."""
-        self._record_resources(due=True)
+        """ML-Agents' summary, with the memory and the pace up to it."""
+        self._record_resources(summary=True)
         super()._write_summary(step)  # type: ignore[misc]
 
-    def _record_resources(self, *, due: bool = False) -> None:
-        sample = self._resource_meter.sample(int(self._step), due=due)
+    def _record_resources(self, *, summary: bool = False) -> None:
+        sample = self._resource_meter.sample(int(self._step), summary=summary)
         if sample is None:
             return
         self._stats_reporter.add_stat(MEMORY_TAG, sample.memory_mib)
-        self._stats_reporter.add_stat(
-            PEAK_MEMORY_TAG, sample.peak_memory_mib, StatsAggregationMethod.MOST_RECENT
-        )
+        most_recent = StatsAggregationMethod.MOST_RECENT
+        self._stats_reporter.add_stat(PEAK_MEMORY_TAG, sample.peak_memory_mib, most_recent)
         if sample.steps_per_second is not None:
-            self._stats_reporter.add_stat(STEPS_PER_SECOND_TAG, sample.steps_per_second)
+            self._stats_reporter.add_stat(
+                STEPS_PER_SECOND_TAG, sample.steps_per_second, most_recent
+            )
 
     @property
     def replay_capacity(self) -> int:

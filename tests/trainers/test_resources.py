@@ -33,7 +33,7 @@ def test_first_sample_has_memory_and_no_pace() -> None:
     assert sample.steps_per_second is None
 
 
-def test_samples_once_per_interval_and_the_pace_covers_it() -> None:
+def test_memory_is_sampled_once_per_interval_without_a_pace() -> None:
     clock, memory = FakeClock(), [100 * MIB]
     meter = _meter(clock, memory)
     meter.sample(0)
@@ -41,8 +41,22 @@ def test_samples_once_per_interval_and_the_pace_covers_it() -> None:
     assert meter.sample(80) is None
     clock.now += 6.0
     sample = meter.sample(250)
-    assert sample is not None
-    assert sample.steps_per_second == pytest.approx(25.0)
+    assert sample is not None and sample.steps_per_second is None
+
+
+def test_the_pace_runs_from_summary_to_summary_whatever_was_sampled_between() -> None:
+    clock, memory = FakeClock(), [100 * MIB]
+    meter = _meter(clock, memory)
+    meter.sample(0)  # the first sample: where the first summary's pace starts
+    for step in (250, 250, 500):  # steps move in whole trajectories
+        clock.now += 10.0
+        meter.sample(step)
+    clock.now += 2.0
+    first = meter.sample(500, summary=True)  # within the interval: taken all the same
+    assert first is not None and first.steps_per_second == pytest.approx(500 / 32.0)
+    clock.now += 20.0
+    second = meter.sample(1000, summary=True)
+    assert second is not None and second.steps_per_second == pytest.approx(500 / 20.0)
 
 
 def test_peak_is_the_largest_memory_sampled() -> None:
@@ -58,26 +72,10 @@ def test_peak_is_the_largest_memory_sampled() -> None:
     assert sample.peak_memory_mib == 500.0
 
 
-def test_a_due_sample_soon_after_another_gives_memory_but_no_pace() -> None:
+def test_a_summary_as_the_first_sample_has_no_pace() -> None:
     clock, memory = FakeClock(), [100 * MIB]
-    meter = _meter(clock, memory)
-    meter.sample(0)
-    clock.now += 0.2
-    early = meter.sample(5, due=True)
-    assert early is not None and early.steps_per_second is None
-    clock.now += 10.0
-    later = meter.sample(102)
-    # The pace runs from the sample that last gave one (step 0), not the early one.
-    assert later is not None and later.steps_per_second == pytest.approx(102 / 10.2)
-
-
-def test_a_due_sample_within_the_interval_is_taken() -> None:
-    clock, memory = FakeClock(), [100 * MIB]
-    meter = _meter(clock, memory)
-    meter.sample(0)
-    clock.now += 2.0
-    sample = meter.sample(40, due=True)
-    assert sample is not None and sample.steps_per_second == pytest.approx(20.0)
+    sample = _meter(clock, memory).sample(700, summary=True)
+    assert sample is not None and sample.steps_per_second is None
 
 
 @pytest.mark.parametrize("interval_s", [0.0, -1.0, float("nan")])
