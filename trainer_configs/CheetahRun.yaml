@@ -6,8 +6,8 @@
 # tau 0.01, initial temperature 0.1, 1024 hidden units; latent 50 and lambda 1 are the
 # paper's. max_steps counts decisions: 125k decisions x 4 = the paper's 500k env steps.
 # Time here: a probe of the CheetahRun source config (2026-12-24, a 2-core CPU machine, two
-# trainings at a time, the fast update path) ran 18.8 steps/s once updates run, so max_steps
-# 125000 takes about 1.8 h. trainer_configs/grids/cheetahrun_30k.yaml runs a budget that fits.
+# trainings at a time, the fast update path) ran 27.0 steps/s once updates run, so max_steps
+# 125000 takes about 1.3 h. trainer_configs/grids/cheetahrun_30k.yaml runs a budget that fits.
 # The run prints its replay buffer's memory at start and records its steps/s and memory
 # (Resources/ in TensorBoard).
 behaviors:

@@ -6,8 +6,8 @@
 # head, latent 256, lambda 1, Adam 3e-4, batch 256, 1M buffer and steps, one update per
 # step, 10k initial steps (pranz24's start_steps; here the untrained policy acts).
 # Time here: a probe of the Walker2d source config (2026-12-24, a 2-core CPU machine, two
-# trainings at a time, the fast update path) ran 27.4 steps/s once updates run, so max_steps
-# 1000000 takes about 10.1 h. trainer_configs/grids/walker2d_200k.yaml runs a budget that fits.
+# trainings at a time, the fast update path) ran 28.3 steps/s once updates run, so max_steps
+# 1000000 takes about 9.8 h. trainer_configs/grids/walker2d_200k.yaml runs a budget that fits.
 # The run prints its replay buffer's memory at start and records its steps/s and memory
 # (Resources/ in TensorBoard).
 behaviors:

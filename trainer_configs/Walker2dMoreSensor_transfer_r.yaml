@@ -5,8 +5,8 @@
 #   mlagents-learn trainer_configs/Walker2dMoreSensor_transfer_r.yaml --env=envs/Walker2dMoreSensor --run-id=Walker2dMoreSensor-transfer_r --no-graphics
 # SAC settings are those of the source config Walker2d.yaml (the paper's).
 # Time here: a probe of the Walker2dMoreSensor transfer config (2026-12-24, a 2-core CPU
-# machine, two trainings at a time, the fast update path) ran 18.4 steps/s once updates run, so
-# max_steps 1000000 takes about 15.1 h. trainer_configs/grids/walker2d_200k.yaml runs a budget
+# machine, two trainings at a time, the fast update path) ran 29.2 steps/s once updates run, so
+# max_steps 1000000 takes about 9.5 h. trainer_configs/grids/walker2d_200k.yaml runs a budget
 # that fits. The run prints its replay buffer's memory at start and records its steps/s and
 # memory (Resources/ in TensorBoard).
 behaviors:

@@ -3,10 +3,10 @@
 # paper's transfer at 30k decisions (120k environment steps). 30k because of this machine: on a
 # 2-core CPU machine, two at a time, a probe measured about 2 decisions/s for a CheetahRunPixels
 # target once updates run (each update convolves 128 9x84x84 frames through the actor's and
-# each critic's own encoder; 18.8/s for the vector source; 2026-12-24, the fast update path):
+# each critic's own encoder; 27/s for the vector source; 2026-12-24, the fast update path):
 # 30k decisions take about 4.2 h, the paper's 125k about 17 h. At 111k environment steps the
 # paper's figure (docs/results/paper/cheetah_run.csv) has transfer ahead already (495 vs single
-# 378; the source 651). Source about 1.9 h; 10 run-hours in all, 6 h two at a time. Memory: a
+# 378; the source 651). Source about 1.3 h; 10 run-hours in all, 5.5 h two at a time. Memory: a
 # target's replay buffer holds 30k frames of 62.5 KiB, 1.8 GiB (the run says so at start).
 # time_aligned_reuse is left out (untested on pixel targets with SAC; on CartPole pixels none
 # of its screened settings carried the policy over, docs/results/cartpole/README.md).

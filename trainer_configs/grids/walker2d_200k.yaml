@@ -4,9 +4,9 @@
 # HalfCheetah's and Hopper's (trainer_configs/grids/hopper_200k.yaml), for comparison and time;
 # the paper's Walker2d figure (docs/results/paper/, the ablation figure) has transfer and single
 # close at every point (200k: 2992 vs 3020; 500k: 3727 vs 3513), as its text says. On a 2-core
-# CPU machine, two at a time, a probe measured 18-27 steps/s once updates run (source 27.4,
-# transfer target 18.4; 2026-12-24, the fast update path): about 3 h for the source and 2-3 h
-# per target, 11 run-hours, 6 h two at a time. Peak memory of a run about 0.8 GiB.
+# CPU machine, two at a time, a probe measured 28-29 steps/s once updates run (source 28.3,
+# transfer target 29.2; 2026-12-24, the fast update path): about 3 h for the source and 2 h
+# per target, 9 run-hours, 5 h two at a time. Peak memory of a run about 0.8 GiB.
 # Declared on 2026-12-24 before any of these runs: reported are the steps to 90% of the
 # source's own final return (the mean of its last five summaries), the returns at 50k, 100k,
 # 150k and 200k, the mean over the first 20k (the jump start) and the mean over the run.
