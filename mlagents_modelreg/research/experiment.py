@@ -64,7 +64,7 @@ from mlagents_modelreg.research.report import (
     write_curve_file,
 )
 from mlagents_modelreg.research.run_folder import checkpoint_step, final_step
-from mlagents_modelreg.research.run_resources import buffer_init_steps_of, read_run_resources
+from mlagents_modelreg.research.run_resources import run_cost
 from mlagents_modelreg.research.runs import (
     HELD,
     NOT_STARTED,
@@ -604,17 +604,9 @@ class Progress:
 
 
 def _cost_of(result: RunResult) -> Optional[str]:
-    """'31.2 steps/s, peak memory 3.10 GiB (...)' of a finished run, None if unrecorded."""
+    """'31.2 steps/s (...), peak memory 3.10 GiB (...)' of a finished run, None if unrecorded."""
     try:
-        configuration = result.run_dir / "configuration.yaml"
-        updates_from = (
-            buffer_init_steps_of(yaml.safe_load(configuration.read_text()), result.spec.env)
-            if configuration.is_file()
-            else None
-        )
-        resources = read_run_resources(
-            str(result.run_dir / result.spec.env), updates_from=updates_from
-        )
+        resources = run_cost(result.run_dir / result.spec.env)
     except Exception:  # a line on the console must not fail the grid
         return None
     return None if resources is None else resources.describe()
@@ -725,6 +717,18 @@ def _export_one(
                 write_curve_file(curves_dir / f"{name}.csv", curve, by_episode=by_episode)
             except CurveConflictError as conflict:
                 print_line(f"curve not written: {conflict}")
+
+
+def _printed_once(print_line: Callable[[str], None]) -> Callable[[str], None]:
+    """`print_line` that leaves out a line it printed before."""
+    printed: set[str] = set()
+
+    def print_new(line: str) -> None:
+        if line not in printed:
+            printed.add(line)
+            print_line(line)
+
+    return print_new
 
 
 def _run_finished(
@@ -950,6 +954,8 @@ def _run_scenarios(
         keep_dir = keep_runs / plan.name if keep_runs is not None else None
         # Each run's curve (and kept copy) as soon as it finishes: a grid stopped half-way
         # keeps them.
+        # A curve not written is said once, though both export as each run ends and at the end.
+        print_once = _printed_once(print_line)
         on_finished = functools.partial(
             _run_finished,
             folder,
@@ -957,7 +963,7 @@ def _run_scenarios(
             plan.scenario.by_episode,
             keep_dir,
             source_ids,
-            print_line,
+            print_once,
         )
         targets = _with_alignment_files(folder, targets)
         # One pool for sources and targets: a target starts once its own source is done.
@@ -969,7 +975,7 @@ def _run_scenarios(
         )
         if curves_dir is not None:  # every finished run, restored ones too
             every_run = every_source + every_target
-            export_curves(folder, every_run, curves_dir, plan.scenario.by_episode, print_line)
+            export_curves(folder, every_run, curves_dir, plan.scenario.by_episode, print_once)
     _record_failures(results_dir, all_planned, planned, failures)
     if run_reports:
         _report_scenarios(all_planned, results_dir, print_line)

@@ -39,7 +39,7 @@ from mlagents_modelreg.research.rollouts import (
     step_through,
 )
 from mlagents_modelreg.research.run_folder import final_step
-from mlagents_modelreg.research.run_resources import buffer_init_steps_of, read_run_resources
+from mlagents_modelreg.research.run_resources import run_cost
 from mlagents_modelreg.trainers.checkpoint import (
     CHECKPOINT_NAME,
     DYNAMICS_MODULE,
@@ -566,10 +566,7 @@ def inspect(
     else:
         run = load_run_with_model(source, model, results_dir)
     lines = describe(run)
-    resources = read_run_resources(
-        str(Path(run.checkpoint.path).parent),
-        updates_from=buffer_init_steps_of(run.config, run.behavior),
-    )
+    resources = run_cost(Path(run.checkpoint.path).parent, run.config)
     if resources is not None:
         lines.append(f"cost: {resources.describe()}, trainer and environment processes")
     if env is None:

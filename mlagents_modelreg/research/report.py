@@ -140,7 +140,7 @@ CURVE_FILE_HEADERS = {True: ["episodes", "return"], False: ["steps", "return"]}
 
 
 class CurveConflictError(Exception):
-    """A curve file already holds another run's curve under the same run id."""
+    """A curve file already holds something other than the start of the curve to write."""
 
 
 def _written_points(path: Path, by_episode: bool) -> Optional[list[tuple[int, float]]]:
@@ -160,27 +160,33 @@ def write_curve_file(
 ) -> None:
     """Writes one run's curve as `<unit>,return` rows (small enough to commit).
 
-    A file that already holds the start of this curve is extended; one that holds another
-    curve (a run of the same id trained again, e.g. a committed result beside a rerun) is
-    left as it is unless `replace_other`.
+    A file that already holds the start of this curve is extended; any other file there (a
+    run of the same id trained again, e.g. a committed result beside a rerun, or a file that
+    is not a curve of this unit) is left as it is unless `replace_other`.
 
     Raises:
-        CurveConflictError: `path` holds another curve, naming the first point that differs.
+        CurveConflictError: `path` holds something else, naming the first point that differs.
     """
-    if not replace_other and path.is_file():
+    if not replace_other and path.exists():
         written = _written_points(path, by_episode)
         new = list(zip(curve.xs, curve.ys, strict=True))
-        if written is not None and new[: len(written)] != written:
+        expected = f"{path}: expected no file or the start of run {curve.run_id}'s curve, got"
+        if written is None:
+            unit = CURVE_FILE_HEADERS[by_episode][0]
+            raise CurveConflictError(
+                f"{expected} a file that is not a curve by {unit}: left as it is; give another "
+                "curves folder, or move the file away"
+            )
+        if new[: len(written)] != written:
             differs = next(
                 (i for i, pair in enumerate(zip(written, new, strict=False)) if pair[0] != pair[1]),
                 min(len(written), len(new)),
             )
             shown = written[differs] if differs < len(written) else "nothing"
             raise CurveConflictError(
-                f"{path}: holds another curve of run {curve.run_id} ({len(written)} points; "
-                f"point {differs + 1} is {shown}, this run has "
-                f"{new[differs] if differs < len(new) else 'nothing'}): left as it is; give "
-                "another curves folder, or move the file away to replace it"
+                f"{expected} another curve ({len(written)} points; point {differs + 1} is "
+                f"{shown}, this run has {new[differs] if differs < len(new) else 'nothing'}): "
+                "left as it is; give another curves folder, or move the file away to replace it"
             )
     path.parent.mkdir(parents=True, exist_ok=True)
     with path.open("w", newline="") as handle:

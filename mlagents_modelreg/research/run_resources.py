@@ -1,14 +1,19 @@
 """What a finished (or running) run cost, read back from its TensorBoard scalars.
 
 The trainers record memory and pace as they train (mlagents_modelreg.trainers.resources); this
-module sums them up per run: for `inspect`, for the grid's console line of a finished run, and
-for the results' tables.
+module sums them up per run, for `inspect` and for the grid's console line of a finished run.
 """
 
 from __future__ import annotations
 
+import glob
+import os
 from dataclasses import dataclass
-from typing import Optional
+from pathlib import Path
+from typing import Any, Optional
+
+import yaml
+from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
 from mlagents_modelreg.research.curves import read_curve
 from mlagents_modelreg.trainers.resources import PEAK_MEMORY_TAG, STEPS_PER_SECOND_TAG
@@ -18,16 +23,23 @@ from mlagents_modelreg.trainers.resources import PEAK_MEMORY_TAG, STEPS_PER_SECO
 class RunResources:
     """A run's cost.
 
+    The pace covers the time from each process's first trainer step to its last summary: not
+    the environment's start, a time-aligned run's pre-training before its first step, or the
+    final save and export.
+
     Attributes:
         steps_per_second: Steps over training seconds, over the summaries that recorded a
-            pace (each summary's mean pace stands for the steps since the summary before).
+            pace (each summary's pace stands for the steps since the summary before).
         peak_memory_mib: The largest resident memory of the trainer and its child processes
             (the environment) sampled in any of the run's processes (a resumed run has one
-            per resumption).
+            per resumption; samples every 10 s and at each summary, so a brief spike between
+            two is missed).
         last_step: The last summary's step.
         updating_steps_per_second: The same over the summaries that start at or after the
-            step the updates start at (buffer_init_steps), None if none does or it was not
-            given: what the rest of a run costs once its first steps without updates are done.
+            step the updates start at (buffer_init_steps > 0), None if none does or there is
+            no such step: what the rest of a run costs once its first steps without updates
+            are done (a run resumed without its replay buffer waits buffer_init_steps again,
+            which this does not leave out).
     """
 
     steps_per_second: float
@@ -70,6 +82,23 @@ def overall_steps_per_second(
     return covered / seconds if seconds > 0 else None
 
 
+def largest_value(behavior_dir: str, tag: str) -> Optional[float]:
+    """The largest value of scalar `tag` in any event file of the folder, None if none has it.
+
+    Unlike :func:`~mlagents_modelreg.research.curves.read_curve`, nothing is replaced by a
+    later file: a process killed after its last checkpoint still counts with all it wrote.
+    """
+    largest: Optional[float] = None
+    for path in sorted(glob.glob(os.path.join(behavior_dir, "events.out.tfevents.*"))):
+        accumulator = EventAccumulator(path, size_guidance={"scalars": 0})
+        accumulator.Reload()
+        if tag in accumulator.Tags().get("scalars", []):
+            for event in accumulator.Scalars(tag):
+                if largest is None or event.value > largest:
+                    largest = float(event.value)
+    return largest
+
+
 def read_run_resources(
     behavior_dir: str, *, updates_from: Optional[int] = None
 ) -> Optional[RunResources]:
@@ -77,32 +106,50 @@ def read_run_resources(
 
     Args:
         behavior_dir: The behaviour's results folder.
-        updates_from: The step its updates start at (hyperparameters.buffer_init_steps), for
-            :attr:`RunResources.updating_steps_per_second`.
+        updates_from: The step its updates start at (hyperparameters.buffer_init_steps, when
+            above 0), for :attr:`RunResources.updating_steps_per_second`.
 
     Returns:
         None for a run that recorded none (trained before this was recorded, by a stock
         trainer, or not yet at a summary with a pace).
     """
     pace = read_curve(behavior_dir, STEPS_PER_SECOND_TAG)
-    peak = read_curve(behavior_dir, PEAK_MEMORY_TAG)
     overall = overall_steps_per_second(pace.steps, pace.values)
-    if overall is None or not peak.values:
+    peak = largest_value(behavior_dir, PEAK_MEMORY_TAG)
+    if overall is None or peak is None:
         return None
     updating = None
-    if updates_from is not None:
+    if updates_from is not None and updates_from > 0:
         updating = overall_steps_per_second(pace.steps, pace.values, from_step=updates_from)
     return RunResources(
         steps_per_second=overall,
-        peak_memory_mib=max(peak.values),
-        last_step=max(pace.steps[-1], peak.steps[-1]),
+        peak_memory_mib=peak,
+        last_step=pace.steps[-1],
         updating_steps_per_second=updating,
     )
 
 
-def buffer_init_steps_of(configuration: dict, behavior: str) -> Optional[int]:
-    """hyperparameters.buffer_init_steps of `behavior` in a run's configuration.yaml, if set."""
+def buffer_init_steps_of(configuration: dict[str, Any], behavior: str) -> Optional[int]:
+    """hyperparameters.buffer_init_steps of `behavior` in a run's configuration, if above 0."""
     behaviors = configuration.get("behaviors") or {}
     hyperparameters = (behaviors.get(behavior) or {}).get("hyperparameters") or {}
     value = hyperparameters.get("buffer_init_steps")
-    return value if isinstance(value, int) and not isinstance(value, bool) else None
+    if isinstance(value, int) and not isinstance(value, bool) and value > 0:
+        return value
+    return None
+
+
+def run_cost(
+    behavior_dir: Path, configuration: Optional[dict[str, Any]] = None
+) -> Optional[RunResources]:
+    """:func:`read_run_resources` of a run's behaviour folder, with its buffer_init_steps.
+
+    Args:
+        behavior_dir: ``results/<run id>/<behaviour>``.
+        configuration: The run's configuration; default: its ``configuration.yaml``, if any.
+    """
+    if configuration is None:
+        path = behavior_dir.parent / "configuration.yaml"
+        configuration = (yaml.safe_load(path.read_text()) or {}) if path.is_file() else {}
+    updates_from = buffer_init_steps_of(configuration, behavior_dir.name)
+    return read_run_resources(str(behavior_dir), updates_from=updates_from)

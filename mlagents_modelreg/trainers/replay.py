@@ -175,7 +175,7 @@ class MirroredAgentBuffer(AgentBuffer):
         if needed <= available + held:
             logger.info(
                 f"Replay buffer: {planned} fits in the {(available + held) / 2**30:.1f} GiB "
-                "available"
+                "available (this buffer alone)"
             )
             return
         fits = int((available + held) // max(1, per_transition))

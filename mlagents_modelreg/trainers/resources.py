@@ -20,7 +20,8 @@ import psutil
 
 #: The run's resident memory (trainer and its child processes), MiB, averaged per summary.
 MEMORY_TAG = "Resources/Memory (MiB)"
-#: The largest resident memory sampled since the process started, MiB.
+#: The largest resident memory sampled since the trainer started (every 10 s and at each
+#: summary: a brief spike between two samples is missed), MiB.
 PEAK_MEMORY_TAG = "Resources/Peak memory (MiB)"
 #: Trainer steps per second of wall time since the previous summary.
 STEPS_PER_SECOND_TAG = "Resources/Steps per second"

@@ -115,7 +115,10 @@ class ModelRegTrainerMixin:
         self._resource_meter = ResourceMeter()
 
     def advance(self) -> None:
-        """ML-Agents' advance (trajectories in, updates, checkpoints), never beside a save."""
+        """ML-Agents' advance (trajectories in, updates, checkpoints), never beside a save.
+
+        Then the run's memory, at most every 10 s (mlagents_modelreg.trainers.resources).
+        """
         with self._advancing:
             super().advance()  # type: ignore[misc]
         self._record_resources()

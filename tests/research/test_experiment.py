@@ -275,10 +275,8 @@ def test_finished_runs_curves_are_written_for_committing(tmp_path, monkeypatch) 
         "CartPolePixelsV0-single-s1.csv",
     ]
     assert (curves / "CartPolePixelsV0-single-s1.csv").read_text() == committed
-    assert any(
-        line.startswith("curve not written: ") and "CartPolePixelsV0-single-s1.csv: holds" in line
-        for line in lines
-    )
+    (conflict,) = [line for line in lines if line.startswith("curve not written: ")]  # once
+    assert "CartPolePixelsV0-single-s1.csv: expected no file or the start of run " in conflict
     assert (curves / "CartPolePixelsV0-single-s0.csv").read_text().split() == [
         "episodes,return",
         "1,1.0",

@@ -371,15 +371,18 @@ def test_a_curve_file_is_extended_by_its_run_but_never_replaced_by_another(
     assert path.read_text().splitlines() == ["episodes,return", "1,1.0", "2,2.0", "3,3.5"]
     with pytest.raises(CurveConflictError) as conflict:
         write_curve_file(path, curve((1.0, 2.5, 3.5)), by_episode=True)
-    assert "holds another curve of run Env-source-s0 (3 points; point 2 is (2, 2.0), " in str(
-        conflict.value
-    )
+    assert (
+        "expected no file or the start of run Env-source-s0's curve, got another curve (3 "
+        "points; point 2 is (2, 2.0), this run has (2, 2.5))"
+    ) in str(conflict.value)
     with pytest.raises(CurveConflictError, match=r"point 3 is \(3, 3.5\), this run has nothing"):
         write_curve_file(path, curve((1.0, 2.0)), by_episode=True)  # shorter: another run
     assert path.read_text().splitlines()[-1] == "3,3.5"
     write_curve_file(path, curve((9.0,)), by_episode=True, replace_other=True)
     assert path.read_text().splitlines() == ["episodes,return", "1,9.0"]
-    # A file of the other unit, or not a curve file at all, is no curve of this run.
-    path.write_text("steps,return\n100,5.0\n")
-    write_curve_file(path, curve((1.0,)), by_episode=True)
-    assert path.read_text().splitlines() == ["episodes,return", "1,1.0"]
+    # A file of the other unit, or not a curve file at all, is left as it is too.
+    for text in ("steps,return\n100,5.0\n", "<<<<<<< HEAD\n"):
+        path.write_text(text)
+        with pytest.raises(CurveConflictError, match="got a file that is not a curve by episodes"):
+            write_curve_file(path, curve((1.0,)), by_episode=True)
+        assert path.read_text() == text

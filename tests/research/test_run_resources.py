@@ -14,6 +14,7 @@ from mlagents_modelreg.research.run_resources import (
     buffer_init_steps_of,
     overall_steps_per_second,
     read_run_resources,
+    run_cost,
 )
 from mlagents_modelreg.trainers.resources import PEAK_MEMORY_TAG, STEPS_PER_SECOND_TAG
 
@@ -56,6 +57,8 @@ def test_buffer_init_steps_are_read_from_a_runs_configuration() -> None:
     configuration = {"behaviors": {"Hopper": {"hyperparameters": {"buffer_init_steps": 10000}}}}
     assert buffer_init_steps_of(configuration, "Hopper") == 10000
     assert buffer_init_steps_of(configuration, "Walker2d") is None
+    configuration["behaviors"]["Hopper"]["hyperparameters"]["buffer_init_steps"] = 0
+    assert buffer_init_steps_of(configuration, "Hopper") is None
     assert (
         buffer_init_steps_of({"behaviors": {"Hopper": {"hyperparameters": {}}}}, "Hopper") is None
     )
@@ -85,3 +88,28 @@ def test_a_run_without_resource_scalars_has_none(tmp_path: Path) -> None:
     writer.close()
     assert read_run_resources(str(tmp_path)) is None
     assert read_run_resources(str(tmp_path / "missing")) is None
+
+
+def test_the_peak_of_a_process_killed_after_its_checkpoint_still_counts(tmp_path: Path) -> None:
+    # Killed at 3000, resumed from its checkpoint at 2000: the curves take the second file
+    # from 2000 on, the peak takes every file.
+    _write(tmp_path, [(1000, 20.0, 900.0), (2000, 20.0, 1000.0), (3000, 20.0, 2500.0)])
+    _write(tmp_path, [(3000, 40.0, 1100.0), (4000, 40.0, 1200.0)])
+    resources = read_run_resources(str(tmp_path))
+    assert resources is not None and resources.peak_memory_mib == 2500.0
+
+
+def test_a_config_without_steps_before_updates_gives_one_pace(tmp_path: Path) -> None:
+    behavior = tmp_path / "run" / "Env"
+    _write(behavior, [(1000, 20.0, 900.0), (2000, 40.0, 900.0)])
+    (tmp_path / "run" / "configuration.yaml").write_text(
+        "behaviors:\n  Env:\n    hyperparameters:\n      buffer_init_steps: 0\n"
+    )
+    resources = run_cost(behavior)
+    assert resources is not None and resources.updating_steps_per_second is None
+    assert resources.describe().startswith("26.7 steps/s, peak memory")
+    (tmp_path / "run" / "configuration.yaml").write_text(
+        "behaviors:\n  Env:\n    hyperparameters:\n      buffer_init_steps: 1000\n"
+    )
+    resources = run_cost(behavior)
+    assert resources is not None and resources.updating_steps_per_second == pytest.approx(40.0)

@@ -185,6 +185,9 @@ def test_a_buffer_that_fits_says_so_in_the_log_once(monkeypatch, caplog) -> None
         buffer.sample_mini_batch(2)
     (line,) = [r.getMessage() for r in caplog.records if r.getMessage().startswith("Replay")]
     assert line.startswith("Replay buffer: 125000 transitions (buffer_size, or max_steps if ")
-    kib, gib = re.search(r"of ([0-9.]+) KiB \(([0-9.]+) GiB\) fits in the 20.0 GiB", line).groups()
+    kib, gib = re.search(
+        r"of ([0-9.]+) KiB \(([0-9.]+) GiB\) fits in the 20.0 GiB available \(this buffer alone\)",
+        line,
+    ).groups()
     assert 62.0 <= float(kib) < 63.5  # one 9x84x84 uint8 frame and a little for the rest
     assert float(gib) == pytest.approx(125_000 * float(kib) / 2**20, abs=0.01)

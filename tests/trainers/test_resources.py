@@ -86,6 +86,7 @@ def test_bad_interval_is_refused(interval_s: float) -> None:
 
 def test_tree_memory_counts_a_child_process() -> None:
     size = 200 * MIB
+    before = process_tree_rss_bytes()
     child = subprocess.Popen(
         [
             sys.executable,
@@ -108,4 +109,4 @@ def test_tree_memory_counts_a_child_process() -> None:
         child.kill()
         child.wait()
     time.sleep(0.05)
-    assert process_tree_rss_bytes() < own + size / 2
+    assert process_tree_rss_bytes() < before + size / 2
