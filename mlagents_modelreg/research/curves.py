@@ -40,8 +40,75 @@ class Curve:
         return earlier[-1] if earlier else float("nan")
 
 
+@dataclass(frozen=True)
+class EventFileScalars:
+    """Every scalar one event file holds.
+
+    Attributes:
+        path: The event file.
+        scalars: Per tag, its (step, value) points in the order of their steps.
+    """
+
+    path: str
+    scalars: dict[str, tuple[tuple[int, float], ...]]
+
+    def first_step(self) -> Optional[int]:
+        """The first step of any scalar in the file, None if it holds none."""
+        steps = [points[0][0] for points in self.scalars.values() if points]
+        return min(steps) if steps else None
+
+
 def _step(point: tuple[int, float]) -> int:
     return point[0]
+
+
+def read_event_files(behavior_dir: str) -> list[EventFileScalars]:
+    """Reads the scalars of every `events.out.tfevents.*` file of a folder, in name order.
+
+    Read once and pass the result to :func:`curve_from_event_files` (and
+    :func:`largest_value`) when several scalars of one run are wanted.
+    """
+    files: list[EventFileScalars] = []
+    for path in sorted(glob.glob(os.path.join(behavior_dir, "events.out.tfevents.*"))):
+        accumulator = EventAccumulator(path, size_guidance={"scalars": 0})
+        accumulator.Reload()
+        scalars = {
+            tag: tuple(
+                sorted(((e.step, float(e.value)) for e in accumulator.Scalars(tag)), key=_step)
+            )
+            for tag in accumulator.Tags().get("scalars", [])
+        }
+        files.append(EventFileScalars(path=path, scalars=scalars))
+    return files
+
+
+def curve_from_event_files(files: list[EventFileScalars], tag: str = RETURN_TAG) -> Curve:
+    """One scalar's curve over a run's event files (see :func:`read_curve` for the order).
+
+    Args:
+        files: The run's event files, as :func:`read_event_files` returns them.
+        tag: The scalar's TensorBoard tag.
+    """
+    pieces: list[tuple[int, int, tuple[tuple[int, float], ...]]] = []
+    for index, scalars in enumerate(files):
+        first_step = scalars.first_step()
+        if first_step is None:
+            continue
+        pieces.append((first_step, index, scalars.scalars.get(tag, ())))
+    history: list[tuple[int, float]] = []
+    for first_step, _, values in sorted(pieces, key=lambda piece: (piece[0], piece[1])):
+        history = [point for point in history if point[0] < first_step] + list(values)
+    return Curve(tuple(step for step, _ in history), tuple(value for _, value in history))
+
+
+def largest_value(files: list[EventFileScalars], tag: str) -> Optional[float]:
+    """The largest value of scalar `tag` in any of the event files, None if none has it.
+
+    Unlike :func:`curve_from_event_files`, nothing is replaced by a later file: a process
+    killed after its last checkpoint still counts with all it wrote.
+    """
+    values = [value for scalars in files for _, value in scalars.scalars.get(tag, ())]
+    return max(values) if values else None
 
 
 def read_curve(behavior_dir: str, tag: str = RETURN_TAG) -> Curve:
@@ -60,26 +127,7 @@ def read_curve(behavior_dir: str, tag: str = RETURN_TAG) -> Curve:
     Returns:
         The curve, one value per step; empty if the run wrote no such scalar yet.
     """
-    pieces: list[tuple[int, int, list[tuple[int, float]]]] = []
-    for index, path in enumerate(
-        sorted(glob.glob(os.path.join(behavior_dir, "events.out.tfevents.*")))
-    ):
-        accumulator = EventAccumulator(path, size_guidance={"scalars": 0})
-        accumulator.Reload()
-        tags = accumulator.Tags().get("scalars", [])
-        if not tags:
-            continue
-        first_step = min(event.step for name in tags for event in accumulator.Scalars(name))
-        values = (
-            sorted(((e.step, float(e.value)) for e in accumulator.Scalars(tag)), key=_step)
-            if tag in tags
-            else []
-        )
-        pieces.append((first_step, index, values))
-    history: list[tuple[int, float]] = []
-    for first_step, _, values in sorted(pieces, key=lambda piece: (piece[0], piece[1])):
-        history = [point for point in history if point[0] < first_step] + values
-    return Curve(tuple(step for step, _ in history), tuple(value for _, value in history))
+    return curve_from_event_files(read_event_files(behavior_dir), tag)
 
 
 @dataclass(frozen=True)

@@ -6,16 +6,17 @@ module sums them up per run, for `inspect` and for the grid's console line of a 
 
 from __future__ import annotations
 
-import glob
-import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional
 
 import yaml
-from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
-from mlagents_modelreg.research.curves import read_curve
+from mlagents_modelreg.research.curves import (
+    curve_from_event_files,
+    largest_value,
+    read_event_files,
+)
 from mlagents_modelreg.trainers.resources import PEAK_MEMORY_TAG, STEPS_PER_SECOND_TAG
 
 
@@ -82,23 +83,6 @@ def overall_steps_per_second(
     return covered / seconds if seconds > 0 else None
 
 
-def largest_value(behavior_dir: str, tag: str) -> Optional[float]:
-    """The largest value of scalar `tag` in any event file of the folder, None if none has it.
-
-    Unlike :func:`~mlagents_modelreg.research.curves.read_curve`, nothing is replaced by a
-    later file: a process killed after its last checkpoint still counts with all it wrote.
-    """
-    largest: Optional[float] = None
-    for path in sorted(glob.glob(os.path.join(behavior_dir, "events.out.tfevents.*"))):
-        accumulator = EventAccumulator(path, size_guidance={"scalars": 0})
-        accumulator.Reload()
-        if tag in accumulator.Tags().get("scalars", []):
-            for event in accumulator.Scalars(tag):
-                if largest is None or event.value > largest:
-                    largest = float(event.value)
-    return largest
-
-
 def read_run_resources(
     behavior_dir: str, *, updates_from: Optional[int] = None
 ) -> Optional[RunResources]:
@@ -113,9 +97,10 @@ def read_run_resources(
         None for a run that recorded none (trained before this was recorded, by a stock
         trainer, or not yet at a summary with a pace).
     """
-    pace = read_curve(behavior_dir, STEPS_PER_SECOND_TAG)
+    files = read_event_files(behavior_dir)
+    pace = curve_from_event_files(files, STEPS_PER_SECOND_TAG)
     overall = overall_steps_per_second(pace.steps, pace.values)
-    peak = largest_value(behavior_dir, PEAK_MEMORY_TAG)
+    peak = largest_value(files, PEAK_MEMORY_TAG)
     if overall is None or peak is None:
         return None
     updating = None

@@ -7,7 +7,13 @@ from pathlib import Path
 
 from torch.utils.tensorboard import SummaryWriter
 
-from mlagents_modelreg.research.curves import RETURN_TAG, read_curve
+from mlagents_modelreg.research.curves import (
+    RETURN_TAG,
+    curve_from_event_files,
+    largest_value,
+    read_curve,
+    read_event_files,
+)
 
 
 def _write(
@@ -70,3 +76,17 @@ def test_a_clock_set_back_changes_nothing(tmp_path: Path) -> None:
     curve = read_curve(str(tmp_path))
     assert curve.steps == tuple(range(1000, 31000, 1000))
     assert curve.values == (1.0,) * 20 + (2.0,) * 10
+
+
+def test_one_read_of_the_event_files_gives_every_scalar_as_read_curve_does(
+    tmp_path: Path,
+) -> None:
+    _write(tmp_path, range(1000, 36000, 1000), 1.0)  # killed at 35000
+    _write(tmp_path, range(21000, 41000, 1000), 2.0, reward_from=23000)
+    files = read_event_files(str(tmp_path))
+    assert len(files) == 2 and files[1].first_step() == 21000
+    for tag in (RETURN_TAG, "Losses/Value Loss", "Missing/Tag"):
+        assert curve_from_event_files(files, tag) == read_curve(str(tmp_path), tag)
+    assert largest_value(files, RETURN_TAG) == 2.0
+    assert largest_value(files, "Missing/Tag") is None
+    assert read_event_files(str(tmp_path / "missing")) == []
