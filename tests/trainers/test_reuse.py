@@ -138,6 +138,8 @@ def test_binding_phase_trains_only_the_encoders(tmp_path: Path) -> None:
     assert not torch.equal(critic_encoder_before, target._critic.network_body.latent_layer.weight)
     assert stats["Policy/Warm-up Phase"] == 0.0
     assert "Binding/Explained Latent Change" in stats
+    # The Q losses are left out of the update, yet logged as measured (not the zero trained).
+    assert stats["Losses/Q1 Loss"] > 0.0 and stats["Losses/Q2 Loss"] > 0.0
 
 
 def test_critic_warmup_trains_the_critics_but_not_the_policy_head(tmp_path: Path) -> None:

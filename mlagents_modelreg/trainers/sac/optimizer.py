@@ -69,6 +69,8 @@ class _UpdateState:
         kickstart_loss: KL(teacher || policy) on the batch, once computed.
         base_policy_loss: SAC's policy loss without the regulariser.
         base_value_loss: SAC's value loss without the regulariser.
+        binding_q_losses: SAC's Q1 and Q2 losses in the binding phase, which leaves them out
+            of the update (logged as measured, not as the zero that trains).
     """
 
     transitions: Optional[TransitionBatch]
@@ -84,6 +86,7 @@ class _UpdateState:
     kickstart_loss: Optional[torch.Tensor] = None
     base_policy_loss: float = 0.0
     base_value_loss: float = 0.0
+    binding_q_losses: Optional[tuple[float, float]] = None
 
 
 #: The phases as TensorBoard shows them ("Policy/Warm-up Phase").
@@ -350,6 +353,7 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         )
         state = self._state
         if state is not None and state.phase == BINDING_PHASE:
+            state.binding_q_losses = (q1_loss.item(), q2_loss.item())
             return q1_loss * 0.0, q2_loss * 0.0
         return q1_loss, q2_loss
 
@@ -511,6 +515,8 @@ class SACModelRegOptimizer(TorchSACOptimizer):
     ) -> dict[str, float]:
         """SAC's stats with its losses before the regulariser, and the regulariser's own."""
         stats["Losses/Policy Loss"] = state.base_policy_loss
+        if state.binding_q_losses is not None:
+            stats["Losses/Q1 Loss"], stats["Losses/Q2 Loss"] = state.binding_q_losses
         if state.critic_losses is not None:
             stats["Losses/Value Loss"] = state.base_value_loss
             stats["Losses/Critic Transition Loss"] = state.critic_losses.transition.item()
