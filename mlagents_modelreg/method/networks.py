@@ -318,6 +318,105 @@ def latent_value_network(
     return network
 
 
+class ActorLatentCriticBody(nn.Module):
+    """A critic's body that reads the actor's latent phi(o) instead of the observations.
+
+    Beyond the paper (`critics_read_actor_latent`): SAC's Q1, Q2 and V each read the raw
+    observations through an encoder of their own, so nothing of them fits a run with other
+    observations. On the actor's latent (and, for Q, the action) a critic is only a head, and
+    a head carries over wherever the actor's encoder is bound to the source's latents.
+
+    The latent is read without gradient: the critics' losses do not shape the actor's
+    encoder, which keeps the policy's (and the regulariser's) gradients alone, as in SAC with
+    separate encoders. The actor's body is held outside the module tree, so that its
+    parameters stay the actor's only (not in the critics' optimizer or state dict).
+
+    Args:
+        actor_body: The actor's LatentNetworkBody.
+        network_settings: hidden_units and num_layers of the head.
+        action_size: Continuous actions read beside the latent (Q); 0 for V.
+    """
+
+    memory_size = 0
+
+    def __init__(
+        self,
+        actor_body: LatentNetworkBody,
+        network_settings: NetworkSettings,
+        action_size: int = 0,
+    ) -> None:
+        super().__init__()
+        object.__setattr__(self, "_actor_body", actor_body)
+        #: Named as LatentNetworkBody's head, so that the head is found by the same keys.
+        self.policy_head = LinearEncoder(
+            actor_body.latent_size + action_size,
+            max(1, network_settings.num_layers),
+            network_settings.hidden_units,
+        )
+        self.output_size = network_settings.hidden_units
+        self.action_size = action_size
+
+    def update_normalization(self, buffer: Any) -> None:
+        """Nothing: the actor's body normalises the observations (the policy updates it)."""
+
+    def copy_normalization(self, other_network: Any) -> None:
+        """Nothing: the actor's body normalises the observations (see update_normalization)."""
+
+    def forward(
+        self,
+        inputs: list[torch.Tensor],
+        actions: Optional[torch.Tensor] = None,
+        memories: Optional[torch.Tensor] = None,
+        sequence_length: int = 1,
+    ) -> tuple[torch.Tensor, Optional[torch.Tensor]]:
+        """The head's features of (phi(o), a), as NetworkBody.forward returns its encoding."""
+        actor_body: LatentNetworkBody = object.__getattribute__(self, "_actor_body")
+        with torch.no_grad():
+            latent = actor_body.encode(inputs)
+        if self.action_size > 0:
+            if actions is None:
+                raise ValueError(
+                    f"expected actions of size {self.action_size} for a Q head, got None"
+                )
+            latent = torch.cat([latent, actions], dim=1)
+        return self.policy_head(latent), memories
+
+
+def actor_latent_value_network(
+    stream_names: list[str],
+    observation_specs: list[ObservationSpec],
+    network_settings: NetworkSettings,
+    actor_body: LatentNetworkBody,
+    *,
+    action_size: int = 0,
+    outputs_per_stream: int = 1,
+) -> ValueNetwork:
+    """ML-Agents' ValueNetwork (Q with `action_size` > 0, V otherwise) on the actor's latent.
+
+    Args:
+        stream_names: Reward signal names (one value head each).
+        observation_specs: The behaviour's observations (for the network ML-Agents builds).
+        network_settings: ML-Agents' network settings (hidden_units, num_layers).
+        actor_body: The actor's LatentNetworkBody, whose latent the critic reads.
+        action_size: Continuous actions read beside the latent (SAC's Q); 0 for V.
+        outputs_per_stream: Values per reward signal (1 for continuous actions).
+
+    Returns:
+        The value network; its body is an ActorLatentCriticBody.
+    """
+    network = ValueNetwork(
+        stream_names,
+        observation_specs,
+        _throwaway_body_settings(network_settings),
+        action_size,
+        outputs_per_stream,
+    )
+    body = ActorLatentCriticBody(actor_body, network_settings, action_size)
+    network.network_body = body  # type: ignore[assignment]
+    network.value_heads = ValueHeads(stream_names, body.output_size, outputs_per_stream)
+    return network
+
+
 class SquashedGaussianDistInstance(TanhGaussianDistInstance):
     """TanhGaussianDistInstance whose deterministic action is squashed as its samples are.
 

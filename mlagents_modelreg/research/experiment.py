@@ -18,6 +18,8 @@ budgets::
         overrides: {detach_next_latent: true}   # hyperparameters of every target run
         source_overrides: {regularizer_weight: 1.0}   # and of every source run
         tag: detached            # appended to the method in the target run ids
+        source_tag: actorq       # appended to "source" in the source run ids (sources that
+                                 # source_overrides train differently from the scenario's own)
         summary_freq: 12000      # default: the configs'
         stop_after_episodes: 200 # default: the last report_at for the per-episode scenarios
         target_launcher: variants/slippery/3DBallHard   # default: envs/<target>
@@ -98,6 +100,7 @@ _SCENARIO_KEYS = {
     "overrides",
     "source_overrides",
     "tag",
+    "source_tag",
     "summary_freq",
     "stop_after_episodes",
     "source_launcher",
@@ -124,6 +127,7 @@ class ScenarioPlan:
     overrides: dict[str, Any]
     source_overrides: dict[str, Any] = dataclasses.field(default_factory=dict)
     tag: str = ""
+    source_tag: str = ""
     summary_freq: Optional[int] = None
     stop_after_episodes: Optional[int] = None
     source_launcher: Optional[str] = None
@@ -326,6 +330,9 @@ def _scenario(path: Path, key: yaml.Node, node: yaml.Node) -> ScenarioPlan:
         ),
         overrides=optional("overrides", {}, lambda n: _check_overrides(path, n, name, configs)),
         tag=optional("tag", "", lambda n: _tag(path, n, f"scenarios.{name}.tag")),
+        source_tag=optional(
+            "source_tag", "", lambda n: _tag(path, n, f"scenarios.{name}.source_tag")
+        ),
         summary_freq=optional(
             "summary_freq", None, lambda n: _positive(path, n, f"scenarios.{name}.summary_freq")
         ),
@@ -426,8 +433,8 @@ def _with_update_backend(plan: ScenarioPlan, backend: str) -> ScenarioPlan:
 
 
 def _source_run_id(plan: ScenarioPlan, seed: int) -> str:
-    """A source's run id; with the tag when the source runs on a launcher variant."""
-    tag = plan.tag if plan.source_launcher else ""
+    """A source's run id: with `source_tag`, else with the tag on a launcher variant."""
+    tag = plan.source_tag or (plan.tag if plan.source_launcher else "")
     return f"{plan.scenario.source}-source{tag}-s{seed}"
 
 

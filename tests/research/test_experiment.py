@@ -887,3 +887,17 @@ def test_a_finished_run_line_tells_its_cost_when_the_run_recorded_it(tmp_path: P
         "2.00 GiB (up to step 2000);"
     )
     assert lines[1].startswith("[2/2 done, 0 failed] src: ok, 40 s; about")
+
+
+def test_a_source_tag_names_sources_that_train_otherwise_and_their_targets_load_them(
+    tmp_path: Path,
+) -> None:
+    text = GOOD + "    source_overrides: {regularizer_weight: 1.0}\n    source_tag: lambdaone\n"
+    (plan,) = load_grid(_grid(tmp_path, text)).scenarios
+    sources, targets = plan_runs(plan)
+    assert [s.run_id for s in sources] == ["3DBall-sourcelambdaone-s0", "3DBall-sourcelambdaone-s1"]
+    assert {s.overrides["regularizer_weight"] for s in sources} == {1.0}
+    transfer = next(t for t in targets if t.run_id == "3DBallHard-transfer-s0")
+    assert transfer.transfer_from == transfer.after == "3DBall-sourcelambdaone-s0"
+    with pytest.raises(GridError, match=r"source_tag"):
+        load_grid(_grid(tmp_path, GOOD + "    source_tag: not-a-tag\n"))

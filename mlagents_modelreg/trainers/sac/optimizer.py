@@ -24,11 +24,17 @@ from mlagents.trainers.torch_entities.utils import ModelUtils
 from mlagents_envs.timers import timed
 
 from mlagents_modelreg.method.kickstart import gaussian_kl
-from mlagents_modelreg.method.networks import LatentNetworkBody, ModelRegActor, latent_value_network
+from mlagents_modelreg.method.networks import (
+    LatentNetworkBody,
+    ModelRegActor,
+    actor_latent_value_network,
+    latent_value_network,
+)
 from mlagents_modelreg.method.regularizer import DynamicsLosses, regularized_loss
 from mlagents_modelreg.trainers.checkpoint import (
     ENTROPY_COEFFICIENT_MODULE,
     KICKSTART_TEACHER_MODULE,
+    Q_NETWORK_MODULE,
     REWARD_SIGNAL_UPDATE_COUNT_MODULE,
     TARGET_VALUE_NETWORK_MODULE,
     UPDATE_COUNT_MODULE,
@@ -128,7 +134,9 @@ class SACModelRegOptimizer(TorchSACOptimizer):
                 "(use dqn_modelreg for discrete actions)"
             )
         self.actor = cast(ModelRegActor, policy.actor)
-        if hyperparameters.regularize_critic:
+        if hyperparameters.critics_read_actor_latent:
+            self._use_actor_latent_critics(hyperparameters)
+        elif hyperparameters.regularize_critic:
             self._use_latent_value_networks(hyperparameters)
         self.dynamics = DynamicsRegularizer(
             hyperparameters,
@@ -191,6 +199,28 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         )
         self._move_to_device(default_device())
 
+    def _use_actor_latent_critics(self, hyperparameters: SACModelRegSettings) -> None:
+        """Replaces Q1, Q2, V and target V by heads on the actor's latent (before any use)."""
+        stream_names = list(self.reward_signals.keys())
+        specs = self.policy.behavior_spec.observation_specs
+        settings = self.policy.network_settings
+        body = self.actor.network_body
+        action_size = self.policy.behavior_spec.action_spec.continuous_size
+        self.q_network.q1_network = actor_latent_value_network(
+            stream_names, specs, settings, body, action_size=action_size
+        )
+        self.q_network.q2_network = actor_latent_value_network(
+            stream_names, specs, settings, body, action_size=action_size
+        )
+        self._critic = actor_latent_value_network(stream_names, specs, settings, body)
+        self.target_network = actor_latent_value_network(stream_names, specs, settings, body)
+        ModelUtils.soft_update(self._critic, self.target_network, 1.0)
+        self.value_optimizer = torch.optim.Adam(
+            list(self.q_network.parameters()) + list(self._critic.parameters()),
+            lr=hyperparameters.learning_rate,
+        )
+        self._move_to_device(default_device())
+
     def _reuse_source_critic(self, source: SourceCheckpoint) -> None:
         """Loads the source's tuned entropy coefficient and, where both have a latent, V's head.
 
@@ -198,23 +228,36 @@ class SACModelRegOptimizer(TorchSACOptimizer):
 
         The policy head is loaded with the dynamics model (DynamicsRegularizer). Q1 and Q2
         read the raw observations through their own encoders, so nothing of them fits a run
-        with other observations; they learn anew (see `critic_warmup_steps`).
+        with other observations and they learn anew (see `critic_warmup_steps`), unless both
+        runs set `critics_read_actor_latent`: then every critic is a head on the actor's
+        latent and is loaded whole (`reuse_q_heads`, `reuse_value_head`).
         """
-        reuse_entropy = self.hyperparameters.reuse_entropy_coefficient
-        if reuse_entropy and ENTROPY_COEFFICIENT_MODULE in source.modules:
-            self._log_ent_coef.load_state_dict(source.module_state(ENTROPY_COEFFICIENT_MODULE))
-        if not self.hyperparameters.reuse_value_head or self._critic_body is None:
-            return
-        for name, network in (
-            (VALUE_NETWORK_MODULE, self._critic),
-            (TARGET_VALUE_NETWORK_MODULE, self.target_network),
+        hyperparameters = self.hyperparameters
+        if (
+            hyperparameters.reuse_entropy_coefficient
+            and ENTROPY_COEFFICIENT_MODULE in source.modules
         ):
+            self._log_ent_coef.load_state_dict(source.module_state(ENTROPY_COEFFICIENT_MODULE))
+        on_actor_latent = hyperparameters.critics_read_actor_latent
+        # A critic on the actor's latent is a head only: the whole of the source's must match,
+        # which a source critic with an encoder of its own does not.
+        prefixes = ("",) if on_actor_latent else VALUE_HEAD_PREFIXES
+        trained_with = (
+            "critics_read_actor_latent: true" if on_actor_latent else "regularize_critic: true"
+        )
+        networks: list[tuple[str, torch.nn.Module, str]] = []
+        if on_actor_latent and hyperparameters.reuse_q_heads:
+            networks.append((Q_NETWORK_MODULE, self.q_network, "Q1 and Q2 heads"))
+        if hyperparameters.reuse_value_head and (on_actor_latent or self._critic_body is not None):
+            networks.append((VALUE_NETWORK_MODULE, self._critic, "a value head"))
+            networks.append((TARGET_VALUE_NETWORK_MODULE, self.target_network, "a value head"))
+        for name, network, what in networks:
             head = matching_head_state(
                 source.path,
                 source.module_state(name),
                 network.state_dict(),
-                VALUE_HEAD_PREFIXES,
-                f"a value head in {name!r} (a source trained with regularize_critic: true)",
+                prefixes,
+                f"{what} in {name!r} (a source trained with {trained_with})",
             )
             network.load_state_dict(head, strict=False)
 
