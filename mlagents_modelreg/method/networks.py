@@ -157,6 +157,9 @@ class LatentNetworkBody(NetworkBody):
         pixel_encoder: "mlagents" (network_settings.vis_encode_type) or "paper"
             (PaperPixelEncoder) for visual observations.
         policy_head: "mlagents" (LinearEncoder) or "paper" (paper_head).
+        head_action_size: Continuous actions the head reads beside the latent (a Q
+            network's: phi(o) is the encoder's, the action joins after it); 0 for a policy
+            or V.
     """
 
     def __init__(
@@ -167,6 +170,7 @@ class LatentNetworkBody(NetworkBody):
         policy_head_layers: int,
         pixel_encoder: str = "mlagents",
         policy_head: str = "mlagents",
+        head_action_size: int = 0,
     ) -> None:
         if pixel_encoder == "paper":
             # Build ML-Agents' cheapest visual encoder (any resolution), replaced below.
@@ -189,17 +193,19 @@ class LatentNetworkBody(NetworkBody):
                 _use_paper_pixel_encoder(self, observation_specs, network_settings.hidden_units)
             self.latent_layer = linear_layer(self.h_size, latent_size)
         self.latent_size = latent_size
+        self.head_action_size = head_action_size
         self._kept_latents: Optional[list[torch.Tensor]] = None
         self.policy_head: nn.Module
+        head_input = latent_size + head_action_size
         if policy_head_layers > 0 and policy_head == "paper":
-            self.policy_head = paper_head(latent_size, policy_head_layers, self.h_size)
+            self.policy_head = paper_head(head_input, policy_head_layers, self.h_size)
             self.output_size = self.h_size
         elif policy_head_layers > 0:
-            self.policy_head = LinearEncoder(latent_size, policy_head_layers, self.h_size)
+            self.policy_head = LinearEncoder(head_input, policy_head_layers, self.h_size)
             self.output_size = self.h_size
         else:
             self.policy_head = nn.Identity()
-            self.output_size = latent_size
+            self.output_size = head_input
         #: Whether the encoder holds BatchNorm layers (its output depends on train/eval mode).
         self.uses_batch_norm = has_batch_norm(self)
 
@@ -242,14 +248,22 @@ class LatentNetworkBody(NetworkBody):
         memories: Optional[torch.Tensor] = None,
         sequence_length: int = 1,
     ) -> tuple[torch.Tensor, Optional[torch.Tensor]]:
-        """The policy head's features, as NetworkBody.forward returns its encoding.
+        """The head's features, as NetworkBody.forward returns its encoding.
 
+        The head reads phi(o), and the actions after it when `head_action_size` is set.
         Inside `keeping_latents`, the latent is also appended to that block's list.
         """
         latent = self.encode(inputs)
         if self._kept_latents is not None:
             self._kept_latents.append(latent)
-        return self.policy_head(latent), memories
+        if self.head_action_size == 0:
+            return self.policy_head(latent), memories
+        if actions is None or actions.shape[-1] != self.head_action_size:
+            raise ValueError(
+                f"expected actions of size {self.head_action_size} beside the latent, got "
+                f"{None if actions is None else tuple(actions.shape)}"
+            )
+        return self.policy_head(torch.cat([latent, actions], dim=-1)), memories
 
     @contextlib.contextmanager
     def keeping_latents(self) -> Iterator[list[torch.Tensor]]:
@@ -285,11 +299,14 @@ def latent_value_network(
     policy_head_layers: int,
     pixel_encoder: str = "mlagents",
     policy_head: str = "mlagents",
+    action_size: int = 0,
 ) -> ValueNetwork:
     """ML-Agents' ValueNetwork whose body is a LatentNetworkBody (encoder -> latent -> head).
 
     SAC's value network V with a latent of its own, so that its encoder can be regularised as
-    the actor's is (the authors' ML-Agents fork, `encode_critic`).
+    the actor's is (the authors' ML-Agents fork, `encode_critic`); with `action_size`, SAC's
+    Q network of the same form (`latent_q_networks`, beyond the paper): the action joins
+    after the latent, so that the head, not the encoder, is what depends on the action.
 
     Args:
         stream_names: Reward signal names (one value head each).
@@ -299,12 +316,16 @@ def latent_value_network(
         policy_head_layers: Hidden layers between latent and value heads.
         pixel_encoder: "mlagents" or "paper", see LatentNetworkBody.
         policy_head: "mlagents" or "paper", see LatentNetworkBody.
+        action_size: Continuous actions a Q network reads (after the latent); 0 for V.
 
     Returns:
         The value network.
     """
     network = ValueNetwork(
-        stream_names, observation_specs, _throwaway_body_settings(network_settings)
+        stream_names,
+        observation_specs,
+        _throwaway_body_settings(network_settings),
+        encoded_act_size=action_size,
     )
     network.network_body = LatentNetworkBody(
         observation_specs,
@@ -313,107 +334,9 @@ def latent_value_network(
         policy_head_layers,
         pixel_encoder,
         policy_head,
+        head_action_size=action_size,
     )
     network.value_heads = ValueHeads(stream_names, network.network_body.output_size, 1)
-    return network
-
-
-class ActorLatentCriticBody(nn.Module):
-    """A critic's body that reads the actor's latent phi(o) instead of the observations.
-
-    Beyond the paper (`critics_read_actor_latent`): SAC's Q1, Q2 and V each read the raw
-    observations through an encoder of their own, so nothing of them fits a run with other
-    observations. On the actor's latent (and, for Q, the action) a critic is only a head, and
-    a head carries over wherever the actor's encoder is bound to the source's latents.
-
-    The latent is read without gradient: the critics' losses do not shape the actor's
-    encoder, which keeps the policy's (and the regulariser's) gradients alone, as in SAC with
-    separate encoders. The actor's body is held outside the module tree, so that its
-    parameters stay the actor's only (not in the critics' optimizer or state dict).
-
-    Args:
-        actor_body: The actor's LatentNetworkBody.
-        network_settings: hidden_units and num_layers of the head.
-        action_size: Continuous actions read beside the latent (Q); 0 for V.
-    """
-
-    memory_size = 0
-
-    def __init__(
-        self,
-        actor_body: LatentNetworkBody,
-        network_settings: NetworkSettings,
-        action_size: int = 0,
-    ) -> None:
-        super().__init__()
-        object.__setattr__(self, "_actor_body", actor_body)
-        #: Named as LatentNetworkBody's head, so that the head is found by the same keys.
-        self.policy_head = LinearEncoder(
-            actor_body.latent_size + action_size,
-            max(1, network_settings.num_layers),
-            network_settings.hidden_units,
-        )
-        self.output_size = network_settings.hidden_units
-        self.action_size = action_size
-
-    def update_normalization(self, buffer: Any) -> None:
-        """Nothing: the actor's body normalises the observations (the policy updates it)."""
-
-    def copy_normalization(self, other_network: Any) -> None:
-        """Nothing: the actor's body normalises the observations (see update_normalization)."""
-
-    def forward(
-        self,
-        inputs: list[torch.Tensor],
-        actions: Optional[torch.Tensor] = None,
-        memories: Optional[torch.Tensor] = None,
-        sequence_length: int = 1,
-    ) -> tuple[torch.Tensor, Optional[torch.Tensor]]:
-        """The head's features of (phi(o), a), as NetworkBody.forward returns its encoding."""
-        actor_body: LatentNetworkBody = object.__getattribute__(self, "_actor_body")
-        with torch.no_grad():
-            latent = actor_body.encode(inputs)
-        if self.action_size > 0:
-            if actions is None:
-                raise ValueError(
-                    f"expected actions of size {self.action_size} for a Q head, got None"
-                )
-            latent = torch.cat([latent, actions], dim=1)
-        return self.policy_head(latent), memories
-
-
-def actor_latent_value_network(
-    stream_names: list[str],
-    observation_specs: list[ObservationSpec],
-    network_settings: NetworkSettings,
-    actor_body: LatentNetworkBody,
-    *,
-    action_size: int = 0,
-    outputs_per_stream: int = 1,
-) -> ValueNetwork:
-    """ML-Agents' ValueNetwork (Q with `action_size` > 0, V otherwise) on the actor's latent.
-
-    Args:
-        stream_names: Reward signal names (one value head each).
-        observation_specs: The behaviour's observations (for the network ML-Agents builds).
-        network_settings: ML-Agents' network settings (hidden_units, num_layers).
-        actor_body: The actor's LatentNetworkBody, whose latent the critic reads.
-        action_size: Continuous actions read beside the latent (SAC's Q); 0 for V.
-        outputs_per_stream: Values per reward signal (1 for continuous actions).
-
-    Returns:
-        The value network; its body is an ActorLatentCriticBody.
-    """
-    network = ValueNetwork(
-        stream_names,
-        observation_specs,
-        _throwaway_body_settings(network_settings),
-        action_size,
-        outputs_per_stream,
-    )
-    body = ActorLatentCriticBody(actor_body, network_settings, action_size)
-    network.network_body = body  # type: ignore[assignment]
-    network.value_heads = ValueHeads(stream_names, body.output_size, outputs_per_stream)
     return network
 
 

@@ -34,8 +34,12 @@ from mlagents_modelreg.research.inspect_source import (
     load_source_run,
     require_config,
 )
-from mlagents_modelreg.research.rollouts import launcher_behavior, rebuild_policy, step_through
-from mlagents_modelreg.trainers.time_aligned import AlignmentData
+from mlagents_modelreg.research.rollouts import (
+    launcher_behavior,
+    rebuild_with_critic_encoders,
+    step_through,
+)
+from mlagents_modelreg.trainers.time_aligned import ACTOR_LATENTS, AlignmentData
 
 #: Share of the source's training steps that the paper records as trajectories (N = 10%).
 DEFAULT_SHARE = 0.1
@@ -62,8 +66,7 @@ def default_pairs(run: SourceRun) -> int:
     return max(256, int(DEFAULT_SHARE * run.steps))
 
 
-def _encode(policy: Any, observations: list[np.ndarray]) -> np.ndarray:
-    body = policy.actor.network_body
+def _encode(body: Any, observations: list[np.ndarray]) -> np.ndarray:
     latents = []
     with torch.no_grad(), eval_mode(body):
         for start in range(0, len(observations[0]), _ENCODE_CHUNK):
@@ -74,8 +77,14 @@ def _encode(policy: Any, observations: list[np.ndarray]) -> np.ndarray:
 
 def _record_source(
     run: SourceRun, launcher: Path, pairs: int, seed: int, max_steps: int
-) -> tuple[list[_SourceStep], Any, np.ndarray]:
-    """Plays the source policy until it has acted `pairs` times; returns steps, spec, latents."""
+) -> tuple[list[_SourceStep], Any, dict[str, np.ndarray]]:
+    """Plays the source policy until it has acted `pairs` times.
+
+    Returns:
+        The steps, the behaviour's spec, and the latents of the observations acted on: the
+        actor's (under ACTOR_LATENTS) and, for a source with `latent_q_networks`, each
+        critic's with a latent.
+    """
     from mlagents_modelreg.launchers.via_host import started_via_host
 
     recorded: list[_SourceStep] = []
@@ -85,7 +94,9 @@ def _record_source(
         env.reset()
         name = launcher_behavior(env, run.behavior, launcher, InspectError)
         spec = env.behavior_specs[name]
-        policy = rebuild_policy(run.checkpoint.path, run.config, run.behavior, spec)
+        policy, critic_encoders = rebuild_with_critic_encoders(
+            run.checkpoint.path, run.config, run.behavior, spec
+        )
         if spec.action_spec.discrete_size:
             settings = (run.config.get("behaviors") or {}).get(run.behavior, {})
             epsilon = (settings.get("hyperparameters") or {}).get("exploration_final_eps", 0.05)
@@ -113,7 +124,8 @@ def _record_source(
             np.concatenate([step.observations[i] for step in recorded if step.observations])
             for i in range(len(spec.observation_specs))
         ]
-        latents = _encode(policy, observations)
+        encoders = {ACTOR_LATENTS: policy.actor.network_body, **critic_encoders}
+        latents = {name: _encode(body, observations) for name, body in encoders.items()}
     return recorded, spec, latents
 
 
@@ -171,7 +183,7 @@ def collect_alignment(
     offsets = np.cumsum([0] + [len(step.agent_ids) for step in recorded])
     target_seed = seed if target_seed is None else target_seed
     kept_observations: list[list[np.ndarray]] = []
-    kept_latents: list[np.ndarray] = []
+    kept_rows: list[np.ndarray] = []
     mismatched_steps = 0
     reward_mismatched_steps = 0
     with (
@@ -200,8 +212,8 @@ def collect_alignment(
                 if np.any(np.abs(rewards - step.rewards[rows[found]]) > _REWARD_TOLERANCE):
                     reward_mismatched_steps += 1
                 kept_observations.append([o[found] for o in decisions.obs])
-                kept_latents.append(latents[offsets[index] + rows[found]])
-    if not kept_latents:
+                kept_rows.append(offsets[index] + rows[found])
+    if not kept_rows:
         raise InspectError(
             f"{target_launcher}: no target step matched the source's agents; "
             "are these the same environment with other observations?"
@@ -223,7 +235,9 @@ def collect_alignment(
         "reward_mismatched_steps": reward_mismatched_steps,
         "requested_pairs": wanted,
     }
-    return AlignmentData(observations, np.concatenate(kept_latents), meta)
+    kept = np.concatenate(kept_rows)
+    critic_latents = {name: v[kept] for name, v in latents.items() if name != ACTOR_LATENTS}
+    return AlignmentData(observations, latents[ACTOR_LATENTS][kept], meta, critic_latents)
 
 
 def write_alignment(

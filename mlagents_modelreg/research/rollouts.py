@@ -15,24 +15,20 @@ from typing import Any
 import torch
 from mlagents_envs.base_env import ActionTuple, DecisionSteps, TerminalSteps
 
-from mlagents_modelreg.trainers.checkpoint import POLICY_MODULE
+from mlagents_modelreg.trainers.checkpoint import (
+    POLICY_MODULE,
+    Q_NETWORK_MODULE,
+    VALUE_NETWORK_MODULE,
+)
 
 #: Chooses the actions of one environment step: (step index, decision steps) -> actions.
 ActionChooser = Callable[[int, DecisionSteps], ActionTuple]
 
 
-def rebuild_policy(checkpoint_path: str, config: dict[str, Any], behavior: str, spec: Any) -> Any:
-    """A run's TorchPolicy, rebuilt from its configuration and checkpoint, in eval mode.
-
-    Args:
-        checkpoint_path: The run's checkpoint.pt.
-        config: The run's configuration.yaml, read.
-        behavior: The behaviour name in `config`.
-        spec: The behaviour's BehaviorSpec in the environment it will act in.
-
-    Returns:
-        The policy (its `actor` holds the trained encoder, `get_action` chooses actions).
-    """
+def _rebuilt_trainer_and_policy(
+    checkpoint_path: str, config: dict[str, Any], behavior: str, spec: Any
+) -> tuple[Any, Any, dict[str, Any]]:
+    """The run's trainer (not training), its policy with the saved actor, and the checkpoint."""
     from mlagents.plugins.trainer_type import register_trainer_plugins
     from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
     from mlagents.trainers.settings import RunOptions
@@ -49,7 +45,44 @@ def rebuild_policy(checkpoint_path: str, config: dict[str, Any], behavior: str, 
     saved = torch.load(checkpoint_path, map_location="cpu", weights_only=True)
     policy.actor.load_state_dict(saved[POLICY_MODULE])
     policy.actor.eval()
-    return policy
+    return trainer, policy, saved
+
+
+def rebuild_policy(checkpoint_path: str, config: dict[str, Any], behavior: str, spec: Any) -> Any:
+    """A run's TorchPolicy, rebuilt from its configuration and checkpoint, in eval mode.
+
+    Args:
+        checkpoint_path: The run's checkpoint.pt.
+        config: The run's configuration.yaml, read.
+        behavior: The behaviour name in `config`.
+        spec: The behaviour's BehaviorSpec in the environment it will act in.
+
+    Returns:
+        The policy (its `actor` holds the trained encoder, `get_action` chooses actions).
+    """
+    return _rebuilt_trainer_and_policy(checkpoint_path, config, behavior, spec)[1]
+
+
+def rebuild_with_critic_encoders(
+    checkpoint_path: str, config: dict[str, Any], behavior: str, spec: Any
+) -> tuple[Any, dict[str, Any]]:
+    """A run's policy (as :func:`rebuild_policy`) and its critics' encoders that have a latent.
+
+    For a sac_modelreg run with `latent_q_networks`: Q1's, Q2's and, with regularize_critic,
+    V's, by the names an alignment file keeps their latents under (``q1``, ``q2``,
+    ``value``), loaded from the checkpoint and in eval mode. Any other run: no encoders.
+    """
+    trainer, policy, saved = _rebuilt_trainer_and_policy(checkpoint_path, config, behavior, spec)
+    if not getattr(trainer.hyperparameters, "latent_q_networks", False):
+        return policy, {}
+    trainer.policy = policy
+    optimizer = trainer.create_optimizer()
+    optimizer.q_network.load_state_dict(saved[Q_NETWORK_MODULE])
+    optimizer._critic.load_state_dict(saved[VALUE_NETWORK_MODULE])
+    encoders = optimizer.latent_critic_encoders()
+    for encoder in encoders.values():
+        encoder.eval()
+    return policy, encoders
 
 
 def launcher_problem(launcher: Path) -> str | None:

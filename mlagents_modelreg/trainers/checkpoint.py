@@ -34,7 +34,7 @@ KICKSTART_TEACHER_MODULE = "Optimizer:kickstart_teacher"
 #: SAC's value network and its target (ML-Agents' names), whose heads the reuse modes load.
 VALUE_NETWORK_MODULE = "Optimizer:value_network"
 TARGET_VALUE_NETWORK_MODULE = "Optimizer:target_network"
-#: SAC's Q1 and Q2 (ML-Agents' name), loaded by the reuse modes with critics_read_actor_latent.
+#: SAC's Q1 and Q2 (ML-Agents' name), loaded by the reuse modes with latent_q_networks.
 Q_NETWORK_MODULE = "Optimizer:q_network"
 #: Keys of the policy's state dict that make up the policy head (kept by fine-tuning).
 POLICY_HEAD_PREFIXES = ("network_body.policy_head.", "action_model.", "q_head.")

@@ -351,12 +351,13 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
         regularize_critic: Give the value network V its own L2-normalised latent of
             `latent_size` and regularise its encoder too (the fork's `encode_critic`; the
             fork regularises V, not Q1 and Q2). Its stable encoder is SAC's target V network.
-        critics_read_actor_latent: Q1, Q2, V and the target V read the actor's latent phi(o)
-            (Q: with the action) instead of the raw observations through encoders of their
-            own, without gradient into the actor's encoder (beyond the paper). A critic is
-            then a head on the latent, which a target run whose actor's encoder is bound to the
-            source's latents can load (`reuse_q_heads`, `reuse_value_head`). Source and target
-            must both set it. Not with `regularize_critic` (no critic encoder to regularise).
+        latent_q_networks: Give Q1 and Q2 an L2-normalised latent of `latent_size` of their
+            own, as `regularize_critic` gives V (not regularised; beyond the paper): each Q is
+            then an encoder of o and a head that reads phi(o) and the action, so that the
+            reuse modes can load the source's Q heads (`reuse_q_heads`; the source must set it
+            too). In the time-aligned modes every critic encoder with a latent (Q1, Q2, and V
+            with `regularize_critic`) is then fitted to the source critic's own latents,
+            which `mlagents-modelreg align` records from such a source.
         learn_entropy_coefficient: Tune the entropy coefficient alpha, as ML-Agents' SAC
             always does (true), or keep it at `init_entcoef` (false: the fixed alpha of the
             paper's SAC implementation and of the authors' MuJoCo code, alpha 0.2).
@@ -367,12 +368,11 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
             so that the policy's first updates follow a critic of that policy, not a random
             one (beyond the paper; 0 turns it off).
         reuse_value_head: Modes that reuse the source's heads: also load V's head (and the
-            target V's) where both runs give V a latent (`regularize_critic: true`, or
-            `critics_read_actor_latent: true`); false leaves V new. No effect in the other
-            modes.
-        reuse_q_heads: Modes that reuse the source's heads, with `critics_read_actor_latent`:
-            also load Q1's and Q2's heads (true), or learn them anew (false). No effect
-            otherwise (Q1 and Q2 with encoders of their own always learn anew).
+            target V's) where both runs give V a latent (`regularize_critic: true`); false
+            leaves V new. No effect in the other modes.
+        reuse_q_heads: Modes that reuse the source's heads, with `latent_q_networks`: also
+            load Q1's and Q2's heads (true), or learn them anew (false). No effect otherwise
+            (Q1 and Q2 without a latent always learn anew).
         reuse_entropy_coefficient: Modes that reuse the source's heads: also start from the
             source's tuned entropy coefficient (true), or from `init_entcoef` (false). No
             effect in the other modes.
@@ -399,7 +399,7 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
     critic_warmup_steps: Integer = attr.ib(
         default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
     )
-    critics_read_actor_latent: Flag = attr.ib(
+    latent_q_networks: Flag = attr.ib(
         default=False, validator=_expect(lambda v: isinstance(v, bool), "true or false")
     )
     reuse_value_head: Flag = attr.ib(
@@ -434,12 +434,6 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
                 f"hyperparameters.kickstart_weight: expected 0 in mode '{mode.value}', which "
                 f"loads no policy to keep the new one near (only {reusing} do), got "
                 f"{self.kickstart_weight!r}"
-            )
-        if self.critics_read_actor_latent and self.regularize_critic:
-            raise TrainerConfigError(
-                "hyperparameters.regularize_critic: expected false with "
-                "critics_read_actor_latent: true (the critics then read the actor's latent and "
-                "have no encoder of their own to regularise), got true"
             )
         if self.kickstart_weight > 0 and self.kickstart_steps < 1:
             raise TrainerConfigError(

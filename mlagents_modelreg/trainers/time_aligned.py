@@ -9,9 +9,12 @@ mode `time_aligned` fits its encoder to those latents with L_align
 
 The file is a numpy `.npz`: `observation_<i>` (pairs, *shape) for each target observation,
 `source_latent` (pairs, d) float32, and `meta`, a JSON string saying where the pairs came
-from. Camera frames are stored as uint8 where that is exact (see
-:mod:`mlagents_modelreg.trainers.replay_storage`'s codecs), so a file of CheetahRunPixels frames
-holds a quarter of their float32 bytes.
+from. A source whose critics have latents of their own (`latent_q_networks`) also gives
+`source_latent_<critic>` (pairs, d) for each (`q1`, `q2`, and `value` with
+`regularize_critic`): its critics' latents of the same source observations, to which a
+target with `latent_q_networks` fits its critics' encoders. Camera frames are stored as
+uint8 where that is exact (see :mod:`mlagents_modelreg.trainers.replay_storage`'s
+codecs), so a file of CheetahRunPixels frames holds a quarter of their float32 bytes.
 
 No ML-Agents import: the trainers and the tests use this module as is.
 """
@@ -35,7 +38,10 @@ from mlagents_modelreg.trainers.replay_storage import CODECS, smallest_exact_enc
 
 FORMAT_VERSION = 1
 _LATENT_KEY = "source_latent"
+_CRITIC_LATENT_PREFIX = "source_latent_"
 _META_KEY = "meta"
+#: The name under which `pretrain_encoders` finds the source actor's latents.
+ACTOR_LATENTS = "actor"
 
 
 class AlignmentDataError(Exception):
@@ -55,11 +61,15 @@ class AlignmentData:
         source_latents: float32 (pairs, latent_size), unit norm.
         meta: Where the pairs came from (source checkpoint, environments, seed, steps,
             steps whose agents did not match); written into the file as JSON.
+        critic_latents: The source critics' latents of the same observations, by critic
+            (``q1``, ``q2``, ``value``), each float32 (pairs, latent_size); empty unless the
+            source's critics have latents of their own (`latent_q_networks`).
     """
 
     observations: list[np.ndarray]
     source_latents: np.ndarray
     meta: dict[str, Any] = field(default_factory=dict)
+    critic_latents: dict[str, np.ndarray] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         pairs = len(self.source_latents)
@@ -74,6 +84,22 @@ class AlignmentData:
                     f"observations[{index}]: expected {pairs} rows (one per source latent), "
                     f"got {len(observation)}"
                 )
+        for name, latents in self.critic_latents.items():
+            if latents.shape != self.source_latents.shape:
+                raise ValueError(
+                    f"critic_latents[{name!r}]: expected shape {self.source_latents.shape} "
+                    f"(the actor's latents'), got {latents.shape}"
+                )
+
+    def latents_named(self, name: str) -> np.ndarray:
+        """The source latents an encoder is fitted to: the actor's or a critic's.
+
+        Raises:
+            KeyError: The file holds no latents of that critic.
+        """
+        if name == ACTOR_LATENTS:
+            return self.source_latents
+        return self.critic_latents[name]
 
     @property
     def pairs(self) -> int:
@@ -92,6 +118,8 @@ class AlignmentData:
         }
         for index, observation in enumerate(self.observations):
             _, arrays[_observation_key(index)] = smallest_exact_encoding(observation)
+        for name, latents in self.critic_latents.items():
+            arrays[_CRITIC_LATENT_PREFIX + name] = np.asarray(latents, dtype=np.float32)
         meta = {**self.meta, "format_version": FORMAT_VERSION, "pairs": self.pairs}
         arrays[_META_KEY] = np.array(json.dumps(meta))
         with replaced_atomically(path) as file:
@@ -138,8 +166,15 @@ class AlignmentData:
             meta = json.loads(str(contents[_META_KEY]))
         except json.JSONDecodeError as error:
             raise AlignmentDataError(f"{path}: entry 'meta': expected JSON, got {error}") from error
+        critic_latents = {
+            key[len(_CRITIC_LATENT_PREFIX) :]: contents[key].astype(np.float32)
+            for key in sorted(contents)
+            if key.startswith(_CRITIC_LATENT_PREFIX)
+        }
         try:
-            return AlignmentData(observations, contents[_LATENT_KEY].astype(np.float32), meta)
+            return AlignmentData(
+                observations, contents[_LATENT_KEY].astype(np.float32), meta, critic_latents
+            )
         except ValueError as error:
             raise AlignmentDataError(f"{path}: {error}") from error
 
@@ -168,6 +203,17 @@ class AlignmentData:
             )
         if self.pairs == 0:
             raise AlignmentDataError(f"{path}: expected at least one pair, got none")
+
+    def check_holds(self, path: str, names: Sequence[str]) -> None:
+        """Raises AlignmentDataError unless the file holds the latents of each name."""
+        missing = [n for n in names if n != ACTOR_LATENTS and n not in self.critic_latents]
+        if missing:
+            raise AlignmentDataError(
+                f"{path}: expected the source critics' latents {missing} (entries "
+                f"{[_CRITIC_LATENT_PREFIX + n for n in missing]}, which `mlagents-modelreg "
+                "align` records from a source trained with latent_q_networks: true), got "
+                f"{sorted(self.critic_latents) or 'none'}"
+            )
 
 
 class AlignedEncoder(Protocol):
@@ -232,6 +278,7 @@ def pretrain_encoders(
     seed: int = 0,
     head_divergence: Callable[[torch.Tensor, torch.Tensor], torch.Tensor] | None = None,
     head_weight: float = 0.0,
+    targets: Sequence[str] | None = None,
 ) -> AlignmentResult:
     """Fits encoders to the source latents: `epochs` Adam steps of summed L_align.
 
@@ -255,9 +302,12 @@ def pretrain_encoders(
         head_divergence: (latents, source latents) -> scalar divergence of the head's outputs
             on the first from its outputs on the second (the second a fixed target).
         head_weight: Weight of that divergence; 0 leaves it out.
+        targets: Per encoder, the latents it is fitted to (see AlignmentData.latents_named);
+            default: the source actor's, for every encoder.
 
     Returns:
-        The loss of each step.
+        The loss of each step (summed over the encoders); `mean_latent_loss` is the actor
+        latents'.
     """
     if head_weight > 0 and head_divergence is None:
         raise ValueError(f"head_weight {head_weight!r}: expected a head_divergence, got none")
@@ -270,7 +320,10 @@ def pretrain_encoders(
     optimizer = torch.optim.Adam(parameters, lr=learning_rate)
     generator = np.random.default_rng(seed)
     observations = [torch.as_tensor(o) for o in data.observations]
-    source_latents = torch.as_tensor(data.source_latents)
+    names = list(targets) if targets is not None else [ACTOR_LATENTS] * len(encoders)
+    if len(names) != len(encoders):
+        raise ValueError(f"targets: expected one per encoder ({len(encoders)}), got {len(names)}")
+    source_latents = [torch.as_tensor(data.latents_named(name)) for name in names]
     modes = [encoder.training for encoder in encoders]
     losses: list[float] = []
     head_losses: list[float] = []
@@ -280,14 +333,18 @@ def pretrain_encoders(
         for _ in range(epochs):
             rows = torch.as_tensor(generator.integers(0, data.pairs, size=batch_size))
             batch = [o[rows] for o in observations]
-            target = source_latents[rows]
+            batch_targets = [latents[rows] for latents in source_latents]
             latents = [encoder.encode(batch) for encoder in encoders]
             latent_loss = sum(
-                (alignment_loss(latent, target) for latent in latents), start=torch.zeros(())
+                (
+                    alignment_loss(latent, target)
+                    for latent, target in zip(latents, batch_targets, strict=True)
+                ),
+                start=torch.zeros(()),
             )
             loss = latent_loss
             if head_divergence is not None and head_weight > 0:
-                head_loss = head_divergence(latents[0], target)
+                head_loss = head_divergence(latents[0], batch_targets[0])
                 loss = loss + head_weight * head_loss
                 head_losses.append(head_loss.item())
             optimizer.zero_grad()

@@ -320,9 +320,10 @@ class ModelRegTrainerMixin:
                 [spec.shape for spec in policy.behavior_spec.observation_specs],
                 self.hyperparameters.latent_size,
             )
+            encoders, targets = zip(*self.optimizer.time_aligned_encoders(), strict=True)
+            data.check_holds(path, targets)
         except AlignmentDataError as error:
             raise UnityTrainerException(f"hyperparameters.alignment_data: {error}") from error
-        encoders = self.optimizer.time_aligned_encoders()
         if self.trainer_settings.network_settings.normalize:
             # The normalisers would otherwise still be at mean 0, variance 1 when the encoder
             # is fitted, and move to the observations' statistics as training starts.
@@ -340,6 +341,7 @@ class ModelRegTrainerMixin:
             seed=self.seed,
             head_divergence=self.optimizer.alignment_head_divergence,
             head_weight=self.hyperparameters.alignment_head_weight,
+            targets=targets,
         )
         self.optimizer.after_encoder_pretraining()
         summary = {"alignment_data": os.path.abspath(path), **result.summary()}

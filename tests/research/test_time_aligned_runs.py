@@ -22,7 +22,7 @@ from mlagents_modelreg import cli
 from mlagents_modelreg.method.networks import eval_mode
 from mlagents_modelreg.research.alignment_rollouts import collect_alignment
 from mlagents_modelreg.research.inspect_source import load_source_run
-from mlagents_modelreg.research.rollouts import rebuild_policy
+from mlagents_modelreg.research.rollouts import rebuild_policy, rebuild_with_critic_encoders
 from mlagents_modelreg.trainers.time_aligned import AlignmentData
 
 #: Runs mlagents-learn or other processes end to end: minutes, not seconds (`make test-unit`
@@ -156,3 +156,63 @@ def test_a_reuse_target_distils_the_source_policy_while_it_fits_the_pairs(
     assert summary["epochs"] == 200
     assert summary["last_head_loss"] < summary["first_head_loss"]
     assert "the source head's divergence" in trained.stdout + trained.stderr
+
+
+def test_a_source_with_latent_q_networks_gives_its_critics_latents_and_a_reuse_target_uses_them(
+    tmp_path: Path,
+) -> None:
+    latent_critics = {"latent_q_networks": True, "regularize_critic": True}
+    config = tiny_config("3DBall.yaml", tmp_path / "source.yaml", max_steps=600, **latent_critics)
+    trained = mlagents_learn(config, BALL, "qsrc", tmp_path)
+    assert trained.returncode == 0, trained.stdout[-2000:] + trained.stderr[-2000:]
+    run = load_source_run("qsrc", str(tmp_path))
+    same = collect_alignment(run, BALL, BALL, pairs=200, seed=4)
+    assert sorted(same.critic_latents) == ["q1", "q2", "value"]
+    # Each critic's latents are its own encoder's of the recorded observations.
+    _, encoders = rebuild_with_critic_encoders(
+        run.checkpoint.path, run.config, run.behavior, _spec_of(same)
+    )
+    observations = [torch.as_tensor(same.observations[0])]
+    with torch.no_grad():
+        for name in ("q1", "q2", "value"):
+            own = encoders[name].encode(observations).numpy()
+            np.testing.assert_allclose(own, same.critic_latents[name], atol=1e-6)
+    assert not np.allclose(same.critic_latents["q1"], same.source_latents, atol=1e-3)
+
+    pairs = tmp_path / "alignment-3DBallHard.npz"
+    collect_alignment(run, BALL, BALL_HARD, pairs=200, seed=4).save(pairs)
+    target = tiny_config(
+        "3DBallHard_time_aligned_reuse.yaml",
+        tmp_path / "target.yaml",
+        max_steps=300,
+        transfer_from=str(run.checkpoint.path),
+        alignment_data=str(pairs),
+        alignment_epochs=100,
+        **latent_critics,
+    )
+    reused = mlagents_learn(target, BALL_HARD, "qreuse", tmp_path)
+    assert reused.returncode == 0, reused.stdout[-2000:] + reused.stderr[-2000:]
+    target_state = torch.load(
+        tmp_path / "qreuse" / "3DBallHard" / "checkpoint.pt", weights_only=True
+    )["Optimizer:q_network"]
+    assert "q2_network.network_body.latent_layer.weight" in target_state
+    summary = json.loads((tmp_path / "qreuse" / "3DBallHard" / "alignment.json").read_text())
+    assert summary["last_loss"] < summary["first_loss"]
+    # A file without the critics' latents is refused before training, naming what it lacks.
+    plain = tmp_path / "plain.npz"
+    data = AlignmentData.load(pairs)
+    AlignmentData(data.observations, data.source_latents).save(plain)
+    refused = mlagents_learn(
+        tiny_config(
+            "3DBallHard_time_aligned_reuse.yaml",
+            tmp_path / "refused.yaml",
+            transfer_from=str(run.checkpoint.path),
+            alignment_data=str(plain),
+            **latent_critics,
+        ),
+        BALL_HARD,
+        "refused",
+        tmp_path,
+    )
+    assert refused.returncode != 0
+    assert "source_latent_q1" in refused.stdout + refused.stderr

@@ -208,9 +208,14 @@ def _source(tmp_path: Path) -> Path:
             "kickstart_weight": 1.0,
             "kickstart_steps": 10,
         },
-        {"mode": "learn", "regularizer_weight": 10.0, "critics_read_actor_latent": True},
+        {
+            "mode": "learn",
+            "regularizer_weight": 10.0,
+            "regularize_critic": True,
+            "latent_q_networks": True,
+        },
     ],
-    ids=lambda h: h["mode"] + ("-actor-latent-critics" if "critics_read_actor_latent" in h else ""),
+    ids=lambda h: h["mode"] + ("-latent-q" if "latent_q_networks" in h else ""),
 )
 def test_fast_sac_update_matches_mlagents_update(tmp_path: Path, hyperparameters) -> None:
     if hyperparameters["mode"].startswith("transfer"):

@@ -279,6 +279,13 @@ class _SourceBody(nn.Module):
         return normalize_latent(inputs[0])
 
 
+class _SourceCriticBody(nn.Module):
+    """A critic encoder of another latent than the actor's: normalise(x, -t)."""
+
+    def encode(self, inputs: list[torch.Tensor]) -> torch.Tensor:
+        return normalize_latent(inputs[0] * torch.tensor([1.0, -1.0]))
+
+
 class _SourcePolicy:
     actor = SimpleNamespace(network_body=_SourceBody())
 
@@ -306,7 +313,11 @@ def _collect(monkeypatch, target_schedule: list[list[int]], pairs: int = 6):
         yield env
 
     monkeypatch.setattr(via_host, "started_via_host", started)
-    monkeypatch.setattr(alignment_rollouts, "rebuild_policy", lambda *_: _SourcePolicy())
+    monkeypatch.setattr(
+        alignment_rollouts,
+        "rebuild_with_critic_encoders",
+        lambda *_: (_SourcePolicy(), {"q1": _SourceCriticBody()}),
+    )
     run = SourceRun(SimpleNamespace(path="src.pt"), "Agent", "sac_modelreg", "learn", 60, {"x": 1})
     data = alignment_rollouts.collect_alignment(
         run, Path("source"), Path("target"), pairs=pairs, seed=3
@@ -326,12 +337,15 @@ def test_replayed_actions_follow_each_agent_across_empty_and_reordered_steps(mon
     observed = data.observations[0]
     expected = normalize_latent(torch.as_tensor(observed * np.array([0.5, 1.0], np.float32)))
     np.testing.assert_allclose(data.source_latents, expected.numpy(), atol=1e-6)
+    # A critic's latents come from the same source states, pair by pair.
+    critic = normalize_latent(torch.as_tensor(observed * np.array([0.5, -1.0], np.float32)))
+    np.testing.assert_allclose(data.critic_latents["q1"], critic.numpy(), atol=1e-6)
 
 
 def test_steps_whose_agents_differ_are_counted_and_left_out(monkeypatch):
     other = [[0, 1], [], [1], [0], [1], [0, 1]]  # at step 2 agent 0 asks for no decision
     data, _ = _collect(monkeypatch, other)
     assert data.meta["mismatched_steps"] == 1
-    assert data.pairs == 5
+    assert data.pairs == 5 and data.critic_latents["q1"].shape == data.source_latents.shape
     # Agent 0 missed its step-2 action, so from then on its state and rewards differ.
     assert data.meta["reward_mismatched_steps"] >= 1

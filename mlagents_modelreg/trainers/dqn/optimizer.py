@@ -28,6 +28,7 @@ from mlagents_modelreg.trainers.counts import SavedCount
 from mlagents_modelreg.trainers.dynamics import DynamicsRegularizer, TransitionBatch
 from mlagents_modelreg.trainers.replay import PrioritizedMiniBatch
 from mlagents_modelreg.trainers.settings import BINDING_PHASE, DQNModelRegSettings
+from mlagents_modelreg.trainers.time_aligned import ACTOR_LATENTS
 from mlagents_modelreg.trainers.update_backend import UpdateBackend
 
 
@@ -301,9 +302,10 @@ class DQNModelRegOptimizer(TorchOptimizer):
             stats["Policy/Binding Phase"] = float(binding)
         return stats
 
-    def time_aligned_encoders(self) -> list[LatentNetworkBody]:
-        """The encoders that mode time_aligned pre-trains: the Q-network's."""
-        return [self.q_network.network_body]
+    def time_aligned_encoders(self) -> list[tuple[LatentNetworkBody, str]]:
+        """The encoders that mode time_aligned pre-trains, each with the latents it is fitted
+        to: the Q-network's, to the source's."""
+        return [(self.q_network.network_body, ACTOR_LATENTS)]
 
     def alignment_head_divergence(
         self, latent: torch.Tensor, source_latent: torch.Tensor

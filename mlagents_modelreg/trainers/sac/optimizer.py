@@ -27,7 +27,6 @@ from mlagents_modelreg.method.kickstart import gaussian_kl
 from mlagents_modelreg.method.networks import (
     LatentNetworkBody,
     ModelRegActor,
-    actor_latent_value_network,
     latent_value_network,
 )
 from mlagents_modelreg.method.regularizer import DynamicsLosses, regularized_loss
@@ -52,6 +51,7 @@ from mlagents_modelreg.trainers.settings import (
     FULL_PHASE,
     SACModelRegSettings,
 )
+from mlagents_modelreg.trainers.time_aligned import ACTOR_LATENTS
 from mlagents_modelreg.trainers.update_backend import UpdateBackend
 
 
@@ -134,10 +134,8 @@ class SACModelRegOptimizer(TorchSACOptimizer):
                 "(use dqn_modelreg for discrete actions)"
             )
         self.actor = cast(ModelRegActor, policy.actor)
-        if hyperparameters.critics_read_actor_latent:
-            self._use_actor_latent_critics(hyperparameters)
-        elif hyperparameters.regularize_critic:
-            self._use_latent_value_networks(hyperparameters)
+        if hyperparameters.regularize_critic or hyperparameters.latent_q_networks:
+            self._use_latent_critics(hyperparameters)
         self.dynamics = DynamicsRegularizer(
             hyperparameters,
             self.actor,
@@ -181,45 +179,46 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             if module is not None
         )
 
-    def _use_latent_value_networks(self, hyperparameters: SACModelRegSettings) -> None:
-        """Replaces SAC's V and target V by networks with a latent, before anything uses them."""
+    def _use_latent_critics(self, hyperparameters: SACModelRegSettings) -> None:
+        """Gives V and target V (regularize_critic) and Q1, Q2 (latent_q_networks) a latent.
+
+        Done before anything uses the networks; SAC's value optimizer is made again over them.
+        """
         stream_names = list(self.reward_signals.keys())
         specs = self.policy.behavior_spec.observation_specs
+        settings = self.policy.network_settings
         kwargs = hyperparameters.network_kwargs()
-        self._critic = latent_value_network(
-            stream_names, specs, self.policy.network_settings, **kwargs
-        )
-        self.target_network = latent_value_network(
-            stream_names, specs, self.policy.network_settings, **kwargs
-        )
-        ModelUtils.soft_update(self._critic, self.target_network, 1.0)
+        if hyperparameters.regularize_critic:
+            self._critic = latent_value_network(stream_names, specs, settings, **kwargs)
+            self.target_network = latent_value_network(stream_names, specs, settings, **kwargs)
+            ModelUtils.soft_update(self._critic, self.target_network, 1.0)
+        if hyperparameters.latent_q_networks:
+            action_size = self.policy.behavior_spec.action_spec.continuous_size
+            self.q_network.q1_network = latent_value_network(
+                stream_names, specs, settings, action_size=action_size, **kwargs
+            )
+            self.q_network.q2_network = latent_value_network(
+                stream_names, specs, settings, action_size=action_size, **kwargs
+            )
         self.value_optimizer = torch.optim.Adam(
             list(self.q_network.parameters()) + list(self._critic.parameters()),
             lr=hyperparameters.learning_rate,
         )
         self._move_to_device(default_device())
 
-    def _use_actor_latent_critics(self, hyperparameters: SACModelRegSettings) -> None:
-        """Replaces Q1, Q2, V and target V by heads on the actor's latent (before any use)."""
-        stream_names = list(self.reward_signals.keys())
-        specs = self.policy.behavior_spec.observation_specs
-        settings = self.policy.network_settings
-        body = self.actor.network_body
-        action_size = self.policy.behavior_spec.action_spec.continuous_size
-        self.q_network.q1_network = actor_latent_value_network(
-            stream_names, specs, settings, body, action_size=action_size
-        )
-        self.q_network.q2_network = actor_latent_value_network(
-            stream_names, specs, settings, body, action_size=action_size
-        )
-        self._critic = actor_latent_value_network(stream_names, specs, settings, body)
-        self.target_network = actor_latent_value_network(stream_names, specs, settings, body)
-        ModelUtils.soft_update(self._critic, self.target_network, 1.0)
-        self.value_optimizer = torch.optim.Adam(
-            list(self.q_network.parameters()) + list(self._critic.parameters()),
-            lr=hyperparameters.learning_rate,
-        )
-        self._move_to_device(default_device())
+    def latent_critic_encoders(self) -> dict[str, LatentNetworkBody]:
+        """The critics' encoders that have a latent, by the name their latents go under.
+
+        ``q1`` and ``q2`` with latent_q_networks, ``value`` (V) with regularize_critic.
+        """
+        encoders = {
+            "q1": self.q_network.q1_network.network_body,
+            "q2": self.q_network.q2_network.network_body,
+            "value": self._critic.network_body,
+        }
+        return {
+            name: body for name, body in encoders.items() if isinstance(body, LatentNetworkBody)
+        }
 
     def _reuse_source_critic(self, source: SourceCheckpoint) -> None:
         """Loads the source's tuned entropy coefficient and, where both have a latent, V's head.
@@ -229,8 +228,8 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         The policy head is loaded with the dynamics model (DynamicsRegularizer). Q1 and Q2
         read the raw observations through their own encoders, so nothing of them fits a run
         with other observations and they learn anew (see `critic_warmup_steps`), unless both
-        runs set `critics_read_actor_latent`: then every critic is a head on the actor's
-        latent and is loaded whole (`reuse_q_heads`, `reuse_value_head`).
+        runs set `latent_q_networks`: then their heads, which read phi(o) and the action, are
+        loaded too (`reuse_q_heads`).
         """
         hyperparameters = self.hyperparameters
         if (
@@ -238,20 +237,24 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             and ENTROPY_COEFFICIENT_MODULE in source.modules
         ):
             self._log_ent_coef.load_state_dict(source.module_state(ENTROPY_COEFFICIENT_MODULE))
-        on_actor_latent = hyperparameters.critics_read_actor_latent
-        # A critic on the actor's latent is a head only: the whole of the source's must match,
-        # which a source critic with an encoder of its own does not.
-        prefixes = ("",) if on_actor_latent else VALUE_HEAD_PREFIXES
-        trained_with = (
-            "critics_read_actor_latent: true" if on_actor_latent else "regularize_critic: true"
-        )
-        networks: list[tuple[str, torch.nn.Module, str]] = []
-        if on_actor_latent and hyperparameters.reuse_q_heads:
-            networks.append((Q_NETWORK_MODULE, self.q_network, "Q1 and Q2 heads"))
-        if hyperparameters.reuse_value_head and (on_actor_latent or self._critic_body is not None):
-            networks.append((VALUE_NETWORK_MODULE, self._critic, "a value head"))
-            networks.append((TARGET_VALUE_NETWORK_MODULE, self.target_network, "a value head"))
-        for name, network, what in networks:
+        heads: list[tuple[str, torch.nn.Module, tuple[str, ...], str]] = []
+        if hyperparameters.latent_q_networks and hyperparameters.reuse_q_heads:
+            q_prefixes = tuple(
+                f"{q}.{part}" for q in ("q1_network", "q2_network") for part in VALUE_HEAD_PREFIXES
+            )
+            heads.append(
+                (Q_NETWORK_MODULE, self.q_network, q_prefixes, "Q1 and Q2 heads on a latent")
+            )
+        if hyperparameters.reuse_value_head and self._critic_body is not None:
+            for name, network in (
+                (VALUE_NETWORK_MODULE, self._critic),
+                (TARGET_VALUE_NETWORK_MODULE, self.target_network),
+            ):
+                heads.append((name, network, VALUE_HEAD_PREFIXES, "a value head"))
+        for name, network, prefixes, what in heads:
+            trained_with = (
+                "latent_q_networks: true" if name == Q_NETWORK_MODULE else "regularize_critic: true"
+            )
             head = matching_head_state(
                 source.path,
                 source.module_state(name),
@@ -276,18 +279,23 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         body = self._critic.network_body
         return body if isinstance(body, LatentNetworkBody) else None
 
-    def time_aligned_encoders(self) -> list[LatentNetworkBody]:
-        """The encoders that mode time_aligned pre-trains: the actor's, and V's with a latent.
+    def time_aligned_encoders(self) -> list[tuple[LatentNetworkBody, str]]:
+        """The encoders that mode time_aligned pre-trains, each with the latents it is fitted to.
 
-        The same encoders the regulariser shapes in the other modes (V's with
-        `regularize_critic`); SAC's Q networks keep their own encoders, as there.
+        The actor's, to the source actor's latents. With `latent_q_networks` every critic
+        encoder with a latent (Q1, Q2, V), each to the source critic's own latents (the
+        alignment file must hold them). Else V's with a latent, to the actor's latents (the
+        encoders the regulariser shapes in the other modes), except where V's head is the
+        source's: that head reads the source's V latents, not the actor's ones, and V's
+        encoder is bound by the regulariser instead.
         """
+        encoders = [(self.actor.network_body, ACTOR_LATENTS)]
+        if self.hyperparameters.latent_q_networks:
+            return encoders + [(body, name) for name, body in self.latent_critic_encoders().items()]
         critic = self._critic_body
-        if critic is None or self.dynamics.mode.spec.reuses_heads:
-            # A reused V head reads the source's V latents, not the actor's ones the pairs
-            # hold: V's encoder is bound by the regulariser instead.
-            return [self.actor.network_body]
-        return [self.actor.network_body, critic]
+        if critic is not None and not self.dynamics.mode.spec.reuses_heads:
+            encoders.append((critic, ACTOR_LATENTS))
+        return encoders
 
     def alignment_head_divergence(
         self, latent: torch.Tensor, source_latent: torch.Tensor
