@@ -5,8 +5,9 @@ results folder, which a fresh machine does not have. `mlagents-modelreg experime
 --keep-runs DIR` writes each run that finishes to ``DIR/<scenario>/<run id>``: per behaviour
 the final `.onnx`, the episode log and the TensorBoard events (the run's curve), and the final
 step in `run_logs/training_status.json`; a source also keeps a `checkpoint.pt` with only what
-targets load from it (the dynamics model and the policy; no critic, optimizer states or
-replay buffer: about 1.4 MB for HalfCheetah, not 8) and the `behaviors` section of its
+targets load from it (the dynamics model, the policy, and what the reuse modes load: SAC's
+tuned entropy coefficient, latent statistics, V, target V and Q networks; no optimizer states
+or replay buffer) and the `behaviors` section of its
 `configuration.yaml`, which rebuilds its policy (`mlagents-modelreg inspect`, the
 time-aligned baseline's rollouts); the rest of that file holds this machine's paths, and so
 does ML-Agents' hyperparameters text in the events (alignment_data, transfer_from), which is
@@ -30,11 +31,30 @@ from tensorboard.compat.proto import event_pb2
 from tensorboard.summary.writer.record_writer import RecordWriter
 
 from mlagents_modelreg.research.run_folder import TRAINING_STATUS
-from mlagents_modelreg.trainers.checkpoint import CHECKPOINT_NAME, DYNAMICS_MODULE, POLICY_MODULE
+from mlagents_modelreg.trainers.checkpoint import (
+    CHECKPOINT_NAME,
+    DYNAMICS_MODULE,
+    ENTROPY_COEFFICIENT_MODULE,
+    LATENT_STATISTICS_MODULE,
+    POLICY_MODULE,
+    Q_NETWORK_MODULE,
+    TARGET_VALUE_NETWORK_MODULE,
+    VALUE_NETWORK_MODULE,
+)
 from mlagents_modelreg.trainers.episode_log import EPISODES_FILE
 
 #: The modules of a source checkpoint that its targets read (mlagents_modelreg.trainers.checkpoint).
-KEPT_MODULES = (DYNAMICS_MODULE, POLICY_MODULE)
+#: Before 2026-12-24 (commit 51b36a1) only the first two were kept: targets of such a kept source
+#: start from init_entcoef and cannot load its critics.
+KEPT_MODULES = (
+    DYNAMICS_MODULE,
+    POLICY_MODULE,
+    ENTROPY_COEFFICIENT_MODULE,
+    LATENT_STATISTICS_MODULE,
+    VALUE_NETWORK_MODULE,
+    TARGET_VALUE_NETWORK_MODULE,
+    Q_NETWORK_MODULE,
+)
 #: ML-Agents' record of a run's options, beside its behaviour folders.
 CONFIGURATION = "configuration.yaml"
 

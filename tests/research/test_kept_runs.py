@@ -18,7 +18,16 @@ from mlagents_modelreg.research.experiment import finished
 from mlagents_modelreg.research.inspect_source import load_source_run
 from mlagents_modelreg.research.kept_runs import keep_run, restore_run
 from mlagents_modelreg.research.runs import RunSpec
-from mlagents_modelreg.trainers.checkpoint import DYNAMICS_MODULE, POLICY_MODULE, load_source
+from mlagents_modelreg.trainers.checkpoint import (
+    DYNAMICS_MODULE,
+    ENTROPY_COEFFICIENT_MODULE,
+    LATENT_STATISTICS_MODULE,
+    POLICY_MODULE,
+    Q_NETWORK_MODULE,
+    TARGET_VALUE_NETWORK_MODULE,
+    VALUE_NETWORK_MODULE,
+    load_source,
+)
 
 
 def _write_events(path: Path, machine_path: str) -> None:
@@ -83,7 +92,18 @@ def test_a_kept_source_holds_what_targets_load_and_nothing_of_this_machine(
     assert (described.trainer_type, described.steps) == ("sac_modelreg", 1000)
     original = torch.load(run_dir / "HalfCheetah" / "checkpoint.pt", weights_only=True)
     slim = torch.load(kept / "HalfCheetah" / "checkpoint.pt", weights_only=True)
-    assert set(slim) == {DYNAMICS_MODULE, POLICY_MODULE} < set(original)
+    # The model and policy, and what the reuse modes load (the optimizers' states stay behind).
+    kept_modules = {
+        DYNAMICS_MODULE,
+        POLICY_MODULE,
+        ENTROPY_COEFFICIENT_MODULE,
+        LATENT_STATISTICS_MODULE,
+        VALUE_NETWORK_MODULE,
+        TARGET_VALUE_NETWORK_MODULE,
+        Q_NETWORK_MODULE,
+    }
+    assert set(slim) == kept_modules < set(original)
+    assert not any("optimizer" in key for key in slim)
     source = load_source(str(kept / "HalfCheetah" / "checkpoint.pt"))
     for key, value in original[DYNAMICS_MODULE].items():
         assert torch.equal(source.dynamics_state[key], value), key

@@ -206,3 +206,15 @@ def test_a_resumed_run_goes_on_with_its_q_networks(tmp_path: Path) -> None:
     for mine, theirs in zip(_q_networks(resumed), _q_networks(source), strict=True):
         theirs_state = theirs.state_dict()
         assert all(torch.equal(v, theirs_state[k]) for k, v in mine.state_dict().items())
+
+
+def test_a_source_without_its_entropy_coefficient_says_so_and_starts_at_init_entcoef(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    source, path = _source(tmp_path)
+    slim = {k: v for k, v in torch.load(path, weights_only=True).items() if "entropy" not in k}
+    torch.save(slim, path)
+    with caplog.at_level("WARNING"):
+        target = _target(path, init_entcoef=0.4)
+    assert "holds no entropy coefficient" in caplog.text and "0.4" in caplog.text
+    assert torch.exp(target._log_ent_coef.continuous).item() == pytest.approx(0.4)

@@ -21,6 +21,7 @@ from mlagents.trainers.sac.optimizer_torch import TorchSACOptimizer
 from mlagents.trainers.settings import TrainerSettings
 from mlagents.trainers.torch_entities.action_log_probs import ActionLogProbs
 from mlagents.trainers.torch_entities.utils import ModelUtils
+from mlagents_envs.logging_util import get_logger
 from mlagents_envs.timers import timed
 
 from mlagents_modelreg.method.kickstart import gaussian_kl
@@ -53,6 +54,8 @@ from mlagents_modelreg.trainers.settings import (
 )
 from mlagents_modelreg.trainers.time_aligned import ACTOR_LATENTS
 from mlagents_modelreg.trainers.update_backend import UpdateBackend
+
+logger = get_logger(__name__)
 
 
 @dataclass
@@ -232,11 +235,16 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         loaded too (`reuse_q_heads`).
         """
         hyperparameters = self.hyperparameters
-        if (
-            hyperparameters.reuse_entropy_coefficient
-            and ENTROPY_COEFFICIENT_MODULE in source.modules
-        ):
-            self._log_ent_coef.load_state_dict(source.module_state(ENTROPY_COEFFICIENT_MODULE))
+        if hyperparameters.reuse_entropy_coefficient:
+            if ENTROPY_COEFFICIENT_MODULE in source.modules:
+                self._log_ent_coef.load_state_dict(source.module_state(ENTROPY_COEFFICIENT_MODULE))
+            else:
+                # A kept source from before 2026-12-24 (only the model and the policy kept).
+                logger.warning(
+                    f"transfer source {source.path!r} holds no entropy coefficient "
+                    f"({ENTROPY_COEFFICIENT_MODULE!r}): starting from init_entcoef "
+                    f"{hyperparameters.init_entcoef!r}"
+                )
         heads: list[tuple[str, torch.nn.Module, tuple[str, ...], str]] = []
         if hyperparameters.latent_q_networks and hyperparameters.reuse_q_heads:
             q_prefixes = tuple(
