@@ -71,8 +71,9 @@ class ModeSpec:
         loads_policy_head: Whether the source's policy head is loaded (and frozen).
         pretrains_on_pairs: Whether the encoder is first fitted to `alignment_data`.
         reuses_heads: Whether the source's heads are loaded and trained on: the policy head
-            and action distribution (DQN: the Q head), SAC's tuned entropy coefficient, and
-            V's head where both runs give V a latent (`regularize_critic`).
+            and action distribution (DQN: the Q head), SAC's tuned entropy coefficient, V's
+            head where both runs give V a latent (`regularize_critic`), and Q1's and Q2's
+            heads where both give them one (`latent_q_networks`, modes with pairs only).
     """
 
     summary: str

@@ -94,9 +94,12 @@ def _record_source(
         env.reset()
         name = launcher_behavior(env, run.behavior, launcher, InspectError)
         spec = env.behavior_specs[name]
-        policy, critic_encoders = rebuild_with_critic_encoders(
-            run.checkpoint.path, run.config, run.behavior, spec
-        )
+        try:
+            policy, critic_encoders = rebuild_with_critic_encoders(
+                run.checkpoint.path, run.config, run.behavior, spec
+            )
+        except ValueError as error:
+            raise InspectError(str(error)) from error
         if spec.action_spec.discrete_size:
             settings = (run.config.get("behaviors") or {}).get(run.behavior, {})
             epsilon = (settings.get("hyperparameters") or {}).get("exploration_final_eps", 0.05)

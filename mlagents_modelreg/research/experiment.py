@@ -217,8 +217,8 @@ def _tag(path: Path, node: yaml.Node, what: str) -> str:
     value = _value(node)
     if not isinstance(value, str) or not value.isalnum():
         raise GridError(
-            f"{_where(path, node)}: {what}: expected letters and digits (appended to the "
-            f"method in the target run ids, e.g. 'detached'), got {value!r}"
+            f"{_where(path, node)}: {what}: expected letters and digits (appended to the run "
+            f"ids, e.g. 'detached'), got {value!r}"
         )
     return value
 

@@ -15,6 +15,7 @@ from typing import Any
 import torch
 from mlagents_envs.base_env import ActionTuple, DecisionSteps, TerminalSteps
 
+from mlagents_modelreg.method.networks import latent_value_network
 from mlagents_modelreg.trainers.checkpoint import (
     POLICY_MODULE,
     Q_NETWORK_MODULE,
@@ -70,18 +71,40 @@ def rebuild_with_critic_encoders(
 
     For a sac_modelreg run with `latent_q_networks`: Q1's, Q2's and, with regularize_critic,
     V's, by the names an alignment file keeps their latents under (``q1``, ``q2``,
-    ``value``), loaded from the checkpoint and in eval mode. Any other run: no encoders.
+    ``value``), rebuilt as the optimizer builds them, loaded from the checkpoint and in eval
+    mode (nothing else of the optimizer is built). Any other run: no encoders.
+
+    Raises:
+        ValueError: The checkpoint lacks a critic's module (a kept source from before commit
+            c07fa02 kept only the model and the policy).
     """
     trainer, policy, saved = _rebuilt_trainer_and_policy(checkpoint_path, config, behavior, spec)
-    if not getattr(trainer.hyperparameters, "latent_q_networks", False):
+    hyperparameters = trainer.hyperparameters
+    if not getattr(hyperparameters, "latent_q_networks", False):
         return policy, {}
-    trainer.policy = policy
-    optimizer = trainer.create_optimizer()
-    optimizer.q_network.load_state_dict(saved[Q_NETWORK_MODULE])
-    optimizer._critic.load_state_dict(saved[VALUE_NETWORK_MODULE])
-    encoders = optimizer.latent_critic_encoders()
-    for encoder in encoders.values():
-        encoder.eval()
+    settings = trainer.trainer_settings
+    streams = [signal.value for signal in settings.reward_signals]
+    specs, kwargs = spec.observation_specs, hyperparameters.network_kwargs()
+    actions = spec.action_spec.continuous_size
+    wanted = {
+        "q1": (Q_NETWORK_MODULE, "q1_network.", actions),
+        "q2": (Q_NETWORK_MODULE, "q2_network.", actions),
+    }
+    if hyperparameters.regularize_critic:
+        wanted["value"] = (VALUE_NETWORK_MODULE, "", 0)
+    encoders: dict[str, Any] = {}
+    for name, (module, prefix, action_size) in wanted.items():
+        if module not in saved:
+            raise ValueError(
+                f"{checkpoint_path}: expected module {module!r} (the critics of a source "
+                f"trained with latent_q_networks: true), got only {sorted(saved)}"
+            )
+        network = latent_value_network(
+            streams, specs, settings.network_settings, action_size=action_size, **kwargs
+        )
+        state = {k[len(prefix) :]: v for k, v in saved[module].items() if k.startswith(prefix)}
+        network.load_state_dict(state)
+        encoders[name] = network.network_body.eval()
     return policy, encoders
 
 

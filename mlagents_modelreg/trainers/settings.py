@@ -435,6 +435,24 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
                 f"loads no policy to keep the new one near (only {reusing} do), got "
                 f"{self.kickstart_weight!r}"
             )
+        if self.latent_q_networks and self.policy_head_layers < 1:
+            raise TrainerConfigError(
+                "hyperparameters.policy_head_layers: expected >= 1 with latent_q_networks: "
+                "true (an identity head makes each Q linear in the action), got "
+                f"{self.policy_head_layers!r}"
+            )
+        paired = [m.value for m in Mode if m.spec.reuses_heads and m.spec.pretrains_on_pairs]
+        if (
+            self.latent_q_networks
+            and self.reuse_q_heads
+            and mode.spec.reuses_heads
+            and not mode.spec.pretrains_on_pairs
+        ):
+            raise TrainerConfigError(
+                f"hyperparameters.reuse_q_heads: expected false in mode '{mode.value}', where "
+                "nothing fits the Q encoders to the source's latents before the loaded heads "
+                f"read them (only {paired} do), got true"
+            )
         if self.kickstart_weight > 0 and self.kickstart_steps < 1:
             raise TrainerConfigError(
                 "hyperparameters.kickstart_steps: expected an integer >= 1 with "

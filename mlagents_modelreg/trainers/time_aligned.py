@@ -208,10 +208,13 @@ class AlignmentData:
         """Raises AlignmentDataError unless the file holds the latents of each name."""
         missing = [n for n in names if n != ACTOR_LATENTS and n not in self.critic_latents]
         if missing:
+            needs = ["latent_q_networks: true"]
+            if "value" in missing:
+                needs.append("regularize_critic: true (for 'value')")
             raise AlignmentDataError(
                 f"{path}: expected the source critics' latents {missing} (entries "
                 f"{[_CRITIC_LATENT_PREFIX + n for n in missing]}, which `mlagents-modelreg "
-                "align` records from a source trained with latent_q_networks: true), got "
+                f"align` records from a source trained with {' and '.join(needs)}), got "
                 f"{sorted(self.critic_latents) or 'none'}"
             )
 

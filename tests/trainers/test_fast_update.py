@@ -189,8 +189,9 @@ def _train(optimizer, updates: int, first_seed: int = 0) -> list[dict[str, float
     return stats
 
 
-def _source(tmp_path: Path) -> Path:
-    source = make_optimizer(SPEC, trainer_settings(regularize_critic=True), seed=9)
+def _source(tmp_path: Path, *, latent_q_networks: bool = False) -> Path:
+    settings = trainer_settings(regularize_critic=True, latent_q_networks=latent_q_networks)
+    source = make_optimizer(SPEC, settings, seed=9)
     _train(source, 3)
     return save_checkpoint(source, tmp_path / "src" / "Source", 100)
 
@@ -218,8 +219,9 @@ def _source(tmp_path: Path) -> Path:
     ids=lambda h: h["mode"] + ("-latent-q" if "latent_q_networks" in h else ""),
 )
 def test_fast_sac_update_matches_mlagents_update(tmp_path: Path, hyperparameters) -> None:
-    if hyperparameters["mode"].startswith("transfer"):
-        hyperparameters = {**hyperparameters, "transfer_from": str(_source(tmp_path))}
+    if hyperparameters["mode"] != "learn" and hyperparameters["mode"] != "single":
+        source = _source(tmp_path, latent_q_networks="latent_q_networks" in hyperparameters)
+        hyperparameters = {**hyperparameters, "transfer_from": str(source)}
     reference, fast = _sac_pair(tmp_path, **hyperparameters)
     _assert_close(_parameters(fast), _parameters(reference), atol=0)
     reference_stats, fast_stats = _train(reference, 6), _train(fast, 6)

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from mlagents.trainers.exception import TrainerConfigError
 from trainer_helpers import (
     behavior_spec,
     make_batch,
@@ -42,8 +43,12 @@ def _source(tmp_path: Path, **hyperparameters: object) -> tuple:
 
 
 def _target(path: Path, **hyperparameters: object):
+    """A time_aligned_reuse target (its pre-training on pairs is not run here)."""
     settings = trainer_settings(
-        mode="transfer_reuse", transfer_from=str(path), **{**LATENT_CRITICS, **hyperparameters}
+        mode="time_aligned_reuse",
+        transfer_from=str(path),
+        alignment_data="pairs.npz",
+        **{**LATENT_CRITICS, **hyperparameters},
     )
     return make_optimizer(TARGET_SPEC, settings, seed=1)
 
@@ -211,10 +216,34 @@ def test_a_resumed_run_goes_on_with_its_q_networks(tmp_path: Path) -> None:
 def test_a_source_without_its_entropy_coefficient_says_so_and_starts_at_init_entcoef(
     tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
-    source, path = _source(tmp_path)
+    _, path = _source(tmp_path)
     slim = {k: v for k, v in torch.load(path, weights_only=True).items() if "entropy" not in k}
     torch.save(slim, path)
     with caplog.at_level("WARNING"):
         target = _target(path, init_entcoef=0.4)
     assert "holds no entropy coefficient" in caplog.text and "0.4" in caplog.text
     assert torch.exp(target._log_ent_coef.continuous).item() == pytest.approx(0.4)
+
+
+def test_loaded_q_heads_are_refused_where_nothing_fits_their_encoders() -> None:
+    with pytest.raises(
+        TrainerConfigError,
+        match=r"reuse_q_heads: expected false in mode 'transfer_reuse'.*got true",
+    ):
+        trainer_settings(mode="transfer_reuse", transfer_from="src", **LATENT_CRITICS)
+    assert trainer_settings(
+        mode="transfer_reuse", transfer_from="src", reuse_q_heads=False, **LATENT_CRITICS
+    )
+
+
+def test_an_identity_head_is_refused_as_it_makes_q_linear_in_the_action() -> None:
+    with pytest.raises(
+        TrainerConfigError,
+        match=r"policy_head_layers: expected >= 1 with latent_q_networks: true.*got 0",
+    ):
+        trainer_settings(latent_q_networks=True, policy_head_layers=0)
+
+
+def test_a_file_without_vs_latents_names_regularize_critic() -> None:
+    with pytest.raises(AlignmentDataError, match=r"regularize_critic: true \(for 'value'\)"):
+        _alignment(critics=("q1", "q2")).check_holds("pairs.npz", ["q1", "q2", "value"])

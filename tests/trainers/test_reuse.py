@@ -142,6 +142,16 @@ def test_binding_phase_trains_only_the_encoders(tmp_path: Path) -> None:
     assert stats["Losses/Q1 Loss"] > 0.0 and stats["Losses/Q2 Loss"] > 0.0
 
 
+def test_binding_phase_logs_the_q_losses_as_measured_on_mlagents_update_path_too(
+    tmp_path: Path,
+) -> None:
+    _, path = _source(tmp_path)
+    target = _target(path, binding_warmup_steps=100, update_backend="mlagents")
+    stats = target.update(make_batch(TARGET_SPEC), 16)
+    assert stats["Policy/Warm-up Phase"] == 0.0
+    assert stats["Losses/Q1 Loss"] > 0.0 and stats["Losses/Q2 Loss"] > 0.0
+
+
 def test_critic_warmup_trains_the_critics_but_not_the_policy_head(tmp_path: Path) -> None:
     _, path = _source(tmp_path)
     target = _target(path, binding_warmup_steps=10, critic_warmup_steps=100)

@@ -41,6 +41,7 @@ from mlagents_modelreg.trainers.checkpoint import (
     VALUE_HEAD_PREFIXES,
     VALUE_NETWORK_MODULE,
     SourceCheckpoint,
+    SourceCheckpointError,
     matching_head_state,
 )
 from mlagents_modelreg.trainers.counts import SavedCount
@@ -224,9 +225,10 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         }
 
     def _reuse_source_critic(self, source: SourceCheckpoint) -> None:
-        """Loads the source's tuned entropy coefficient and, where both have a latent, V's head.
+        """Loads the source's tuned entropy coefficient and the critic heads that fit.
 
-        Each as the reuse keys say (`reuse_entropy_coefficient`, `reuse_value_head`).
+        V's where both runs give V a latent, Q1's and Q2's where both give them one; each as
+        the reuse keys say (`reuse_entropy_coefficient`, `reuse_value_head`, `reuse_q_heads`).
 
         The policy head is loaded with the dynamics model (DynamicsRegularizer). Q1 and Q2
         read the raw observations through their own encoders, so nothing of them fits a run
@@ -239,7 +241,8 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             if ENTROPY_COEFFICIENT_MODULE in source.modules:
                 self._log_ent_coef.load_state_dict(source.module_state(ENTROPY_COEFFICIENT_MODULE))
             else:
-                # A kept source from before 2026-12-24 (only the model and the policy kept).
+                # A checkpoint from before 2026-12-18, or a kept source from before commit
+                # c07fa02 (which kept only the model and the policy).
                 logger.warning(
                     f"transfer source {source.path!r} holds no entropy coefficient "
                     f"({ENTROPY_COEFFICIENT_MODULE!r}): starting from init_entcoef "
@@ -259,6 +262,15 @@ class SACModelRegOptimizer(TorchSACOptimizer):
                 (TARGET_VALUE_NETWORK_MODULE, self.target_network),
             ):
                 heads.append((name, network, VALUE_HEAD_PREFIXES, "a value head"))
+        q_latent = "q1_network.network_body.latent_layer.weight"
+        loads_q = bool(heads) and heads[0][0] == Q_NETWORK_MODULE
+        if loads_q and q_latent not in source.module_state(Q_NETWORK_MODULE):
+            # Shapes alone could match a Q head without a latent before it.
+            raise SourceCheckpointError(
+                f"transfer source {source.path!r}: expected Q networks with a latent in "
+                f"{Q_NETWORK_MODULE!r} (a source trained with latent_q_networks: true), got "
+                f"none ({q_latent!r} missing)"
+            )
         for name, network, prefixes, what in heads:
             trained_with = (
                 "latent_q_networks: true" if name == Q_NETWORK_MODULE else "regularize_critic: true"
