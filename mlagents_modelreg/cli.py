@@ -120,6 +120,14 @@ def _parser() -> argparse.ArgumentParser:
         help="only these groups (run ids without -s<seed>, e.g. CartPolePixelsV0-transfer); "
         "the rank tests need the baseline among them",
     )
+    compare.add_argument(
+        "--exclude",
+        nargs="+",
+        default=[],
+        metavar="PATTERN",
+        help="leave out the runs whose ids match one of these shell-style patterns, e.g. "
+        "'CartPolePixelsV0-transfer-s[01]' (a screen's seeds beside a grid's)",
+    )
     compare.add_argument("--title", help="the summary's heading (default: the folder's name)")
     compare.add_argument(
         "--strict",
@@ -409,6 +417,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 early=args.early,
                 also=args.also,
                 two_sided=args.two_sided,
+                exclude=args.exclude,
             )
         except (FileNotFoundError, ReportOptionError, UnreadableDataError) as error:
             print(f"mlagents-modelreg report: {error}", file=sys.stderr)

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import collections
 import csv
+import fnmatch
 import functools
 import math
 import re
@@ -659,6 +660,7 @@ def report(
     early: Optional[float] = None,
     also: Sequence[Path] = (),
     two_sided: bool = False,
+    exclude: Sequence[str] = (),
 ) -> list[Path]:
     """Writes curves.csv, summary.md and curves.png for a results folder.
 
@@ -672,6 +674,8 @@ def report(
     start). The runs of the folders in `also` join those of `results_dir` (e.g. a variant's
     curves beside the committed curves it is compared with). `two_sided` adds a two-sided
     rank test against the baseline (is there any difference, in either direction).
+    `exclude` leaves out the runs whose ids match one of its shell-style patterns (e.g. a
+    screen's seeds beside a grid's of the same group).
 
     Raises:
         FileNotFoundError: The folder does not exist or holds no run with a curve.
@@ -696,6 +700,13 @@ def report(
     if run_ids is not None:
         curves = [c for c in curves if c.run_id.split("/")[0] in run_ids]
         problems = [p for p in problems if p.run_id.split("/")[0] in run_ids]
+    if exclude:
+
+        def excluded(run_id: str) -> bool:
+            return any(fnmatch.fnmatchcase(run_id.split("/")[0], p) for p in exclude)
+
+        curves = [c for c in curves if not excluded(c.run_id)]
+        problems = [p for p in problems if not excluded(p.run_id)]
     if groups is not None:
         problems = [p for p in problems if p.group in groups]
     for problem in problems:

@@ -176,6 +176,15 @@ def test_groups_keep_only_the_groups_asked_for(tmp_path: Path, capsys) -> None:
     assert "Env-single, Env-transfer, Env-variant" in error
 
 
+def test_excluded_runs_are_left_out_of_their_group(tmp_path: Path) -> None:
+    for seed, value in ((0, 50.0), (1, 50.0), (10, 1.0), (11, 3.0)):
+        _episodes(tmp_path, f"Env-variant-s{seed}", [value] * 10)
+    args = ["report", str(tmp_path), "--episodes", "--at", "10", "--out", str(tmp_path / "r")]
+    assert cli.main([*args, "--exclude", "Env-variant-s[01]", "Env-nothing-*"]) == 0
+    summary = (tmp_path / "r" / "summary.md").read_text()
+    assert "| Env-variant | 2 | 2.0 [" in summary
+
+
 def test_a_title_and_a_name_let_reports_share_a_folder(tmp_path: Path) -> None:
     for group, value in (("Env-single", 1.0), ("Env-transfer", 2.0)):
         _episodes(tmp_path, f"{group}-s0", [value] * 10)
