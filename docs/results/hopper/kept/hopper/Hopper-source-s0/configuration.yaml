@@ -36,7 +36,6 @@ behaviors:
       regularize_critic: false
       learn_entropy_coefficient: true
       critic_warmup_steps: 0
-      critics_read_actor_latent: false
       reuse_value_head: true
       reuse_q_heads: true
       reuse_entropy_coefficient: true
