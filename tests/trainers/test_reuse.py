@@ -355,3 +355,17 @@ def test_dqn_distillation_compares_the_loaded_q_head_on_both_latents(tmp_path: P
     at_half = target.alignment_head_divergence(latent, source_latent).item()
     target.hyperparameters.alignment_head_temperature = 5.0
     assert target.alignment_head_divergence(latent, source_latent).item() < at_half
+
+
+def test_a_source_v_without_a_latent_is_refused_even_where_the_head_shapes_match(
+    tmp_path: Path,
+) -> None:
+    """An identity head leaves only V's value heads, whose input (latent 16) matches the
+    hidden size (16) of a V without a latent: the shapes alone would load it."""
+    settings = trainer_settings(latent_size=16, policy_head_layers=0)
+    source = make_optimizer(SOURCE_SPEC, settings, seed=0)
+    path = save_checkpoint(source, tmp_path / "src" / "Source", 100)
+    with pytest.raises(
+        SourceCheckpointError, match=r"'Optimizer:value_network'.*regularize_critic"
+    ):
+        _target(path, latent_size=16, policy_head_layers=0)

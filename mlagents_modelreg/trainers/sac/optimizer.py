@@ -262,15 +262,20 @@ class SACModelRegOptimizer(TorchSACOptimizer):
                 (TARGET_VALUE_NETWORK_MODULE, self.target_network),
             ):
                 heads.append((name, network, VALUE_HEAD_PREFIXES, "a value head"))
-        q_latent = "q1_network.network_body.latent_layer.weight"
-        loads_q = bool(heads) and heads[0][0] == Q_NETWORK_MODULE
-        if loads_q and q_latent not in source.module_state(Q_NETWORK_MODULE):
-            # Shapes alone could match a Q head without a latent before it.
-            raise SourceCheckpointError(
-                f"transfer source {source.path!r}: expected Q networks with a latent in "
-                f"{Q_NETWORK_MODULE!r} (a source trained with latent_q_networks: true), got "
-                f"none ({q_latent!r} missing)"
-            )
+        # Shapes alone could match a head that had no latent before it (e.g. an identity
+        # policy head), so the source's network must have the latent layer too.
+        latent_layers = {
+            Q_NETWORK_MODULE: ("q1_network.network_body.latent_layer.weight", "latent_q_networks"),
+            VALUE_NETWORK_MODULE: ("network_body.latent_layer.weight", "regularize_critic"),
+            TARGET_VALUE_NETWORK_MODULE: ("network_body.latent_layer.weight", "regularize_critic"),
+        }
+        for name, *_ in heads:
+            key, flag = latent_layers[name]
+            if key not in source.module_state(name):
+                raise SourceCheckpointError(
+                    f"transfer source {source.path!r}: expected a network with a latent in "
+                    f"{name!r} (a source trained with {flag}: true), got none ({key!r} missing)"
+                )
         for name, network, prefixes, what in heads:
             trained_with = (
                 "latent_q_networks: true" if name == Q_NETWORK_MODULE else "regularize_critic: true"
