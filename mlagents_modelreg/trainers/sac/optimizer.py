@@ -248,44 +248,53 @@ class SACModelRegOptimizer(TorchSACOptimizer):
                     f"({ENTROPY_COEFFICIENT_MODULE!r}): starting from init_entcoef "
                     f"{hyperparameters.init_entcoef!r}"
                 )
-        heads: list[tuple[str, torch.nn.Module, tuple[str, ...], str]] = []
+        # (module, network, keys of its head, the head in words, the source's latent layer
+        # and the key that gives it one): shapes alone could match a head that had no latent
+        # before it (e.g. an identity policy head), so the latent layer must be there too.
+        heads: list[tuple[str, torch.nn.Module, tuple[str, ...], str, str, str]] = []
         if hyperparameters.latent_q_networks and hyperparameters.reuse_q_heads:
             q_prefixes = tuple(
                 f"{q}.{part}" for q in ("q1_network", "q2_network") for part in VALUE_HEAD_PREFIXES
             )
             heads.append(
-                (Q_NETWORK_MODULE, self.q_network, q_prefixes, "Q1 and Q2 heads on a latent")
+                (
+                    Q_NETWORK_MODULE,
+                    self.q_network,
+                    q_prefixes,
+                    "Q1 and Q2 heads on a latent",
+                    "q1_network.network_body.latent_layer.weight",
+                    "latent_q_networks",
+                )
             )
         if hyperparameters.reuse_value_head and self._critic_body is not None:
             for name, network in (
                 (VALUE_NETWORK_MODULE, self._critic),
                 (TARGET_VALUE_NETWORK_MODULE, self.target_network),
             ):
-                heads.append((name, network, VALUE_HEAD_PREFIXES, "a value head"))
-        # Shapes alone could match a head that had no latent before it (e.g. an identity
-        # policy head), so the source's network must have the latent layer too.
-        latent_layers = {
-            Q_NETWORK_MODULE: ("q1_network.network_body.latent_layer.weight", "latent_q_networks"),
-            VALUE_NETWORK_MODULE: ("network_body.latent_layer.weight", "regularize_critic"),
-            TARGET_VALUE_NETWORK_MODULE: ("network_body.latent_layer.weight", "regularize_critic"),
-        }
-        for name, *_ in heads:
-            key, flag = latent_layers[name]
-            if key not in source.module_state(name):
+                heads.append(
+                    (
+                        name,
+                        network,
+                        VALUE_HEAD_PREFIXES,
+                        "a value head",
+                        "network_body.latent_layer.weight",
+                        "regularize_critic",
+                    )
+                )
+        for name, _, _, _, latent_key, flag in heads:
+            if latent_key not in source.module_state(name):
                 raise SourceCheckpointError(
                     f"transfer source {source.path!r}: expected a network with a latent in "
-                    f"{name!r} (a source trained with {flag}: true), got none ({key!r} missing)"
+                    f"{name!r} (a source trained with {flag}: true), got none "
+                    f"({latent_key!r} missing)"
                 )
-        for name, network, prefixes, what in heads:
-            trained_with = (
-                "latent_q_networks: true" if name == Q_NETWORK_MODULE else "regularize_critic: true"
-            )
+        for name, network, prefixes, what, _, flag in heads:
             head = matching_head_state(
                 source.path,
                 source.module_state(name),
                 network.state_dict(),
                 prefixes,
-                f"{what} in {name!r} (a source trained with {trained_with})",
+                f"{what} in {name!r} (a source trained with {flag}: true)",
             )
             network.load_state_dict(head, strict=False)
 
