@@ -18,8 +18,9 @@ budgets::
         overrides: {detach_next_latent: true}   # hyperparameters of every target run
         source_overrides: {regularizer_weight: 1.0}   # and of every source run
         tag: detached            # appended to the method in the target run ids
-        source_tag: actorq       # appended to "source" in the source run ids (sources that
-                                 # source_overrides train differently from the scenario's own)
+        source_tag: actorq       # appended to "source" in the source run ids; required when
+                                 # source_overrides set more than save_replay_buffer or
+                                 # update_backend (sources trained otherwise)
         summary_freq: 12000      # default: the configs'
         stop_after_episodes: 200 # default: the last report_at for the per-episode scenarios
         target_launcher: variants/slippery/3DBallHard   # default: envs/<target>
@@ -107,6 +108,9 @@ _SCENARIO_KEYS = {
     "target_launcher",
 }
 _SETTINGS = {"sac_modelreg": SACModelRegSettings, "dqn_modelreg": DQNModelRegSettings}
+# source_overrides that change nothing a source learns (what is saved, and which of two
+# equivalent update paths runs): such sources keep the scenario's own run ids.
+_SOURCE_BOOKKEEPING_KEYS = frozenset({"save_replay_buffer", "update_backend"})
 
 
 class GridError(Exception):
@@ -301,6 +305,17 @@ def _scenario(path: Path, key: yaml.Node, node: yaml.Node) -> ScenarioPlan:
     def optional(field: str, default: Any, parse: Callable[[yaml.Node], Any]) -> Any:
         return parse(fields[field][1]) if field in fields else default
 
+    if "source_overrides" in fields and "source_tag" not in fields:
+        overrides_node = fields["source_overrides"][1]
+        given = _value(overrides_node)
+        learned = sorted(set(given) - _SOURCE_BOOKKEEPING_KEYS) if isinstance(given, dict) else []
+        if learned:
+            raise GridError(
+                f"{_where(path, overrides_node)}: scenarios.{name}.source_overrides: expected "
+                f"a source_tag with {learned} (sources trained otherwise need run ids of their "
+                "own, else a finished or kept source of the scenario's own is taken for them), "
+                "got no source_tag"
+            )
     for launcher_key in ("source_launcher", "target_launcher"):
         if launcher_key in fields and "tag" not in fields:
             raise GridError(

@@ -210,13 +210,29 @@ def test_a_results_folder_of_another_grid_is_refused(tmp_path, monkeypatch) -> N
 
 
 def test_source_overrides_reach_the_sources_only(tmp_path: Path) -> None:
-    text = GOOD + "    source_overrides: {regularizer_weight: 1.0}\n"
+    text = GOOD + "    source_overrides: {regularizer_weight: 1.0}\n    source_tag: lambdaone\n"
     (plan,) = load_grid(_grid(tmp_path, text)).scenarios
     sources, targets = plan_runs(plan)
     assert all(s.overrides == {"regularizer_weight": 1.0} for s in sources)
     assert all(t.overrides is None for t in targets)
     with pytest.raises(GridError, match="source_overrides: expected hyperparameters of 3DBall"):
-        load_grid(_grid(tmp_path, GOOD + "    source_overrides: {lambda: 1.0}\n"))
+        load_grid(_grid(tmp_path, GOOD + "    source_overrides: {lambda: 1.0}\n    source_tag: x\n"))
+
+
+def test_source_overrides_that_change_learning_need_a_source_tag(tmp_path: Path) -> None:
+    # Without its own ids a lambda-1 source would be "3DBall-source-s0", and a finished or
+    # kept source of the scenario's own (lambda 0) would be taken for it.
+    text = GOOD + "    source_overrides: {save_replay_buffer: true, regularizer_weight: 1.0}\n"
+    with pytest.raises(
+        GridError,
+        match=r"grid.yaml:\d+: scenarios.3dball.source_overrides: expected a source_tag with "
+        r"\['regularizer_weight'\] .*got no source_tag",
+    ):
+        load_grid(_grid(tmp_path, text))
+    bookkeeping = GOOD + "    source_overrides: {save_replay_buffer: true, update_backend: fast}\n"
+    (plan,) = load_grid(_grid(tmp_path, bookkeeping)).scenarios
+    sources, _ = plan_runs(plan)
+    assert [s.run_id for s in sources] == ["3DBall-source-s0", "3DBall-source-s1"]
 
 
 def test_time_aligned_targets_get_their_sources_pairs_before_they_run(

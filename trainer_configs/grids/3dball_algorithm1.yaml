@@ -17,4 +17,6 @@ scenarios:
     target_steps: 300000
     report_at: [60000, 84000, 96000, 108000, 120000, 240000, 300000]
     source_overrides: {regularizer_weight: 1.0}
+    source_tag: alg1   # run ids of their own: 3DBall-sourcealg1-s*, 3DBallHard-transferalg1-s*,
+    tag: alg1          # as the committed curves in docs/results/3dball/runs are named
     overrides: {detach_next_latent: true}
