@@ -216,7 +216,8 @@ def test_source_overrides_reach_the_sources_only(tmp_path: Path) -> None:
     assert all(s.overrides == {"regularizer_weight": 1.0} for s in sources)
     assert all(t.overrides is None for t in targets)
     with pytest.raises(GridError, match="source_overrides: expected hyperparameters of 3DBall"):
-        load_grid(_grid(tmp_path, GOOD + "    source_overrides: {lambda: 1.0}\n    source_tag: x\n"))
+        unknown = GOOD + "    source_overrides: {lambda: 1.0}\n    source_tag: x\n"
+        load_grid(_grid(tmp_path, unknown))
 
 
 def test_source_overrides_that_change_learning_need_a_source_tag(tmp_path: Path) -> None:
