@@ -56,6 +56,12 @@ def _parser() -> argparse.ArgumentParser:
         "--summary-freq", type=int, help="steps between curve points (default: the configs')"
     )
     parser.add_argument(
+        "--alignment-pairs",
+        type=int,
+        help="pairs each time_aligned target's source records (default: 10%% of the source's "
+        "training steps, the paper's N); kept in a file of their own",
+    )
+    parser.add_argument(
         "--stop-after-episodes",
         type=int,
         help="interrupt each run (sources too) once it has this many episodes (default for the DQN "
@@ -111,6 +117,7 @@ def grid_text(args: argparse.Namespace, overrides: dict[str, Any]) -> str:
         "report_at": list(args.report_at) if args.report_at else None,
         "summary_freq": args.summary_freq,
         "stop_after_episodes": args.stop_after_episodes,
+        "alignment_pairs": args.alignment_pairs,
         "tag": args.tag or None,
         "overrides": overrides or None,
     }

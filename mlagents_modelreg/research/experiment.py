@@ -22,6 +22,8 @@ budgets::
                                  # source_overrides set more than save_replay_buffer or
                                  # update_backend (sources trained otherwise)
         summary_freq: 12000      # default: the configs'
+        alignment_pairs: 20000   # pairs a time_aligned target's `align` records (default: 10%
+                                 # of the source's training steps, the paper's N)
         stop_after_episodes: 200 # default: the last report_at for the per-episode scenarios
         target_launcher: variants/slippery/3DBallHard   # default: envs/<target>
         source_launcher: variants/slippery/3DBall       # default: envs/<source>
@@ -103,6 +105,7 @@ _SCENARIO_KEYS = {
     "tag",
     "source_tag",
     "summary_freq",
+    "alignment_pairs",
     "stop_after_episodes",
     "source_launcher",
     "target_launcher",
@@ -133,6 +136,7 @@ class ScenarioPlan:
     tag: str = ""
     source_tag: str = ""
     summary_freq: Optional[int] = None
+    alignment_pairs: Optional[int] = None
     stop_after_episodes: Optional[int] = None
     source_launcher: Optional[str] = None
     target_launcher: Optional[str] = None
@@ -351,6 +355,11 @@ def _scenario(path: Path, key: yaml.Node, node: yaml.Node) -> ScenarioPlan:
         summary_freq=optional(
             "summary_freq", None, lambda n: _positive(path, n, f"scenarios.{name}.summary_freq")
         ),
+        alignment_pairs=optional(
+            "alignment_pairs",
+            None,
+            lambda n: _positive(path, n, f"scenarios.{name}.alignment_pairs"),
+        ),
         stop_after_episodes=optional(
             "stop_after_episodes",
             None,
@@ -497,12 +506,18 @@ def _is_time_aligned(spec: RunSpec) -> bool:
     return spec.config.endswith(("_time_aligned.yaml", "_time_aligned_reuse.yaml"))
 
 
-def alignment_file(folder: Path, spec: RunSpec) -> Path:
-    """Where a time_aligned target's pairs are kept: in its source run's folder."""
-    return folder / (spec.transfer_from or "") / f"alignment-{spec.env}.npz"
+def alignment_file(folder: Path, spec: RunSpec, pairs: Optional[int] = None) -> Path:
+    """Where a time_aligned target's pairs are kept: in its source run's folder.
+
+    Pairs of a number other than the default (`alignment_pairs`) get a file of their own.
+    """
+    count = "" if pairs is None else f"-{pairs}pairs"
+    return folder / (spec.transfer_from or "") / f"alignment-{spec.env}{count}.npz"
 
 
-def _with_alignment_files(folder: Path, targets: list[RunSpec]) -> list[RunSpec]:
+def _with_alignment_files(
+    folder: Path, targets: list[RunSpec], pairs: Optional[int] = None
+) -> list[RunSpec]:
     """The targets, each time_aligned one pointed at its alignment file (an absolute path).
 
     An `alignment_data` given in the grid's overrides is kept as it is.
@@ -511,7 +526,7 @@ def _with_alignment_files(folder: Path, targets: list[RunSpec]) -> list[RunSpec]
         dataclasses.replace(
             spec,
             overrides={
-                "alignment_data": str(alignment_file(folder, spec).resolve()),
+                "alignment_data": str(alignment_file(folder, spec, pairs).resolve()),
                 **(spec.overrides or {}),
             },
         )
@@ -555,6 +570,7 @@ def _prepare_alignment(
             source_env=str(ENV_DIR / (plan.source_launcher or plan.scenario.source)),
             target_env=str(ENV_DIR / (plan.target_launcher or plan.scenario.target)),
             out=path,
+            pairs=plan.alignment_pairs,
             seed=spec.seed,
         )
     except Exception as error:  # one failed collection must not stop the grid
@@ -987,7 +1003,7 @@ def _run_scenarios(
             source_ids,
             print_once,
         )
-        targets = _with_alignment_files(folder, targets)
+        targets = _with_alignment_files(folder, targets, plan.alignment_pairs)
         # One pool for sources and targets: a target starts once its own source is done.
         prepare = functools.partial(
             _prepare_alignment, plan, folder, every_source, print_line=print_line

@@ -245,7 +245,10 @@ def test_time_aligned_targets_get_their_sources_pairs_before_they_run(
     fake = FakeRuns({}).install(monkeypatch)
     written: list[tuple[str, int]] = []
 
-    def write_alignment(source: str, *, source_env, target_env, out: Path, seed: int) -> str:
+    def write_alignment(
+        source: str, *, source_env, target_env, out: Path, pairs: int | None, seed: int
+    ) -> str:
+        assert pairs is None  # the default: 10% of the source's steps
         assert Path(source).name == f"3DBall-source-s{seed}" and Path(source).is_dir()
         assert Path(source_env).name == "3DBall" and Path(target_env).name == "3DBallHard"
         out.write_bytes(b"pairs")
@@ -268,6 +271,28 @@ def test_time_aligned_targets_get_their_sources_pairs_before_they_run(
     written.clear()
     run_grid(grid, results, print_line=lambda _: None, run_reports=False)
     assert written == []
+
+
+def test_alignment_pairs_are_recorded_in_that_number_into_a_file_of_their_own(
+    tmp_path, monkeypatch
+) -> None:
+    from mlagents_modelreg.research import alignment_rollouts
+
+    text = GOOD.replace("[transfer, single]", "[time_aligned]") + "    alignment_pairs: 5000\n"
+    grid = load_grid(_grid(tmp_path, text))
+    FakeRuns({}).install(monkeypatch)
+    asked: list[tuple[str, int]] = []
+
+    def write_alignment(source: str, *, out: Path, pairs: int, **_: Any) -> str:
+        out.write_bytes(b"pairs")
+        asked.append((out.name, pairs))
+        return "wrote it"
+
+    monkeypatch.setattr(alignment_rollouts, "write_alignment", write_alignment)
+    run_grid(grid, tmp_path / "results", **QUIET)
+    assert asked == [("alignment-3DBallHard-5000pairs.npz", 5000)] * 2
+    with pytest.raises(GridError, match=r"alignment_pairs: expected an integer >= 1, got 0"):
+        load_grid(_grid(tmp_path, GOOD + "    alignment_pairs: 0\n"))
 
 
 def test_finished_runs_curves_are_written_for_committing(tmp_path, monkeypatch) -> None:

@@ -33,6 +33,8 @@ def test_the_flags_become_a_grid_with_the_variants_run_ids(tmp_path: Path) -> No
             "5000",
             "--summary-freq",
             "1000",
+            "--alignment-pairs",
+            "20000",
         ]
     )
     path = tmp_path / "grid.yaml"
@@ -49,6 +51,7 @@ def test_the_flags_become_a_grid_with_the_variants_run_ids(tmp_path: Path) -> No
     assert sources[0].overrides == {"update_backend": "mlagents"}
     assert {t.max_steps for t in targets} == {5000}
     assert {s.summary_freq for s in sources + targets} == {1000}
+    assert plan.alignment_pairs == 20000
 
 
 def _curve(folder: Path, run_id: str, value: float) -> None:
