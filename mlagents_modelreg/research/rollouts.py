@@ -15,11 +15,11 @@ from typing import Any
 import torch
 from mlagents_envs.base_env import ActionTuple, DecisionSteps, TerminalSteps
 
-from mlagents_modelreg.method.networks import latent_value_network
-from mlagents_modelreg.trainers.checkpoint import (
-    POLICY_MODULE,
-    Q_NETWORK_MODULE,
-    VALUE_NETWORK_MODULE,
+from mlagents_modelreg.trainers.checkpoint import POLICY_MODULE
+from mlagents_modelreg.trainers.sac.optimizer import (
+    LATENT_CRITICS,
+    latent_critic_names,
+    new_latent_critic,
 )
 
 #: Chooses the actions of one environment step: (step index, decision steps) -> actions.
@@ -84,24 +84,15 @@ def rebuild_with_critic_encoders(
         return policy, {}
     settings = trainer.trainer_settings
     streams = [signal.value for signal in settings.reward_signals]
-    specs, kwargs = spec.observation_specs, hyperparameters.network_kwargs()
-    actions = spec.action_spec.continuous_size
-    wanted = {
-        "q1": (Q_NETWORK_MODULE, "q1_network.", actions),
-        "q2": (Q_NETWORK_MODULE, "q2_network.", actions),
-    }
-    if hyperparameters.regularize_critic:
-        wanted["value"] = (VALUE_NETWORK_MODULE, "", 0)
     encoders: dict[str, Any] = {}
-    for name, (module, prefix, action_size) in wanted.items():
+    for name in latent_critic_names(hyperparameters):
+        module, prefix, _ = LATENT_CRITICS[name]
         if module not in saved:
             raise ValueError(
                 f"{checkpoint_path}: expected module {module!r} (the critics of a source "
                 f"trained with latent_q_networks: true), got only {sorted(saved)}"
             )
-        network = latent_value_network(
-            streams, specs, settings.network_settings, action_size=action_size, **kwargs
-        )
+        network = new_latent_critic(name, hyperparameters, streams, spec, settings.network_settings)
         state = {k[len(prefix) :]: v for k, v in saved[module].items() if k.startswith(prefix)}
         network.load_state_dict(state)
         encoders[name] = network.network_body.eval()

@@ -18,9 +18,11 @@ from mlagents.trainers.buffer import AgentBuffer
 from mlagents.trainers.exception import UnityTrainerException
 from mlagents.trainers.policy.torch_policy import TorchPolicy
 from mlagents.trainers.sac.optimizer_torch import TorchSACOptimizer
-from mlagents.trainers.settings import TrainerSettings
+from mlagents.trainers.settings import NetworkSettings, TrainerSettings
 from mlagents.trainers.torch_entities.action_log_probs import ActionLogProbs
+from mlagents.trainers.torch_entities.networks import ValueNetwork
 from mlagents.trainers.torch_entities.utils import ModelUtils
+from mlagents_envs.base_env import BehaviorSpec
 from mlagents_envs.logging_util import get_logger
 from mlagents_envs.timers import timed
 
@@ -57,6 +59,43 @@ from mlagents_modelreg.trainers.time_aligned import ACTOR_LATENTS
 from mlagents_modelreg.trainers.update_backend import UpdateBackend
 
 logger = get_logger(__name__)
+
+#: The critics that can have a latent of their own, by the name their latents go under: the
+#: checkpoint module and key prefix of each, and whether it reads the action after the latent.
+LATENT_CRITICS: dict[str, tuple[str, str, bool]] = {
+    "value": (VALUE_NETWORK_MODULE, "", False),
+    "q1": (Q_NETWORK_MODULE, "q1_network.", True),
+    "q2": (Q_NETWORK_MODULE, "q2_network.", True),
+}
+
+
+def latent_critic_names(hyperparameters: SACModelRegSettings) -> list[str]:
+    """The critics a run gives a latent: ``value`` (regularize_critic), ``q1``, ``q2``
+    (latent_q_networks)."""
+    names = ["value"] if hyperparameters.regularize_critic else []
+    return names + (["q1", "q2"] if hyperparameters.latent_q_networks else [])
+
+
+def new_latent_critic(
+    name: str,
+    hyperparameters: SACModelRegSettings,
+    stream_names: list[str],
+    behavior_spec: BehaviorSpec,
+    network_settings: NetworkSettings,
+) -> ValueNetwork:
+    """A new critic `name` (of LATENT_CRITICS) with a latent, as a run of these settings has.
+
+    The optimizer builds its critics with it, and `align` rebuilds a source's to read their
+    latents (research.rollouts), so that both build the same networks.
+    """
+    _, _, reads_action = LATENT_CRITICS[name]
+    return latent_value_network(
+        stream_names,
+        behavior_spec.observation_specs,
+        network_settings,
+        action_size=behavior_spec.action_spec.continuous_size if reads_action else 0,
+        **hyperparameters.network_kwargs(),
+    )
 
 
 @dataclass
@@ -188,22 +227,23 @@ class SACModelRegOptimizer(TorchSACOptimizer):
 
         Done before anything uses the networks; SAC's value optimizer is made again over them.
         """
-        stream_names = list(self.reward_signals.keys())
-        specs = self.policy.behavior_spec.observation_specs
-        settings = self.policy.network_settings
-        kwargs = hyperparameters.network_kwargs()
+
+        def build(name: str) -> ValueNetwork:
+            return new_latent_critic(
+                name,
+                hyperparameters,
+                list(self.reward_signals.keys()),
+                self.policy.behavior_spec,
+                self.policy.network_settings,
+            )
+
         if hyperparameters.regularize_critic:
-            self._critic = latent_value_network(stream_names, specs, settings, **kwargs)
-            self.target_network = latent_value_network(stream_names, specs, settings, **kwargs)
+            self._critic = build("value")
+            self.target_network = build("value")
             ModelUtils.soft_update(self._critic, self.target_network, 1.0)
         if hyperparameters.latent_q_networks:
-            action_size = self.policy.behavior_spec.action_spec.continuous_size
-            self.q_network.q1_network = latent_value_network(
-                stream_names, specs, settings, action_size=action_size, **kwargs
-            )
-            self.q_network.q2_network = latent_value_network(
-                stream_names, specs, settings, action_size=action_size, **kwargs
-            )
+            self.q_network.q1_network = build("q1")
+            self.q_network.q2_network = build("q2")
         self.value_optimizer = torch.optim.Adam(
             list(self.q_network.parameters()) + list(self._critic.parameters()),
             lr=hyperparameters.learning_rate,
