@@ -134,6 +134,15 @@ class ModelRegFields:
             learner's losses are left out), so that the new encoder is bound to the frozen
             model before it learns from rewards (beyond the paper; regularised modes only; 0
             turns it off).
+        kickstart_weight: Modes that reuse the source's heads: weight of the KL divergence
+            from the policy as it was when full training began (after the warm-ups) to the
+            policy being trained, on the batch's observations, added to the loss
+            (kickstarting, Schmitt et al. 2018; beyond the paper). SAC: KL of the policy's
+            Gaussians, added to the policy loss; DQN: KL of the softened Q-values
+            (`kickstart_temperature`), added to the TD loss. It falls linearly to 0 over
+            `kickstart_steps`. 0 turns it off.
+        kickstart_steps: Steps over which `kickstart_weight` falls to 0 (counted in updates,
+            as the warm-ups); at least 1 when `kickstart_weight` is set.
         update_backend: "fast" (the default): ML-Agents' losses in the same order on the
             fastest matrix multiply of the machine, fused Adam and without the passes whose
             results ML-Agents throws away; numbers differ by rounding only, and learning
@@ -213,6 +222,13 @@ class ModelRegFields:
     binding_warmup_steps: Integer = attr.ib(
         default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
     )
+    kickstart_weight: Number = attr.ib(
+        default=0.0,
+        validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a finite number >= 0"),
+    )
+    kickstart_steps: Integer = attr.ib(
+        default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
+    )
     update_backend: Text = attr.ib(
         default="fast",
         validator=_expect(lambda v: v in UPDATE_BACKENDS, f"one of {UPDATE_BACKENDS}"),
@@ -232,6 +248,18 @@ class ModelRegFields:
             )
         mode = Mode(self.mode)
         self._check_binding_keys(mode)
+        if self.kickstart_weight > 0 and not mode.spec.reuses_heads:
+            reusing = [m.value for m in Mode if m.spec.reuses_heads]
+            raise TrainerConfigError(
+                f"hyperparameters.kickstart_weight: expected 0 in mode '{mode.value}', which "
+                f"loads no policy to keep the new one near (only {reusing} do), got "
+                f"{self.kickstart_weight!r}"
+            )
+        if self.kickstart_weight > 0 and self.kickstart_steps < 1:
+            raise TrainerConfigError(
+                "hyperparameters.kickstart_steps: expected an integer >= 1 with "
+                f"kickstart_weight {self.kickstart_weight!r}, got {self.kickstart_steps!r}"
+            )
         if mode.spec.pretrains_on_pairs and self.alignment_data is None:
             raise TrainerConfigError(
                 "hyperparameters.alignment_data: expected the alignment file that "
@@ -301,6 +329,14 @@ class ModelRegFields:
         """
         steps_per_update = float(getattr(self, "steps_per_update"))  # noqa: B009 - the base's
         return self.phase_at(int(updates_made * steps_per_update))
+
+    def kickstart_weight_after(self, updates_made: int) -> float:
+        """The kickstarting weight of an update, counted as phase_of_update counts."""
+        steps = updates_made * float(getattr(self, "steps_per_update"))  # noqa: B009
+        warmups = self.binding_warmup_steps + self.critic_warmup_length
+        return kickstart_weight_at(
+            max(0.0, steps - warmups), self.kickstart_weight, self.kickstart_steps
+        )
 
     def phase_at(self, step: int) -> str:
         """The training phase at a step: BINDING_PHASE, CRITIC_WARMUP_PHASE or FULL_PHASE."""
@@ -376,12 +412,6 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
         reuse_entropy_coefficient: Modes that reuse the source's heads: also start from the
             source's tuned entropy coefficient (true), or from `init_entcoef` (false). No
             effect in the other modes.
-        kickstart_weight: Modes that reuse the source's heads: weight of the KL divergence
-            from the policy as it was when full training began (after the warm-ups) to the
-            policy being trained, added to the policy loss (kickstarting, Schmitt et al. 2018;
-            beyond the paper); it falls linearly to 0 over `kickstart_steps`. 0 turns it off.
-        kickstart_steps: Steps over which `kickstart_weight` falls to 0 (counted in updates,
-            as the warm-ups); at least 1 when `kickstart_weight` is set.
     """
 
     stable_encoder_interval: Integer = attr.ib(
@@ -411,13 +441,6 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
     reuse_entropy_coefficient: Flag = attr.ib(
         default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
     )
-    kickstart_weight: Number = attr.ib(
-        default=0.0,
-        validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a finite number >= 0"),
-    )
-    kickstart_steps: Integer = attr.ib(
-        default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
-    )
 
     def __attrs_post_init__(self) -> None:
         ModelRegFields.__attrs_post_init__(self)
@@ -428,12 +451,6 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
                 f"hyperparameters.critic_warmup_steps: expected 0 in mode '{mode.value}', "
                 f"which loads no policy to warm the critics up for (only {reusing} do), got "
                 f"{self.critic_warmup_steps!r}"
-            )
-        if self.kickstart_weight > 0 and not mode.spec.reuses_heads:
-            raise TrainerConfigError(
-                f"hyperparameters.kickstart_weight: expected 0 in mode '{mode.value}', which "
-                f"loads no policy to keep the new one near (only {reusing} do), got "
-                f"{self.kickstart_weight!r}"
             )
         if self.latent_q_networks and self.policy_head_layers < 1:
             raise TrainerConfigError(
@@ -453,19 +470,6 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
                 "nothing fits the Q encoders to the source's latents before the loaded heads "
                 f"read them (only {paired} do), got true"
             )
-        if self.kickstart_weight > 0 and self.kickstart_steps < 1:
-            raise TrainerConfigError(
-                "hyperparameters.kickstart_steps: expected an integer >= 1 with "
-                f"kickstart_weight {self.kickstart_weight!r}, got {self.kickstart_steps!r}"
-            )
-
-    def kickstart_weight_after(self, updates_made: int) -> float:
-        """The kickstarting weight of an update, counted as phase_of_update counts."""
-        steps = updates_made * float(self.steps_per_update)
-        warmups = self.binding_warmup_steps + self.critic_warmup_steps
-        return kickstart_weight_at(
-            max(0.0, steps - warmups), self.kickstart_weight, self.kickstart_steps
-        )
 
     @property
     def critic_warmup_length(self) -> int:
@@ -525,6 +529,8 @@ class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
         alignment_head_temperature: With `alignment_head_weight`: the temperature T of the
             softened Q-values softmax(Q / T) whose KL the distillation takes (Rusu et al.
             2016: 0.01; small T goes after the greedy action, not the Q-values' level).
+        kickstart_temperature: With `kickstart_weight`: the temperature T of the softened
+            Q-values whose KL kickstarting takes (as `alignment_head_temperature`).
     """
 
     model_loss: Text = attr.ib(
@@ -548,6 +554,10 @@ class DQNModelRegSettings(OffPolicyHyperparamSettings, ModelRegFields):
         default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
     )
     alignment_head_temperature: Number = attr.ib(
+        default=0.01,
+        validator=_expect(lambda v: _is_finite_number(v) and v > 0, "a finite number > 0"),
+    )
+    kickstart_temperature: Number = attr.ib(
         default=0.01,
         validator=_expect(lambda v: _is_finite_number(v) and v > 0, "a finite number > 0"),
     )

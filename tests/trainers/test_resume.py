@@ -489,3 +489,27 @@ def test_a_stop_between_checkpoint_and_replay_buffer_is_said_on_resume(
         )
     assert resumed.update_buffer.saved_at_step == 50
     assert "replay buffer was saved at step 50, the checkpoint at step 70" in caplog.text
+
+
+def test_dqn_kickstarting_resumes_with_its_teacher_not_a_new_one(tmp_path: Path) -> None:
+    source_spec = behavior_spec((4,), discrete_branches=(3,))
+    source = make_dqn_optimizer(source_spec, dqn_settings())
+    path = save_checkpoint(source, tmp_path / "src" / "Source", 100)
+    reuse = {
+        "mode": "transfer_reuse",
+        "transfer_from": str(path),
+        "kickstart_weight": 1.0,
+        "kickstart_steps": 1000,
+    }
+    trainer = _started_trainer("dqn_modelreg", tmp_path / "run", load=False, **reuse)
+    assert _updates_until(trainer, 35) == 7  # the teacher is taken at the first of them
+    teacher = {k: v.clone() for k, v in trainer.optimizer.kickstart_teacher.state_dict().items()}
+    moved = trainer.optimizer.q_network.state_dict()
+    assert any(not torch.equal(moved[k], v) for k, v in teacher.items())
+    _checkpoint(trainer, 35)
+
+    resumed = _started_trainer("dqn_modelreg", tmp_path / "run", load=True, **reuse)
+    assert resumed.optimizer.update_count.value == 7
+    _updates_until(resumed, 50)
+    kept = resumed.optimizer.kickstart_teacher.state_dict()
+    assert all(torch.equal(kept[k], v) for k, v in teacher.items())

@@ -5,8 +5,10 @@ from __future__ import annotations
 import copy
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
+from mlagents.trainers.trajectory import ObsUtil
 from trainer_helpers import (
     behavior_spec,
     dqn_settings,
@@ -293,11 +295,76 @@ def test_kickstarting_keeps_the_policy_near_the_one_full_training_began_with(
     assert KICKSTART_TEACHER_MODULE in target.get_modules()
 
 
+def _dqn_source(tmp_path: Path) -> Path:
+    spec = behavior_spec((4,), discrete_branches=(3,))
+    source = make_dqn_optimizer(spec, dqn_settings())
+    for index in range(3):
+        source.update(make_batch(spec, seed=index), 16)
+    return save_checkpoint(source, tmp_path / "src" / "Source", 100)
+
+
+DQN_TARGET_SPEC = behavior_spec((12,), discrete_branches=(3,))
+
+
+def _dqn_target(path: Path, **hyperparameters: object):
+    settings = dqn_settings(mode="transfer_reuse", transfer_from=str(path), **hyperparameters)
+    return make_dqn_optimizer(DQN_TARGET_SPEC, settings, seed=1)
+
+
+def test_dqn_kickstarting_keeps_the_q_network_near_the_one_full_training_began_with(
+    tmp_path: Path,
+) -> None:
+    target = _dqn_target(
+        _dqn_source(tmp_path), binding_warmup_steps=2, kickstart_weight=1.0, kickstart_steps=100
+    )
+    for index in range(2):  # the binding warm-up: the teacher is not taken yet
+        stats = target.update(make_batch(DQN_TARGET_SPEC, seed=index), 16)
+        assert "Losses/Kickstart KL" not in stats
+    q_network_at_start = _snapshot(target.q_network)
+    stats = target.update(make_batch(DQN_TARGET_SPEC, seed=2), 16)
+    teacher = _snapshot(target.kickstart_teacher)
+    assert all(torch.equal(teacher[key], value) for key, value in q_network_at_start.items())
+    assert stats["Losses/Kickstart KL"] == pytest.approx(0.0, abs=1e-6)
+    assert stats["Policy/Kickstart Weight"] == pytest.approx(1.0)
+    stats = target.update(make_batch(DQN_TARGET_SPEC, seed=3), 16)
+    assert stats["Losses/Kickstart KL"] > 0  # the Q-network moved, the teacher did not
+    assert _changed(teacher, target.kickstart_teacher) == set()
+    assert not any(p.requires_grad for p in target.kickstart_teacher.parameters())
+    assert target.get_modules()[KICKSTART_TEACHER_MODULE] is target.kickstart_teacher
+
+
+def test_dqn_kickstarting_holds_the_action_ranking_that_td_learning_moves_away_from(
+    tmp_path: Path,
+) -> None:
+    from mlagents_modelreg.method.kickstart import softened_q_kl
+
+    path = _dqn_source(tmp_path)
+    batches = [make_batch(DQN_TARGET_SPEC, seed=index) for index in range(30)]
+    divergences = {}
+    for weight in (0.0, 50.0):
+        target = _dqn_target(path, kickstart_weight=weight, kickstart_steps=1000)
+        start = copy.deepcopy(target.q_network).eval()
+        for batch in batches:
+            target.update(batch, 16)
+        observations = [torch.as_tensor(np.stack(batches[0][ObsUtil.get_name_at(0)]))]
+        with torch.no_grad():
+            divergences[weight] = softened_q_kl(
+                start.latent_and_q(observations)[1],
+                target.q_network.latent_and_q(observations)[1],
+                0.01,
+            ).item()
+    assert divergences[50.0] < 0.5 * divergences[0.0], divergences
+
+
 def test_kickstarting_is_refused_without_a_reused_policy_or_a_schedule() -> None:
     from mlagents.trainers.exception import TrainerConfigError
 
     with pytest.raises(TrainerConfigError, match="kickstart_weight: expected 0 in mode 'single'"):
         trainer_settings(mode="single", kickstart_weight=1.0, kickstart_steps=10)
+    with pytest.raises(TrainerConfigError, match="kickstart_weight: expected 0 in mode 'transfer'"):
+        dqn_settings(mode="transfer", transfer_from="src", kickstart_weight=1.0, kickstart_steps=9)
+    with pytest.raises(TrainerConfigError, match="kickstart_temperature: expected a finite number"):
+        dqn_settings(kickstart_temperature=0.0)
     with pytest.raises(TrainerConfigError, match="kickstart_steps: expected an integer >= 1"):
         trainer_settings(mode="transfer_reuse", transfer_from="src", kickstart_weight=1.0)
 

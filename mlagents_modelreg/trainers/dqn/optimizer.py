@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import copy
-from typing import cast
+from typing import Optional, cast
 
 import torch
 from mlagents.trainers.buffer import AgentBuffer, RewardSignalUtil
@@ -21,13 +21,14 @@ from mlagents_modelreg.method.regularizer import regularized_loss
 from mlagents_modelreg.trainers import multistep
 from mlagents_modelreg.trainers.checkpoint import (
     EPISODE_COUNT_MODULE,
+    KICKSTART_TEACHER_MODULE,
     REWARD_SIGNAL_UPDATE_COUNT_MODULE,
     UPDATE_COUNT_MODULE,
 )
 from mlagents_modelreg.trainers.counts import SavedCount
 from mlagents_modelreg.trainers.dynamics import DynamicsRegularizer, TransitionBatch
 from mlagents_modelreg.trainers.replay import PrioritizedMiniBatch
-from mlagents_modelreg.trainers.settings import BINDING_PHASE, DQNModelRegSettings
+from mlagents_modelreg.trainers.settings import BINDING_PHASE, FULL_PHASE, DQNModelRegSettings
 from mlagents_modelreg.trainers.time_aligned import ACTOR_LATENTS
 from mlagents_modelreg.trainers.update_backend import UpdateBackend
 
@@ -127,6 +128,11 @@ class DQNModelRegOptimizer(TorchOptimizer):
         )
         if self.dynamics.mode.spec.reuses_heads:
             self.copy_to_target()  # the target network bootstraps with the loaded Q head too
+        #: Kickstarting's teacher: the Q-network as it was when full training began (a frozen
+        #: copy, taken again at that update; checkpointed so that a resumed run keeps it).
+        self.kickstart_teacher: Optional[ModelRegQNetwork] = None
+        if self.hyperparameters.kickstart_weight > 0:
+            self.kickstart_teacher = copy.deepcopy(self.q_network).requires_grad_(False).eval()
         self.q_optimizer = torch.optim.Adam(
             [p for p in self.q_network.parameters() if p.requires_grad],
             lr=self.hyperparameters.learning_rate,
@@ -144,7 +150,10 @@ class DQNModelRegOptimizer(TorchOptimizer):
         self.backend = UpdateBackend.for_trainer(
             self.hyperparameters, policy.network_settings.hidden_units
         )
-        self.backend.route([self.q_network, self.target_network, self.dynamics.model])
+        self.backend.route(
+            [self.q_network, self.target_network, self.dynamics.model]
+            + ([self.kickstart_teacher] if self.kickstart_teacher is not None else [])
+        )
 
     @property
     def critic(self) -> ModelRegQNetwork:
@@ -253,7 +262,9 @@ class DQNModelRegOptimizer(TorchOptimizer):
         step = self.policy.get_current_step()
         weight = self.dynamics.weight_at(step)
         moment_loss = self.dynamics.moment_loss(latent)
-        binding = self.hyperparameters.phase_of_update(self.update_count.value) == BINDING_PHASE
+        phase = self.hyperparameters.phase_of_update(self.update_count.value)
+        binding = phase == BINDING_PHASE
+        kickstart_weight, kickstart_loss = self._kickstart(phase, observations, q_current)
         # While binding, the regulariser alone trains the encoder: the TD loss is left out.
         loss = regularized_loss(
             td_loss * 0.0 if binding else td_loss,
@@ -262,6 +273,8 @@ class DQNModelRegOptimizer(TorchOptimizer):
             moment_loss=moment_loss,
             moment_weight=self.dynamics.moment_weight,
         )
+        if kickstart_loss is not None:
+            loss = loss + kickstart_weight * kickstart_loss
 
         learning_rate = self.decay_learning_rate.get_value(self.policy.get_current_step())
         ModelUtils.update_learning_rate(self.q_optimizer, learning_rate)
@@ -300,7 +313,33 @@ class DQNModelRegOptimizer(TorchOptimizer):
         )
         if self.hyperparameters.binding_warmup_steps > 0:
             stats["Policy/Binding Phase"] = float(binding)
+        if kickstart_loss is not None:
+            stats["Losses/Kickstart KL"] = kickstart_loss.item()
+            stats["Policy/Kickstart Weight"] = kickstart_weight
         return stats
+
+    def _kickstart(
+        self, phase: str, observations: list[torch.Tensor], q_values: torch.Tensor
+    ) -> tuple[float, Optional[torch.Tensor]]:
+        """Kickstarting's weight and KL(teacher || Q-network) of this update (None: none).
+
+        The teacher is taken at the first update of full training (after the binding
+        warm-up); the KL is that of the softened Q-values (`kickstart_temperature`) on the
+        batch's observations, the teacher's with BatchNorm's running statistics.
+        """
+        teacher = self.kickstart_teacher
+        if teacher is None or phase != FULL_PHASE:
+            return 0.0, None
+        updates = self.update_count.value
+        if updates == 0 or self.hyperparameters.phase_of_update(updates - 1) != FULL_PHASE:
+            teacher.load_state_dict(self.q_network.state_dict())
+        weight = self.hyperparameters.kickstart_weight_after(updates)
+        if weight <= 0:
+            return 0.0, None
+        with torch.no_grad():
+            _, teacher_q = teacher.latent_and_q(observations)
+        divergence = softened_q_kl(teacher_q, q_values, self.hyperparameters.kickstart_temperature)
+        return weight, divergence
 
     def time_aligned_encoders(self) -> list[tuple[LatentNetworkBody, str]]:
         """The encoders that mode time_aligned pre-trains, each with the latents it is fitted
@@ -373,6 +412,8 @@ class DQNModelRegOptimizer(TorchOptimizer):
             EPISODE_COUNT_MODULE: self.episode_count,
             REWARD_SIGNAL_UPDATE_COUNT_MODULE: self.reward_signal_update_count,
         }
+        if self.kickstart_teacher is not None:
+            modules[KICKSTART_TEACHER_MODULE] = self.kickstart_teacher
         modules.update(self.dynamics.modules())
         for reward_provider in self.reward_signals.values():
             modules.update(reward_provider.get_modules())
