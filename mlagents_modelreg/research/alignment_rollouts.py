@@ -39,7 +39,7 @@ from mlagents_modelreg.research.rollouts import (
     rebuild_with_critic_encoders,
     step_through,
 )
-from mlagents_modelreg.trainers.time_aligned import ACTOR_LATENTS, AlignmentData
+from mlagents_modelreg.trainers.time_aligned import ACTOR_LATENTS, AlignmentData, indistinct_pairs
 
 #: Share of the source's training steps that the paper records as trajectories (N = 10%).
 DEFAULT_SHARE = 0.1
@@ -277,6 +277,8 @@ def write_alignment(
     out.parent.mkdir(parents=True, exist_ok=True)
     data.save(out)
     meta = data.meta
+    share, least = indistinct_pairs(data.observations, data.source_latents)
+    centred = data.source_latents - data.source_latents.mean(axis=0, keepdims=True)
     return "\n".join(
         [
             f"source: {run.checkpoint.path} ({run.behavior}, {run.steps} steps trained)",
@@ -286,6 +288,10 @@ def write_alignment(
             f"(asked for {meta['requested_pairs']}); {meta['mismatched_steps']} steps whose "
             f"agents differed from the source's, {meta['reward_mismatched_steps']} whose "
             "rewards did (both 0 when the two environments went through the same states)",
+            f"{share:.1%} of the pairs share their target observation with another pair: no "
+            f"encoder fits them below L_align {least:.5f} (the mean source latent gives "
+            f"{float(np.mean(centred**2)):.5f}; near it, the new observations do not tell "
+            "apart the states the source tells apart)",
             f"wrote {out} ({out.stat().st_size / 2**20:.1f} MiB)",
         ]
     )

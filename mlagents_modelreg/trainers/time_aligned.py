@@ -21,6 +21,7 @@ No ML-Agents import: the trainers and the tests use this module as is.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import zipfile
 from collections.abc import Callable, Iterator, Sequence
@@ -241,6 +242,10 @@ class AlignmentResult:
         mean_latent_loss: L_align of an encoder that gives every observation the mean source
             latent: the scale to read the losses against (a loss well below it means the
             encoder tells the observations apart as the source does).
+        least_loss: The least L_align any encoder can reach on these pairs (see
+            :func:`indistinct_pairs`): above 0 where pairs with the same target observation
+            have different source latents.
+        indistinct_share: Share of the pairs whose target observation another pair has too.
         head_losses: The head's divergence of each batch (policy distillation), in order;
             empty without it (the batch's loss is L_align + head_weight * divergence).
     """
@@ -249,6 +254,8 @@ class AlignmentResult:
     pairs: int
     mean_latent_loss: float = float("nan")
     head_losses: list[float] = field(default_factory=list)
+    least_loss: float = float("nan")
+    indistinct_share: float = float("nan")
 
     def summary(self) -> dict[str, Any]:
         """First, last and every hundredth loss (what a run writes to alignment.json)."""
@@ -256,6 +263,8 @@ class AlignmentResult:
             "pairs": self.pairs,
             "epochs": len(self.losses),
             "mean_latent_loss": self.mean_latent_loss,
+            "least_loss": self.least_loss,
+            "indistinct_share": self.indistinct_share,
             "first_loss": self.losses[0] if self.losses else None,
             "last_loss": self.losses[-1] if self.losses else None,
             "loss_every_100": _every_hundredth(self.losses),
@@ -265,6 +274,40 @@ class AlignmentResult:
             summary["last_head_loss"] = self.head_losses[-1]
             summary["head_loss_every_100"] = _every_hundredth(self.head_losses)
         return summary
+
+
+def indistinct_pairs(
+    observations: Sequence[np.ndarray], latents: np.ndarray
+) -> tuple[float, float]:
+    """How much of the source latents the target observations cannot tell apart.
+
+    Pairs whose target observations are equal, bit for bit (a CartPole frame difference of a
+    cart and pole that did not move a pixel is all zeros), get one latent from any encoder;
+    the best it can give them is their mean source latent.
+
+    Args:
+        observations: One array (pairs, *shape) per target observation.
+        latents: (pairs, d) source latents.
+
+    Returns:
+        The share of the pairs whose target observation another pair has too, and the least
+        L_align (mean squared error over pairs and latent elements) any encoder can reach:
+        that of giving each group of equal observations its mean latent.
+    """
+    groups: dict[bytes, int] = {}
+    ids = np.empty(len(latents), dtype=np.int64)
+    for row in range(len(latents)):
+        digest = hashlib.blake2b(digest_size=16)
+        for observation in observations:
+            digest.update(np.ascontiguousarray(observation[row]).tobytes())
+        ids[row] = groups.setdefault(digest.digest(), len(groups))
+    sizes = np.bincount(ids, minlength=len(groups))
+    sums = np.zeros((len(groups), latents.shape[1]), dtype=np.float64)
+    np.add.at(sums, ids, latents.astype(np.float64))
+    means = sums / sizes[:, None]
+    share = float(np.mean(sizes[ids] > 1)) if len(latents) else 0.0
+    least = float(np.mean((latents - means[ids]) ** 2)) if len(latents) else 0.0
+    return share, least
 
 
 def _every_hundredth(losses: list[float]) -> dict[str, float]:
@@ -309,8 +352,8 @@ def pretrain_encoders(
             default: the source actor's, for every encoder.
 
     Returns:
-        The loss of each step (summed over the encoders); `mean_latent_loss` is the actor
-        latents'.
+        The loss of each step (summed over the encoders); `mean_latent_loss`, `least_loss`
+        and `indistinct_share` are the actor latents'.
     """
     if head_weight > 0 and head_divergence is None:
         raise ValueError(f"head_weight {head_weight!r}: expected a head_divergence, got none")
@@ -358,4 +401,12 @@ def pretrain_encoders(
         for encoder, mode in zip(encoders, modes, strict=True):
             encoder.train(mode)
     centred = data.source_latents - data.source_latents.mean(axis=0, keepdims=True)
-    return AlignmentResult(losses, data.pairs, float(np.mean(centred**2)), head_losses)
+    share, least = indistinct_pairs(data.observations, data.source_latents)
+    return AlignmentResult(
+        losses,
+        data.pairs,
+        float(np.mean(centred**2)),
+        head_losses,
+        least_loss=least,
+        indistinct_share=share,
+    )

@@ -352,7 +352,14 @@ class ModelRegTrainerMixin:
             f"{self.brain_name}: time-aligned pre-training, {result.pairs} pairs, "
             f"{len(result.losses)} batches: L_align {result.losses[0]:.5f} -> "
             f"{result.losses[-1]:.5f} (the mean source latent would give "
-            f"{result.mean_latent_loss:.5f})"
+            f"{result.mean_latent_loss:.5f}"
+            + (
+                f"; {result.indistinct_share:.1%} of the pairs share their observation with "
+                f"another, so no encoder goes below {result.least_loss:.5f}"
+                if result.least_loss > 0
+                else ""
+            )
+            + ")"
             + (
                 f"; the source head's divergence {result.head_losses[0]:.4f} -> "
                 f"{result.head_losses[-1]:.4f}"

@@ -89,6 +89,9 @@ def test_align_then_train_a_time_aligned_target(source: Path, tmp_path: Path, ca
     printed = capsys.readouterr().out
     assert status == 0, printed
     assert "0 steps whose agents differed" in printed and pairs.is_file()
+    # 3DBallHard's noisy observations are all distinct: any latent can be reached.
+    assert "0.0% of the pairs share their target observation with another pair: no " in printed
+    assert "below L_align 0.00000" in printed
     data = AlignmentData.load(pairs)
     assert [o.shape[1:] for o in data.observations] == [(27,), (18,)]
     assert data.latent_size == 8

@@ -28,6 +28,7 @@ from mlagents_modelreg.method.regularizer import alignment_loss, normalize_laten
 from mlagents_modelreg.trainers.time_aligned import (
     AlignmentData,
     AlignmentDataError,
+    indistinct_pairs,
     pretrain_encoders,
 )
 
@@ -149,6 +150,23 @@ def test_pretraining_fits_the_encoder_to_reachable_source_latents_and_leaves_the
     spread = ((latents - latents.mean(dim=0)) ** 2).mean().item()
     assert summary["mean_latent_loss"] == pytest.approx(spread, rel=1e-5)
     assert sorted(map(int, summary["loss_every_100"])) == [0, 100, 200, 300]
+    # Random observations are all distinct: an encoder may reach every latent.
+    assert summary["least_loss"] == 0.0 and summary["indistinct_share"] == 0.0
+
+
+def test_pairs_with_equal_observations_set_the_least_loss_any_encoder_can_reach():
+    # Two cameras and a blank frame: rows 0, 2 and 4 look the same (both observations) and
+    # have different latents; row 1 and 3 share the first observation only.
+    first = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 0.0], [1.0, 0.0], [0.0, 0.0]], np.float32)
+    second = np.array([[0.0], [1.0], [0.0], [2.0], [0.0]], np.float32)
+    latents = np.array([[1, 0], [0, 1], [0, 1], [0.6, 0.8], [1, 0]], np.float32)
+    share, least = indistinct_pairs([first, second], latents)
+    assert share == pytest.approx(3 / 5)
+    # The best for rows 0, 2, 4 is their mean latent (2/3, 1/3); rows 1 and 3 are told apart.
+    group = latents[[0, 2, 4]]
+    expected = ((group - group.mean(axis=0)) ** 2).sum() / latents.size
+    assert least == pytest.approx(expected)
+    assert indistinct_pairs([first, second], np.tile(latents[:1], (5, 1))) == (0.6, 0.0)
 
 
 def test_pretraining_draws_full_batches_from_fewer_pairs():
