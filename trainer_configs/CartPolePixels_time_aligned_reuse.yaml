@@ -4,9 +4,10 @@
 # `mlagents-modelreg align CartPole-source --source-env envs/CartPoleV0 --target-env envs/CartPolePixelsV0 --out ...`),
 # then the source's Q head (the policy) loaded into the Q-network and its target network and
 # trained on, lambda 0 (the 3DBallHard screen: the frozen model pulled an aligned encoder away).
-# The 3DBallHard screen's kickstarting is SAC's only; DQN has no critic warm-up either (its Q
-# head is the policy). 1000 alignment batches as the paper (the conv encoder takes about 0.1 s a
-# batch here); not yet screened or trained: declared on 2026-12-24 for the next CartPole screen.
+# No kickstarting here (dqn_modelreg has it since 2026-12-24, `kickstart_weight`; not screened on
+# CartPole, whose aligned Q head plays 10-30: docs/results/cartpole/README.md); DQN has no
+# critic warm-up (its Q head is the policy). 1000 alignment batches as the paper (the conv
+# encoder takes about 0.1 s a batch here). Screened since: docs/results/cartpole/README.md.
 #   mlagents-learn trainer_configs/CartPolePixels_time_aligned_reuse.yaml --env=envs/CartPolePixelsV0 --run-id=CartPolePixels-time_aligned_reuse --no-graphics
 # The DQN settings are those of CartPolePixels_transfer.yaml (the authors' CartPole code).
 behaviors:

@@ -122,6 +122,36 @@ def eval_mode(module: nn.Module) -> Iterator[nn.Module]:
         module.train(was_training)
 
 
+@contextlib.contextmanager
+def batch_statistics_mode(module: nn.Module) -> Iterator[nn.Module]:
+    """Train mode for the block, BatchNorm's running statistics left as they are.
+
+    BatchNorm normalises with the statistics of the batch it is given, as in a network being
+    trained, and a frozen copy (kickstarting's teacher) stays as it was taken. Restores the
+    module's mode after the block.
+    """
+    norms = [m for m in module.modules() if isinstance(m, _BATCH_NORMS)]
+    saved = [(m.momentum, _batches_tracked(m).clone()) for m in norms]
+    was_training = module.training
+    for norm in norms:
+        norm.momentum = 0.0  # the running statistics move by momentum * (batch - running)
+    module.train(True)
+    try:
+        yield module
+    finally:
+        module.train(was_training)
+        for norm, (momentum, tracked) in zip(norms, saved, strict=True):
+            norm.momentum = momentum
+            _batches_tracked(norm).copy_(tracked)
+
+
+def _batches_tracked(norm: nn.modules.batchnorm._BatchNorm) -> torch.Tensor:
+    tracked = norm.num_batches_tracked
+    if tracked is None:  # track_running_stats=False, which no encoder here builds
+        raise ValueError(f"{norm}: expected running statistics, got none")
+    return tracked
+
+
 def _use_paper_pixel_encoder(
     body: NetworkBody, observation_specs: list[ObservationSpec], output_size: Optional[int]
 ) -> int:

@@ -320,6 +320,20 @@ def _scenario(path: Path, key: yaml.Node, node: yaml.Node) -> ScenarioPlan:
                 "own, else a finished or kept source of the scenario's own is taken for them), "
                 "got no source_tag"
             )
+    if "alignment_pairs" in fields:
+        pairs_key = fields["alignment_pairs"][0]
+        aligned = [m for m in methods if m.startswith("time_aligned")]
+        if not aligned:
+            raise GridError(
+                f"{_where(path, pairs_key)}: scenarios.{name}.alignment_pairs: expected a "
+                f"time_aligned or time_aligned_reuse method, got {methods}"
+            )
+        if "tag" not in fields:
+            raise GridError(
+                f"{_where(path, pairs_key)}: scenarios.{name}.alignment_pairs: expected with a "
+                "tag (targets fitted to other pairs need run ids and curve files of their own), "
+                "got no tag"
+            )
     for launcher_key in ("source_launcher", "target_launcher"):
         if launcher_key in fields and "tag" not in fields:
             raise GridError(

@@ -242,9 +242,9 @@ class AlignmentResult:
         mean_latent_loss: L_align of an encoder that gives every observation the mean source
             latent: the scale to read the losses against (a loss well below it means the
             encoder tells the observations apart as the source does).
-        least_loss: The least L_align any encoder can reach on these pairs (see
-            :func:`indistinct_pairs`): above 0 where pairs with the same target observation
-            have different source latents.
+        least_loss: The least L_align any encoder (of unit-norm latents) can reach on the
+            actor's latents of these pairs (see :func:`indistinct_pairs`): above 0 where pairs
+            with the same target observation have different source latents.
         indistinct_share: Share of the pairs whose target observation another pair has too.
         head_losses: The head's divergence of each batch (policy distillation), in order;
             empty without it (the batch's loss is L_align + head_weight * divergence).
@@ -282,18 +282,22 @@ def indistinct_pairs(
     """How much of the source latents the target observations cannot tell apart.
 
     Pairs whose target observations are equal, bit for bit (a CartPole frame difference of a
-    cart and pole that did not move a pixel is all zeros), get one latent from any encoder;
-    the best it can give them is their mean source latent.
+    cart and pole that did not move a pixel is all zeros), get one latent from any encoder.
+    The encoders' latents are unit vectors, so the best one for a group is its mean source
+    latent's direction u = s / |s| (s the group's sum), which leaves sum |z|^2 - 2 |s| + n
+    of squared error to the group's n latents z.
 
     Args:
         observations: One array (pairs, *shape) per target observation.
-        latents: (pairs, d) source latents.
+        latents: (pairs, d) source latents (unit vectors).
 
     Returns:
         The share of the pairs whose target observation another pair has too, and the least
-        L_align (mean squared error over pairs and latent elements) any encoder can reach:
-        that of giving each group of equal observations its mean latent.
+        L_align (mean squared error over pairs and latent elements) an encoder of unit-norm
+        latents can reach on them.
     """
+    if not len(latents):
+        return 0.0, 0.0
     groups: dict[bytes, int] = {}
     ids = np.empty(len(latents), dtype=np.int64)
     for row in range(len(latents)):
@@ -304,10 +308,12 @@ def indistinct_pairs(
     sizes = np.bincount(ids, minlength=len(groups))
     sums = np.zeros((len(groups), latents.shape[1]), dtype=np.float64)
     np.add.at(sums, ids, latents.astype(np.float64))
-    means = sums / sizes[:, None]
-    share = float(np.mean(sizes[ids] > 1)) if len(latents) else 0.0
-    least = float(np.mean((latents - means[ids]) ** 2)) if len(latents) else 0.0
-    return share, least
+    squared = np.zeros(len(groups), dtype=np.float64)
+    np.add.at(squared, ids, np.sum(latents.astype(np.float64) ** 2, axis=1))
+    errors = squared - 2.0 * np.linalg.norm(sums, axis=1) + sizes
+    shared = sizes > 1  # a pair alone is reached exactly (rounding aside)
+    share = float(np.mean(shared[ids]))
+    return share, max(0.0, float(errors[shared].sum())) / latents.size
 
 
 def _every_hundredth(losses: list[float]) -> dict[str, float]:

@@ -351,7 +351,9 @@ class ModelRegTrainerMixin:
         logger.info(
             f"{self.brain_name}: time-aligned pre-training, {result.pairs} pairs, "
             f"{len(result.losses)} batches: L_align {result.losses[0]:.5f} -> "
-            f"{result.losses[-1]:.5f} (the mean source latent would give "
+            f"{result.losses[-1]:.5f}"
+            + (f", summed over {len(encoders)} encoders" if len(encoders) > 1 else "")
+            + f" (for the actor's latents the mean source latent would give "
             f"{result.mean_latent_loss:.5f}"
             + (
                 f"; {result.indistinct_share:.1%} of the pairs share their observation with "

@@ -278,8 +278,8 @@ def test_alignment_pairs_are_recorded_in_that_number_into_a_file_of_their_own(
 ) -> None:
     from mlagents_modelreg.research import alignment_rollouts
 
-    text = GOOD.replace("[transfer, single]", "[time_aligned]") + "    alignment_pairs: 5000\n"
-    grid = load_grid(_grid(tmp_path, text))
+    aligned = GOOD.replace("[transfer, single]", "[time_aligned]")
+    grid = load_grid(_grid(tmp_path, aligned + "    alignment_pairs: 5000\n    tag: p5k\n"))
     FakeRuns({}).install(monkeypatch)
     asked: list[tuple[str, int]] = []
 
@@ -292,7 +292,16 @@ def test_alignment_pairs_are_recorded_in_that_number_into_a_file_of_their_own(
     run_grid(grid, tmp_path / "results", **QUIET)
     assert asked == [("alignment-3DBallHard-5000pairs.npz", 5000)] * 2
     with pytest.raises(GridError, match=r"alignment_pairs: expected an integer >= 1, got 0"):
-        load_grid(_grid(tmp_path, GOOD + "    alignment_pairs: 0\n"))
+        load_grid(_grid(tmp_path, aligned + "    alignment_pairs: 0\n    tag: p0\n"))
+    # Targets fitted to other pairs must not take the default targets' ids and curves.
+    with pytest.raises(GridError, match=r"alignment_pairs: expected with a tag .*got no tag"):
+        load_grid(_grid(tmp_path, aligned + "    alignment_pairs: 5000\n"))
+    with pytest.raises(
+        GridError,
+        match=r"alignment_pairs: expected a time_aligned or time_aligned_reuse method, "
+        r"got \['transfer', 'single'\]",
+    ):
+        load_grid(_grid(tmp_path, GOOD + "    alignment_pairs: 5000\n    tag: p5k\n"))
 
 
 def test_finished_runs_curves_are_written_for_committing(tmp_path, monkeypatch) -> None:

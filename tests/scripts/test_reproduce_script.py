@@ -33,8 +33,6 @@ def test_the_flags_become_a_grid_with_the_variants_run_ids(tmp_path: Path) -> No
             "5000",
             "--summary-freq",
             "1000",
-            "--alignment-pairs",
-            "20000",
         ]
     )
     path = tmp_path / "grid.yaml"
@@ -51,6 +49,14 @@ def test_the_flags_become_a_grid_with_the_variants_run_ids(tmp_path: Path) -> No
     assert sources[0].overrides == {"update_backend": "mlagents"}
     assert {t.max_steps for t in targets} == {5000}
     assert {s.summary_freq for s in sources + targets} == {1000}
+
+
+def test_alignment_pairs_reach_the_grid_of_a_tagged_time_aligned_variant(tmp_path: Path) -> None:
+    flags = ["cartpole", "--methods", "time_aligned_reuse", "--tag", "p20k"]
+    args = reproduce._parser().parse_args([*flags, "--alignment-pairs", "20000"])
+    path = tmp_path / "grid.yaml"
+    path.write_text(reproduce.grid_text(args, {}))
+    (plan,) = load_grid(path).scenarios
     assert plan.alignment_pairs == 20000
 
 

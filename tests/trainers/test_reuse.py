@@ -333,6 +333,37 @@ def test_dqn_kickstarting_keeps_the_q_network_near_the_one_full_training_began_w
     assert target.get_modules()[KICKSTART_TEACHER_MODULE] is target.kickstart_teacher
 
 
+def test_dqn_kickstarting_teacher_normalises_as_the_q_network_and_keeps_its_statistics(
+    tmp_path: Path,
+) -> None:
+    # With BatchNorm (the authors' pixel encoder) the Q-network is updated in train mode:
+    # the teacher must normalise with the batch's statistics too, or the KL is not 0 at the
+    # update it is taken, and its own running statistics must stay as taken.
+    from mlagents.trainers.settings import NetworkSettings
+    from mlagents_envs.base_env import ActionSpec, BehaviorSpec
+    from trainer_helpers import image_spec
+
+    pixels = BehaviorSpec([image_spec(40, 40, 3)], ActionSpec.create_discrete((3,)))
+    settings = dqn_settings(
+        mode="transfer_reuse",
+        transfer_from=str(_dqn_source(tmp_path)),
+        pixel_encoder="paper",
+        kickstart_weight=1.0,
+        kickstart_steps=100,
+    )
+    settings.network_settings = NetworkSettings(hidden_units=16, num_layers=1, normalize=False)
+    target = make_dqn_optimizer(pixels, settings, seed=1)
+    assert target.q_network.network_body.uses_batch_norm
+    stats = target.update(make_batch(pixels, seed=0), 16)
+    assert stats["Losses/Kickstart KL"] == pytest.approx(0.0, abs=1e-6)
+    teacher = _snapshot(target.kickstart_teacher)  # running means and counts included
+    for index in range(1, 3):
+        stats = target.update(make_batch(pixels, seed=index), 16)
+    assert stats["Losses/Kickstart KL"] > 0
+    assert _changed(teacher, target.kickstart_teacher) == set()
+    assert not target.kickstart_teacher.training
+
+
 def test_dqn_kickstarting_holds_the_action_ranking_that_td_learning_moves_away_from(
     tmp_path: Path,
 ) -> None:

@@ -162,11 +162,15 @@ def test_pairs_with_equal_observations_set_the_least_loss_any_encoder_can_reach(
     latents = np.array([[1, 0], [0, 1], [0, 1], [0.6, 0.8], [1, 0]], np.float32)
     share, least = indistinct_pairs([first, second], latents)
     assert share == pytest.approx(3 / 5)
-    # The best for rows 0, 2, 4 is their mean latent (2/3, 1/3); rows 1 and 3 are told apart.
-    group = latents[[0, 2, 4]]
-    expected = ((group - group.mean(axis=0)) ** 2).sum() / latents.size
-    assert least == pytest.approx(expected)
-    assert indistinct_pairs([first, second], np.tile(latents[:1], (5, 1))) == (0.6, 0.0)
+    # The best unit latent for rows 0, 2, 4 points along their mean (2/3, 1/3); rows 1 and 3
+    # are told apart. Checked against a fine search over the unit circle.
+    group = latents[[0, 2, 4]].astype(np.float64)
+    angles = np.linspace(0, 2 * np.pi, 200001)
+    circle = np.stack([np.cos(angles), np.sin(angles)], axis=1)
+    best = min(((group[:, None, :] - circle[None]) ** 2).sum(axis=(0, 2)))
+    assert least == pytest.approx(best / latents.size, rel=1e-6)
+    assert least > ((group - group.mean(axis=0)) ** 2).sum() / latents.size  # the mean is no unit
+    assert indistinct_pairs([first, second], np.tile(latents[:1], (5, 1)))[1] == pytest.approx(0)
 
 
 def test_pretraining_draws_full_batches_from_fewer_pairs():

@@ -16,7 +16,12 @@ from mlagents_envs.timers import timed
 from torch.nn import functional
 
 from mlagents_modelreg.method.kickstart import softened_q_kl
-from mlagents_modelreg.method.networks import LatentNetworkBody, ModelRegQNetwork
+from mlagents_modelreg.method.networks import (
+    LatentNetworkBody,
+    ModelRegQNetwork,
+    batch_statistics_mode,
+    eval_mode,
+)
 from mlagents_modelreg.method.regularizer import regularized_loss
 from mlagents_modelreg.trainers import multistep
 from mlagents_modelreg.trainers.checkpoint import (
@@ -71,8 +76,9 @@ class DQNModelRegOptimizer(TorchOptimizer):
     Each update, in the paper's order: fit the unfrozen parts of P and R on the target
     network's latents (the stable encoder), then one Adam step of the Q-network on
     Huber(Q(o, a), r + gamma * (1 - done) * Q_target(o', argmax_a' Q(o', a'))) plus the
-    regulariser, then, every `target_update_interval` updates, copy the Q-network into the
-    target network (or every `target_update_interval` episodes, see `end_episode`).
+    regulariser (and, in the reuse modes with `kickstart_weight`, the kickstarting KL),
+    then, every `target_update_interval` updates, copy the Q-network into the target
+    network (or every `target_update_interval` episodes, see `end_episode`).
 
     The Q-network is updated in train mode, the target network is kept in eval mode: with
     BatchNorm (`pixel_encoder: paper`) the online network normalises with batch statistics,
@@ -200,6 +206,8 @@ class DQNModelRegOptimizer(TorchOptimizer):
             batch, len(self.policy.behavior_spec.observation_specs), discrete=True
         )
         actions = transitions.actions.long()
+        phase = self.hyperparameters.phase_of_update(self.update_count.value)
+        self._take_kickstart_teacher(phase)  # before this update's passes move BatchNorm
         observations, next_observations = transitions.observations, transitions.next_observations
         returns, bootstrap_observations, discounts = self._bootstrap(batch, transitions)
         self.target_network.network_body.copy_normalization(self.q_network.network_body)
@@ -262,7 +270,6 @@ class DQNModelRegOptimizer(TorchOptimizer):
         step = self.policy.get_current_step()
         weight = self.dynamics.weight_at(step)
         moment_loss = self.dynamics.moment_loss(latent)
-        phase = self.hyperparameters.phase_of_update(self.update_count.value)
         binding = phase == BINDING_PHASE
         kickstart_weight, kickstart_loss = self._kickstart(phase, observations, q_current)
         # While binding, the regulariser alone trains the encoder: the TD loss is left out.
@@ -318,25 +325,34 @@ class DQNModelRegOptimizer(TorchOptimizer):
             stats["Policy/Kickstart Weight"] = kickstart_weight
         return stats
 
+    def _take_kickstart_teacher(self, phase: str) -> None:
+        """At the first update of full training (after the binding warm-up), the teacher
+        becomes a copy of the Q-network as it is then."""
+        updates = self.update_count.value
+        first_full = phase == FULL_PHASE and (
+            updates == 0 or self.hyperparameters.phase_of_update(updates - 1) != FULL_PHASE
+        )
+        if self.kickstart_teacher is not None and first_full:
+            self.kickstart_teacher.load_state_dict(self.q_network.state_dict())
+
     def _kickstart(
         self, phase: str, observations: list[torch.Tensor], q_values: torch.Tensor
     ) -> tuple[float, Optional[torch.Tensor]]:
         """Kickstarting's weight and KL(teacher || Q-network) of this update (None: none).
 
-        The teacher is taken at the first update of full training (after the binding
-        warm-up); the KL is that of the softened Q-values (`kickstart_temperature`) on the
-        batch's observations, the teacher's with BatchNorm's running statistics.
+        The KL of the softened Q-values (`kickstart_temperature`) on the batch's
+        observations; the teacher normalises as the Q-network does in the update (with
+        BatchNorm: the batch's statistics, its own running ones left as taken), so that the
+        two agree where the weights do.
         """
         teacher = self.kickstart_teacher
         if teacher is None or phase != FULL_PHASE:
             return 0.0, None
-        updates = self.update_count.value
-        if updates == 0 or self.hyperparameters.phase_of_update(updates - 1) != FULL_PHASE:
-            teacher.load_state_dict(self.q_network.state_dict())
-        weight = self.hyperparameters.kickstart_weight_after(updates)
+        weight = self.hyperparameters.kickstart_weight_after(self.update_count.value)
         if weight <= 0:
             return 0.0, None
-        with torch.no_grad():
+        same_mode = batch_statistics_mode if self.q_network.training else eval_mode
+        with torch.no_grad(), same_mode(teacher):
             _, teacher_q = teacher.latent_and_q(observations)
         divergence = softened_q_kl(teacher_q, q_values, self.hyperparameters.kickstart_temperature)
         return weight, divergence
