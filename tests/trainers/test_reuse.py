@@ -387,6 +387,28 @@ def test_dqn_kickstarting_holds_the_action_ranking_that_td_learning_moves_away_f
     assert divergences[50.0] < 0.5 * divergences[0.0], divergences
 
 
+def test_sac_kickstarting_teacher_normalises_as_the_actor_with_batch_norm(tmp_path: Path) -> None:
+    from mlagents_envs.base_env import ActionSpec, BehaviorSpec
+    from trainer_helpers import image_spec
+
+    _, path = _source(tmp_path)
+    pixels = BehaviorSpec([image_spec(40, 40, 3)], ActionSpec.create_continuous(2))
+    settings = trainer_settings(
+        mode="transfer_reuse",
+        transfer_from=str(path),
+        pixel_encoder="paper",
+        kickstart_weight=1.0,
+        kickstart_steps=100,
+    )
+    target = make_optimizer(pixels, settings, seed=1)
+    assert target.actor.network_body.uses_batch_norm
+    stats = target.update(make_batch(pixels, seed=0), 16)
+    assert stats["Losses/Kickstart KL"] == pytest.approx(0.0, abs=1e-6)
+    teacher = _snapshot(target.kickstart_teacher)
+    stats = target.update(make_batch(pixels, seed=1), 16)
+    assert _changed(teacher, target.kickstart_teacher) == set()
+
+
 def test_kickstarting_is_refused_without_a_reused_policy_or_a_schedule() -> None:
     from mlagents.trainers.exception import TrainerConfigError
 

@@ -30,6 +30,8 @@ from mlagents_modelreg.method.kickstart import gaussian_kl
 from mlagents_modelreg.method.networks import (
     LatentNetworkBody,
     ModelRegActor,
+    batch_statistics_mode,
+    eval_mode,
     latent_value_network,
 )
 from mlagents_modelreg.method.regularizer import DynamicsLosses, regularized_loss
@@ -538,10 +540,15 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         return loss
 
     def _kickstart_loss(self, state: _UpdateState) -> torch.Tensor:
-        """KL(teacher || policy) on the batch's observations (pre-tanh Gaussians)."""
+        """KL(teacher || policy) on the batch's observations (pre-tanh Gaussians).
+
+        The teacher normalises as the actor does in the update (with BatchNorm, `pixel_encoder:
+        paper`: the batch's statistics, its own running ones left as taken).
+        """
         teacher = cast(ModelRegActor, self.kickstart_teacher)
         observations = cast(TransitionBatch, state.transitions).observations
-        with torch.no_grad():
+        same_mode = batch_statistics_mode if self.actor.training else eval_mode
+        with torch.no_grad(), same_mode(teacher):
             teacher_encoding, _ = teacher.network_body(observations)
             taught = teacher.action_model._continuous_distribution(teacher_encoding)
         encoding = self.actor.network_body.policy_head(state.actor_latent)
