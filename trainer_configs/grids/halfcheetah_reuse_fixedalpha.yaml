@@ -1,7 +1,7 @@
 # HalfCheetah -> HalfCheetahMoreSensor, time_aligned_reuse with SAC's entropy coefficient fixed
 # at 0.2 (learn_entropy_coefficient: false, the fixed alpha of the paper's SAC and of the authors'
 # MuJoCo code), everything else as trainer_configs/grids/halfcheetah_reuse.yaml. Declared on
-# 2026-12-24 (session 25) before its runs; not yet run (about 2-2.6 h per target here).
+# 2026-12-24 (session 25) before its runs; seed 0 ran in session 26 (8518 s; 9336 at 200k).
 # Why: the time_aligned_reuse runs of that grid kept their sources' returns and did not improve
 # in 200k steps, and their tuned alpha rose from 0.2 to 1.13-1.88 by 40k (single's: 0.03-0.26;
 # docs/results/mujoco/README.md, "Transfer that pays"): a candidate cause beside kickstarting.
