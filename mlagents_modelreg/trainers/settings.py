@@ -330,6 +330,13 @@ class ModelRegFields:
         steps_per_update = float(getattr(self, "steps_per_update"))  # noqa: B009 - the base's
         return self.phase_at(int(updates_made * steps_per_update))
 
+    def starts_full_training(self, updates_made: int) -> bool:
+        """Whether the update after `updates_made` updates is the first of the full phase
+        (where kickstarting takes its teacher)."""
+        if self.phase_of_update(updates_made) != FULL_PHASE:
+            return False
+        return updates_made == 0 or self.phase_of_update(updates_made - 1) != FULL_PHASE
+
     def kickstart_weight_after(self, updates_made: int) -> float:
         """The kickstarting weight of an update, counted as phase_of_update counts."""
         steps = updates_made * float(getattr(self, "steps_per_update"))  # noqa: B009

@@ -328,10 +328,7 @@ class DQNModelRegOptimizer(TorchOptimizer):
     def _take_kickstart_teacher(self, phase: str) -> None:
         """At the first update of full training (after the binding warm-up), the teacher
         becomes a copy of the Q-network as it is then."""
-        updates = self.update_count.value
-        first_full = phase == FULL_PHASE and (
-            updates == 0 or self.hyperparameters.phase_of_update(updates - 1) != FULL_PHASE
-        )
+        first_full = self.hyperparameters.starts_full_training(self.update_count.value)
         if self.kickstart_teacher is not None and first_full:
             self.kickstart_teacher.load_state_dict(self.q_network.state_dict())
 

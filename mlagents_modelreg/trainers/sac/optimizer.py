@@ -595,7 +595,7 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             phase=self.hyperparameters.phase_of_update(updates),
         )
         if self.kickstart_teacher is not None and state.phase == FULL_PHASE:
-            if updates == 0 or self.hyperparameters.phase_of_update(updates - 1) != FULL_PHASE:
+            if self.hyperparameters.starts_full_training(updates):
                 self.kickstart_teacher.load_state_dict(self.actor.state_dict())
             state.kickstart_weight = self.hyperparameters.kickstart_weight_after(updates)
         with self._handing_to_losses(state):
