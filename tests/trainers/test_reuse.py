@@ -489,3 +489,63 @@ def test_a_source_v_without_a_latent_is_refused_even_where_the_head_shapes_match
         SourceCheckpointError, match=r"'Optimizer:value_network'.*regularize_critic"
     ):
         _target(path, latent_size=16, policy_head_layers=0)
+
+
+def _batch_observations(batch, count: int) -> list[torch.Tensor]:
+    return [torch.as_tensor(np.stack(batch[ObsUtil.get_name_at(i)])) for i in range(count)]
+
+
+def _move_away(module: torch.nn.Module) -> None:
+    """Moves every weight a little, as many updates would, so the two KLs differ clearly."""
+    generator = torch.Generator().manual_seed(7)
+    with torch.no_grad():
+        for parameter in module.parameters():
+            parameter.add_(0.2 * torch.randn(parameter.shape, generator=generator))
+
+
+def test_sac_kickstarting_takes_the_kl_from_the_teacher_to_the_policy_not_back(
+    tmp_path: Path,
+) -> None:
+    # KL(teacher || policy) penalises the policy for leaving out what the teacher does; the
+    # reverse would let it settle on one of the teacher's modes. Logged before the step.
+    _, path = _source(tmp_path)
+    target = _target(path, kickstart_weight=1.0, kickstart_steps=100)
+    target.update(make_batch(TARGET_SPEC, seed=0), 16)  # takes the teacher
+    _move_away(target.actor)
+    batch = make_batch(TARGET_SPEC, seed=3)
+    observations = _batch_observations(batch, len(TARGET_SPEC.observation_specs))
+    with torch.no_grad():
+        distributions = []
+        for actor in (target.kickstart_teacher, target.actor):
+            encoding, _ = actor.network_body(observations)
+            gaussian = actor.action_model._continuous_distribution(encoding)
+            distributions.append(torch.distributions.Normal(gaussian.mean, gaussian.std))
+    kl = torch.distributions.kl_divergence
+    forward = kl(*distributions).sum(-1).mean().item()
+    backward = kl(*reversed(distributions)).sum(-1).mean().item()
+    assert abs(forward - backward) > 0.05 * forward  # the test can tell the two apart
+    stats = target.update(batch, 16)
+    assert stats["Losses/Kickstart KL"] == pytest.approx(forward, rel=1e-4)
+
+
+def test_dqn_kickstarting_takes_the_kl_from_the_teacher_to_the_q_network_not_back(
+    tmp_path: Path,
+) -> None:
+    target = _dqn_target(
+        _dqn_source(tmp_path), kickstart_weight=1.0, kickstart_steps=100, kickstart_temperature=0.5
+    )
+    target.update(make_batch(DQN_TARGET_SPEC, seed=0), 16)  # takes the teacher
+    _move_away(target.q_network)
+    batch = make_batch(DQN_TARGET_SPEC, seed=3)
+    observations = _batch_observations(batch, 1)
+    with torch.no_grad():
+        teacher_q, student_q = (
+            network.latent_and_q(observations)[1]
+            for network in (target.kickstart_teacher, target.q_network)
+        )
+    softened = [torch.distributions.Categorical(logits=q / 0.5) for q in (teacher_q, student_q)]
+    kl = torch.distributions.kl_divergence
+    forward, backward = kl(*softened).mean().item(), kl(*reversed(softened)).mean().item()
+    assert abs(forward - backward) > 0.05 * forward
+    stats = target.update(batch, 16)
+    assert stats["Losses/Kickstart KL"] == pytest.approx(forward, rel=1e-4)
