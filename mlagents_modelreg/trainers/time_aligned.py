@@ -275,6 +275,40 @@ class AlignmentResult:
             summary["head_loss_every_100"] = _every_hundredth(self.head_losses)
         return summary
 
+    def describe(self, *, encoders: int) -> str:
+        """One line for the run's log: the losses, and the scales to read them against.
+
+        Args:
+            encoders: How many encoders were fitted (L_align is their sum; the mean-latent and
+                least-loss figures are the actor's).
+
+        Returns:
+            The line; the least loss only where some pairs cannot be told apart, the head's
+            divergence only with policy distillation.
+        """
+        text = (
+            f"time-aligned pre-training, {self.pairs} pairs, {len(self.losses)} batches: "
+            f"L_align {self.losses[0]:.5f} -> {self.losses[-1]:.5f}"
+        )
+        if encoders > 1:
+            text += f", summed over {encoders} encoders"
+        text += (
+            " (for the actor's latents the mean source latent would give "
+            f"{self.mean_latent_loss:.5f}"
+        )
+        if self.least_loss > 0:
+            text += (
+                f"; {self.indistinct_share:.1%} of the pairs share their observation with "
+                f"another, so no encoder goes below {self.least_loss:.5f}"
+            )
+        text += ")"
+        if self.head_losses:
+            text += (
+                f"; the source head's divergence {self.head_losses[0]:.4f} -> "
+                f"{self.head_losses[-1]:.4f}"
+            )
+        return text
+
 
 def indistinct_pairs(
     observations: Sequence[np.ndarray], latents: np.ndarray

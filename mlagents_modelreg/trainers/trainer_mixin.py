@@ -348,27 +348,7 @@ class ModelRegTrainerMixin:
         os.makedirs(self.artifact_path, exist_ok=True)
         with open(os.path.join(self.artifact_path, "alignment.json"), "w") as file:
             json.dump(summary, file, indent=2)
-        logger.info(
-            f"{self.brain_name}: time-aligned pre-training, {result.pairs} pairs, "
-            f"{len(result.losses)} batches: L_align {result.losses[0]:.5f} -> "
-            f"{result.losses[-1]:.5f}"
-            + (f", summed over {len(encoders)} encoders" if len(encoders) > 1 else "")
-            + f" (for the actor's latents the mean source latent would give "
-            f"{result.mean_latent_loss:.5f}"
-            + (
-                f"; {result.indistinct_share:.1%} of the pairs share their observation with "
-                f"another, so no encoder goes below {result.least_loss:.5f}"
-                if result.least_loss > 0
-                else ""
-            )
-            + ")"
-            + (
-                f"; the source head's divergence {result.head_losses[0]:.4f} -> "
-                f"{result.head_losses[-1]:.4f}"
-                if result.head_losses
-                else ""
-            )
-        )
+        logger.info(f"{self.brain_name}: {result.describe(encoders=len(encoders))}")
 
     def save_model(self) -> None:
         """Saves model and replay buffer, unless set-up failed (then the run is left alone).

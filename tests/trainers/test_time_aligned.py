@@ -28,6 +28,7 @@ from mlagents_modelreg.method.regularizer import alignment_loss, normalize_laten
 from mlagents_modelreg.trainers.time_aligned import (
     AlignmentData,
     AlignmentDataError,
+    AlignmentResult,
     indistinct_pairs,
     pretrain_encoders,
 )
@@ -371,3 +372,27 @@ def test_steps_whose_agents_differ_are_counted_and_left_out(monkeypatch):
     assert data.pairs == 5 and data.critic_latents["q1"].shape == data.source_latents.shape
     # Agent 0 missed its step-2 action, so from then on its state and rewards differ.
     assert data.meta["reward_mismatched_steps"] >= 1
+
+
+def test_the_log_line_gives_the_scales_and_the_floor_only_where_pairs_look_alike():
+    plain = AlignmentResult(
+        losses=[0.5, 0.25, 0.125], pairs=40, mean_latent_loss=0.3, least_loss=0.0
+    )
+    line = plain.describe(encoders=1)
+    assert line == (
+        "time-aligned pre-training, 40 pairs, 3 batches: L_align 0.50000 -> 0.12500 "
+        "(for the actor's latents the mean source latent would give 0.30000)"
+    )
+    alike = AlignmentResult(
+        losses=[0.5, 0.2],
+        pairs=40,
+        mean_latent_loss=0.3,
+        least_loss=0.1875,
+        indistinct_share=0.306,
+        head_losses=[0.9, 0.09],
+    )
+    line = alike.describe(encoders=3)
+    assert ", summed over 3 encoders (for the actor's latents" in line
+    assert "; 30.6% of the pairs share their observation with another, so no encoder " in line
+    assert "goes below 0.18750)" in line
+    assert line.endswith("; the source head's divergence 0.9000 -> 0.0900")
