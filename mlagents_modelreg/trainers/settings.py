@@ -9,7 +9,7 @@ rejects unknown keys; the validators here reject bad values with
 
 import math
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, NewType, Optional
+from typing import TYPE_CHECKING, Any, NamedTuple, NewType, Optional
 
 import attr
 import cattr
@@ -79,6 +79,66 @@ def _is_optional_text(value: Any) -> bool:
 
 def _is_finite_number(value: Any) -> bool:
     return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+
+
+class _ModeOnlyKey(NamedTuple):
+    """A key that does something only in some modes; set in another, it is refused.
+
+    Attributes:
+        key: The key.
+        unset: Its default, the value it must keep in the other modes.
+        modes: Which modes it does something in.
+        elsewhere: Why it does nothing in the others ("which ...").
+        they: How the error's "(only [modes] ...)" ends.
+    """
+
+    key: str
+    unset: Any
+    modes: Callable[[Mode], bool]
+    elsewhere: str
+    they: str = "do"
+
+    def check(self, settings: Any, mode: Mode) -> None:
+        """Raises TrainerConfigError if `settings` set the key in a mode it does nothing in."""
+        value = getattr(settings, self.key)
+        if value != self.unset and not self.modes(mode):
+            allowed = [m.value for m in Mode if self.modes(m)]
+            raise TrainerConfigError(
+                f"hyperparameters.{self.key}: expected {self.unset!r} in mode '{mode.value}', "
+                f"which {self.elsewhere} (only {allowed} {self.they}), got {value!r}"
+            )
+
+
+def _regularized(mode: Mode) -> bool:
+    return mode.uses_regularizer
+
+
+def _reuses_heads(mode: Mode) -> bool:
+    return mode.spec.reuses_heads
+
+
+#: The keys of both trainers that only some modes use.
+_MODE_ONLY_KEYS = (
+    _ModeOnlyKey(
+        "transition_loss_normalization", "none", _regularized, "has no regulariser", "have one"
+    ),
+    _ModeOnlyKey(
+        "binding_warmup_steps", 0, _regularized, "has no regulariser to bind with", "have one"
+    ),
+    _ModeOnlyKey(
+        "latent_moment_weight",
+        0,
+        lambda mode: bool(mode.spec.loads),
+        "loads no source model and so no source latent statistics",
+    ),
+    _ModeOnlyKey("kickstart_weight", 0, _reuses_heads, "loads no policy to keep the new one near"),
+    _ModeOnlyKey(
+        "alignment_head_weight",
+        0,
+        lambda mode: mode.spec.pretrains_on_pairs and mode.spec.reuses_heads,
+        "does not fit its encoder to pairs under the source's head",
+    ),
+)
 
 
 @attr.s(auto_attribs=True)
@@ -247,14 +307,8 @@ class ModelRegFields:
                 f"update_backend 'fast' chooses a kernel), got {self.linear_kernel!r}"
             )
         mode = Mode(self.mode)
-        self._check_binding_keys(mode)
-        if self.kickstart_weight > 0 and not mode.spec.reuses_heads:
-            reusing = [m.value for m in Mode if m.spec.reuses_heads]
-            raise TrainerConfigError(
-                f"hyperparameters.kickstart_weight: expected 0 in mode '{mode.value}', which "
-                f"loads no policy to keep the new one near (only {reusing} do), got "
-                f"{self.kickstart_weight!r}"
-            )
+        for mode_only_key in _MODE_ONLY_KEYS:
+            mode_only_key.check(self, mode)
         if self.kickstart_weight > 0 and self.kickstart_steps < 1:
             raise TrainerConfigError(
                 "hyperparameters.kickstart_steps: expected an integer >= 1 with "
@@ -264,13 +318,6 @@ class ModelRegFields:
             raise TrainerConfigError(
                 "hyperparameters.alignment_data: expected the alignment file that "
                 f"`mlagents-modelreg align` writes for mode '{mode.value}', got none"
-            )
-        distilling = [m.value for m in Mode if m.spec.pretrains_on_pairs and m.spec.reuses_heads]
-        if self.alignment_head_weight > 0 and mode.value not in distilling:
-            raise TrainerConfigError(
-                f"hyperparameters.alignment_head_weight: expected 0 in mode '{mode.value}', "
-                f"which does not fit its encoder to pairs under the source's head (only "
-                f"{distilling} do), got {self.alignment_head_weight!r}"
             )
         if not mode.spec.pretrains_on_pairs and self.alignment_data is not None:
             raise TrainerConfigError(
@@ -288,29 +335,6 @@ class ModelRegFields:
                 f"hyperparameters.transfer_from: expected no source for mode '{mode.value}' "
                 f"(only {[m.value for m in Mode if m.needs_source]} load one), "
                 f"got {self.transfer_from!r}"
-            )
-
-    def _check_binding_keys(self, mode: Mode) -> None:
-        """Refuses the binding keys in modes where they would do nothing."""
-        regularized = [m.value for m in Mode if m.uses_regularizer]
-        if self.transition_loss_normalization != "none" and not mode.uses_regularizer:
-            raise TrainerConfigError(
-                "hyperparameters.transition_loss_normalization: expected 'none' in mode "
-                f"'{mode.value}', which has no regulariser (only {regularized} have one), got "
-                f"{self.transition_loss_normalization!r}"
-            )
-        if self.binding_warmup_steps > 0 and not mode.uses_regularizer:
-            raise TrainerConfigError(
-                f"hyperparameters.binding_warmup_steps: expected 0 in mode '{mode.value}', "
-                f"which has no regulariser to bind with (only {regularized} have one), got "
-                f"{self.binding_warmup_steps!r}"
-            )
-        if self.latent_moment_weight > 0 and not mode.spec.loads:
-            loading = [m.value for m in Mode if m.spec.loads]
-            raise TrainerConfigError(
-                f"hyperparameters.latent_moment_weight: expected 0 in mode '{mode.value}', "
-                f"which loads no source model and so no source latent statistics (only "
-                f"{loading} do), got {self.latent_moment_weight!r}"
             )
 
     @property
@@ -452,13 +476,9 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
     def __attrs_post_init__(self) -> None:
         ModelRegFields.__attrs_post_init__(self)
         mode = Mode(self.mode)
-        reusing = [m.value for m in Mode if m.spec.reuses_heads]
-        if self.critic_warmup_steps > 0 and not mode.spec.reuses_heads:
-            raise TrainerConfigError(
-                f"hyperparameters.critic_warmup_steps: expected 0 in mode '{mode.value}', "
-                f"which loads no policy to warm the critics up for (only {reusing} do), got "
-                f"{self.critic_warmup_steps!r}"
-            )
+        _ModeOnlyKey(
+            "critic_warmup_steps", 0, _reuses_heads, "loads no policy to warm the critics up for"
+        ).check(self, mode)
         if self.latent_q_networks and self.policy_head_layers < 1:
             raise TrainerConfigError(
                 "hyperparameters.policy_head_layers: expected >= 1 with latent_q_networks: "
