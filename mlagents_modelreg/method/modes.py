@@ -31,6 +31,7 @@ class Mode(str, enum.Enum):
     TIME_ALIGNED = "time_aligned"
     TRANSFER_REUSE = "transfer_reuse"
     TIME_ALIGNED_REUSE = "time_aligned_reuse"
+    INHERIT = "inherit"
 
     @property
     def spec(self) -> ModeSpec:
@@ -74,6 +75,9 @@ class ModeSpec:
             and action distribution (DQN: the Q head), SAC's tuned entropy coefficient, V's
             head where both runs give V a latent (`regularize_critic`), and Q1's and Q2's
             heads where both give them one (`latent_q_networks`, modes with pairs only).
+        inherits: Whether the source's whole agent is loaded and trained on, every network
+            widened to the new observation by `inherited_inputs` (the source's inputs keep
+            their weights, the others start at weight 0).
     """
 
     summary: str
@@ -84,6 +88,7 @@ class ModeSpec:
     loads_policy_head: bool = False
     pretrains_on_pairs: bool = False
     reuses_heads: bool = False
+    inherits: bool = False
 
     def __post_init__(self) -> None:
         if not set(self.loads) <= set(self.frozen) <= set(COMPONENTS):
@@ -95,7 +100,7 @@ class ModeSpec:
     @property
     def needs_source(self) -> bool:
         """Whether the mode reads the source run's checkpoint."""
-        return bool(self.loads) or self.loads_policy_head or self.reuses_heads
+        return bool(self.loads) or self.loads_policy_head or self.reuses_heads or self.inherits
 
     @property
     def fitted(self) -> tuple[str, ...]:
@@ -172,6 +177,17 @@ MODE_TABLE: dict[Mode, ModeSpec] = {
         pretrains_on_pairs=True,
         reuses_heads=True,
     ),
+    Mode.INHERIT: ModeSpec(
+        "where the new observation still holds the source's inputs (`inherited_inputs` says "
+        "where): the source's whole agent (encoders, heads, critics, entropy coefficient) "
+        "carried over, the new inputs starting at weight 0, and trained on; the frozen model "
+        "regularises (lambda 0 turns it off)",
+        "beyond the paper",
+        loads=_ALL,
+        frozen=_ALL,
+        regularizes=True,
+        inherits=True,
+    ),
 }
 MODE_NAMES = tuple(mode.value for mode in Mode)
 
@@ -191,6 +207,8 @@ def markdown_table() -> str:
         loaded = "policy head" if spec.loads_policy_head else _parts(spec.loads)
         if spec.reuses_heads:
             loaded += ", heads"
+        if spec.inherits:
+            loaded += ", every network"
         regulariser = "yes" if spec.regularizes else "no"
         rows.append(
             f"| `{mode.value}` | {spec.summary} | {spec.paper_name} | {loaded} "

@@ -18,10 +18,18 @@ METHOD_MODES = (
     "time_aligned",
     "transfer_reuse",
     "time_aligned_reuse",
+    "inherit",
 )
 #: The methods whose target runs load the source run (time_aligned: through the pairs that
 #: `mlagents-modelreg align` makes of it).
-METHODS_WITH_SOURCE = ("transfer", "finetune", "transfer_p", "transfer_r", "time_aligned")
+METHODS_WITH_SOURCE = (
+    "transfer",
+    "finetune",
+    "transfer_p",
+    "transfer_r",
+    "time_aligned",
+    "inherit",
+)
 
 
 @dataclass(frozen=True)

@@ -37,6 +37,7 @@ from mlagents_modelreg.trainers.checkpoint import (
     find_and_load_source,
     matching_head_state,
 )
+from mlagents_modelreg.trainers.inherit import InheritanceError, InputMap, inherited_state
 from mlagents_modelreg.trainers.settings import ModelRegFields
 
 
@@ -83,6 +84,25 @@ def _check_same_head(source: SourceCheckpoint, actor: PolicyNetwork) -> dict[str
     return matching_head_state(
         source.path, source.policy_state, actor.state_dict(), POLICY_HEAD_PREFIXES, "a policy head"
     )
+
+
+def load_inherited(
+    network: torch.nn.Module,
+    source: SourceCheckpoint,
+    source_state: dict[str, torch.Tensor],
+    maps: tuple[InputMap, ...],
+    *,
+    what: str,
+) -> None:
+    """Mode inherit: loads the source's state of `network`, widened by `inherited_inputs`.
+
+    Raises:
+        SourceCheckpointError: Naming the source file and what does not fit.
+    """
+    try:
+        network.load_state_dict(inherited_state(source_state, network, maps, what=what))
+    except InheritanceError as error:
+        raise SourceCheckpointError(f"transfer source {source.path!r}: {error}") from error
 
 
 def _source_moments(
@@ -183,6 +203,14 @@ class DynamicsRegularizer:
             return
         if self.mode.spec.reuses_heads:
             actor.load_state_dict(_check_same_head(source, actor), strict=False)
+        if self.mode.spec.inherits:
+            load_inherited(
+                actor,
+                source,
+                source.policy_state,
+                self.hyperparameters.input_maps,
+                what="the policy (module 'Policy')",
+            )
         self.model.load_state_dict(self._source_state(source), strict=False)
 
     def _source_state(self, source: SourceCheckpoint) -> dict[str, torch.Tensor]:

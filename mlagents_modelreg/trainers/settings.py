@@ -20,6 +20,7 @@ from mlagents.trainers.settings import OffPolicyHyperparamSettings
 from mlagents_modelreg.method.kickstart import kickstart_weight_at
 from mlagents_modelreg.method.modes import MODE_NAMES, Mode
 from mlagents_modelreg.method.regularizer import MODEL_LOSSES, TRANSITION_NORMALIZATIONS
+from mlagents_modelreg.trainers.inherit import InputMap, parse_input_maps
 from mlagents_modelreg.trainers.linear_kernels import LINEAR_KERNELS
 from mlagents_modelreg.trainers.torch_threads import torch_threads
 from mlagents_modelreg.trainers.update_backend import UPDATE_BACKENDS
@@ -50,12 +51,14 @@ if TYPE_CHECKING:
     Number = float
     Flag = bool
     Text = str
+    Listing = list
 else:
     Integer = NewType("Integer", int)
     Number = NewType("Number", float)
     Flag = NewType("Flag", bool)
     Text = NewType("Text", str)
-_UNCONVERTED = (Integer, Number, Flag, Text, Optional[Number], Optional[Text])
+    Listing = NewType("Listing", list)
+_UNCONVERTED = (Integer, Number, Flag, Text, Optional[Number], Optional[Text], Optional[Listing])
 cattr.register_structure_hook_func(lambda t: t in _UNCONVERTED, lambda value, _t: value)
 
 
@@ -133,12 +136,26 @@ _MODE_ONLY_KEYS = (
     ),
     _ModeOnlyKey("kickstart_weight", 0, _reuses_heads, "loads no policy to keep the new one near"),
     _ModeOnlyKey(
+        "inherited_inputs",
+        None,
+        lambda mode: mode.spec.inherits,
+        "carries no network into this run's observations",
+    ),
+    _ModeOnlyKey(
         "alignment_head_weight",
         0,
         lambda mode: mode.spec.pretrains_on_pairs and mode.spec.reuses_heads,
         "does not fit its encoder to pairs under the source's head",
     ),
 )
+
+
+def _check_input_maps(_instance: Any, _attribute: attr.Attribute, value: Any) -> None:
+    if value is not None:
+        try:
+            parse_input_maps(value)
+        except ValueError as error:
+            raise TrainerConfigError(f"hyperparameters.inherited_inputs: {error}") from error
 
 
 @attr.s(auto_attribs=True)
@@ -194,6 +211,12 @@ class ModelRegFields:
             learner's losses are left out), so that the new encoder is bound to the frozen
             model before it learns from rewards (beyond the paper; regularised modes only; 0
             turns it off).
+        inherited_inputs: Mode inherit (beyond the paper): where this run's observations hold
+            the source's inputs, a list of {observation, start, source_start, size} (indices
+            default 0): `size` columns of vector observation `observation` from `start` are
+            the source's columns from `source_start` (along its observations concatenated).
+            The more-sensor tasks: [{size: 17}] (HalfCheetah, Walker2d), [{size: 11}]
+            (Hopper). See trainers/inherit.py.
         kickstart_weight: Modes that reuse the source's heads: weight of the KL divergence
             from the policy as it was when full training began (after the warm-ups) to the
             policy being trained, on the batch's observations, added to the loss
@@ -282,6 +305,7 @@ class ModelRegFields:
     binding_warmup_steps: Integer = attr.ib(
         default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
     )
+    inherited_inputs: Optional[Listing] = attr.ib(default=None, validator=_check_input_maps)
     kickstart_weight: Number = attr.ib(
         default=0.0,
         validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a finite number >= 0"),
@@ -324,6 +348,12 @@ class ModelRegFields:
                 "hyperparameters.alignment_data: expected no alignment file for mode "
                 f"'{mode.value}' (only {[m.value for m in Mode if m.spec.pretrains_on_pairs]} read "
                 f"one), got {self.alignment_data!r}"
+            )
+        if mode.spec.inherits and self.inherited_inputs is None:
+            raise TrainerConfigError(
+                "hyperparameters.inherited_inputs: expected where this run's observations hold "
+                f"the source's inputs for mode '{mode.value}' (e.g. [{{size: 17}}]: the first 17 "
+                "columns of observation 0 are the source's 17), got none"
             )
         if mode.needs_source and self.transfer_from is None:
             raise TrainerConfigError(
@@ -391,6 +421,11 @@ class ModelRegFields:
         if self.regularizer_weight_schedule == "constant" or max_steps <= 0:
             return self.regularizer_weight
         return self.regularizer_weight * max(0.0, 1.0 - step / max_steps)
+
+    @property
+    def input_maps(self) -> tuple[InputMap, ...]:
+        """`inherited_inputs` read (empty when not set)."""
+        return () if self.inherited_inputs is None else parse_input_maps(self.inherited_inputs)
 
     @property
     def parsed_mode(self) -> Mode:

@@ -36,6 +36,8 @@ _EXPECTED = {
     # Beyond the paper (2026-12-24): the transfer modes that also reuse the source's heads.
     Mode.TRANSFER_REUSE: (True, True, {_PSI, _P, _R}, set()),
     Mode.TIME_ALIGNED_REUSE: (True, True, {_PSI, _P, _R}, set()),
+    # Beyond the paper (2026-12-24, session 27): the source's whole agent, widened.
+    Mode.INHERIT: (True, True, {_PSI, _P, _R}, set()),
 }
 
 

@@ -127,6 +127,8 @@ def test_every_mode_is_accepted() -> None:
         source = {"transfer_from": "src"} if Mode(mode).needs_source else {}
         if Mode(mode).spec.pretrains_on_pairs:
             source = {**source, "alignment_data": "pairs.npz"}
+        if Mode(mode).spec.inherits:
+            source = {**source, "inherited_inputs": [{"size": 8}]}
         assert _run_options(mode=mode, **source).behaviors["3DBall"].hyperparameters.mode == mode
 
 

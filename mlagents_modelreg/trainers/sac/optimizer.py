@@ -49,7 +49,11 @@ from mlagents_modelreg.trainers.checkpoint import (
     matching_head_state,
 )
 from mlagents_modelreg.trainers.counts import SavedCount
-from mlagents_modelreg.trainers.dynamics import DynamicsRegularizer, TransitionBatch
+from mlagents_modelreg.trainers.dynamics import (
+    DynamicsRegularizer,
+    TransitionBatch,
+    load_inherited,
+)
 from mlagents_modelreg.trainers.sac.fast_update import fast_sac_update
 from mlagents_modelreg.trainers.settings import (
     BINDING_PHASE,
@@ -191,6 +195,8 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         )
         if self.dynamics.source is not None and self.dynamics.mode.spec.reuses_heads:
             self._reuse_source_critic(self.dynamics.source)
+        if self.dynamics.source is not None and self.dynamics.mode.spec.inherits:
+            self._inherit_source_critics(self.dynamics.source)
         self.stable_encoder_interval = hyperparameters.stable_encoder_interval
         self.stable_encoder: Optional[LatentNetworkBody] = None
         if self.dynamics.learns_model:
@@ -266,6 +272,37 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             name: body for name, body in encoders.items() if isinstance(body, LatentNetworkBody)
         }
 
+    def _inherit_source_critics(self, source: SourceCheckpoint) -> None:
+        """Mode inherit: Q1, Q2, V and target V are the source's, widened; its alpha too.
+
+        The actor is loaded with the dynamics model (DynamicsRegularizer). The source must
+        have the same critic architecture (`regularize_critic`, `latent_q_networks`), which
+        the keys of each state dict show.
+        """
+        maps = self.hyperparameters.input_maps
+        for name, network in (
+            (Q_NETWORK_MODULE, self.q_network),
+            (VALUE_NETWORK_MODULE, self._critic),
+            (TARGET_VALUE_NETWORK_MODULE, self.target_network),
+        ):
+            load_inherited(
+                network, source, source.module_state(name), maps, what=f"module {name!r}"
+            )
+        self._load_entropy_coefficient(source)
+
+    def _load_entropy_coefficient(self, source: SourceCheckpoint) -> None:
+        """The source's tuned entropy coefficient, or init_entcoef (said) where it has none."""
+        if ENTROPY_COEFFICIENT_MODULE in source.modules:
+            self._log_ent_coef.load_state_dict(source.module_state(ENTROPY_COEFFICIENT_MODULE))
+        else:
+            # A checkpoint from before 2026-12-18, or a kept source from before commit
+            # c07fa02 (which kept only the model and the policy).
+            logger.warning(
+                f"transfer source {source.path!r} holds no entropy coefficient "
+                f"({ENTROPY_COEFFICIENT_MODULE!r}): starting from init_entcoef "
+                f"{self.hyperparameters.init_entcoef!r}"
+            )
+
     def _reuse_source_critic(self, source: SourceCheckpoint) -> None:
         """Loads the source's tuned entropy coefficient and the critic heads that fit.
 
@@ -280,16 +317,7 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         """
         hyperparameters = self.hyperparameters
         if hyperparameters.reuse_entropy_coefficient:
-            if ENTROPY_COEFFICIENT_MODULE in source.modules:
-                self._log_ent_coef.load_state_dict(source.module_state(ENTROPY_COEFFICIENT_MODULE))
-            else:
-                # A checkpoint from before 2026-12-18, or a kept source from before commit
-                # c07fa02 (which kept only the model and the policy).
-                logger.warning(
-                    f"transfer source {source.path!r} holds no entropy coefficient "
-                    f"({ENTROPY_COEFFICIENT_MODULE!r}): starting from init_entcoef "
-                    f"{hyperparameters.init_entcoef!r}"
-                )
+            self._load_entropy_coefficient(source)
         # (module, network, keys of its head, the head in words, the source's latent layer
         # and the key that gives it one): shapes alone could match a head that had no latent
         # before it (e.g. an identity policy head), so the latent layer must be there too.

@@ -1,0 +1,195 @@
+"""Mode inherit: the source's whole agent widened to an observation that holds the old inputs."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from mlagents.trainers.exception import TrainerConfigError
+from mlagents.trainers.settings import NetworkSettings
+from mlagents.trainers.trajectory import ObsUtil
+from trainer_helpers import (
+    behavior_spec,
+    dqn_settings,
+    make_batch,
+    make_dqn_optimizer,
+    make_optimizer,
+    save_checkpoint,
+    trainer_settings,
+)
+
+from mlagents_modelreg.trainers.checkpoint import SourceCheckpointError
+from mlagents_modelreg.trainers.inherit import InputMap, parse_input_maps
+
+SOURCE_SPEC = behavior_spec((8,))
+# The source's 8 inputs sit at columns 3-10 of the first observation; a new sensor beside.
+TARGET_SPEC = behavior_spec((12, 5))
+MAPS = [{"observation": 0, "start": 3, "size": 8}]
+
+
+def _normalizing(settings, normalize: bool = True):
+    settings.network_settings = NetworkSettings(hidden_units=16, num_layers=2, normalize=normalize)
+    return settings
+
+
+def _sac_source(tmp_path: Path, *, normalize: bool = True, **hyperparameters: object) -> Path:
+    settings = _normalizing(trainer_settings(regularize_critic=True, **hyperparameters), normalize)
+    source = make_optimizer(SOURCE_SPEC, settings)
+    for index in range(3):
+        batch = make_batch(SOURCE_SPEC, seed=index)
+        source.policy.actor.update_normalization(batch)
+        source.update(batch, 16)
+    with torch.no_grad():
+        source._log_ent_coef.continuous.fill_(-1.5)  # a tuned alpha, not init_entcoef's
+    return save_checkpoint(source, tmp_path / "src" / "Source", 100), source
+
+
+def _sac_target(path: Path, *, normalize: bool = True, maps=None, **hyperparameters: object):
+    settings = trainer_settings(
+        mode="inherit",
+        transfer_from=str(path),
+        regularize_critic=True,
+        inherited_inputs=MAPS if maps is None else maps,
+        **hyperparameters,
+    )
+    return make_optimizer(TARGET_SPEC, _normalizing(settings, normalize), seed=1)
+
+
+def _paired_observations(count: int = 32) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
+    """Source observations and target observations that hold them at columns 3-10."""
+    generator = torch.Generator().manual_seed(3)
+    old = torch.randn(count, 8, generator=generator) * 2 + 1
+    new = torch.randn(count, 12, generator=generator) * 5
+    new[:, 3:11] = old
+    return [old], [new, torch.randn(count, 5, generator=generator) * 5]
+
+
+def test_the_entries_are_read_with_defaults_and_bad_ones_are_named() -> None:
+    assert parse_input_maps([{"size": 17}]) == (InputMap(0, 0, 0, 17),)
+    assert parse_input_maps([{"observation": 1, "start": 2, "source_start": 4, "size": 3}]) == (
+        InputMap(1, 2, 4, 3),
+    )
+    for value, message in [
+        ([], "expected a non-empty list"),
+        ({"size": 3}, "expected a non-empty list"),
+        ([{"start": 1}], "entry 0: expected a mapping with a size"),
+        ([{"size": 3, "colums": 2}], r"entry 0: expected keys among .*, got \['colums'\]"),
+        ([{"size": 0}], "entry 0: size: expected an integer >= 1, got 0"),
+        ([{"size": 2}, {"size": 2, "start": -1}], "entry 1: start: expected an integer >= 0"),
+        ([{"size": 2, "start": True}], "start: expected an integer >= 0, got True"),
+        ([{"size": 4}, {"size": 4, "start": 2, "source_start": 8}], "each column once"),
+        ([{"size": 4}, {"size": 4, "observation": 1, "source_start": 3}], "each column once"),
+    ]:
+        with pytest.raises(ValueError, match=message):
+            parse_input_maps(value)
+
+
+def test_the_settings_want_the_entries_in_mode_inherit_and_only_there() -> None:
+    with pytest.raises(TrainerConfigError, match="inherited_inputs: expected where this run's"):
+        trainer_settings(mode="inherit", transfer_from="src")
+    with pytest.raises(TrainerConfigError, match="inherited_inputs: expected None in mode 'tra"):
+        trainer_settings(mode="transfer", transfer_from="src", inherited_inputs=[{"size": 2}])
+    with pytest.raises(TrainerConfigError, match="inherited_inputs: entry 0: size: expected an"):
+        dqn_settings(mode="inherit", transfer_from="src", inherited_inputs=[{"size": "8"}])
+    with pytest.raises(TrainerConfigError, match="transfer_from: expected a source checkpoint"):
+        trainer_settings(mode="inherit", inherited_inputs=[{"size": 2}])
+    settings = dqn_settings(mode="inherit", transfer_from="src", inherited_inputs=[{"size": 2}])
+    assert settings.hyperparameters.input_maps == (InputMap(0, 0, 0, 2),)
+
+
+def test_sac_starts_with_the_sources_policy_critics_and_alpha_on_the_old_inputs(
+    tmp_path: Path,
+) -> None:
+    path, source = _sac_source(tmp_path)
+    target = _sac_target(path)
+    old, new = _paired_observations()
+    actions = torch.rand(len(old[0]), 2) * 2 - 1
+    source.policy.actor.eval(), target.policy.actor.eval()
+    with torch.no_grad():
+        for network, observations in ((source, old), (target, new)):
+            encoding, _ = network.policy.actor.network_body(observations)
+            gaussian = network.policy.actor.action_model._continuous_distribution(encoding)
+            network.outputs = [gaussian.mean, gaussian.std]
+            for critic in (network.q_network.q1_network, network.q_network.q2_network):
+                network.outputs.append(critic(observations, actions=actions)[0]["extrinsic"])
+            for critic in (network._critic, network.target_network):
+                network.outputs.append(critic(observations)[0]["extrinsic"])
+    for expected, got in zip(source.outputs, target.outputs, strict=True):
+        torch.testing.assert_close(got, expected, rtol=1e-5, atol=1e-5)
+    assert target._log_ent_coef.continuous.item() == pytest.approx(-1.5)
+    with torch.no_grad():  # the frozen model regularises the source's own latents
+        torch.testing.assert_close(
+            target.policy.actor.encode(new), source.policy.actor.encode(old), rtol=1e-5, atol=1e-5
+        )
+
+
+def test_the_new_inputs_start_at_weight_zero_and_learn(tmp_path: Path) -> None:
+    path, _ = _sac_source(tmp_path)
+    target = _sac_target(path)
+    first = target.policy.actor.network_body._body_endoder.seq_layers[0].weight
+    new_columns = [*range(0, 3), *range(11, 17)]  # observation 0's others, then observation 1
+    assert torch.count_nonzero(first[:, new_columns]) == 0
+    assert torch.count_nonzero(first[:, 3:11]) > 0
+    target.update(make_batch(TARGET_SPEC, seed=5), 16)
+    assert torch.count_nonzero(first[:, new_columns]) > 0
+
+
+def test_the_old_inputs_keep_the_sources_statistics_and_the_new_start_at_unit_variance(
+    tmp_path: Path,
+) -> None:
+    path, source = _sac_source(tmp_path)
+    target = _sac_target(path)
+    own = target.policy.actor.network_body.observation_encoder.processors[0].normalizer
+    theirs = source.policy.actor.network_body.observation_encoder.processors[0].normalizer
+    steps = theirs.normalization_steps.item()
+    assert own.normalization_steps.item() == steps
+    torch.testing.assert_close(own.running_mean[3:11], theirs.running_mean)
+    torch.testing.assert_close(own.running_variance[3:11], theirs.running_variance)
+    assert torch.equal(own.running_mean[:3], torch.zeros(3))
+    torch.testing.assert_close(own.running_variance[:3], torch.full((3,), float(steps)))
+    second = target.policy.actor.network_body.observation_encoder.processors[1].normalizer
+    assert second.normalization_steps.item() == 1  # a sensor the source never had: its own
+
+
+def test_dqn_starts_with_the_sources_q_values_on_the_old_inputs(tmp_path: Path) -> None:
+    spec = behavior_spec((8,), discrete_branches=(3,))
+    source = make_dqn_optimizer(spec, dqn_settings())
+    for index in range(3):
+        source.update(make_batch(spec, seed=index), 16)
+    path = save_checkpoint(source, tmp_path / "src" / "Source", 100)
+    target_spec = behavior_spec((12, 5), discrete_branches=(3,))
+    target = make_dqn_optimizer(
+        target_spec,
+        dqn_settings(mode="inherit", transfer_from=str(path), inherited_inputs=MAPS),
+        seed=1,
+    )
+    old, new = _paired_observations()
+    with torch.no_grad():
+        expected = source.q_network.q_values(old)
+        torch.testing.assert_close(target.q_network.q_values(new), expected, rtol=1e-5, atol=1e-5)
+        torch.testing.assert_close(
+            target.target_network.q_values(new), expected, rtol=1e-5, atol=1e-5
+        )
+    batch = make_batch(target_spec, seed=4)
+    target.update(batch, 16)
+    observations = [torch.as_tensor(np.stack(batch[ObsUtil.get_name_at(i)])) for i in range(2)]
+    assert target.q_network.q_values(observations).shape == (16, 3)
+
+
+def test_what_does_not_fit_is_refused_naming_the_source_and_the_entry(tmp_path: Path) -> None:
+    path, _ = _sac_source(tmp_path)
+    with pytest.raises(SourceCheckpointError, match=r"within the source's 8, got up to 9"):
+        _sac_target(path, maps=[{"start": 3, "source_start": 1, "size": 8}])
+    with pytest.raises(SourceCheckpointError, match=r"within the observation's 12, got up to 13"):
+        _sac_target(path, maps=[{"start": 5, "size": 8}])
+    with pytest.raises(SourceCheckpointError, match=r"an observation below 2, this run's count"):
+        _sac_target(path, maps=[{"observation": 2, "size": 8}])
+    with pytest.raises(
+        SourceCheckpointError, match=r"network_settings\.normalize alike, got it off here"
+    ):
+        _sac_target(path, normalize=False)
+    with pytest.raises(SourceCheckpointError, match=re.escape(str(path))):
+        _sac_target(path, latent_q_networks=True)  # the source's Q networks have no latent
