@@ -9,6 +9,8 @@
 # - `inherit`: as the config (lambda 10 falling linearly to 0, the paper's 3DBallHard transfer);
 # - `inheritfree` (3dball_screen6_inheritfree.yaml): lambda 0 (the widened source trained on
 #   by SAC alone).
+# Added before inheritfree's runs (inherit's were seen): if both are kept, the 5-seed grid takes
+# the one with fewer steps to 90 over the two seeds, inherit on a tie.
 # Kept if, on both seeds, the return stays at or above 90 from its first 90 to 100k (the rule of
 # rounds 3-5); reported with the first summary (4k: jump start) and steps to 90 beside single's
 # (round 1: 3DBallHard-single-s0/s1 of the same sources). Where this scenario's observation does
