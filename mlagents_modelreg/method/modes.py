@@ -103,6 +103,11 @@ class ModeSpec:
         return bool(self.loads) or self.loads_policy_head or self.reuses_heads or self.inherits
 
     @property
+    def loads_policy(self) -> bool:
+        """Whether the source's policy is loaded and trained on (reuse modes and inherit)."""
+        return self.reuses_heads or self.inherits
+
+    @property
     def fitted(self) -> tuple[str, ...]:
         """Model parts fitted during training (only where they regularise the encoder)."""
         if not self.regularizes:

@@ -116,8 +116,12 @@ def _regularized(mode: Mode) -> bool:
     return mode.uses_regularizer
 
 
-def _reuses_heads(mode: Mode) -> bool:
-    return mode.spec.reuses_heads
+def _loads_policy(mode: Mode) -> bool:
+    return mode.spec.loads_policy
+
+
+def _inherits(mode: Mode) -> bool:
+    return mode.spec.inherits
 
 
 #: The keys of both trainers that only some modes use.
@@ -134,11 +138,11 @@ _MODE_ONLY_KEYS = (
         lambda mode: bool(mode.spec.loads),
         "loads no source model and so no source latent statistics",
     ),
-    _ModeOnlyKey("kickstart_weight", 0, _reuses_heads, "loads no policy to keep the new one near"),
+    _ModeOnlyKey("kickstart_weight", 0, _loads_policy, "loads no policy to keep the new one near"),
     _ModeOnlyKey(
         "inherited_inputs",
         None,
-        lambda mode: mode.spec.inherits,
+        _inherits,
         "carries no network into this run's observations",
     ),
     _ModeOnlyKey(
@@ -217,10 +221,10 @@ class ModelRegFields:
             the source's columns from `source_start` (along its observations concatenated).
             The more-sensor tasks: [{size: 17}] (HalfCheetah, Walker2d), [{size: 11}]
             (Hopper). See trainers/inherit.py.
-        kickstart_weight: Modes that reuse the source's heads: weight of the KL divergence
-            from the policy as it was when full training began (after the warm-ups) to the
-            policy being trained, on the batch's observations, added to the loss
-            (kickstarting, Schmitt et al. 2018; beyond the paper). SAC: KL of the policy's
+        kickstart_weight: Modes that load the source's policy (reuse modes, inherit): weight
+            of the KL divergence from the policy as it was when full training began (after
+            the warm-ups) to the policy being trained, on the batch's observations, added to
+            the loss (kickstarting, Schmitt et al. 2018; beyond the paper). SAC: KL of the policy's
             Gaussians, added to the policy loss; DQN: KL of the softened Q-values
             (`kickstart_temperature`), added to the TD loss. It falls linearly to 0 over
             `kickstart_steps`. 0 turns it off.
@@ -463,7 +467,7 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
         learn_entropy_coefficient: Tune the entropy coefficient alpha, as ML-Agents' SAC
             always does (true), or keep it at `init_entcoef` (false: the fixed alpha of the
             paper's SAC implementation and of the authors' MuJoCo code, alpha 0.2).
-        critic_warmup_steps: Modes that reuse the source's heads: after
+        critic_warmup_steps: Modes that load the source's policy (reuse modes, inherit): after
             `binding_warmup_steps`, for the updates of this many steps (counted as
             `binding_warmup_steps`) only the critics (Q1, Q2, V) learn
             while the loaded policy acts and stays as loaded (its encoder still regularised),
@@ -478,6 +482,10 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
         reuse_entropy_coefficient: Modes that reuse the source's heads: also start from the
             source's tuned entropy coefficient (true), or from `init_entcoef` (false). No
             effect in the other modes.
+        inherit_critics: Mode inherit: also load Q1, Q2, V and target V, widened as the actor
+            (true), or learn them anew (false: for a source that did not keep its critics;
+            `critic_warmup_steps` and `kickstart_weight` then keep the policy while they
+            learn). Refused in the other modes.
     """
 
     stable_encoder_interval: Integer = attr.ib(
@@ -507,12 +515,18 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
     reuse_entropy_coefficient: Flag = attr.ib(
         default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
     )
+    inherit_critics: Flag = attr.ib(
+        default=True, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
 
     def __attrs_post_init__(self) -> None:
         ModelRegFields.__attrs_post_init__(self)
         mode = Mode(self.mode)
         _ModeOnlyKey(
-            "critic_warmup_steps", 0, _reuses_heads, "loads no policy to warm the critics up for"
+            "critic_warmup_steps", 0, _loads_policy, "loads no policy to warm the critics up for"
+        ).check(self, mode)
+        _ModeOnlyKey(
+            "inherit_critics", True, _inherits, "carries no network into this run's observations"
         ).check(self, mode)
         if self.latent_q_networks and self.policy_head_layers < 1:
             raise TrainerConfigError(

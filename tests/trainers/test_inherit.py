@@ -193,3 +193,42 @@ def test_what_does_not_fit_is_refused_naming_the_source_and_the_entry(tmp_path: 
         _sac_target(path, normalize=False)
     with pytest.raises(SourceCheckpointError, match=re.escape(str(path))):
         _sac_target(path, latent_q_networks=True)  # the source's Q networks have no latent
+
+
+def test_a_source_without_its_critics_is_refused_unless_they_are_learned_anew(
+    tmp_path: Path,
+) -> None:
+    path, source = _sac_source(tmp_path)
+    saved = torch.load(path, weights_only=True)
+    slim = tmp_path / "slim" / "checkpoint.pt"  # as sources kept before their critics were
+    slim.parent.mkdir()
+    torch.save({k: saved[k] for k in ("Optimizer:latent_dynamics", "Policy")}, slim)
+    with pytest.raises(SourceCheckpointError, match="expected module 'Optimizer:q_network'"):
+        _sac_target(slim)
+    target = _sac_target(
+        slim, inherit_critics=False, critic_warmup_steps=2, kickstart_weight=1.0, kickstart_steps=9
+    )
+    old, new = _paired_observations()
+    actions = torch.zeros(len(old[0]), 2)
+    with torch.no_grad():
+        torch.testing.assert_close(
+            target.policy.actor.encode(new), source.policy.actor.encode(old), rtol=1e-5, atol=1e-5
+        )
+        theirs = source.q_network.q1_network(old, actions=actions)[0]["extrinsic"]
+        ours = target.q_network.q1_network(new, actions=actions)[0]["extrinsic"]
+    assert not torch.allclose(ours, theirs)  # new critics
+    assert target.kickstart_teacher is not None
+
+
+def test_inherit_critics_is_a_key_of_mode_inherit_only() -> None:
+    with pytest.raises(TrainerConfigError, match="inherit_critics: expected True in mode 'trans"):
+        trainer_settings(mode="transfer", transfer_from="src", inherit_critics=False)
+    settings = trainer_settings(
+        mode="inherit",
+        transfer_from="src",
+        inherited_inputs=[{"size": 2}],
+        kickstart_weight=1.0,
+        kickstart_steps=10,
+        critic_warmup_steps=5,
+    )
+    assert settings.hyperparameters.inherit_critics

@@ -273,12 +273,16 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         }
 
     def _inherit_source_critics(self, source: SourceCheckpoint) -> None:
-        """Mode inherit: Q1, Q2, V and target V are the source's, widened; its alpha too.
+        """Mode inherit: the source's alpha, and Q1, Q2, V and target V widened.
 
         The actor is loaded with the dynamics model (DynamicsRegularizer). The source must
         have the same critic architecture (`regularize_critic`, `latent_q_networks`), which
-        the keys of each state dict show.
+        the keys of each state dict show. With `inherit_critics: false` the critics learn
+        anew.
         """
+        self._load_entropy_coefficient(source)
+        if not self.hyperparameters.inherit_critics:
+            return  # learned anew (a source that did not keep them)
         maps = self.hyperparameters.input_maps
         for name, network in (
             (Q_NETWORK_MODULE, self.q_network),
@@ -288,7 +292,6 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             load_inherited(
                 network, source, source.module_state(name), maps, what=f"module {name!r}"
             )
-        self._load_entropy_coefficient(source)
 
     def _load_entropy_coefficient(self, source: SourceCheckpoint) -> None:
         """The source's tuned entropy coefficient, or init_entcoef (said) where it has none."""
