@@ -232,3 +232,28 @@ def test_inherit_critics_is_a_key_of_mode_inherit_only() -> None:
         critic_warmup_steps=5,
     )
     assert settings.hyperparameters.inherit_critics
+
+
+def test_a_camera_added_beside_the_old_inputs_starts_silent(tmp_path: Path) -> None:
+    from mlagents_envs.base_env import ActionSpec, BehaviorSpec
+    from trainer_helpers import image_spec
+
+    path, source = _sac_source(tmp_path)
+    vector = behavior_spec((8,)).observation_specs[0]
+    spec = BehaviorSpec([vector, image_spec(20, 20, 1)], ActionSpec.create_continuous(2))
+    settings = trainer_settings(
+        mode="inherit",
+        transfer_from=str(path),
+        regularize_critic=True,
+        inherited_inputs=[{"size": 8}],
+    )
+    target = make_optimizer(spec, _normalizing(settings), seed=1)
+    old, _ = _paired_observations()
+    camera = torch.rand(len(old[0]), 1, 20, 20)
+    with torch.no_grad():
+        torch.testing.assert_close(
+            target.policy.actor.encode([old[0], camera]),
+            source.policy.actor.encode(old),
+            rtol=1e-5,
+            atol=1e-5,
+        )
