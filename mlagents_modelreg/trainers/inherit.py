@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import torch
+from mlagents.trainers.torch_entities.encoders import VectorInput
 
 #: The first linear layer of an ML-Agents network body, after the observations' encodings.
 FIRST_LAYER = "_body_endoder.seq_layers.0.weight"
@@ -130,12 +131,48 @@ def body_encoding_widths(network: torch.nn.Module) -> dict[str, list[int]]:
     A body is a module with an `observation_encoder` (ML-Agents' NetworkBody and this
     package's subclasses); a width is what its observation's processor gives the first layer.
     """
+    return {prefix: widths for prefix, (widths, _) in _bodies(network).items()}
+
+
+def _bodies(network: torch.nn.Module) -> dict[str, tuple[list[int], list[bool]]]:
+    """Each body's observation widths, and which of its observations are vectors."""
     bodies = {}
     for name, module in network.named_modules():
         encoder = getattr(module, "observation_encoder", None)
         if encoder is not None and hasattr(encoder, "embedding_sizes"):
-            bodies[f"{name}." if name else ""] = [int(size) for size in encoder.embedding_sizes]
+            widths = [int(size) for size in encoder.embedding_sizes]
+            vectors = [isinstance(processor, VectorInput) for processor in encoder.processors]
+            bodies[f"{name}." if name else ""] = (widths, vectors)
     return bodies
+
+
+def _check_vectors(
+    source_keys: Sequence[str],
+    prefix: str,
+    vectors: Sequence[bool],
+    maps: Sequence[InputMap],
+    *,
+    what: str,
+) -> None:
+    """Refuses a source with an observation that is not a vector, and entries on one here.
+
+    A vector observation's processor holds at most a normaliser; any other key under the
+    source's processors is an encoder of another kind of observation (a camera's).
+    """
+    for key in source_keys:
+        rest = key[len(prefix) :].split(".", 3)  # processors alias or observation_encoder
+        tail = rest[3] if rest[0] == "observation_encoder" else ".".join(rest[2:])
+        if not tail.startswith(NORMALIZER):
+            raise InheritanceError(
+                f"{what}: expected a source whose observations are all vectors, got an "
+                f"encoder of another kind ({key})"
+            )
+    for entry in maps:
+        if entry.observation < len(vectors) and not vectors[entry.observation]:
+            raise InheritanceError(
+                f"{what}: {entry.describe()}: expected a vector observation, got one that "
+                "is not (a camera's inputs cannot take a vector's weights)"
+            )
 
 
 def inherited_state(
@@ -163,7 +200,7 @@ def inherited_state(
             only, or a source observation that is not a normalised vector.
     """
     own_state = network.state_dict()
-    bodies = body_encoding_widths(network)
+    bodies = _bodies(network)
     if not bodies:
         raise InheritanceError(
             f"{what}: expected a network with an ML-Agents network body, got none"
@@ -171,10 +208,11 @@ def inherited_state(
     state: dict[str, torch.Tensor] = {}
     problems: list[str] = []
     handled: set[str] = set()
-    for prefix, widths in bodies.items():
+    for prefix, (widths, vectors) in bodies.items():
         processors = (prefix + PROCESSORS, prefix + PROCESSOR_ALIAS)
         own_keys = [key for key in own_state if key.startswith(processors)]
         source_keys = [key for key in source_state if key.startswith(processors)]
+        _check_vectors(source_keys, prefix, vectors, maps, what=what)
         handled.update(own_keys, source_keys, {prefix + FIRST_LAYER})
         first_layer = prefix + FIRST_LAYER
         if first_layer not in own_state or first_layer not in source_state:

@@ -107,9 +107,17 @@ class _ModeOnlyKey(NamedTuple):
         if value != self.unset and not self.modes(mode):
             allowed = [m.value for m in Mode if self.modes(m)]
             raise TrainerConfigError(
-                f"hyperparameters.{self.key}: expected {self.unset!r} in mode '{mode.value}', "
-                f"which {self.elsewhere} (only {allowed} {self.they}), got {value!r}"
+                f"hyperparameters.{self.key}: expected {_as_yaml(self.unset)} in mode "
+                f"'{mode.value}', which {self.elsewhere} (only {allowed} {self.they}), got "
+                f"{_as_yaml(value)}"
             )
+
+
+def _as_yaml(value: Any) -> str:
+    """A value as YAML spells it (true, false, none), else as Python writes it."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return "none" if value is None else repr(value)
 
 
 def _regularized(mode: Mode) -> bool:
@@ -479,9 +487,9 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
         reuse_q_heads: Modes that reuse the source's heads, with `latent_q_networks`: also
             load Q1's and Q2's heads (true), or learn them anew (false). No effect otherwise
             (Q1 and Q2 without a latent always learn anew).
-        reuse_entropy_coefficient: Modes that reuse the source's heads: also start from the
-            source's tuned entropy coefficient (true), or from `init_entcoef` (false). No
-            effect in the other modes.
+        reuse_entropy_coefficient: Modes that reuse the source's heads, and inherit: also
+            start from the source's tuned entropy coefficient (true), or from `init_entcoef`
+            (false). No effect in the other modes.
         inherit_critics: Mode inherit: also load Q1, Q2, V and target V, widened as the actor
             (true), or learn them anew (false: for a source that did not keep its critics;
             `critic_warmup_steps` and `kickstart_weight` then keep the policy while they

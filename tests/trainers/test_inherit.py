@@ -90,7 +90,7 @@ def test_the_entries_are_read_with_defaults_and_bad_ones_are_named() -> None:
 def test_the_settings_want_the_entries_in_mode_inherit_and_only_there() -> None:
     with pytest.raises(TrainerConfigError, match="inherited_inputs: expected where this run's"):
         trainer_settings(mode="inherit", transfer_from="src")
-    with pytest.raises(TrainerConfigError, match="inherited_inputs: expected None in mode 'tra"):
+    with pytest.raises(TrainerConfigError, match="inherited_inputs: expected none in mode 'tra"):
         trainer_settings(mode="transfer", transfer_from="src", inherited_inputs=[{"size": 2}])
     with pytest.raises(TrainerConfigError, match="inherited_inputs: entry 0: size: expected an"):
         dqn_settings(mode="inherit", transfer_from="src", inherited_inputs=[{"size": "8"}])
@@ -221,7 +221,9 @@ def test_a_source_without_its_critics_is_refused_unless_they_are_learned_anew(
 
 
 def test_inherit_critics_is_a_key_of_mode_inherit_only() -> None:
-    with pytest.raises(TrainerConfigError, match="inherit_critics: expected True in mode 'trans"):
+    with pytest.raises(
+        TrainerConfigError, match=r"inherit_critics: expected true in mode 'transfer', .*got false"
+    ):
         trainer_settings(mode="transfer", transfer_from="src", inherit_critics=False)
     settings = trainer_settings(
         mode="inherit",
@@ -257,3 +259,72 @@ def test_a_camera_added_beside_the_old_inputs_starts_silent(tmp_path: Path) -> N
             rtol=1e-5,
             atol=1e-5,
         )
+
+
+def _outputs(optimizer, observations: list[torch.Tensor], actions: torch.Tensor) -> list:
+    actor = optimizer.policy.actor.eval()
+    with torch.no_grad():
+        encoding, _ = actor.network_body(observations)
+        gaussian = actor.action_model._continuous_distribution(encoding)
+        outputs = [gaussian.mean, gaussian.std]
+        for critic in (optimizer.q_network.q1_network, optimizer.q_network.q2_network):
+            outputs.append(critic(observations, actions=actions)[0]["extrinsic"])
+        for critic in (optimizer._critic, optimizer.target_network):
+            outputs.append(critic(observations)[0]["extrinsic"])
+    return outputs
+
+
+def test_entries_on_two_observations_that_drop_source_inputs_compute_the_sources_outputs(
+    tmp_path: Path,
+) -> None:
+    # 3DBallHard's mapping: the newest frame's position delta (observation 0, columns 24-26)
+    # and rotation (observation 1, columns 16-17) are the source's columns 2-4 and 0-1; the
+    # velocity (5-7) has no column, so the source is compared with it at its running mean.
+    path, source = _sac_source(tmp_path)
+    maps = [
+        {"observation": 0, "start": 24, "source_start": 2, "size": 3},
+        {"observation": 1, "start": 16, "source_start": 0, "size": 2},
+    ]
+    settings = trainer_settings(
+        mode="inherit", transfer_from=str(path), regularize_critic=True, inherited_inputs=maps
+    )
+    target = make_optimizer(behavior_spec((27, 18)), _normalizing(settings), seed=1)
+    generator = torch.Generator().manual_seed(5)
+    old = torch.randn(32, 8, generator=generator) * 2
+    normalizer = source.policy.actor.network_body.observation_encoder.processors[0].normalizer
+    old[:, 5:8] = normalizer.running_mean[5:8]
+    positions, rotations = (
+        torch.randn(32, 27, generator=generator),
+        torch.randn(32, 18, generator=generator),
+    )
+    positions[:, 24:27], rotations[:, 16:18] = old[:, 2:5], old[:, 0:2]
+    actions = torch.rand(32, 2, generator=generator) * 2 - 1
+    expected = _outputs(source, [old], actions)
+    got = _outputs(target, [positions, rotations], actions)
+    for theirs, ours in zip(expected, got, strict=True):
+        torch.testing.assert_close(ours, theirs, rtol=1e-5, atol=1e-5)
+
+
+def test_observations_that_are_not_vectors_are_refused(tmp_path: Path) -> None:
+    from mlagents_envs.base_env import ActionSpec, BehaviorSpec
+    from trainer_helpers import image_spec
+
+    vector = behavior_spec((8,)).observation_specs[0]
+    with_camera = BehaviorSpec([vector, image_spec(20, 20, 1)], ActionSpec.create_continuous(2))
+    path, _ = _sac_source(tmp_path)
+    settings = trainer_settings(
+        mode="inherit",
+        transfer_from=str(path),
+        regularize_critic=True,
+        inherited_inputs=[{"observation": 1, "size": 8}],
+    )
+    with pytest.raises(
+        SourceCheckpointError, match=r"observation 1 .*expected a vector observation"
+    ):
+        make_optimizer(with_camera, _normalizing(settings), seed=1)
+    camera_source = make_optimizer(
+        with_camera, _normalizing(trainer_settings(regularize_critic=True))
+    )
+    camera_path = save_checkpoint(camera_source, tmp_path / "camera" / "Source", 10)
+    with pytest.raises(SourceCheckpointError, match="expected a source whose observations are all"):
+        _sac_target(camera_path, maps=[{"start": 3, "size": 8}])

@@ -273,14 +273,15 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         }
 
     def _inherit_source_critics(self, source: SourceCheckpoint) -> None:
-        """Mode inherit: the source's alpha, and Q1, Q2, V and target V widened.
+        """Mode inherit: the source's alpha (`reuse_entropy_coefficient`), Q1, Q2, V, target V.
 
         The actor is loaded with the dynamics model (DynamicsRegularizer). The source must
         have the same critic architecture (`regularize_critic`, `latent_q_networks`), which
         the keys of each state dict show. With `inherit_critics: false` the critics learn
         anew.
         """
-        self._load_entropy_coefficient(source)
+        if self.hyperparameters.reuse_entropy_coefficient:
+            self._load_entropy_coefficient(source)
         if not self.hyperparameters.inherit_critics:
             return  # learned anew (a source that did not keep them)
         maps = self.hyperparameters.input_maps
