@@ -205,20 +205,45 @@ def inherited_state(
         raise InheritanceError(
             f"{what}: expected a network with an ML-Agents network body, got none"
         )
-    state: dict[str, torch.Tensor] = {}
-    problems: list[str] = []
     handled: set[str] = set()
+    for prefix in bodies:
+        processors = (prefix + PROCESSORS, prefix + PROCESSOR_ALIAS)
+        handled.update(key for key in (*own_state, *source_state) if key.startswith(processors))
+        handled.add(prefix + FIRST_LAYER)
+
+    # The architecture first: a key one side has and the other not (the processors aside, which
+    # differ with the observations) says more than any count of columns.
+    def architectural(key: str) -> bool:
+        return key not in handled or key.endswith(FIRST_LAYER)
+
+    problems = [
+        f"{key} missing in the source"
+        for key in own_state
+        if key not in source_state and architectural(key)
+    ] + [
+        f"{key} only in the source"
+        for key in source_state
+        if key not in own_state and architectural(key)
+    ]
+    problems += [
+        f"{key} {tuple(source_state[key].shape)} (expected {tuple(value.shape)})"
+        for key, value in own_state.items()
+        if key not in handled
+        and key in source_state
+        and tuple(source_state[key].shape) != tuple(value.shape)
+    ]
+    if problems:
+        raise InheritanceError(
+            f"{what}: expected the source's network with this run's settings (hidden_units, "
+            f"num_layers, latent and critic keys) but for its observations, got: "
+            f"{'; '.join(sorted(problems)[:6])}"
+        )
+    state = {key: source_state[key].clone() for key in own_state if key not in handled}
     for prefix, (widths, vectors) in bodies.items():
         processors = (prefix + PROCESSORS, prefix + PROCESSOR_ALIAS)
-        own_keys = [key for key in own_state if key.startswith(processors)]
         source_keys = [key for key in source_state if key.startswith(processors)]
         _check_vectors(source_keys, prefix, vectors, maps, what=what)
-        handled.update(own_keys, source_keys, {prefix + FIRST_LAYER})
         first_layer = prefix + FIRST_LAYER
-        if first_layer not in own_state or first_layer not in source_state:
-            side = "this run" if first_layer not in own_state else "the source"
-            problems.append(f"{first_layer} missing on {side}")
-            continue
         weight, source_columns = _widened_first_layer(
             source_state[first_layer],
             own_state[first_layer],
@@ -227,7 +252,7 @@ def inherited_state(
             what=f"{what}: {first_layer}",
         )
         state[first_layer] = weight
-        state.update({key: own_state[key] for key in own_keys})
+        state.update({key: own_state[key] for key in own_state if key.startswith(processors)})
         normalizers = _inherited_normalizers(
             source_state, own_state, prefix, widths, maps, source_columns, what=what
         )
@@ -236,28 +261,6 @@ def inherited_state(
             alias = prefix + PROCESSOR_ALIAS + key[len(prefix + PROCESSORS) :]
             if alias in own_state:
                 state[alias] = value
-    for key, value in own_state.items():
-        if key in handled:
-            continue
-        if key not in source_state:
-            problems.append(f"{key} missing in the source")
-        elif tuple(source_state[key].shape) != tuple(value.shape):
-            problems.append(
-                f"{key} {tuple(source_state[key].shape)} (expected {tuple(value.shape)})"
-            )
-        else:
-            state[key] = source_state[key].clone()
-    problems += [
-        f"{key} only in the source"
-        for key in source_state
-        if key not in own_state and key not in handled
-    ]
-    if problems:
-        raise InheritanceError(
-            f"{what}: expected the source's network with this run's settings (hidden_units, "
-            f"num_layers, latent and critic keys) but for its observations, got: "
-            f"{'; '.join(sorted(problems)[:6])}"
-        )
     return state
 
 

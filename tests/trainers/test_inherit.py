@@ -191,8 +191,9 @@ def test_what_does_not_fit_is_refused_naming_the_source_and_the_entry(tmp_path: 
         SourceCheckpointError, match=r"network_settings\.normalize alike, got it off here"
     ):
         _sac_target(path, normalize=False)
-    with pytest.raises(SourceCheckpointError, match=re.escape(str(path))):
+    with pytest.raises(SourceCheckpointError, match=re.escape(str(path))) as refused:
         _sac_target(path, latent_q_networks=True)  # the source's Q networks have no latent
+    assert "q1_network.network_body.latent_layer.weight missing in the source" in str(refused.value)
 
 
 def test_a_source_without_its_critics_is_refused_unless_they_are_learned_anew(
