@@ -7,11 +7,11 @@
 # its runs. Inherit needs the source's normalisation (normalize: true), which the other
 # 3DBallHard configs do not have, so single with normalize: true is run too, the same seeds
 # and budget (docs/results/3dball/screen/run_singlenorm.sh ... 300000 10 11 12 13 14, with
-# CURVES=docs/results/3dball/inherit/runs SUMMARY_FREQ=6000). Reported: steps to 90, returns at
+# CURVES=docs/results/3dball/reuse/runs SUMMARY_FREQ=6000). Reported: steps to 90, returns at
 # 30k, 60k, 120k, 240k, 300k, the first 10% and the mean over the run, against both singles;
 # the issue's target: at most half of single's steps to 90.
 #   mlagents-modelreg experiment trainer_configs/grids/3dball_inherit.yaml --results-dir <dir> \
-#       --curves-dir docs/results/3dball/inherit/runs --keep-runs docs/results/3dball/inherit/kept
+#       --curves-dir docs/results/3dball/reuse/runs --keep-runs docs/results/3dball/inherit/kept
 name: 3dball-inherit
 update_backend: mlagents   # as the results in docs/results were trained (issue 34)
 workers: 1

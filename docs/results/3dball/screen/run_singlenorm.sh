@@ -8,7 +8,7 @@
 # mlagents-learn as a grid run is (same seed flag), curves written as the grid writes them.
 #   bash docs/results/3dball/screen/run_singlenorm.sh RESULTS_DIR STEPS SEED [SEED ...]
 # Round 6: STEPS 100000, seeds 0 1 (curves to docs/results/3dball/screen/runs); the 5-seed grid:
-# STEPS 300000, seeds 10-14 (CURVES=docs/results/3dball/inherit/runs).
+# STEPS 300000, seeds 10-14 (CURVES=docs/results/3dball/reuse/runs).
 set -euo pipefail
 results=${1:?usage: run_singlenorm.sh RESULTS_DIR STEPS SEED [SEED ...]}
 steps=${2:?usage: run_singlenorm.sh RESULTS_DIR STEPS SEED [SEED ...]}
