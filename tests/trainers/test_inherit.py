@@ -47,7 +47,9 @@ def _sac_source(tmp_path: Path, *, normalize: bool = True, **hyperparameters: ob
     return save_checkpoint(source, tmp_path / "src" / "Source", 100), source
 
 
-def _sac_target(path: Path, *, normalize: bool = True, maps=None, **hyperparameters: object):
+def _sac_target(
+    path: Path, *, normalize: bool = True, maps=None, spec=TARGET_SPEC, **hyperparameters: object
+):
     settings = trainer_settings(
         mode="inherit",
         transfer_from=str(path),
@@ -55,7 +57,7 @@ def _sac_target(path: Path, *, normalize: bool = True, maps=None, **hyperparamet
         inherited_inputs=MAPS if maps is None else maps,
         **hyperparameters,
     )
-    return make_optimizer(TARGET_SPEC, _normalizing(settings, normalize), seed=1)
+    return make_optimizer(spec, _normalizing(settings, normalize), seed=1)
 
 
 def _paired_observations(count: int = 32) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
@@ -244,13 +246,7 @@ def test_a_camera_added_beside_the_old_inputs_starts_silent(tmp_path: Path) -> N
     path, source = _sac_source(tmp_path)
     vector = behavior_spec((8,)).observation_specs[0]
     spec = BehaviorSpec([vector, image_spec(20, 20, 1)], ActionSpec.create_continuous(2))
-    settings = trainer_settings(
-        mode="inherit",
-        transfer_from=str(path),
-        regularize_critic=True,
-        inherited_inputs=[{"size": 8}],
-    )
-    target = make_optimizer(spec, _normalizing(settings), seed=1)
+    target = _sac_target(path, maps=[{"size": 8}], spec=spec)
     old, _ = _paired_observations()
     camera = torch.rand(len(old[0]), 1, 20, 20)
     with torch.no_grad():
@@ -286,10 +282,7 @@ def test_entries_on_two_observations_that_drop_source_inputs_compute_the_sources
         {"observation": 0, "start": 24, "source_start": 2, "size": 3},
         {"observation": 1, "start": 16, "source_start": 0, "size": 2},
     ]
-    settings = trainer_settings(
-        mode="inherit", transfer_from=str(path), regularize_critic=True, inherited_inputs=maps
-    )
-    target = make_optimizer(behavior_spec((27, 18)), _normalizing(settings), seed=1)
+    target = _sac_target(path, maps=maps, spec=behavior_spec((27, 18)))
     generator = torch.Generator().manual_seed(5)
     old = torch.randn(32, 8, generator=generator) * 2
     normalizer = source.policy.actor.network_body.observation_encoder.processors[0].normalizer
