@@ -100,7 +100,7 @@ class ModeSpec:
     @property
     def needs_source(self) -> bool:
         """Whether the mode reads the source run's checkpoint."""
-        return bool(self.loads) or self.loads_policy_head or self.reuses_heads or self.inherits
+        return bool(self.loads) or self.loads_policy_head or self.loads_policy
 
     @property
     def loads_policy(self) -> bool:

@@ -125,17 +125,13 @@ def _overlap(first: int, second: int, first_size: int, second_size: int) -> bool
     return first < second + second_size and second < first + first_size
 
 
-def body_encoding_widths(network: torch.nn.Module) -> dict[str, list[int]]:
-    """Each network body in `network`, by its state-dict prefix: its observations' widths.
+def _bodies(network: torch.nn.Module) -> dict[str, tuple[list[int], list[bool]]]:
+    """Each network body in `network`, by its state-dict prefix: its observations' widths
+    (what each processor gives the first layer) and which of them are vectors.
 
     A body is a module with an `observation_encoder` (ML-Agents' NetworkBody and this
-    package's subclasses); a width is what its observation's processor gives the first layer.
+    package's subclasses).
     """
-    return {prefix: widths for prefix, (widths, _) in _bodies(network).items()}
-
-
-def _bodies(network: torch.nn.Module) -> dict[str, tuple[list[int], list[bool]]]:
-    """Each body's observation widths, and which of its observations are vectors."""
     bodies = {}
     for name, module in network.named_modules():
         encoder = getattr(module, "observation_encoder", None)

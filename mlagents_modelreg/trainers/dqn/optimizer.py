@@ -132,7 +132,7 @@ class DQNModelRegOptimizer(TorchOptimizer):
             max_steps=trainer_settings.max_steps,
             num_discrete_actions=self.q_network.num_actions,
         )
-        if self.dynamics.mode.spec.reuses_heads or self.dynamics.mode.spec.inherits:
+        if self.dynamics.mode.spec.loads_policy:
             self.copy_to_target()  # the target network bootstraps with the loaded Q head too
         #: Kickstarting's teacher: the Q-network as it was when full training began (a frozen
         #: copy, taken again at that update; checkpointed so that a resumed run keeps it).
