@@ -154,6 +154,12 @@ _MODE_ONLY_KEYS = (
         "carries no network into this run's observations",
     ),
     _ModeOnlyKey(
+        "new_input_statistics_steps",
+        0,
+        _inherits,
+        "carries no normaliser into this run's observations",
+    ),
+    _ModeOnlyKey(
         "alignment_head_weight",
         0,
         lambda mode: mode.spec.pretrains_on_pairs and mode.spec.reuses_heads,
@@ -229,6 +235,11 @@ class ModelRegFields:
             the source's columns from `source_start` (along its observations concatenated).
             The more-sensor tasks: [{size: 17}] (HalfCheetah, Walker2d), [{size: 11}]
             (Hopper). See trainers/inherit.py.
+        new_input_statistics_steps: Mode inherit: 0 starts the new inputs' normalisation at
+            ML-Agents' prior (mean 0, variance 1) counted as the source's steps, so it moves
+            to their data's at the source's pace; N > 0 sets it from this run's observations
+            over its first N steps (with N at most buffer_init_steps no update sees it change).
+            See trainers/new_input_statistics.py (beyond the paper).
         kickstart_weight: Modes that load the source's policy (reuse modes, inherit): weight
             of the KL divergence from the policy as it was when full training began (after
             the warm-ups) to the policy being trained, on the batch's observations, added to
@@ -318,6 +329,9 @@ class ModelRegFields:
         default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
     )
     inherited_inputs: Optional[Listing] = attr.ib(default=None, validator=_check_input_maps)
+    new_input_statistics_steps: Integer = attr.ib(
+        default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
+    )
     kickstart_weight: Number = attr.ib(
         default=0.0,
         validator=_expect(lambda v: _is_finite_number(v) and v >= 0, "a finite number >= 0"),

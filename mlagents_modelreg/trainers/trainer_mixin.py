@@ -8,6 +8,8 @@ import os
 import threading
 from typing import Any, ClassVar
 
+import numpy as np
+import torch
 from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
 from mlagents.trainers.buffer import AgentBuffer
 from mlagents.trainers.exception import UnityTrainerException
@@ -18,7 +20,7 @@ from mlagents.trainers.policy.torch_policy import TorchPolicy
 from mlagents.trainers.settings import NetworkSettings, TrainerSettings
 from mlagents.trainers.stats import StatsReporter
 from mlagents.trainers.torch_entities.networks import SimpleActor
-from mlagents.trainers.trajectory import ObsUtil
+from mlagents.trainers.trajectory import ObsUtil, Trajectory
 from mlagents_envs.base_env import BehaviorSpec
 from mlagents_envs.logging_util import get_logger
 from mlagents_envs.side_channel.stats_side_channel import StatsAggregationMethod
@@ -27,6 +29,7 @@ from mlagents_modelreg.trainers.atomic_write import replaced_atomically
 from mlagents_modelreg.trainers.counts import SavedCount, update_steps_at
 from mlagents_modelreg.trainers.episode_log import EpisodeLog
 from mlagents_modelreg.trainers.export import ModelRegModelSaver
+from mlagents_modelreg.trainers.new_input_statistics import ObservedNewInputs, new_columns
 from mlagents_modelreg.trainers.replay import MirroredAgentBuffer
 from mlagents_modelreg.trainers.resources import (
     MEMORY_TAG,
@@ -92,6 +95,7 @@ class ModelRegTrainerMixin:
     brain_name: str
     checkpoint_replay_buffer: bool
     collected_rewards: dict[str, dict[str, float]]
+    is_training: bool
     load: bool
     policies: dict[str, Policy]
     hyperparameters: Any
@@ -113,6 +117,8 @@ class ModelRegTrainerMixin:
         self._advancing = threading.RLock()
         self._replay_buffer_saved_at: tuple[int, int] | None = None
         self._resource_meter = ResourceMeter()
+        #: Mode inherit with new_input_statistics_steps, in a new run: until that step.
+        self._observed_new_inputs: ObservedNewInputs | None = None
 
     def advance(self) -> None:
         """ML-Agents' advance (trajectories in, updates, checkpoints), never beside a save.
@@ -241,9 +247,40 @@ class ModelRegTrainerMixin:
                 self._check_the_replay_buffer_step()
             if self.hyperparameters.parsed_mode.spec.pretrains_on_pairs and not self.load:
                 self._pretrain_time_aligned(policy)
+            if self.hyperparameters.new_input_statistics_steps > 0 and not self.load:
+                self._observed_new_inputs = self._observe_new_inputs(policy)
         except BaseException:
             self.policies.clear()
             raise
+
+    def _observe_new_inputs(self, policy: Policy) -> ObservedNewInputs:
+        """new_input_statistics_steps: every normaliser of the run, the policy's and the
+        optimizer's (a resumed run has the estimate in its checkpoint)."""
+        actor = policy.actor  # type: ignore[attr-defined]
+        widths = [int(size) for size in actor.network_body.observation_encoder.embedding_sizes]
+        modules = [actor, *self.optimizer.get_modules().values()]
+        return ObservedNewInputs(
+            [module for module in modules if isinstance(module, torch.nn.Module)],
+            new_columns(widths, self.hyperparameters.input_maps),
+            steps=self.hyperparameters.new_input_statistics_steps,
+        )
+
+    def _process_trajectory(self, trajectory: Trajectory) -> None:
+        """ML-Agents' (the trainer's own), then the new inputs' statistics while observed."""
+        started_at = self._step
+        super()._process_trajectory(trajectory)  # type: ignore[misc]
+        observed = self._observed_new_inputs
+        if observed is None or not self.is_training:
+            return
+        if not observed.observing(started_at):
+            self._observed_new_inputs = None
+            return
+        observed.observe(
+            [
+                np.stack([step.obs[index] for step in trajectory.steps])
+                for index in range(len(trajectory.steps[0].obs))
+            ]
+        )
 
     def _forget_episodes_after_the_checkpoint(self) -> None:
         dropped = self.episode_log.forget_after(self._step)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import re
 from pathlib import Path
 
@@ -10,7 +11,9 @@ import pytest
 import torch
 from mlagents.trainers.exception import TrainerConfigError
 from mlagents.trainers.settings import NetworkSettings
-from mlagents.trainers.trajectory import ObsUtil
+from mlagents.trainers.torch_entities.action_log_probs import LogProbsTuple
+from mlagents.trainers.trajectory import AgentExperience, ObsUtil, Trajectory
+from mlagents_envs.base_env import ActionTuple
 from trainer_helpers import (
     behavior_spec,
     dqn_settings,
@@ -23,6 +26,12 @@ from trainer_helpers import (
 
 from mlagents_modelreg.trainers.checkpoint import SourceCheckpointError
 from mlagents_modelreg.trainers.inherit import InputMap, parse_input_maps
+from mlagents_modelreg.trainers.new_input_statistics import (
+    ObservedNewInputs,
+    _RunningMoments,
+    new_columns,
+    vector_normalizers,
+)
 
 SOURCE_SPEC = behavior_spec((8,))
 # The source's 8 inputs sit at columns 3-10 of the first observation; a new sensor beside.
@@ -322,3 +331,179 @@ def test_observations_that_are_not_vectors_are_refused(tmp_path: Path) -> None:
     camera_path = save_checkpoint(camera_source, tmp_path / "camera" / "Source", 10)
     with pytest.raises(SourceCheckpointError, match="expected a source whose observations are all"):
         _sac_target(camera_path, maps=[{"start": 3, "size": 8}])
+
+
+def test_the_new_columns_are_those_of_inherited_observations_that_no_entry_gives() -> None:
+    masks = new_columns([12, 5], parse_input_maps(MAPS))
+    assert list(masks) == [0]  # observation 1 has no entry: ML-Agents' own count, not here
+    assert masks[0].tolist() == [True] * 3 + [False] * 8 + [True]
+    assert new_columns([8], parse_input_maps([{"size": 8}])) == {}
+
+
+def test_the_running_moments_of_batches_are_those_of_all_their_rows() -> None:
+    rows = np.random.default_rng(0).normal(3.0, [0.01, 2.0], size=(50, 2))
+    moments = _RunningMoments(2)
+    for batch in (rows[:1], rows[1:20], rows[20:20], rows[20:]):
+        moments.add(batch)
+    assert moments.count == 50
+    np.testing.assert_allclose(moments.mean, rows.mean(axis=0))
+    np.testing.assert_allclose(moments.variance, rows.var(axis=0))
+
+
+def _normalizers_of(optimizer, observation: int) -> list:
+    modules = [optimizer.policy.actor, *optimizer.get_modules().values()]
+    networks = [module for module in modules if isinstance(module, torch.nn.Module)]
+    return [n for index, n in vector_normalizers(networks) if index == observation]
+
+
+def test_observed_statistics_go_into_every_normaliser_and_change_no_output(
+    tmp_path: Path,
+) -> None:
+    path, _ = _sac_source(tmp_path)
+    target = _sac_target(path)
+    first, second = _normalizers_of(target, 0), _normalizers_of(target, 1)
+    assert len(first) == 5  # the actor, Q1, Q2, V, target V
+    before = [(n.running_mean.clone(), n.running_variance.clone()) for n in first + second]
+    _, observations = _paired_observations()
+    actions = torch.rand(len(observations[0]), 2) * 2 - 1
+    target.policy.actor.eval()
+    outputs = _outputs(target, observations, actions)
+    generator = np.random.default_rng(1)
+    seen = generator.normal(5.0, 0.01, size=(40, 12))  # far from the prior's mean 0, sd 1
+    observed = ObservedNewInputs(
+        [target.policy.actor, target.q_network, target._critic, target.target_network],
+        new_columns([12, 5], parse_input_maps(MAPS)),
+        steps=100,
+    )
+    observed.observe([seen[:10], generator.normal(size=(10, 5))])
+    observed.observe([seen[10:], generator.normal(size=(30, 5))])
+    new = [*range(3), 11]
+    for normalizer, (mean, variance) in zip(first, before[: len(first)], strict=True):
+        count = float(normalizer.normalization_steps)
+        assert count == 49  # the source's (three batches of 16 and ML-Agents' 1), not 40
+        np.testing.assert_allclose(normalizer.running_mean[new], seen[:, new].mean(axis=0), 1e-5)
+        np.testing.assert_allclose(
+            normalizer.running_variance[new] / count, seen[:, new].var(axis=0) + 1 / count, 1e-4
+        )
+        torch.testing.assert_close(normalizer.running_mean[3:11], mean[3:11])
+        torch.testing.assert_close(normalizer.running_variance[3:11], variance[3:11])
+    for normalizer, (mean, variance) in zip(second, before[len(first) :], strict=True):
+        torch.testing.assert_close(normalizer.running_mean, mean)
+        torch.testing.assert_close(normalizer.running_variance, variance)
+    for expected, got in zip(outputs, _outputs(target, observations, actions), strict=True):
+        torch.testing.assert_close(got, expected)  # the new columns' weights are 0
+
+
+def test_the_key_is_one_of_mode_inherit_and_counts_steps() -> None:
+    with pytest.raises(TrainerConfigError, match="new_input_statistics_steps: expected 0 in mode"):
+        trainer_settings(mode="transfer", transfer_from="src", new_input_statistics_steps=10)
+    with pytest.raises(
+        TrainerConfigError, match="new_input_statistics_steps: expected an integer >= 0, got -1"
+    ):
+        dqn_settings(
+            mode="inherit",
+            transfer_from="src",
+            inherited_inputs=MAPS,
+            new_input_statistics_steps=-1,
+        )
+
+
+def _trajectory(observations: list[np.ndarray], action_size: int = 2) -> Trajectory:
+    steps = [
+        AgentExperience(
+            obs=[observation[row].astype(np.float32) for observation in observations],
+            reward=0.0,
+            done=False,
+            action=ActionTuple(continuous=np.zeros(action_size, dtype=np.float32)),
+            action_probs=LogProbsTuple(continuous=np.zeros(action_size, dtype=np.float32)),
+            action_mask=None,
+            prev_action=np.zeros(action_size, dtype=np.float32),
+            interrupted=False,
+            memory=None,
+            group_status=[],
+            group_reward=0.0,
+        )
+        for row in range(len(observations[0]))
+    ]
+    return Trajectory(
+        steps=steps,
+        next_obs=[observation[-1].astype(np.float32) for observation in observations],
+        next_group_obs=[],
+        agent_id="agent",
+        behavior_id="B",
+    )
+
+
+def _inherit_trainer(
+    folder: Path, path: Path, *, load: bool = False, dqn: bool = False, **hyperparameters
+):
+    from mlagents.plugins.trainer_type import register_trainer_plugins
+    from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
+
+    from mlagents_modelreg.trainers.dqn.trainer import DQNModelRegTrainer
+    from mlagents_modelreg.trainers.sac.trainer import SACModelRegTrainer
+
+    register_trainer_plugins()
+    common = {"mode": "inherit", "transfer_from": str(path), "inherited_inputs": MAPS}
+    common.update(buffer_init_steps=50, batch_size=8, **hyperparameters)
+    if dqn:
+        settings = _normalizing(dqn_settings(**common))
+        trainer_class, spec = DQNModelRegTrainer, behavior_spec((12, 5), discrete_branches=(3,))
+    else:
+        settings = _normalizing(trainer_settings(regularize_critic=True, **common))
+        trainer_class, spec = SACModelRegTrainer, TARGET_SPEC
+    behavior_id = BehaviorIdentifiers.from_name_behavior_id("B")
+    trainer = trainer_class("B", 10, settings, True, load, 0, str(folder))
+    trainer.add_policy(behavior_id, trainer.create_policy(behavior_id, spec))
+    return trainer
+
+
+def test_dqn_observes_its_first_steps_too(tmp_path: Path) -> None:
+    spec = behavior_spec((8,), discrete_branches=(3,))
+    source = make_dqn_optimizer(spec, _normalizing(dqn_settings()))
+    source.policy.actor.update_normalization(make_batch(spec, seed=0))
+    path = save_checkpoint(source, tmp_path / "src" / "Source", 100)
+    trainer = _inherit_trainer(tmp_path / "run", path, dqn=True, new_input_statistics_steps=30)
+    seen = np.random.default_rng(3).normal(5.0, 0.01, size=(30, 12))
+    trajectory = _trajectory([seen, np.zeros((30, 5))])
+    steps = [
+        step._replace(action=ActionTuple(discrete=np.zeros(1, dtype=np.int32)))
+        for step in trajectory.steps
+    ]
+    trainer._process_trajectory(trajectory._replace(steps=steps))
+    for network in (trainer.policy.actor, trainer.optimizer.target_network):
+        normalizer = network.network_body.observation_encoder.processors[0].normalizer
+        np.testing.assert_allclose(normalizer.running_mean[:3], seen[:, :3].mean(axis=0), 1e-5)
+
+
+def test_the_trainer_observes_its_first_steps_then_normalises_as_ml_agents_does(
+    tmp_path: Path,
+) -> None:
+    path, _ = _sac_source(tmp_path)
+    trainer = _inherit_trainer(tmp_path / "run", path, new_input_statistics_steps=30)
+    actor = trainer.policy.actor.network_body.observation_encoder.processors[0].normalizer
+    generator = np.random.default_rng(2)
+    first = [generator.normal(5.0, 0.01, size=(30, 12)), generator.normal(size=(30, 5))]
+    trainer._process_trajectory(_trajectory(first))  # steps 0-29: observed
+    np.testing.assert_allclose(actor.running_mean[:3], first[0][:, :3].mean(axis=0), 1e-5)
+    critic = trainer.optimizer._critic.network_body.observation_encoder.processors[0]
+    torch.testing.assert_close(critic.normalizer.running_mean, actor.running_mean)
+    later = [generator.normal(-5.0, 1.0, size=(20, 12)), generator.normal(size=(20, 5))]
+    stock = copy.deepcopy(actor)
+    stock.update(torch.as_tensor(later[0], dtype=torch.float32))
+    trainer._process_trajectory(_trajectory(later))  # from step 30: ML-Agents' update only
+    torch.testing.assert_close(actor.running_mean, stock.running_mean)
+    torch.testing.assert_close(actor.running_variance, stock.running_variance)
+    assert trainer._observed_new_inputs is None
+
+
+def test_without_the_key_or_in_a_resumed_run_nothing_is_observed(tmp_path: Path) -> None:
+    path, _ = _sac_source(tmp_path)
+    plain = _inherit_trainer(tmp_path / "plain", path)
+    assert plain._observed_new_inputs is None
+    trainer = _inherit_trainer(tmp_path / "run", path, new_input_statistics_steps=30)
+    assert trainer._observed_new_inputs is not None
+    trainer.policy.set_step(10)
+    trainer.model_saver.save_checkpoint("B", 10)
+    resumed = _inherit_trainer(tmp_path / "run", path, load=True, new_input_statistics_steps=30)
+    assert resumed._observed_new_inputs is None  # its checkpoint holds the estimate so far

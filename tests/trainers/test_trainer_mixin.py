@@ -61,7 +61,9 @@ def test_the_time_aligned_pretraining_runs_in_new_runs_only(
     trainer = object.__new__(Trainer)  # no ML-Agents set-up: only add_policy is exercised
     trainer.policies, trainer.pretrained, trainer.load = {}, [], resumed
     trainer.artifact_path, trainer.checkpoint_replay_buffer = str(tmp_path), False
-    trainer.hyperparameters = SimpleNamespace(parsed_mode=Mode(mode), buffer_init_steps=0)
+    trainer.hyperparameters = SimpleNamespace(
+        parsed_mode=Mode(mode), buffer_init_steps=0, new_input_statistics_steps=0
+    )
     trainer.add_policy("3DBallHard", "policy")
     assert trainer.pretrained == (["policy"] if pretrains else [])
     assert trainer.policies == {"3DBallHard": "policy"}
