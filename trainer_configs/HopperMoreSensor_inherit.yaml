@@ -8,7 +8,11 @@
 # does not give (docs/modes.md).
 #   mlagents-learn trainer_configs/HopperMoreSensor_inherit.yaml --env=envs/HopperMoreSensor --run-id=HopperMoreSensor-inherit --no-graphics
 # SAC settings are those of the source config Hopper.yaml (inherit needs the same networks).
-# Not yet trained (added 2026-12-24, session 27).
+# Time here: its declared 200k run (trainer_configs/grids/hopper_inherit_200k.yaml, 2026-12-24, a
+# 2-core CPU machine, two trainings at a time, the fast update path) ran 34.5 steps/s once
+# updates run, 1.49 GiB at its peak, so max_steps 1000000 takes about 8 h. Result (one seed):
+# docs/results/hopper/README.md, "Mode inherit". The run prints its replay buffer's memory at
+# start and records its steps/s and memory (Resources/ in TensorBoard).
 behaviors:
   HopperMoreSensor:
     trainer_type: sac_modelreg
