@@ -8,6 +8,7 @@ imports them with ``--factory fixtures.echo_envs:<factory>``).
 from __future__ import annotations
 
 import os
+import re
 import stat
 import subprocess
 import sys
@@ -213,7 +214,10 @@ def test_close_ends_the_host_with_exit_code_zero(echo: Path, tmp_path: Path) -> 
         process = env._process  # the only handle UnityEnvironment keeps
     assert process.returncode == 0
     log = _log(tmp_path)
-    assert "the trainer closed the environment" in log
+    # UnityEnvironment.close() queues status 400 and stops its gRPC server at once, without
+    # grace: on a loaded machine the stop can cancel the host's pending call before the 400
+    # reaches it. Both are the trainer closing; neither is a failure.
+    assert re.search(r"the trainer closed the (environment \(status 400\)|connection)", log), log
     assert "ignoring arguments ['-screen-width', '84', '--odd']" in log
 
 
