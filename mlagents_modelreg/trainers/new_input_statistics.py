@@ -9,9 +9,10 @@ more-sensor tasks' cinert and cvel, standard deviations of 0.002-8) then reach t
 shrunk or stretched by that factor for the whole run, and their weights learn on that scale.
 
 With `new_input_statistics_steps: N` the new columns' mean and variance are instead those of
-this run's own observations over its first N steps, written into every normaliser of the run
-(the actor's, and the critics') after each trajectory of those steps, counted as the
-normaliser's whole count (so they go on moving at the old columns' pace). The new columns'
+this run's own observations over its first steps (every trajectory that starts before step
+N), written into every normaliser of the run (the actor's, and the critics') after each of
+those trajectories, counted as the normaliser's whole count (so they go on moving at the old
+columns' pace); a column those steps hold constant keeps the prior's variance 1. The new columns'
 weights start at 0, so until the first update this changes nothing the networks compute;
 with N at most `buffer_init_steps` no update ever sees the estimate change. Beyond the paper.
 """
@@ -25,6 +26,9 @@ import torch
 from mlagents.trainers.torch_entities.encoders import Normalizer, VectorInput
 
 from mlagents_modelreg.trainers.inherit import InputMap
+
+#: At or below this variance over the observed steps a new column counts as constant.
+CONSTANT_VARIANCE = 1e-8
 
 
 def new_columns(widths: Sequence[int], maps: Sequence[InputMap]) -> dict[int, np.ndarray]:
@@ -148,10 +152,10 @@ class ObservedNewInputs:
                 columns = torch.as_tensor(self.masks[index])
                 count = float(normalizer.normalization_steps)
                 mean = torch.as_tensor(moments.mean, dtype=normalizer.running_mean.dtype)
-                # ML-Agents' prior (variance 1 at count 1) stays in: the variance never reaches
-                # 0 for a column that the first steps hold constant.
-                summed = torch.as_tensor(
-                    moments.variance * count + 1.0, dtype=normalizer.running_variance.dtype
-                )
+                # A column the first steps hold (almost) constant keeps the prior's variance 1:
+                # its data's scale is unknown, and a variance near 0 at the source's count
+                # would clip it at +-5 for most of the run once it moves.
+                variance = np.where(moments.variance > CONSTANT_VARIANCE, moments.variance, 1.0)
+                summed = torch.as_tensor(variance * count, dtype=normalizer.running_variance.dtype)
                 normalizer.running_mean[columns] = mean.to(normalizer.running_mean.device)
                 normalizer.running_variance[columns] = summed.to(normalizer.running_variance.device)

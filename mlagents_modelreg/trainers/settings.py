@@ -238,7 +238,8 @@ class ModelRegFields:
         new_input_statistics_steps: Mode inherit: 0 starts the new inputs' normalisation at
             ML-Agents' prior (mean 0, variance 1) counted as the source's steps, so it moves
             to their data's at the source's pace; N > 0 sets it from this run's observations
-            over its first N steps (with N at most buffer_init_steps no update sees it change).
+            of the trajectories that start before step N (with N at most buffer_init_steps no
+            update sees it change). Refused where no normalised observation holds both.
             See trainers/new_input_statistics.py (beyond the paper).
         kickstart_weight: Modes that load the source's policy (reuse modes, inherit): weight
             of the KL divergence from the policy as it was when full training began (after

@@ -12,7 +12,7 @@ import numpy as np
 import torch
 from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
 from mlagents.trainers.buffer import AgentBuffer
-from mlagents.trainers.exception import UnityTrainerException
+from mlagents.trainers.exception import TrainerConfigError, UnityTrainerException
 from mlagents.trainers.model_saver.model_saver import BaseModelSaver
 from mlagents.trainers.optimizer.torch_optimizer import TorchOptimizer
 from mlagents.trainers.policy.policy import Policy
@@ -255,20 +255,34 @@ class ModelRegTrainerMixin:
 
     def _observe_new_inputs(self, policy: Policy) -> ObservedNewInputs:
         """new_input_statistics_steps: every normaliser of the run, the policy's and the
-        optimizer's (a resumed run has the estimate in its checkpoint)."""
+        optimizer's (a resumed run has the estimate in its checkpoint).
+
+        Raises:
+            TrainerConfigError: Where the key would do nothing: no normaliser of an
+                observation that holds both inherited and new columns.
+        """
         actor = policy.actor  # type: ignore[attr-defined]
         widths = [int(size) for size in actor.network_body.observation_encoder.embedding_sizes]
         modules = [actor, *self.optimizer.get_modules().values()]
-        return ObservedNewInputs(
+        observed = ObservedNewInputs(
             [module for module in modules if isinstance(module, torch.nn.Module)],
             new_columns(widths, self.hyperparameters.input_maps),
             steps=self.hyperparameters.new_input_statistics_steps,
         )
+        if not observed.normalizers:
+            raise TrainerConfigError(
+                "hyperparameters.new_input_statistics_steps: expected 0 where no observation "
+                "holds both inherited and new inputs under network_settings.normalize: true "
+                f"(nothing to observe), got {self.hyperparameters.new_input_statistics_steps!r}"
+            )
+        return observed
 
-    def _process_trajectory(self, trajectory: Trajectory) -> None:
-        """ML-Agents' (the trainer's own), then the new inputs' statistics while observed."""
-        started_at = self._step
-        super()._process_trajectory(trajectory)  # type: ignore[misc]
+    def observe_new_inputs(self, trajectory: Trajectory, started_at: int) -> None:
+        """new_input_statistics_steps: adds a trajectory that started at step `started_at`.
+
+        Each trainer's `_process_trajectory` calls it after its own normaliser update (so the
+        estimate written is the last word on the new columns until the window ends).
+        """
         observed = self._observed_new_inputs
         if observed is None or not self.is_training:
             return

@@ -383,7 +383,7 @@ def test_observed_statistics_go_into_every_normaliser_and_change_no_output(
         assert count == 49  # the source's (three batches of 16 and ML-Agents' 1), not 40
         np.testing.assert_allclose(normalizer.running_mean[new], seen[:, new].mean(axis=0), 1e-5)
         np.testing.assert_allclose(
-            normalizer.running_variance[new] / count, seen[:, new].var(axis=0) + 1 / count, 1e-4
+            normalizer.running_variance[new] / count, seen[:, new].var(axis=0), 1e-4
         )
         torch.testing.assert_close(normalizer.running_mean[3:11], mean[3:11])
         torch.testing.assert_close(normalizer.running_variance[3:11], variance[3:11])
@@ -392,6 +392,24 @@ def test_observed_statistics_go_into_every_normaliser_and_change_no_output(
         torch.testing.assert_close(normalizer.running_variance, variance)
     for expected, got in zip(outputs, _outputs(target, observations, actions), strict=True):
         torch.testing.assert_close(got, expected)  # the new columns' weights are 0
+
+
+def test_a_column_the_first_steps_hold_constant_keeps_the_priors_variance(
+    tmp_path: Path,
+) -> None:
+    path, _ = _sac_source(tmp_path)
+    target = _sac_target(path)
+    seen = np.random.default_rng(4).normal(size=(20, 12))
+    seen[:, 0] = 0.25  # a contact force that the first steps never see, say
+    observed = ObservedNewInputs(
+        [target.policy.actor], new_columns([12, 5], parse_input_maps(MAPS)), steps=100
+    )
+    observed.observe([seen, np.zeros((20, 5))])
+    normalizer = target.policy.actor.network_body.observation_encoder.processors[0].normalizer
+    count = float(normalizer.normalization_steps)
+    assert float(normalizer.running_mean[0]) == pytest.approx(0.25)
+    assert float(normalizer.running_variance[0]) / count == pytest.approx(1.0)
+    assert float(normalizer.running_variance[1]) / count == pytest.approx(seen[:, 1].var())
 
 
 def test_the_key_is_one_of_mode_inherit_and_counts_steps() -> None:
@@ -435,7 +453,13 @@ def _trajectory(observations: list[np.ndarray], action_size: int = 2) -> Traject
 
 
 def _inherit_trainer(
-    folder: Path, path: Path, *, load: bool = False, dqn: bool = False, **hyperparameters
+    folder: Path,
+    path: Path,
+    *,
+    load: bool = False,
+    dqn: bool = False,
+    normalize: bool = True,
+    **hyperparameters,
 ):
     from mlagents.plugins.trainer_type import register_trainer_plugins
     from mlagents.trainers.behavior_id_utils import BehaviorIdentifiers
@@ -447,10 +471,10 @@ def _inherit_trainer(
     common = {"mode": "inherit", "transfer_from": str(path), "inherited_inputs": MAPS}
     common.update(buffer_init_steps=50, batch_size=8, **hyperparameters)
     if dqn:
-        settings = _normalizing(dqn_settings(**common))
+        settings = _normalizing(dqn_settings(**common), normalize)
         trainer_class, spec = DQNModelRegTrainer, behavior_spec((12, 5), discrete_branches=(3,))
     else:
-        settings = _normalizing(trainer_settings(regularize_critic=True, **common))
+        settings = _normalizing(trainer_settings(regularize_critic=True, **common), normalize)
         trainer_class, spec = SACModelRegTrainer, TARGET_SPEC
     behavior_id = BehaviorIdentifiers.from_name_behavior_id("B")
     trainer = trainer_class("B", 10, settings, True, load, 0, str(folder))
@@ -458,22 +482,38 @@ def _inherit_trainer(
     return trainer
 
 
-def test_dqn_observes_its_first_steps_too(tmp_path: Path) -> None:
+def test_dqn_observes_its_first_steps_too_after_its_own_normaliser_update(
+    tmp_path: Path,
+) -> None:
     spec = behavior_spec((8,), discrete_branches=(3,))
     source = make_dqn_optimizer(spec, _normalizing(dqn_settings()))
     source.policy.actor.update_normalization(make_batch(spec, seed=0))
     path = save_checkpoint(source, tmp_path / "src" / "Source", 100)
-    trainer = _inherit_trainer(tmp_path / "run", path, dqn=True, new_input_statistics_steps=30)
-    seen = np.random.default_rng(3).normal(5.0, 0.01, size=(30, 12))
-    trajectory = _trajectory([seen, np.zeros((30, 5))])
-    steps = [
-        step._replace(action=ActionTuple(discrete=np.zeros(1, dtype=np.int32)))
-        for step in trajectory.steps
-    ]
-    trainer._process_trajectory(trajectory._replace(steps=steps))
+    trainer = _inherit_trainer(tmp_path / "run", path, dqn=True, new_input_statistics_steps=60)
+    generator = np.random.default_rng(3)
+    seen = np.concatenate(
+        [generator.normal(5.0, 0.01, size=(30, 12)), generator.normal(6.0, 0.01, size=(30, 12))]
+    )
+    for rows in (seen[:30], seen[30:]):  # two trajectories: their rows' moments, not the last's
+        trajectory = _trajectory([rows, np.zeros((30, 5))])
+        steps = [
+            step._replace(action=ActionTuple(discrete=np.zeros(1, dtype=np.int32)))
+            for step in trajectory.steps
+        ]
+        trainer._process_trajectory(trajectory._replace(steps=steps))
     for network in (trainer.policy.actor, trainer.optimizer.target_network):
         normalizer = network.network_body.observation_encoder.processors[0].normalizer
+        count = float(normalizer.normalization_steps)
         np.testing.assert_allclose(normalizer.running_mean[:3], seen[:, :3].mean(axis=0), 1e-5)
+        np.testing.assert_allclose(
+            normalizer.running_variance[:3] / count, seen[:, :3].var(axis=0), 1e-4
+        )
+
+
+def test_the_key_is_refused_where_there_is_nothing_to_observe(tmp_path: Path) -> None:
+    path, _ = _sac_source(tmp_path, normalize=False)
+    with pytest.raises(TrainerConfigError, match="new_input_statistics_steps: expected 0 where"):
+        _inherit_trainer(tmp_path / "run", path, normalize=False, new_input_statistics_steps=30)
 
 
 def test_the_trainer_observes_its_first_steps_then_normalises_as_ml_agents_does(

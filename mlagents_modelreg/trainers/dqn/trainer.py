@@ -70,12 +70,14 @@ class DQNModelRegTrainer(ModelRegTrainerMixin, OffPolicyTrainer):
 
     def _process_trajectory(self, trajectory: Trajectory) -> None:
         """Adds a trajectory to the replay buffer and advances the exploration schedule."""
+        started_at = self._step
         super()._process_trajectory(trajectory)
         agent_id = trajectory.agent_id
         agent_buffer = trajectory.to_agentbuffer()
         self._warn_if_group_reward(agent_buffer)
         if self.is_training:
             self.policy.actor.update_normalization(agent_buffer)
+        self.observe_new_inputs(trajectory, started_at)
         self.collected_rewards["environment"][agent_id] += np.sum(
             agent_buffer[BufferKey.ENVIRONMENT_REWARDS]
         )

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from mlagents.trainers.sac.trainer import SACTrainer
+from mlagents.trainers.trajectory import Trajectory
 
 from mlagents_modelreg.method.networks import ModelRegActor
 from mlagents_modelreg.trainers.sac.optimizer import SACModelRegOptimizer
@@ -28,6 +29,12 @@ class SACModelRegTrainer(ModelRegTrainerMixin, SACTrainer):
     def actor_kwargs(self) -> dict[str, Any]:
         """SAC's squashed Gaussian policy, as ML-Agents' SACTrainer builds it."""
         return {"conditional_sigma": True, "tanh_squash": True, **super().actor_kwargs()}
+
+    def _process_trajectory(self, trajectory: Trajectory) -> None:
+        """ML-Agents' SAC (normalisers updated there), then `new_input_statistics_steps`."""
+        started_at = self._step
+        super()._process_trajectory(trajectory)
+        self.observe_new_inputs(trajectory, started_at)
 
     @staticmethod
     def get_trainer_name() -> str:
