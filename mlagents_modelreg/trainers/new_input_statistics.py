@@ -140,9 +140,7 @@ class ObservedNewInputs:
                 observation of the behaviour, in order.
         """
         for index, mask in self.masks.items():
-            rows = np.asarray(observations[index], dtype=np.float64).reshape(
-                len(observations[index]), -1
-            )
+            rows = np.asarray(observations[index], dtype=np.float64)  # steps x columns
             self.moments[index].add(rows[:, mask])
         with torch.no_grad():
             for index, normalizer in self.normalizers:

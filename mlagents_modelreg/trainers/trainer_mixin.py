@@ -248,12 +248,12 @@ class ModelRegTrainerMixin:
             if self.hyperparameters.parsed_mode.spec.pretrains_on_pairs and not self.load:
                 self._pretrain_time_aligned(policy)
             if self.hyperparameters.new_input_statistics_steps > 0 and not self.load:
-                self._observed_new_inputs = self._observe_new_inputs(policy)
+                self._observed_new_inputs = self._new_input_observer(policy)
         except BaseException:
             self.policies.clear()
             raise
 
-    def _observe_new_inputs(self, policy: Policy) -> ObservedNewInputs:
+    def _new_input_observer(self, policy: Policy) -> ObservedNewInputs:
         """new_input_statistics_steps: every normaliser of the run, the policy's and the
         optimizer's (a resumed run has the estimate in its checkpoint).
 
