@@ -496,6 +496,12 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
             while the loaded policy acts and stays as loaded (its encoder still regularised),
             so that the policy's first updates follow a critic of that policy, not a random
             one (beyond the paper; 0 turns it off).
+        critic_warmup_holds_actor: With `critic_warmup_steps`: in the critic warm-up hold the
+            actor's encoder too (true: no loss trains any of the actor's weights, so the loaded
+            policy acts exactly as loaded), or train it by the regulariser alone (false, as
+            the reuse modes need for their new encoders). Beyond the paper; for mode inherit,
+            whose encoder is the source's already (a Hopper screen saw the regulariser alone
+            move it: its gradient is about 0, yet Adam makes full-size steps of it).
         reuse_value_head: Modes that reuse the source's heads: also load V's head (and the
             target V's) where both runs give V a latent (`regularize_critic: true`); false
             leaves V new. No effect in the other modes.
@@ -526,6 +532,9 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
     critic_warmup_steps: Integer = attr.ib(
         default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
     )
+    critic_warmup_holds_actor: Flag = attr.ib(
+        default=False, validator=_expect(lambda v: isinstance(v, bool), "true or false")
+    )
     latent_q_networks: Flag = attr.ib(
         default=False, validator=_expect(lambda v: isinstance(v, bool), "true or false")
     )
@@ -551,6 +560,12 @@ class SACModelRegSettings(SACSettings, ModelRegFields):
         _ModeOnlyKey(
             "inherit_critics", True, _inherits, "carries no network into this run's observations"
         ).check(self, mode)
+        if self.critic_warmup_holds_actor and self.critic_warmup_steps == 0:
+            raise TrainerConfigError(
+                "hyperparameters.critic_warmup_holds_actor: expected false where "
+                "critic_warmup_steps is 0 (there is no critic warm-up to hold the actor in), "
+                "got true"
+            )
         if self.latent_q_networks and self.policy_head_layers < 1:
             raise TrainerConfigError(
                 "hyperparameters.policy_head_layers: expected >= 1 with latent_q_networks: "

@@ -248,6 +248,69 @@ def test_inherit_critics_is_a_key_of_mode_inherit_only() -> None:
     assert settings.hyperparameters.inherit_critics
 
 
+def _actor_snapshot(target) -> dict[str, torch.Tensor]:
+    return {key: value.clone() for key, value in target.policy.actor.state_dict().items()}
+
+
+def _actor_changes(target, before: dict[str, torch.Tensor]) -> set[str]:
+    return {
+        key
+        for key, value in target.policy.actor.state_dict().items()
+        if not torch.equal(value, before[key])
+    }
+
+
+@pytest.mark.parametrize("backend", ["fast", "mlagents"])
+def test_a_warmup_that_holds_the_actor_moves_no_actor_weight_but_the_critics(
+    tmp_path: Path, backend: str
+) -> None:
+    path, _ = _sac_source(tmp_path)
+    target = _sac_target(
+        path, critic_warmup_steps=100, critic_warmup_holds_actor=True, update_backend=backend
+    )
+    actor_before = _actor_snapshot(target)
+    q_before = {k: v.clone() for k, v in target.q_network.state_dict().items()}
+    stats = {}
+    for index in range(3):
+        stats = target.update(make_batch(TARGET_SPEC, seed=index), 16)
+    assert stats["Policy/Warm-up Phase"] == 1.0
+    assert not _actor_changes(target, actor_before)
+    assert target.policy_optimizer.state_dict()["state"] == {}  # Adam took no step either
+    assert any(not torch.equal(v, q_before[k]) for k, v in target.q_network.state_dict().items())
+    # Logged as measured, not as the nothing trained.
+    assert stats["Losses/Policy Loss"] != 0.0
+    # Once the warm-up is over the actor learns, from a fresh Adam.
+    target.update_count.value = 100
+    target.update(make_batch(TARGET_SPEC, seed=9), 16)
+    assert any(key.startswith("network_body.") for key in _actor_changes(target, actor_before))
+
+
+def test_without_holding_the_actor_the_warmup_moves_its_encoder_only(tmp_path: Path) -> None:
+    path, _ = _sac_source(tmp_path)
+    target = _sac_target(path, critic_warmup_steps=100)
+    actor_before = _actor_snapshot(target)
+    for index in range(3):
+        target.update(make_batch(TARGET_SPEC, seed=index), 16)
+    changed = _actor_changes(target, actor_before)
+    assert changed and all(not key.startswith("action_model.") for key in changed)
+    assert not any(".policy_head." in key for key in changed)
+
+
+def test_holding_the_actor_needs_a_critic_warmup() -> None:
+    with pytest.raises(
+        TrainerConfigError,
+        match=r"critic_warmup_holds_actor: expected false where critic_warmup_steps is 0 .*true",
+    ):
+        trainer_settings(
+            mode="inherit",
+            transfer_from="src",
+            inherited_inputs=[{"size": 2}],
+            critic_warmup_holds_actor=True,
+        )
+    with pytest.raises(TrainerConfigError, match=r"critic_warmup_holds_actor: expected true or"):
+        trainer_settings(critic_warmup_holds_actor="yes")
+
+
 def test_a_camera_added_beside_the_old_inputs_starts_silent(tmp_path: Path) -> None:
     from mlagents_envs.base_env import ActionSpec, BehaviorSpec
     from trainer_helpers import image_spec

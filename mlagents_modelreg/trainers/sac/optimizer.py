@@ -569,6 +569,11 @@ class SACModelRegOptimizer(TorchSACOptimizer):
         if state.kickstart_weight > 0:
             state.kickstart_loss = self._kickstart_loss(state)
             loss = loss + state.kickstart_weight * state.kickstart_loss
+        if state.phase == CRITIC_WARMUP_PHASE and self.hyperparameters.critic_warmup_holds_actor:
+            # No path to any actor weight: their gradients stay None, so Adam leaves them and
+            # its own moments alone (a zero loss would still count Adam's steps). The losses
+            # are logged as measured.
+            return torch.zeros((), requires_grad=True)
         return loss
 
     def _kickstart_loss(self, state: _UpdateState) -> torch.Tensor:
