@@ -1,3 +1,7 @@
+# WITHDRAWN on 2026-12-25 (session 29), never run: its Hopper twin (hopper_screen_inheritwarmup.yaml)
+# was dropped, and why is known (the regulariser alone moves the encoder in the warm-up,
+# docs/results/hopper/README.md), so this would test the same flaw. The next warm-up screen holds
+# the whole actor (hopper_screen_inheritholdactor.yaml). Kept as declared, for the record.
 # Walker2d -> Walker2dMoreSensor, mode inherit with a critic warm-up (beyond the paper; issue 33),
 # declared on 2026-12-24 (session 28) before its run. Why: the declared inherit run of this
 # scenario starts at its source's return and falls once updates start while its critics' losses
