@@ -144,7 +144,17 @@ def _parser() -> argparse.ArgumentParser:
         help="test episodes of an exported .onnx policy, deterministic as the paper's",
     )
     evaluation.add_argument(
-        "policy", type=Path, help="the .onnx a run exported (RUN/BEHAVIOUR.onnx)"
+        "policy",
+        type=Path,
+        nargs="+",
+        help="the .onnx a run exported (RUN/BEHAVIOUR.onnx); several (e.g. its checkpoints, "
+        "RUN/BEHAVIOUR/BEHAVIOUR-*.onnx) play the same episodes and are ranked",
+    )
+    evaluation.add_argument(
+        "--copy-best",
+        type=Path,
+        metavar="PATH",
+        help="copy the policy of highest mean return to PATH (a .onnx file)",
     )
     evaluation.add_argument("--env", required=True, type=Path, help="envs/NAME or a Unity build")
     evaluation.add_argument("--episodes", type=_positive_int, default=10, help="episodes to run")
@@ -237,6 +247,62 @@ def _print_status(
             )
             return 1
     print(format_status(statuses, results_dir, keep_runs))
+    return 0
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    """`mlagents-modelreg evaluate`: each policy's test episodes, ranked when several."""
+    import shutil
+
+    from mlagents_modelreg.research.evaluate import (
+        EvaluateError,
+        OnnxPolicy,
+        best_evaluation,
+        evaluate,
+        ranking,
+    )
+
+    if args.copy_best is not None and args.copy_best.suffix != ".onnx":
+        print(
+            f"mlagents-modelreg evaluate: --copy-best: expected a path ending in .onnx, "
+            f"got {str(args.copy_best)!r}",
+            file=sys.stderr,
+        )
+        return 1
+    try:  # every file read before the first episode of any
+        for policy in args.policy:
+            if not policy.is_file():
+                raise EvaluateError(f"{policy}: expected an .onnx file, got none")
+            OnnxPolicy(policy, deterministic=not args.stochastic)
+    except EvaluateError as error:
+        print(f"mlagents-modelreg evaluate: {error}", file=sys.stderr)
+        return 1
+    results = []
+    for policy in args.policy:
+        try:
+            result = evaluate(
+                policy,
+                args.env,
+                episodes=args.episodes,
+                seed=args.seed,
+                deterministic=not args.stochastic,
+                behavior=args.behavior,
+            )
+        except EvaluateError as error:
+            print(f"mlagents-modelreg evaluate: {error}", file=sys.stderr)
+            return 1
+        print(result.summary(), flush=True)
+        results.append(result)
+    if len(results) > 1:
+        print(ranking(results))
+    if args.copy_best is not None:
+        best = best_evaluation(results)
+        if args.copy_best.exists() and args.copy_best.samefile(best.policy):
+            print(f"{best.policy} is the best already; nothing copied")
+        else:
+            args.copy_best.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(best.policy, args.copy_best)
+            print(f"copied {best.policy} to {args.copy_best}")
     return 0
 
 
@@ -384,21 +450,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     elif args.command == "experiment":
         return _experiment(args)
     elif args.command == "evaluate":
-        from mlagents_modelreg.research.evaluate import EvaluateError, evaluate
-
-        try:
-            result = evaluate(
-                args.policy,
-                args.env,
-                episodes=args.episodes,
-                seed=args.seed,
-                deterministic=not args.stochastic,
-                behavior=args.behavior,
-            )
-        except EvaluateError as error:
-            print(f"mlagents-modelreg evaluate: {error}", file=sys.stderr)
-            return 1
-        print(result.summary())
+        return _evaluate(args)
     elif args.command == "report":
         from mlagents_modelreg.research.report import ReportOptionError, UnreadableDataError, report
 

@@ -8,13 +8,19 @@ until the given number of episodes has ended; it prints each return and their me
 noise; the paper's MuJoCo figures are deterministic test episodes, and this is how ours
 compare with them. Only the `.onnx` is read, the file Unity's inference engine loads, so it
 also checks that what a game ships acts as the training run did.
+
+Given several files (a run's checkpoints, `RUN/BEHAVIOUR/BEHAVIOUR-<step>.onnx`, beside its
+final `RUN/BEHAVIOUR.onnx`), each plays the same episodes (the same environment seed) and they
+are ranked by mean return; `--copy-best PATH` copies the best one to PATH. A run's last policy
+can be far from its best: on HopperMoreSensor one run's saved policies tested at 1298 to 3341
+from one checkpoint to the next (docs/results/hopper/README.md).
 """
 
 from __future__ import annotations
 
 import re
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Optional
@@ -82,6 +88,38 @@ class Evaluation:
                 " (scripts/export_policy.py) or use --stochastic"
             )
         return "\n".join(lines)
+
+
+def best_evaluation(evaluations: Sequence[Evaluation]) -> Evaluation:
+    """The evaluation of highest mean return (the first given, among equal ones).
+
+    Raises:
+        ValueError: No evaluation given.
+    """
+    if not evaluations:
+        raise ValueError("evaluations: expected at least one, got none")
+    return max(evaluations, key=lambda e: float(np.mean(e.returns)))
+
+
+def ranking(evaluations: Sequence[Evaluation]) -> str:
+    """The lines that rank several policies' evaluations, best first.
+
+    The best is picked on the very episodes its figure comes from, which flatters it; the last
+    line says how to get a figure that does not (its own episodes, another seed).
+    """
+    ordered = sorted(evaluations, key=lambda e: -float(np.mean(e.returns)))
+    width = max(len(str(e.policy)) for e in ordered)
+    lines = [f"{len(ordered)} policies, best first (mean return [95% interval], lowest episode):"]
+    for evaluation in ordered:
+        interval = mean_interval(evaluation.returns)
+        lowest = min(evaluation.returns)
+        lines.append(f"  {str(evaluation.policy):<{width}}  {interval}  {lowest:.1f}")
+    best = ordered[0]
+    lines.append(
+        f"best: {best.policy}; its figure is flattered by being chosen on these episodes: "
+        f"evaluate it again with another --seed for one that is not"
+    )
+    return "\n".join(lines)
 
 
 def episode_returns(

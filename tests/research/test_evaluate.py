@@ -16,7 +16,14 @@ from trainer_helpers import (
 
 from mlagents_modelreg import cli
 from mlagents_modelreg.paths import ENV_DIR
-from mlagents_modelreg.research.evaluate import EvaluateError, episode_returns, evaluate
+from mlagents_modelreg.research.evaluate import (
+    EvaluateError,
+    Evaluation,
+    best_evaluation,
+    episode_returns,
+    evaluate,
+    ranking,
+)
 from mlagents_modelreg.trainers.export import LegacyOnnxSerializer
 
 
@@ -145,3 +152,62 @@ def test_the_command_prints_the_returns_and_refuses_bad_input(
     with pytest.raises(SystemExit):
         cli.main([*args[:-1], "0"])
     assert "expected a positive integer, got '0'" in capsys.readouterr().err
+
+
+def _evaluation(name: str, *returns: float) -> Evaluation:
+    return Evaluation(Path(name), ENV_DIR / "3DBall", "3DBall", True, returns, (1,) * len(returns))
+
+
+def test_the_best_is_the_highest_mean_and_the_first_of_equals() -> None:
+    low, high, equal = _evaluation("a", 1, 3), _evaluation("b", 5, 1), _evaluation("c", 3, 3)
+    assert best_evaluation([low, high, equal]) is high
+    assert best_evaluation([equal, high]) is equal
+    with pytest.raises(ValueError, match="expected at least one"):
+        best_evaluation([])
+
+
+def test_the_ranking_puts_the_best_first_and_says_its_figure_is_flattered() -> None:
+    lines = ranking([_evaluation("a", 1, 3), _evaluation("b", 5, 7)]).splitlines()
+    assert lines[0].startswith("2 policies, best first")
+    assert lines[1].split()[0] == "b" and lines[2].split()[0] == "a"
+    assert lines[1].split()[-1] == "5.0"  # the lowest episode
+    assert lines[-1].startswith("best: b;") and "another --seed" in lines[-1]
+
+
+def test_the_command_ranks_several_policies_and_copies_the_best(
+    policy_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    other = tmp_path / "3DBall-2000.onnx"
+    policy = make_policy(behavior_spec((8,), 2), trainer_settings(), seed=7)
+    LegacyOnnxSerializer(policy).export_policy_model(str(other.with_suffix("")))
+    best = tmp_path / "shipped" / "3DBall.onnx"
+    args = ["evaluate", str(policy_file), str(other), "--env", str(ENV_DIR / "3DBall")]
+    assert cli.main([*args, "--episodes", "2", "--copy-best", str(best)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("2 episodes of") == 2 and "2 policies, best first" in out
+    chosen = Path(out.split("best: ")[1].split(";")[0])
+    assert chosen in (policy_file, other) and best.read_bytes() == chosen.read_bytes()
+    assert f"copied {chosen} to {best}" in out
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (
+            ["--copy-best", "best.txt"],
+            "--copy-best: expected a path ending in .onnx, got 'best.txt'",
+        ),
+        (["missing.onnx"], "missing.onnx: expected an .onnx file, got none"),
+    ],
+)
+def test_several_policies_are_checked_before_any_episode(
+    policy_file: Path, capsys: pytest.CaptureFixture[str], extra: list[str], message: str
+) -> None:
+    args = ["evaluate", str(policy_file), "--env", str(ENV_DIR / "3DBall"), "--episodes", "2"]
+    if extra[0].endswith(".onnx"):
+        args.insert(2, extra[0])
+    else:
+        args += extra
+    assert cli.main(args) == 1
+    captured = capsys.readouterr()
+    assert message in captured.err and "episodes of" not in captured.out
