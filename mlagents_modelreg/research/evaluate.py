@@ -113,7 +113,7 @@ def ranking(evaluations: Sequence[Evaluation]) -> str:
     for evaluation in ordered:
         interval = mean_interval(evaluation.returns)
         lowest = min(evaluation.returns)
-        lines.append(f"  {str(evaluation.policy):<{width}}  {interval}  {lowest:.1f}")
+        lines.append(f"  {evaluation.policy!s:<{width}}  {interval}  {lowest:.1f}")
     best = ordered[0]
     lines.append(
         f"best: {best.policy}; its figure is flattered by being chosen on these episodes: "
