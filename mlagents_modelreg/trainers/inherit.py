@@ -142,6 +142,37 @@ def _bodies(network: torch.nn.Module) -> dict[str, tuple[list[int], list[bool]]]
     return bodies
 
 
+def new_first_layer_columns(
+    network: torch.nn.Module, maps: Sequence[InputMap]
+) -> dict[str, torch.Tensor]:
+    """The columns of each body's first layer that read no input of the source.
+
+    Those that `inherited_state` sets to 0: every column of the observations' encodings that
+    no entry of `maps` fills (a whole new observation's too); SAC's action columns after them
+    are the source's.
+
+    Args:
+        network: An inherited network (the actor, a critic, DQN's Q-network).
+        maps: `inherited_inputs`.
+
+    Returns:
+        The first layer's parameter name -> boolean mask over its input columns (True: new).
+    """
+    masks = {}
+    for prefix, (widths, _) in _bodies(network).items():
+        name = prefix + FIRST_LAYER
+        weight = network.get_parameter(name)
+        offsets = [sum(widths[:index]) for index in range(len(widths))]
+        new = torch.zeros(weight.shape[1], dtype=torch.bool)
+        new[: sum(widths)] = True
+        for entry in maps:
+            if entry.observation < len(widths):
+                column = offsets[entry.observation] + entry.start
+                new[column : column + entry.size] = False
+        masks[name] = new
+    return masks
+
+
 def _check_vectors(
     source_keys: Sequence[str],
     prefix: str,

@@ -160,6 +160,12 @@ _MODE_ONLY_KEYS = (
         "carries no normaliser into this run's observations",
     ),
     _ModeOnlyKey(
+        "new_input_learning_rate_scale",
+        1.0,
+        _inherits,
+        "carries no network into this run's observations",
+    ),
+    _ModeOnlyKey(
         "alignment_head_weight",
         0,
         lambda mode: mode.spec.pretrains_on_pairs and mode.spec.reuses_heads,
@@ -241,6 +247,12 @@ class ModelRegFields:
             of the trajectories that start before step N (with N at most buffer_init_steps no
             update sees it change). Refused where no normalised observation holds both.
             See trainers/new_input_statistics.py (beyond the paper).
+        new_input_learning_rate_scale: Mode inherit: each update of the first-layer weights
+            of the new inputs (those no `inherited_inputs` entry gives) of every inherited
+            network is scaled by this factor, in (0, 1]: they learn this much slower than
+            the rest, so that the new inputs enter the inherited networks gradually (Adam
+            steps each weight by about the learning rate, whatever its gradient's size).
+            1 changes nothing. See trainers/new_input_rate.py (beyond the paper).
         kickstart_weight: Modes that load the source's policy (reuse modes, inherit): weight
             of the KL divergence from the policy as it was when full training began (after
             the warm-ups) to the policy being trained, on the batch's observations, added to
@@ -332,6 +344,10 @@ class ModelRegFields:
     inherited_inputs: Optional[Listing] = attr.ib(default=None, validator=_check_input_maps)
     new_input_statistics_steps: Integer = attr.ib(
         default=0, validator=_expect(lambda v: _is_int(v) and v >= 0, "an integer >= 0")
+    )
+    new_input_learning_rate_scale: Number = attr.ib(
+        default=1.0,
+        validator=_expect(lambda v: _is_finite_number(v) and 0 < v <= 1, "a number in (0, 1]"),
     )
     kickstart_weight: Number = attr.ib(
         default=0.0,

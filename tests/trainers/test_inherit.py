@@ -25,7 +25,8 @@ from trainer_helpers import (
 )
 
 from mlagents_modelreg.trainers.checkpoint import SourceCheckpointError
-from mlagents_modelreg.trainers.inherit import InputMap, parse_input_maps
+from mlagents_modelreg.trainers.inherit import InputMap, new_first_layer_columns, parse_input_maps
+from mlagents_modelreg.trainers.new_input_rate import NewInputRate
 from mlagents_modelreg.trainers.new_input_statistics import (
     ObservedNewInputs,
     _RunningMoments,
@@ -309,6 +310,104 @@ def test_holding_the_actor_needs_a_critic_warmup() -> None:
         )
     with pytest.raises(TrainerConfigError, match=r"critic_warmup_holds_actor: expected true or"):
         trainer_settings(critic_warmup_holds_actor="yes")
+
+
+def test_the_new_first_layer_columns_are_those_no_entry_fills(tmp_path: Path) -> None:
+    path, _ = _sac_source(tmp_path)
+    target = _sac_target(path)
+    new = [*range(0, 3), *range(11, 17)]  # observation 0's others, then all of observation 1
+    actor = new_first_layer_columns(target.policy.actor, parse_input_maps(MAPS))
+    assert list(actor) == ["network_body._body_endoder.seq_layers.0.weight"]
+    (mask,) = actor.values()
+    assert torch.nonzero(mask).flatten().tolist() == new
+    critics = new_first_layer_columns(target.q_network, parse_input_maps(MAPS))
+    assert len(critics) == 2  # Q1 and Q2; their action's 2 columns after are the source's
+    for mask in critics.values():
+        assert len(mask) == 19 and torch.nonzero(mask).flatten().tolist() == new
+
+
+def _first_layers(network: torch.nn.Module) -> dict[str, torch.Tensor]:
+    return {
+        name: value.detach().clone()
+        for name, value in network.named_parameters()
+        if name.endswith("_body_endoder.seq_layers.0.weight")
+    }
+
+
+@pytest.mark.parametrize("backend", ["fast", "mlagents"])
+def test_a_learning_rate_scale_scales_each_update_of_the_new_columns_only(
+    tmp_path: Path, backend: str
+) -> None:
+    path, _ = _sac_source(tmp_path)
+    changes = []
+    for scale in (1.0, 0.1):
+        target = _sac_target(path, new_input_learning_rate_scale=scale, update_backend=backend)
+        networks = (target.policy.actor, target.q_network, target._critic)
+        before = [_first_layers(network) for network in networks]
+        torch.manual_seed(0)
+        target.update(make_batch(TARGET_SPEC, seed=5), 16)
+        changes.append(
+            [
+                {name: value - start[name] for name, value in _first_layers(network).items()}
+                for network, start in zip(networks, before, strict=True)
+            ]
+        )
+    new = [*range(0, 3), *range(11, 17)]
+    old = list(range(3, 11))
+    for full, scaled in zip(*changes, strict=True):
+        for name, change in full.items():
+            assert torch.count_nonzero(change[:, new]) > 0, name
+            torch.testing.assert_close(scaled[name][:, new], 0.1 * change[:, new])
+            torch.testing.assert_close(scaled[name][:, old], change[:, old])
+
+
+def test_dqn_scales_the_updates_of_its_new_columns(tmp_path: Path) -> None:
+    spec = behavior_spec((8,), discrete_branches=(3,))
+    source = make_dqn_optimizer(spec, dqn_settings())
+    source.update(make_batch(spec, seed=0), 16)
+    path = save_checkpoint(source, tmp_path / "src" / "Source", 100)
+    target_spec = behavior_spec((12, 5), discrete_branches=(3,))
+    changes = []
+    for scale in (1.0, 0.25):
+        target = make_dqn_optimizer(
+            target_spec,
+            dqn_settings(
+                mode="inherit",
+                transfer_from=str(path),
+                inherited_inputs=MAPS,
+                new_input_learning_rate_scale=scale,
+            ),
+            seed=1,
+        )
+        before = _first_layers(target.q_network)
+        target.update(make_batch(target_spec, seed=4), 16)
+        changes.append({k: v - before[k] for k, v in _first_layers(target.q_network).items()})
+    (name,) = changes[0]
+    new, old = [*range(0, 3), *range(11, 17)], list(range(3, 11))
+    assert torch.count_nonzero(changes[0][name][:, new]) > 0
+    torch.testing.assert_close(changes[1][name][:, new], 0.25 * changes[0][name][:, new])
+    torch.testing.assert_close(changes[1][name][:, old], changes[0][name][:, old])
+
+
+def test_the_learning_rate_scale_is_a_key_of_inherit_in_0_to_1() -> None:
+    with pytest.raises(
+        TrainerConfigError,
+        match=r"new_input_learning_rate_scale: expected 1.0 in mode 'transfer', .*got 0.5",
+    ):
+        trainer_settings(mode="transfer", transfer_from="src", new_input_learning_rate_scale=0.5)
+    for bad in (0, 1.5, float("nan")):
+        with pytest.raises(
+            TrainerConfigError,
+            match=r"new_input_learning_rate_scale: expected a number in \(0, 1\], got",
+        ):
+            trainer_settings(
+                mode="inherit",
+                transfer_from="src",
+                inherited_inputs=[{"size": 2}],
+                new_input_learning_rate_scale=bad,
+            )
+    with pytest.raises(ValueError, match=r"scale: expected a number in \(0, 1\], got 0"):
+        NewInputRate([], [], 0)
 
 
 def test_a_camera_added_beside_the_old_inputs_starts_silent(tmp_path: Path) -> None:

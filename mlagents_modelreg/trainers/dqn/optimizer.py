@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import copy
 from typing import Optional, cast
 
@@ -32,6 +33,7 @@ from mlagents_modelreg.trainers.checkpoint import (
 )
 from mlagents_modelreg.trainers.counts import SavedCount
 from mlagents_modelreg.trainers.dynamics import DynamicsRegularizer, TransitionBatch
+from mlagents_modelreg.trainers.new_input_rate import NewInputRate
 from mlagents_modelreg.trainers.replay import PrioritizedMiniBatch
 from mlagents_modelreg.trainers.settings import BINDING_PHASE, FULL_PHASE, DQNModelRegSettings
 from mlagents_modelreg.trainers.time_aligned import ACTOR_LATENTS
@@ -134,6 +136,16 @@ class DQNModelRegOptimizer(TorchOptimizer):
         )
         if self.dynamics.mode.spec.loads_policy:
             self.copy_to_target()  # the target network bootstraps with the loaded Q head too
+        self.new_input_rate: Optional[NewInputRate] = None
+        if (
+            self.dynamics.mode.spec.inherits
+            and self.hyperparameters.new_input_learning_rate_scale < 1
+        ):
+            self.new_input_rate = NewInputRate(
+                [self.q_network],
+                self.hyperparameters.input_maps,
+                self.hyperparameters.new_input_learning_rate_scale,
+            )
         #: Kickstarting's teacher: the Q-network as it was when full training began (a frozen
         #: copy, taken again at that update; checkpointed so that a resumed run keeps it).
         self.kickstart_teacher: Optional[ModelRegQNetwork] = None
@@ -295,7 +307,8 @@ class DQNModelRegOptimizer(TorchOptimizer):
             torch.nn.utils.clip_grad_norm_(
                 self.q_network.parameters(), self.hyperparameters.gradient_clip_norm
             )
-        self.q_optimizer.step()
+        with self.new_input_rate.scaled() if self.new_input_rate else contextlib.nullcontext():
+            self.q_optimizer.step()
         self.update_count.value += 1
         if (
             self.hyperparameters.target_update_unit == "updates"

@@ -54,6 +54,7 @@ from mlagents_modelreg.trainers.dynamics import (
     TransitionBatch,
     load_inherited,
 )
+from mlagents_modelreg.trainers.new_input_rate import NewInputRate
 from mlagents_modelreg.trainers.sac.fast_update import fast_sac_update
 from mlagents_modelreg.trainers.settings import (
     BINDING_PHASE,
@@ -197,6 +198,14 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             self._reuse_source_critic(self.dynamics.source)
         if self.dynamics.source is not None and self.dynamics.mode.spec.inherits:
             self._inherit_source_critics(self.dynamics.source)
+        self.new_input_rate: Optional[NewInputRate] = None
+        if self.dynamics.mode.spec.inherits and hyperparameters.new_input_learning_rate_scale < 1:
+            inherited: list[torch.nn.Module] = [self.actor]
+            if hyperparameters.inherit_critics:
+                inherited += [self.q_network, self._critic]  # the target V follows V
+            self.new_input_rate = NewInputRate(
+                inherited, hyperparameters.input_maps, hyperparameters.new_input_learning_rate_scale
+            )
         self.stable_encoder_interval = hyperparameters.stable_encoder_interval
         self.stable_encoder: Optional[LatentNetworkBody] = None
         if self.dynamics.learns_model:
@@ -635,7 +644,8 @@ class SACModelRegOptimizer(TorchSACOptimizer):
             if self.hyperparameters.starts_full_training(updates):
                 self.kickstart_teacher.load_state_dict(self.actor.state_dict())
             state.kickstart_weight = self.hyperparameters.kickstart_weight_after(updates)
-        with self._handing_to_losses(state):
+        rate = self.new_input_rate
+        with self._handing_to_losses(state), rate.scaled() if rate else contextlib.nullcontext():
             if self.backend.fast:
                 stats = fast_sac_update(self, batch, self.backend)
             else:
